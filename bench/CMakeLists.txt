@@ -1,0 +1,1 @@
+# benchmarks print figures; they are run by ./lab bench (bench/run), never by ctest

@@ -1,0 +1,17 @@
+# cmake -DDIR=... -DFORBID=regex -DLAYER=name -P check_includes.cmake
+# fails (non-zero) naming the file and line of the first forbidden #include
+file(GLOB_RECURSE files "${DIR}/*.h" "${DIR}/*.cc")
+set(bad "")
+foreach(f IN LISTS files)
+  file(STRINGS "${f}" lines REGEX "^[ \t]*#[ \t]*include")
+  foreach(line IN LISTS lines)
+    if(line MATCHES "${FORBID}")
+      string(STRIP "${line}" line)
+      list(APPEND bad "${f}: '${line}'")
+    endif()
+  endforeach()
+endforeach()
+if(bad)
+  list(JOIN bad "\n  " msg)
+  message(FATAL_ERROR "layering: ${LAYER} may not include these headers:\n  ${msg}")
+endif()

@@ -1,0 +1,16 @@
+# bipedlab_core: plain C++17 + Eigen + header-only nlohmann-json. No Qt, no sockets, no MuJoCo.
+add_library(bipedlab_core STATIC
+  ax12.cc
+  cli.cc
+  config.cc
+  kinematics.cc
+  robot.cc
+)
+target_include_directories(bipedlab_core PUBLIC ${CMAKE_SOURCE_DIR})
+target_compile_definitions(bipedlab_core PRIVATE
+  BIPEDLAB_SOURCE_RESOURCES="${BIPEDLAB_RESOURCES}")
+target_link_libraries(bipedlab_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)
+bipedlab_warnings(bipedlab_core)
+bipedlab_layer(bipedlab_core DIR ${CMAKE_CURRENT_SOURCE_DIR}
+  FORBID ${BIPEDLAB_FORBID_QT} ${BIPEDLAB_FORBID_NET} ${BIPEDLAB_FORBID_MUJOCO} ${BIPEDLAB_FORBID_DB}
+  ALLOW Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)

@@ -1,0 +1,3 @@
+bipedlab_test(test_sim_model
+  SOURCES test_kinematics_vs_mujoco.cc
+  LIBS bipedlab_sim LABELS integration)
