@@ -1,27 +1,51 @@
 // bipedlab-resident: the program that runs on the robot.
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 #include <iostream>
 
 #include "core/cli.h"
 #include "core/config.h"
+#include "core/gait.h"
 #include "core/kinematics.h"
 #include "core/robot.h"
+#include "sim/gait_run.h"
 #include "sim/mj_model.h"
+#include "sim/sim_backend.h"
+#include "sim/sim_config.h"
 
 using namespace bipedlab;
 
 namespace {
 const char* kUsage = R"(usage: bipedlab-resident [options]
 
-  --robot FILE     robot description (default: resources/robot/bioloid.json)
-  --model FILE     MuJoCo model of the simulated robot (default: resources/robot/bioloid.xml)
-  --describe       load and cross-check the robot description and the model, report them
-  --report FILE    write the JSON report to FILE
-  --json           print the JSON report on stdout as the last line
-  --help           this text
+  --backend sim       the robot to drive (sim: the embedded MuJoCo robot)
+  --mode MODE         gait (the initial gait), stand (hold p0), relax (torque off)
+  --duration S        seconds of robot time to run (default 60)
+  --lockstep          step the simulation as fast as possible instead of in real time
+  --seed N            seed of the simulation (default 1)
+  --gait FILE         gait file (default: resources/gaits/initial.json)
+  --robot FILE        robot description (default: resources/robot/bioloid.json)
+  --model FILE        MuJoCo model (default: resources/robot/bioloid.xml)
+  --sim-config FILE   simulation parameters (default: resources/robot/sim.json)
+  --describe          load and cross-check the robot description and the model, report them
+  --report FILE       write the JSON report to FILE
+  --json              print the JSON report on stdout as the last line
+  --quiet             no progress lines
+  --help              this text
 Exit status: 0 done, 1 runtime failure, 2 bad input (arguments or files).
 )";
+
+// the report file must be writable before a long run starts
+void check_report_path(const Args& args) {
+  if (!args.has("report")) return;
+  std::string path = args.str("report", "");
+  std::ofstream probe(path + ".tmp");
+  if (!probe) throw UsageError("--report: cannot write '" + path + "'");
+  probe.close();
+  std::remove((path + ".tmp").c_str());
+}
 
 int describe(const Args& args) {
   RobotDescription robot =
@@ -43,18 +67,98 @@ int describe(const Args& args) {
   emit_report(report, args);
   return 0;
 }
+
+int run(const Args& args) {
+  const std::string backend_name = args.choice("backend", "sim", {"sim"});
+  const std::string mode = args.choice("mode", "gait", {"gait", "stand", "relax"});
+  const double duration = args.number("duration", 60.0, 0.0, 1e6);
+  const auto seed = static_cast<std::uint64_t>(args.integer("seed", 1, 0, 1LL << 62));
+  const bool lockstep = args.flag("lockstep");
+  check_report_path(args);
+  RobotDescription robot =
+      RobotDescription::load(args.str("robot", RobotDescription::default_path()));
+  auto model = sim::RobotModel::load(args.str("model", sim::RobotModel::default_path()), robot);
+  sim::SimConfig cfg = sim::SimConfig::load(args.str("sim-config", sim::SimConfig::default_path()));
+  Gait gait = Gait::load(args.str("gait", Gait::default_path()), robot);
+  // stand and relax are gaits that stay in p0 (relax: with torque off)
+  if (mode != "gait")
+    for (auto& p : gait.postures) p = gait.postures[0];
+
+  sim::SimBackend backend(robot, model, cfg, seed,
+                          lockstep ? sim::Clock::kLockstep : sim::Clock::kRealTime);
+  if (backend.configure() != Result::kOk) throw std::runtime_error(backend.last_error());
+  if (!args.flag("quiet"))
+    std::cerr << "resident: " << backend_name << " backend, mode " << mode << ", " << duration
+              << " s" << (lockstep ? " (lockstep)" : " (real time)") << ", seed " << seed
+              << std::endl;
+  const auto wall0 = std::chrono::steady_clock::now();
+  // progress once per second of robot time
+  auto progress = [&](const sim::GaitRunResult& r) {
+    if (args.flag("quiet")) return;
+    std::fprintf(stderr, "  t = %5.1f s  distance %6.1f cm  speed %5.2f cm/s  falls %d\n",
+                 r.duration_s, r.distance_m * 100, r.speed_cm_s, r.falls);
+  };
+  sim::GaitRunResult r;
+  if (mode == "relax") {
+    // torque off: the robot collapses, as a relaxed real robot would
+    backend.set_standing_posture(gait.postures[0]);
+    backend.reset(seed);
+    backend.activate();
+    RawState st;
+    ServoCommand off = ServoCommand::relaxed();
+    const auto total = static_cast<std::uint64_t>(std::llround(duration / kControlPeriod));
+    for (std::uint64_t c = 0; c < total; ++c) {
+      if (backend.write(off) != Result::kOk || backend.read(st) != Result::kOk) {
+        r.error = true;
+        r.error_message = backend.last_error();
+        break;
+      }
+      r.duration_s = static_cast<double>(c + 1) * kControlPeriod;
+      r.cycles = c + 1;
+    }
+    backend.deactivate();
+  } else {
+    r = sim::run_gait(backend, robot, gait, duration, seed, progress);
+  }
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  nlohmann::json report = sim::to_json(r);
+  report["command"] = "resident";
+  report["backend"] = backend_name;
+  report["mode"] = mode;
+  report["seed"] = seed;
+  report["lockstep"] = lockstep;
+  report["gait_file"] = gait.source;
+  report["wall_seconds"] = wall;
+  report["realtime_factor"] = wall > 0 ? r.duration_s / wall : 0.0;
+  report["overruns"] = backend.overruns();
+  report["ok"] = !r.error;
+  if (r.error) report["error"] = r.error_message;
+  std::cerr << "resident: " << mode << " " << r.duration_s << " s: distance " << r.distance_m * 100
+            << " cm, speed " << r.speed_cm_s << " cm/s, falls " << r.falls << ", "
+            << report["realtime_factor"].get<double>() << "x real time" << std::endl;
+  emit_report(report, args);
+  if (r.error) {
+    std::cerr << "resident: " << r.error_message << std::endl;
+    return 1;
+  }
+  return 0;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
   try {
-    Args args(argc, argv, {"describe", "json", "help"}, {"robot", "model", "report"});
+    Args args(
+        argc, argv, {"describe", "json", "help", "lockstep", "quiet"},
+        {"robot", "model", "report", "backend", "mode", "duration", "seed", "gait", "sim-config"});
     if (args.flag("help")) {
       std::cout << kUsage;
       return 0;
     }
     if (!args.positional().empty())
       throw UsageError("unexpected argument '" + args.positional().front() + "'");
-    return describe(args);
+    if (args.flag("describe")) return describe(args);
+    return run(args);
   } catch (const UsageError& e) {
     std::cerr << "bipedlab-resident: " << e.what() << std::endl;
     return kExitBadInput;

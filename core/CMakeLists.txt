@@ -1,6 +1,8 @@
 # bipedlab_core: plain C++17 + Eigen + header-only nlohmann-json. No Qt, no sockets, no MuJoCo.
 add_library(bipedlab_core STATIC
   ax12.cc
+  backend.cc
+  gait.cc
   cli.cc
   config.cc
   kinematics.cc

@@ -1,6 +1,9 @@
 # bipedlab_sim: the MuJoCo simulation of the robot (core + MuJoCo; no Qt, no sockets)
 add_library(bipedlab_sim STATIC
+  gait_run.cc
   mj_model.cc
+  sim_backend.cc
+  sim_config.cc
 )
 target_link_libraries(bipedlab_sim PUBLIC bipedlab_core mujoco::mujoco)
 bipedlab_warnings(bipedlab_sim)

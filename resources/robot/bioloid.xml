@@ -10,7 +10,7 @@
 -->
 <mujoco model="bioloid">
   <compiler angle="degree" autolimits="true"/>
-  <option timestep="0.002" integrator="Euler" gravity="0 0 -9.81"/>
+  <option timestep="0.0025" integrator="Euler" gravity="0 0 -9.81"/>
   <size nconmax="100" njmax="300"/>
 
   <visual>
@@ -29,7 +29,7 @@
   </asset>
 
   <default>
-    <joint type="hinge" armature="0.005" damping="0.02" frictionloss="0.03"/>
+    <joint type="hinge" armature="0.003" damping="0.02" frictionloss="0.03"/>
     <!-- only soles, torso, head and arms collide (facts.md §6) -->
     <geom contype="0" conaffinity="0" material="servo" density="0"/>
     <default class="body_collide">

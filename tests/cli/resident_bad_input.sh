@@ -17,12 +17,30 @@ expect() {  # expect NAME EXPECTED-SUBSTRING ARGS...
 sed 's/"L3": 74.9, //' "$RES/robot/bioloid.json" >"$TMP/no_l3.json"
 sed 's/"id": 17,/"id": "x",/' "$RES/robot/bioloid.json" >"$TMP/bad_id.json"
 printf '<mujoco><worldbody><body name="torso"/></worldbody></mujoco>' >"$TMP/empty.xml"
+printf '<mujoco><worldbody><geom type="box"/>' >"$TMP/broken.xml"
 expect missing_link "no_l3.json: links_mm.L3: missing field" --describe --robot "$TMP/no_l3.json"
 expect bad_id "bad_id.json: joints[17].id: expected an integer, got string" --describe --robot "$TMP/bad_id.json"
 expect no_file "/nonexistent.json: cannot open file" --describe --robot /nonexistent.json
 expect bad_model "empty.xml: joint 'l_shoulder_pitch' is missing" --describe --model "$TMP/empty.xml"
 expect unknown_option "unknown option --speed" --describe --speed 3
 expect missing_value "--robot: missing value" --describe --robot
+sed 's/"r_knee": 60/"r_knee": 140/' "$RES/gaits/initial.json" >"$TMP/gait_limit.json"
+sed 's/"timestep_s": 0.0025/"timestep_s": 0.003/' "$RES/robot/sim.json" >"$TMP/sim_dt.json"
+expect unknown_mode "--mode: unknown value 'dance' (expected one of: gait, stand, relax)" --mode dance --lockstep
+expect negative_duration "--duration: expected a number in [0, 1e+06], got -5" --duration -5 --lockstep
+expect bad_duration "--duration: expected a number, got 'long'" --duration long --lockstep
+expect unknown_backend "--backend: unknown value 'ros' (expected one of: sim)" --backend ros
+expect gait_limit "gait_limit.json: postures_deg.p1.r_knee: 140° is outside the joint's limits [-5, 130]" --gait "$TMP/gait_limit.json" --lockstep
+expect no_gait "/nonexistent/gait.json: cannot open file" --gait /nonexistent/gait.json --lockstep
+expect sim_config "sim_dt.json: physics.timestep_s: must divide the 10 ms control period" --sim-config "$TMP/sim_dt.json" --lockstep
+expect bad_model_xml "broken.xml: MuJoCo cannot load the model" --model "$TMP/broken.xml" --lockstep
+expect report_dir "--report: cannot write '/nonexistent/dir/r.json'" --lockstep --report /nonexistent/dir/r.json
+expect bad_seed "--seed: expected an integer, got 'x'" --seed x --lockstep
+# a short gait run reports the shared keys
+"$BIN" --backend sim --mode gait --duration 2 --lockstep --seed 3 --json --quiet >"$TMP/g.out" 2>/dev/null || { echo "FAIL gait run"; fails=$((fails+1)); }
+for key in distance_m speed_cm_s falls duration_s wall_seconds realtime_factor; do
+  tail -1 "$TMP/g.out" | grep -q "\"$key\"" || { echo "FAIL gait report lacks $key"; fails=$((fails+1)); }
+done
 # a good run still works, and --json prints the report as the last line
 "$BIN" --describe --json --report "$TMP/r.json" >"$TMP/out" 2>/dev/null || { echo "FAIL good run"; fails=$((fails+1)); }
 tail -1 "$TMP/out" | grep -q '"robot_hash"' || { echo "FAIL --json last line"; fails=$((fails+1)); }

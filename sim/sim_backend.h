@@ -1,0 +1,154 @@
+// sim_backend: the simulated robot behind the RobotBackend interface — MuJoCo physics, an
+// AX-12+ servo model per joint, an ADIS16360-like IMU and threshold touch sensors — behaving
+// like the real robot at its interfaces (register units, delays, noise, faults).
+#pragma once
+
+#include <Eigen/Geometry>
+#include <array>
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "core/backend.h"
+#include "core/robot.h"
+#include "sim/mj_model.h"
+#include "sim/sim_config.h"
+
+namespace bipedlab::sim {
+
+// real time paces read() at 100 Hz of wall clock; lockstep steps as fast as the caller asks
+enum class Clock { kRealTime, kLockstep };
+
+// the simulator's truth, for tests and evaluation only: nothing on a learner's or an
+// estimator's path may read it
+struct GroundTruth {
+  double time = 0.0;
+  Eigen::Vector3d base_pos = Eigen::Vector3d::Zero();  // torso (pelvis frame C), world
+  Eigen::Quaterniond base_quat = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d imu_pos = Eigen::Vector3d::Zero();      // world
+  Eigen::Vector3d imu_lin_vel = Eigen::Vector3d::Zero();  // IMU site velocity, IMU frame
+  Eigen::Vector3d imu_ang_vel = Eigen::Vector3d::Zero();  // IMU frame
+  Eigen::Vector3d gravity_imu = Eigen::Vector3d::Zero();  // gravity (9.81 m/s²), IMU frame
+  Eigen::Vector3d gyro_true = Eigen::Vector3d::Zero();    // ideal gyro reading (rad/s)
+  Eigen::Vector3d accel_true = Eigen::Vector3d::Zero();   // ideal specific force (m/s²)
+  std::array<double, 2> foot_force{};  // normal force of each sole on the floor [left, right], N
+  int support = -1;                    // foot carrying more weight: 0 left, 1 right, -1 none
+  double tilt_deg = 0.0;               // torso tilt from the vertical
+  bool fallen = false;                 // tilt beyond the fall threshold, or torso on the floor
+  JointVector q = JointVector::Zero();
+  JointVector qdot = JointVector::Zero();
+};
+
+// a servo fault injected by a test or an experiment
+struct ServoFault {
+  enum class Kind { kNone, kErrorBits, kOverheat, kSilence };
+  Kind kind = Kind::kNone;
+  std::uint8_t bits = 0;  // for kErrorBits
+};
+
+class SimBackend final : public RobotBackend {
+ public:
+  SimBackend(const RobotDescription& robot, std::shared_ptr<const RobotModel> model,
+             const SimConfig& config, std::uint64_t seed, Clock clock);
+  ~SimBackend() override;
+
+  // RobotBackend
+  Result configure() override;
+  Result activate() override;
+  Result deactivate() override;
+  Result read(RawState& state) override;
+  Result write(const ServoCommand& cmd) override;
+  std::string last_error() const override { return error_; }
+  std::string name() const override { return "sim"; }
+
+  // --- sim-only controls, for tests and experiments ---
+  // the posture reset() stands the robot in (default: the zero posture)
+  void set_standing_posture(const JointVector& q) { standing_ = q; }
+  // stand the robot on the floor in the standing posture, servos holding it, settled for
+  // `settle_s` of sim time; re-seeds every random source; sim time restarts at 0
+  void reset(std::uint64_t seed, double settle_s = 0.5);
+  // apply a force (world frame, at the body's centre of mass) for a duration of sim time
+  void apply_force(const std::string& body, const Eigen::Vector3d& force, double duration_s);
+  // hold a body in place (the torso: frozen; others: a stiff spring) for a duration
+  void hold_body(const std::string& body, double duration_s);
+  void inject_fault(int joint, const ServoFault& fault);
+  void set_imu_bias(const Eigen::Vector3d& gyro_rad_s, const Eigen::Vector3d& accel_m_s2);
+  Eigen::Vector3d gyro_bias() const { return gyro_bias_; }
+  Eigen::Vector3d accel_bias() const { return accel_bias_; }
+
+  // for tests and evaluation only (see GroundTruth)
+  const GroundTruth& ground_truth() const { return truth_; }
+  const mjModel* mj_model() const { return model_.get(); }
+  const mjData* mj_data() const { return data_.get(); }
+  double sim_time() const { return time_; }
+  std::uint64_t overruns() const { return overruns_; }
+  const SimConfig& config() const { return cfg_; }
+  // motor torque applied to a joint in the last physics step (N·m)
+  double joint_torque(int joint) const { return servos_[static_cast<std::size_t>(joint)].torque; }
+
+ private:
+  struct Servo {
+    std::uint16_t goal = 512, moving_speed = 0, torque_limit = 1023;
+    std::uint16_t last_written_limit = 1023;
+    bool torque_enable = false;
+    double motor_no_load =
+        6.2;                // motor's ideal no-load speed (rad/s) so that the output's is 59 rpm
+    double strength = 1.0;  // this unit's strength factor (unit-to-unit variation)
+    double setpoint = 0.0;  // joint angle the servo's profile heads for (rad)
+    double torque = 0.0;
+    double temperature = 25.0;
+    double power_acc = 0.0;  // copper loss integrated over the control step (J)
+    double saturated_s = 0.0;
+    std::uint8_t error = 0, forced_error = 0;
+    bool range_error = false;
+    bool silent = false;
+    ServoState last_reported;
+  };
+  struct Push {
+    int body;
+    Eigen::Vector3d force;
+    double until;
+  };
+  struct Hold {
+    int body;
+    double until;
+    Eigen::Vector3d pos = Eigen::Vector3d::Zero();
+    std::array<double, 7> qpos{};
+  };
+
+  void physics_step();
+  void servo_torques(double dt);
+  void sample_sensors(RawState& s);
+  void update_truth();
+  bool check_divergence();
+  int body_id(const std::string& name) const;
+
+  RobotDescription robot_;
+  std::shared_ptr<const RobotModel> rm_;
+  SimConfig cfg_;
+  ModelPtr model_;  // a private copy, scaled by the sim config
+  DataPtr data_;
+  Clock clock_;
+  std::uint64_t seed_;
+  std::mt19937_64 rng_;
+  int substeps_ = 4;
+  bool configured_ = false, active_ = false, diverged_ = false;
+  std::string error_;
+  double time_ = 0.0;
+  std::uint64_t cycle_ = 0, overruns_ = 0;
+  std::array<int, 3> warn_count_{};
+  std::array<Servo, kNumJoints> servos_{};
+  std::vector<std::array<double, kNumJoints>> speed_ring_;
+  std::size_t ring_pos_ = 0;
+  Eigen::Vector3d gyro_bias_ = Eigen::Vector3d::Zero(), accel_bias_ = Eigen::Vector3d::Zero();
+  std::vector<Push> pushes_;
+  std::vector<Hold> holds_;
+  JointVector standing_ = JointVector::Zero();
+  GroundTruth truth_;
+  std::chrono::steady_clock::time_point next_tick_;
+};
+
+}  // namespace bipedlab::sim

@@ -1,0 +1,43 @@
+// sim_config: physical parameters of the simulated robot (resources/robot/sim.json), so that
+// later work can randomise them.
+#pragma once
+
+#include <string>
+
+namespace bipedlab::sim {
+
+struct SimConfig {
+  // physics
+  double timestep_s = 0.0025;  // must divide the 10 ms control period
+  double friction_scale = 1.0;
+  double mass_scale = 1.0;
+  // AX-12+ servo model
+  double strength_scale = 1.0;  // scales stall torque (and thereby the compliance gain)
+  int compliance_margin = 1;    // servo units without torque around the goal
+  int compliance_slope = 32;    // units over which the torque ramps to its cap
+  int punch = 32;               // minimum torque outside the margin, units of 1/1023 of max
+  double speed_lag_s = 0.1;     // present speed reports the speed of this long ago
+  double voltage = 12.0;
+  double ambient_c = 25.0;
+  double thermal_resistance_c_per_w = 5.0;  // steady temperature rise per watt of copper loss
+  double thermal_time_constant_s = 120.0;
+  double overload_time_s = 1.0;          // continuous saturation that raises the overload error
+  double unit_variation = 0.03;          // std of each servo's strength factor, drawn per seed
+  double reset_posture_noise_deg = 0.3;  // std of the joint angles' deviation at a reset
+  // ADIS16360-like IMU
+  double gyro_noise_deg_s = 0.8;               // white noise std per sample
+  double gyro_bias_deg_s = 1.0;                // std of the start-up bias per axis
+  double gyro_drift_deg_s_per_sqrt_s = 0.005;  // bias random walk
+  double accel_noise_mg = 9.0;
+  double accel_bias_mg = 30.0;
+  double accel_drift_mg_per_sqrt_s = 0.05;
+  // touch sensors and falls
+  double touch_threshold_n = 1.0;
+  double fall_tilt_deg = 45.0;
+
+  // load and validate; throws ConfigError naming the file and field
+  static SimConfig load(const std::string& path);
+  static std::string default_path();
+};
+
+}  // namespace bipedlab::sim
