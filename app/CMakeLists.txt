@@ -1,4 +1,14 @@
-# bipedlab-resident: the program on the robot (core + sim backend; no Qt)
+# bipedlab-resident: the program on the robot (core + sim backend + net; no Qt)
 add_executable(bipedlab-resident resident_main.cc)
-target_link_libraries(bipedlab-resident PRIVATE bipedlab_core bipedlab_sim)
+target_link_libraries(bipedlab-resident PRIVATE bipedlab_core bipedlab_sim bipedlab_net)
 bipedlab_warnings(bipedlab-resident)
+
+# the app's pieces that do not need Qt (embedded robot, headless jobs), shared with tests
+add_library(bipedlab_app STATIC embedded_robot.cc probe.cc)
+target_link_libraries(bipedlab_app PUBLIC bipedlab_core bipedlab_sim bipedlab_net)
+bipedlab_warnings(bipedlab_app)
+
+# bipedlab: the desktop application (headless jobs for now)
+add_executable(bipedlab bipedlab_main.cc)
+target_link_libraries(bipedlab PRIVATE bipedlab_app)
+bipedlab_warnings(bipedlab)

@@ -1,15 +1,21 @@
 // bipedlab-resident: the program that runs on the robot.
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <thread>
 
 #include "core/cli.h"
 #include "core/config.h"
 #include "core/gait.h"
 #include "core/kinematics.h"
+#include "core/resident_loop.h"
 #include "core/robot.h"
+#include "net/auth.h"
+#include "net/server.h"
 #include "sim/gait_run.h"
 #include "sim/mj_model.h"
 #include "sim/sim_backend.h"
@@ -20,9 +26,16 @@ using namespace bipedlab;
 namespace {
 const char* kUsage = R"(usage: bipedlab-resident [options]
 
+Without --mode it serves the robot over TCP (docs/protocol.md) until SIGINT/SIGTERM (or
+--duration); with --mode it runs that mode locally, headless, and reports.
+
   --backend sim       the robot to drive (sim: the embedded MuJoCo robot)
-  --mode MODE         gait (the initial gait), stand (hold p0), relax (torque off)
-  --duration S        seconds of robot time to run (default 60)
+  --listen ADDR       address to serve on (default 127.0.0.1: this machine only)
+  --port P            TCP port (default 7450; 0: any free port)
+  --port-file FILE    write the bound port to FILE once listening
+  --key FILE          shared key file (default: ~/.config/bipedlab/key, created if missing)
+  --mode MODE         run locally: gait (the initial gait), stand (hold p0), relax (torque off)
+  --duration S        seconds of robot time to run (default 60 with --mode; serving: forever)
   --lockstep          step the simulation as fast as possible instead of in real time
   --seed N            seed of the simulation (default 1)
   --gait FILE         gait file (default: resources/gaits/initial.json)
@@ -144,13 +157,91 @@ int run(const Args& args) {
   }
   return 0;
 }
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop = true; }
+
+int serve(const Args& args) {
+  args.choice("backend", "sim", {"sim"});
+  const auto seed = static_cast<std::uint64_t>(args.integer("seed", 1, 0, 1LL << 62));
+  const bool lockstep = args.flag("lockstep");
+  const double duration = args.number("duration", 0.0, 0.0, 1e6);
+  net::ServerConfig scfg;
+  scfg.address = args.str("listen", "127.0.0.1");
+  scfg.port = static_cast<std::uint16_t>(args.integer("port", 7450, 0, 65535));
+  scfg.lockstep = lockstep;
+  check_report_path(args);
+  const std::string key_path = args.str("key", net::default_key_path());
+  bool created = false;
+  try {
+    scfg.key =
+        args.has("key") ? net::load_key(key_path) : net::load_or_create_key(key_path, &created);
+  } catch (const std::exception& e) {
+    throw UsageError(std::string("--key: ") + e.what());
+  }
+  if (created) std::cerr << "resident: created a new key file " << key_path << std::endl;
+  RobotDescription robot =
+      RobotDescription::load(args.str("robot", RobotDescription::default_path()));
+  auto model = sim::RobotModel::load(args.str("model", sim::RobotModel::default_path()), robot);
+  sim::SimConfig cfg = sim::SimConfig::load(args.str("sim-config", sim::SimConfig::default_path()));
+  Gait gait = Gait::load(args.str("gait", Gait::default_path()), robot);
+  sim::SimBackend backend(robot, model, cfg, seed,
+                          lockstep ? sim::Clock::kLockstep : sim::Clock::kRealTime);
+  backend.set_standing_posture(gait.postures[0]);
+  if (backend.configure() != Result::kOk) throw std::runtime_error(backend.last_error());
+  ResidentLoop loop(backend, robot, gait, SupervisorConfig{}, lockstep);
+  net::Server server(scfg, loop, robot);
+  loop.set_publisher([&server](const LoopSnapshot& s) { server.publish(s); });
+  server.start();
+  if (args.has("port-file")) {
+    std::ofstream pf(args.str("port-file", ""));
+    pf << server.port() << "\n";
+  }
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  if (loop.start() != Result::kOk) throw std::runtime_error(backend.last_error());
+  if (!args.flag("quiet"))
+    std::cerr << "resident: sim backend" << (lockstep ? " (lockstep)" : "") << ", serving on "
+              << scfg.address << ":" << server.port() << std::endl;
+  const auto wall0 = std::chrono::steady_clock::now();
+  while (!g_stop) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (!loop.failure().empty() && !lockstep) break;
+    if (duration > 0 && !lockstep &&
+        static_cast<double>(loop.cycles()) * kControlPeriod >= duration)
+      break;
+    if (duration > 0 && lockstep &&
+        std::chrono::steady_clock::now() - wall0 > std::chrono::duration<double>(duration))
+      break;
+  }
+  server.stop();
+  loop.stop();
+  const auto& st = server.stats();
+  nlohmann::json report = {{"command", "serve"},
+                           {"backend", "sim"},
+                           {"lockstep", lockstep},
+                           {"port", server.port()},
+                           {"control_cycles", loop.cycles()},
+                           {"overruns", loop.overruns() + backend.overruns()},
+                           {"connections", st.connections.load()},
+                           {"auth_failures", st.auth_failures.load()},
+                           {"bad_frames", st.bad_frames.load()},
+                           {"bad_messages", st.bad_messages.load()},
+                           {"frames_sent", st.frames_sent.load()},
+                           {"frames_dropped", st.frames_dropped.load()},
+                           {"ok", loop.failure().empty()}};
+  if (!loop.failure().empty()) report["error"] = loop.failure();
+  if (!args.flag("quiet"))
+    std::cerr << "resident: stopped after " << loop.cycles() << " control cycles" << std::endl;
+  emit_report(report, args);
+  return loop.failure().empty() ? 0 : 1;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
   try {
-    Args args(
-        argc, argv, {"describe", "json", "help", "lockstep", "quiet"},
-        {"robot", "model", "report", "backend", "mode", "duration", "seed", "gait", "sim-config"});
+    Args args(argc, argv, {"describe", "json", "help", "lockstep", "quiet"},
+              {"robot", "model", "report", "backend", "mode", "duration", "seed", "gait",
+               "sim-config", "listen", "port", "port-file", "key"});
     if (args.flag("help")) {
       std::cout << kUsage;
       return 0;
@@ -158,7 +249,8 @@ int main(int argc, char** argv) {
     if (!args.positional().empty())
       throw UsageError("unexpected argument '" + args.positional().front() + "'");
     if (args.flag("describe")) return describe(args);
-    return run(args);
+    if (args.has("mode")) return run(args);
+    return serve(args);
   } catch (const UsageError& e) {
     std::cerr << "bipedlab-resident: " << e.what() << std::endl;
     return kExitBadInput;

@@ -6,7 +6,9 @@ add_library(bipedlab_core STATIC
   cli.cc
   config.cc
   kinematics.cc
+  resident_loop.cc
   robot.cc
+  supervisor.cc
 )
 target_include_directories(bipedlab_core PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_definitions(bipedlab_core PRIVATE

@@ -28,7 +28,7 @@ double deg_from_position(int position) {
 
 std::uint16_t encode_directional(int units) {
   int mag = std::min(std::abs(units), kMagnitudeMax);
-  return static_cast<std::uint16_t>(mag | (units < 0 ? kDirectionBit : 0u));
+  return static_cast<std::uint16_t>(static_cast<unsigned>(mag) | (units < 0 ? kDirectionBit : 0u));
 }
 
 int decode_directional(std::uint16_t raw) {

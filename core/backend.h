@@ -9,6 +9,7 @@
 #include <string>
 
 #include "core/robot.h"
+#include "core/sim_controls.h"
 
 namespace bipedlab {
 
@@ -81,6 +82,8 @@ class RobotBackend {
   // why the last call returned kError / kDeactivate
   virtual std::string last_error() const = 0;
   virtual std::string name() const = 0;
+  // the simulator's extras, or nullptr on a real robot
+  virtual SimControls* sim_controls() { return nullptr; }
 };
 
 }  // namespace bipedlab

@@ -180,7 +180,8 @@ void ConfigNode::expect_keys(std::initializer_list<const char*> keys) const {
 
 std::string fnv1a_hex(const std::string& bytes) {
   unsigned long long h = 14695981039346656037ULL;
-  for (unsigned char c : bytes) {
+  for (char ch : bytes) {
+    const auto c = static_cast<unsigned char>(ch);
     h ^= c;
     h *= 1099511628211ULL;
   }

@@ -19,8 +19,21 @@ std::string deg_text(double v) {
 
 std::string Gait::default_path() { return resource_path("gaits/initial.json"); }
 
+namespace {
+Gait from_config(const ConfigNode& root, const std::string& path, const RobotDescription& robot);
+}
+
 Gait Gait::load(const std::string& path, const RobotDescription& robot) {
-  ConfigNode root = ConfigNode::load_file(path);
+  return from_config(ConfigNode::load_file(path), path, robot);
+}
+
+Gait Gait::parse(const std::string& text, const std::string& origin,
+                 const RobotDescription& robot) {
+  return from_config(ConfigNode::parse(text, origin), origin, robot);
+}
+
+namespace {
+Gait from_config(const ConfigNode& root, const std::string& path, const RobotDescription& robot) {
   root.expect_keys(
       {"format", "version", "name", "intervals", "interval_s", "postures_deg", "comment"});
   if (root.string("format") != "bipedlab-gait")
@@ -33,7 +46,7 @@ Gait Gait::load(const std::string& path, const RobotDescription& robot) {
   g.interval_s = root.number("interval_s", 0.01, 10.0);
   ConfigNode postures = root.at("postures_deg");
   postures.expect_keys({"p0", "p1", "p2", "p3", "p4"});
-  for (int k = 0; k <= kPostures; ++k) {
+  for (int k = 0; k <= Gait::kPostures; ++k) {
     std::string key = "p" + std::to_string(k);
     ConfigNode p = postures.at(key);
     p.expect_object();
@@ -54,6 +67,7 @@ Gait Gait::load(const std::string& path, const RobotDescription& robot) {
   }
   return g;
 }
+}  // namespace
 
 JointVector Gait::sample(long long n) const {
   if (n < 0) n = 0;

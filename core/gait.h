@@ -21,6 +21,9 @@ struct Gait {
   // load a gait file and validate it against the robot (a posture outside a joint's limits is
   // rejected naming the joint); throws ConfigError
   static Gait load(const std::string& path, const RobotDescription& robot);
+  // the same from a gait file's text; `origin` names it in errors
+  static Gait parse(const std::string& text, const std::string& origin,
+                    const RobotDescription& robot);
   static std::string default_path();
 
   // eq. 5.3: the desired input at interval instant n = 0, 1, 2, ...; the first cycle starts

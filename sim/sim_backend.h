@@ -14,6 +14,7 @@
 
 #include "core/backend.h"
 #include "core/robot.h"
+#include "core/sim_controls.h"
 #include "sim/mj_model.h"
 #include "sim/sim_config.h"
 
@@ -22,34 +23,10 @@ namespace bipedlab::sim {
 // real time paces read() at 100 Hz of wall clock; lockstep steps as fast as the caller asks
 enum class Clock { kRealTime, kLockstep };
 
-// the simulator's truth, for tests and evaluation only: nothing on a learner's or an
-// estimator's path may read it
-struct GroundTruth {
-  double time = 0.0;
-  Eigen::Vector3d base_pos = Eigen::Vector3d::Zero();  // torso (pelvis frame C), world
-  Eigen::Quaterniond base_quat = Eigen::Quaterniond::Identity();
-  Eigen::Vector3d imu_pos = Eigen::Vector3d::Zero();      // world
-  Eigen::Vector3d imu_lin_vel = Eigen::Vector3d::Zero();  // IMU site velocity, IMU frame
-  Eigen::Vector3d imu_ang_vel = Eigen::Vector3d::Zero();  // IMU frame
-  Eigen::Vector3d gravity_imu = Eigen::Vector3d::Zero();  // gravity (9.81 m/s²), IMU frame
-  Eigen::Vector3d gyro_true = Eigen::Vector3d::Zero();    // ideal gyro reading (rad/s)
-  Eigen::Vector3d accel_true = Eigen::Vector3d::Zero();   // ideal specific force (m/s²)
-  std::array<double, 2> foot_force{};  // normal force of each sole on the floor [left, right], N
-  int support = -1;                    // foot carrying more weight: 0 left, 1 right, -1 none
-  double tilt_deg = 0.0;               // torso tilt from the vertical
-  bool fallen = false;                 // tilt beyond the fall threshold, or torso on the floor
-  JointVector q = JointVector::Zero();
-  JointVector qdot = JointVector::Zero();
-};
+using bipedlab::GroundTruth;
+using bipedlab::ServoFault;
 
-// a servo fault injected by a test or an experiment
-struct ServoFault {
-  enum class Kind { kNone, kErrorBits, kOverheat, kSilence };
-  Kind kind = Kind::kNone;
-  std::uint8_t bits = 0;  // for kErrorBits
-};
-
-class SimBackend final : public RobotBackend {
+class SimBackend final : public RobotBackend, public SimControls {
  public:
   SimBackend(const RobotDescription& robot, std::shared_ptr<const RobotModel> model,
              const SimConfig& config, std::uint64_t seed, Clock clock);
@@ -63,24 +40,26 @@ class SimBackend final : public RobotBackend {
   Result write(const ServoCommand& cmd) override;
   std::string last_error() const override { return error_; }
   std::string name() const override { return "sim"; }
+  SimControls* sim_controls() override { return this; }
 
   // --- sim-only controls, for tests and experiments ---
   // the posture reset() stands the robot in (default: the zero posture)
-  void set_standing_posture(const JointVector& q) { standing_ = q; }
+  void set_standing_posture(const JointVector& q) override { standing_ = q; }
   // stand the robot on the floor in the standing posture, servos holding it, settled for
   // `settle_s` of sim time; re-seeds every random source; sim time restarts at 0
-  void reset(std::uint64_t seed, double settle_s = 0.5);
+  void reset(std::uint64_t seed, double settle_s = 0.5) override;
   // apply a force (world frame, at the body's centre of mass) for a duration of sim time
-  void apply_force(const std::string& body, const Eigen::Vector3d& force, double duration_s);
+  void apply_force(const std::string& body, const Eigen::Vector3d& force,
+                   double duration_s) override;
   // hold a body in place (the torso: frozen; others: a stiff spring) for a duration
-  void hold_body(const std::string& body, double duration_s);
-  void inject_fault(int joint, const ServoFault& fault);
-  void set_imu_bias(const Eigen::Vector3d& gyro_rad_s, const Eigen::Vector3d& accel_m_s2);
+  void hold_body(const std::string& body, double duration_s) override;
+  void inject_fault(int joint, const ServoFault& fault) override;
+  void set_imu_bias(const Eigen::Vector3d& gyro_rad_s, const Eigen::Vector3d& accel_m_s2) override;
   Eigen::Vector3d gyro_bias() const { return gyro_bias_; }
   Eigen::Vector3d accel_bias() const { return accel_bias_; }
 
   // for tests and evaluation only (see GroundTruth)
-  const GroundTruth& ground_truth() const { return truth_; }
+  const GroundTruth& ground_truth() const override { return truth_; }
   const mjModel* mj_model() const { return model_.get(); }
   const mjData* mj_data() const { return data_.get(); }
   double sim_time() const { return time_; }

@@ -3,7 +3,7 @@ include(GoogleTest)
 # bipedlab_test(name SOURCES ... LIBS ... LABELS ...): a GoogleTest executable, its cases
 # registered with ctest under the given labels
 function(bipedlab_test name)
-  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(T "SERIAL" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE BIPEDLAB_SOURCE_RESOURCES="${BIPEDLAB_RESOURCES}"
@@ -12,7 +12,11 @@ function(bipedlab_test name)
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 300)
   endif()
-  gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
+  set(serial "")
+  if(T_SERIAL)
+    set(serial RUN_SERIAL TRUE)
+  endif()
+  gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT} ${serial}
                        ENVIRONMENT "BIPEDLAB_RESOURCES=${BIPEDLAB_RESOURCES}"
                        DISCOVERY_TIMEOUT 60)
 endfunction()
@@ -20,6 +24,7 @@ endfunction()
 bipedlab_test(test_core
   SOURCES core/test_ax12.cc core/test_robot_description.cc core/test_kinematics.cc
           core/test_config.cc core/test_gait.cc core/test_backend_types.cc
+          core/test_supervisor.cc
   LIBS bipedlab_core LABELS unit)
 
 # the layering check must reject a forbidden include (a check that cannot fail is no check)
@@ -30,5 +35,6 @@ set_tests_properties(layering.rejects_forbidden_include PROPERTIES LABELS unit)
 
 if(NOT BIPEDLAB_CORE_ONLY)
   add_subdirectory(sim)
+  add_subdirectory(net)
   add_subdirectory(cli)
 endif()

@@ -3,3 +3,9 @@ add_test(NAME cli.resident_bad_input
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/resident_bad_input.sh $<TARGET_FILE:bipedlab-resident>
           ${BIPEDLAB_RESOURCES})
 set_tests_properties(cli.resident_bad_input PROPERTIES LABELS integration TIMEOUT 120)
+
+# the Python client example (examples/) against the sim, through Debian's python3-protobuf
+add_test(NAME cli.python_example
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/python_example.sh $<TARGET_FILE:bipedlab-resident>
+          ${CMAKE_BINARY_DIR}/python ${CMAKE_SOURCE_DIR}/examples/python_client.py)
+set_tests_properties(cli.python_example PROPERTIES LABELS integration TIMEOUT 120)

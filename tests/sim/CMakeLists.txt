@@ -4,3 +4,4 @@ bipedlab_test(test_sim_model
 bipedlab_test(test_sim_backend
   SOURCES test_sim_backend.cc
   LIBS bipedlab_sim LABELS integration)
+bipedlab_test(test_supervisor_sim SOURCES test_supervisor_sim.cc LIBS bipedlab_sim LABELS integration)

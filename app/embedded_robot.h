@@ -1,0 +1,34 @@
+// embedded_robot: a resident with the simulated backend, in-process, on a free loopback port —
+// the robot the app connects to when no address is given.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "core/gait.h"
+#include "core/resident_loop.h"
+#include "net/server.h"
+#include "sim/sim_backend.h"
+
+namespace bipedlab {
+
+class EmbeddedRobot {
+ public:
+  // starts at once; throws ConfigError / std::runtime_error on bad files or a failed start
+  EmbeddedRobot(const std::string& key, bool lockstep, std::uint64_t seed = 1);
+  ~EmbeddedRobot();
+  std::uint16_t port() const { return server_->port(); }
+  sim::SimBackend& backend() { return *backend_; }
+  ResidentLoop& loop() { return *loop_; }
+  net::Server& server() { return *server_; }
+  const RobotDescription& robot() const { return robot_; }
+
+ private:
+  RobotDescription robot_;
+  Gait gait_;
+  std::unique_ptr<sim::SimBackend> backend_;
+  std::unique_ptr<ResidentLoop> loop_;
+  std::unique_ptr<net::Server> server_;
+};
+
+}  // namespace bipedlab

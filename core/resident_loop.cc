@@ -1,0 +1,112 @@
+#include "core/resident_loop.h"
+
+#include <chrono>
+
+namespace bipedlab {
+
+ResidentLoop::ResidentLoop(RobotBackend& backend, const RobotDescription& robot, const Gait& gait,
+                           SupervisorConfig cfg, bool lockstep)
+    : backend_(backend), robot_(robot), supervisor_(robot, gait, cfg), lockstep_(lockstep) {}
+
+ResidentLoop::~ResidentLoop() { stop(); }
+
+Result ResidentLoop::start() {
+  if (running_) return Result::kOk;
+  Result r = backend_.activate();
+  if (r != Result::kOk) return r;
+  running_ = true;
+  stop_ = false;
+  if (!lockstep_) thread_ = std::thread([this] { run(); });
+  return Result::kOk;
+}
+
+void ResidentLoop::stop() {
+  if (!running_) return;
+  stop_ = true;
+  if (thread_.joinable()) thread_.join();
+  std::lock_guard<std::mutex> lk(step_mu_);
+  // never leave the servos driving on a stale command
+  backend_.write(ServoCommand::relaxed());
+  backend_.deactivate();
+  running_ = false;
+}
+
+void ResidentLoop::post(Command cmd, std::uint32_t seq) {
+  std::lock_guard<std::mutex> lk(queue_mu_);
+  queue_.emplace_back(std::move(cmd), seq);
+}
+
+std::string ResidentLoop::failure() const {
+  std::lock_guard<std::mutex> lk(fail_mu_);
+  return failure_;
+}
+
+void ResidentLoop::run() {
+  LoopSnapshot snap;
+  while (!stop_) {
+    std::lock_guard<std::mutex> lk(step_mu_);
+    if (!one_step(snap)) break;
+  }
+}
+
+bool ResidentLoop::step(LoopSnapshot& out) {
+  if (!running_ || !lockstep_) return false;
+  std::lock_guard<std::mutex> lk(step_mu_);
+  return one_step(out);
+}
+
+bool ResidentLoop::one_step(LoopSnapshot& out) {
+  // read: the backend waits for the next 10 ms tick (or steps the sim in lockstep)
+  Result r = backend_.read(out.raw);
+  if (r != Result::kOk) {
+    {
+      std::lock_guard<std::mutex> lk(fail_mu_);
+      failure_ = std::string("backend ") + result_name(r) + ": " + backend_.last_error();
+    }
+    // stop driving: torque off is the only safe command left
+    backend_.write(ServoCommand::relaxed());
+    out.ok = false;
+    out.status = failure();
+    if (publisher_) publisher_(out);
+    return false;
+  }
+  const double t = out.raw.time;
+  if (last_time_ > 0 && t - last_time_ > 1.5 * kControlPeriod) ++overruns_;
+  last_time_ = t;
+  // commands queued since the last step, in order
+  std::deque<std::pair<Command, std::uint32_t>> cmds;
+  {
+    std::lock_guard<std::mutex> lk(queue_mu_);
+    cmds.swap(queue_);
+  }
+  LoopContext ctx{supervisor_, overrides_, backend_, backend_.sim_controls(), t};
+  for (auto& [cmd, seq] : cmds) {
+    cmd(ctx);
+    if (seq) last_seq_ = seq;
+  }
+  // update → write
+  const JointVector measured = joint_angles(robot_, out.raw);
+  last_cmd_ = supervisor_.update(t, measured);
+  for (std::size_t k = 0; k < static_cast<std::size_t>(kNumJoints); ++k) {
+    // an operator's torque-off is kept whatever the mode; a torque limit is rewritten as set
+    if (overrides_.torque_enable[k] == 0) last_cmd_.torque_enable[k] = false;
+    if (overrides_.torque_limit[k] >= 0)
+      last_cmd_.torque_limit[k] = static_cast<std::uint16_t>(overrides_.torque_limit[k]);
+  }
+  backend_.write(last_cmd_);
+  ++cycles_;
+  out.mode = supervisor_.mode();
+  out.status = supervisor_.status();
+  out.targets = supervisor_.targets();
+  out.overruns = overruns_;
+  out.last_command_seq = last_seq_;
+  out.ok = true;
+  if (SimControls* sim = backend_.sim_controls()) {
+    out.has_truth = true;
+    out.truth = sim->ground_truth();
+  }
+  if (publisher_) publisher_(out);
+  return true;
+}
+
+}  // namespace bipedlab

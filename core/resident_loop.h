@@ -1,0 +1,109 @@
+// resident_loop: the robot's 100 Hz control loop — read → supervisor update → write — on its
+// own thread, so that network I/O never delays it. Commands cross into the loop through one
+// queue (post); the state leaves it through one callback (the publisher) after every step.
+// In lockstep, there is no thread: step() runs one control step on the caller's request.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "core/backend.h"
+#include "core/gait.h"
+#include "core/sim_controls.h"
+#include "core/supervisor.h"
+
+namespace bipedlab {
+
+// what the loop publishes after each control step
+struct LoopSnapshot {
+  RawState raw;
+  Mode mode = Mode::kStop;
+  std::string status;
+  JointVector targets = JointVector::Zero();
+  std::uint64_t overruns = 0;
+  std::uint32_t last_command_seq = 0;  // sequence number of the newest applied command
+  bool has_truth = false;              // sim only
+  GroundTruth truth;
+  bool ok = true;  // false: the backend failed (error text in status)
+};
+
+// per-servo writes from the operator that override the supervisor's command (-1: none)
+struct ServoOverrides {
+  std::array<int, kNumJoints> torque_enable;  // 0 off, 1 on
+  std::array<int, kNumJoints> torque_limit;   // 0..1023
+  ServoOverrides() {
+    torque_enable.fill(-1);
+    torque_limit.fill(-1);
+  }
+};
+
+// what a queued command may touch, on the loop thread, between read and update
+struct LoopContext {
+  Supervisor& supervisor;
+  ServoOverrides& overrides;
+  RobotBackend& backend;
+  SimControls* sim;  // nullptr on a real robot
+  double time;       // robot time of the current step
+};
+
+class ResidentLoop {
+ public:
+  using Command = std::function<void(LoopContext&)>;
+  using Publisher = std::function<void(const LoopSnapshot&)>;
+
+  // the backend must be configured; the loop activates it
+  ResidentLoop(RobotBackend& backend, const RobotDescription& robot, const Gait& gait,
+               SupervisorConfig cfg, bool lockstep);
+  ~ResidentLoop();
+
+  // activate the backend and, unless lockstep, start the loop thread
+  Result start();
+  // stop the thread, relax the servos (torque off) and deactivate the backend
+  void stop();
+
+  // thread-safe: run `cmd` on the loop thread before the next update; `seq` is reported back
+  // in LoopSnapshot::last_command_seq once applied (0: not tracked)
+  void post(Command cmd, std::uint32_t seq = 0);
+  // set before start(); called on the loop thread after every step
+  void set_publisher(Publisher p) { publisher_ = std::move(p); }
+
+  // lockstep only: apply the queued commands, run one control step, return its snapshot;
+  // thread-safe (serialised)
+  bool step(LoopSnapshot& out);
+
+  bool lockstep() const { return lockstep_; }
+  bool running() const { return running_; }
+  std::uint64_t cycles() const { return cycles_; }
+  std::uint64_t overruns() const { return overruns_; }
+  // the backend failed: the loop stopped driving the servos (error text)
+  std::string failure() const;
+
+ private:
+  void run();
+  bool one_step(LoopSnapshot& out);
+
+  RobotBackend& backend_;
+  const RobotDescription& robot_;
+  Supervisor supervisor_;
+  bool lockstep_;
+  Publisher publisher_;
+  std::mutex queue_mu_, step_mu_;
+  mutable std::mutex fail_mu_;
+  std::deque<std::pair<Command, std::uint32_t>> queue_;
+  std::thread thread_;
+  std::atomic<bool> running_{false}, stop_{false};
+  std::atomic<std::uint64_t> cycles_{0}, overruns_{0};
+  std::uint32_t last_seq_ = 0;
+  ServoCommand last_cmd_ = ServoCommand::relaxed();
+  ServoOverrides overrides_;
+  double last_time_ = 0.0;
+  std::string failure_;
+};
+
+}  // namespace bipedlab

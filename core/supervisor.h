@@ -1,0 +1,99 @@
+// supervisor: the robot's modes and their safety rules, one update per 10 ms control step.
+// Pure logic on the robot's clock (no threads, no I/O): the resident loop feeds it commands
+// and the measured joint angles, and writes the servo command it returns.
+#pragma once
+
+#include <string>
+
+#include "core/backend.h"
+#include "core/gait.h"
+#include "core/robot.h"
+
+namespace bipedlab {
+
+enum class Mode {
+  kRelax,     // torque off on every servo
+  kHome,      // move smoothly to the home posture (all joints 0)
+  kStand,     // move smoothly to the gait's standing posture p0
+  kPosture,   // move smoothly to the uploaded posture
+  kGait,      // move smoothly to p0, then play the initial gait (eq. 5.3)
+  kExternal,  // follow JointTargets from the controller, under the watchdog
+  kStop,      // hold where the robot is (targets = measured positions at the stop)
+};
+const char* mode_name(Mode m);
+// parse a mode name ("relax", "home", ...); false if unknown
+bool parse_mode(const std::string& name, Mode& out);
+
+// what to do when the external-mode watchdog's second stage fires
+enum class SafeAction { kStandSlowly, kRelax };
+
+struct SupervisorConfig {
+  double transition_speed_rad_s = 1.0;  // joint speed cap while moving into a mode's posture
+  double watchdog_hold_s = 0.1;         // external: no valid targets/heartbeat → HOLD
+  double watchdog_safe_s = 1.0;         // external: still nothing → the safe action
+  SafeAction safe_action = SafeAction::kStandSlowly;
+};
+
+class Supervisor {
+ public:
+  Supervisor(const RobotDescription& robot, const Gait& gait, SupervisorConfig cfg = {});
+
+  // a mode request at robot time t; false (with the reason in *why) if refused
+  bool request_mode(Mode m, double t, std::string* why = nullptr);
+  // the posture kPosture moves to (clamped to the joint limits)
+  void set_posture(const JointVector& q);
+  // a new gait (takes effect at the next entry into kGait)
+  void set_gait(const Gait& g);
+  // external mode: joint targets valid until robot time `expiry`; expired targets are never
+  // applied; targets are clamped to the joint limits
+  void external_targets(const JointVector& q, double expiry, double t);
+  // the controller is alive (external mode's watchdog)
+  void heartbeat(double t);
+  // the controller disconnected: in external mode, the same as a silent watchdog
+  void controller_lost(double t);
+
+  // one control step at robot time t, from the measured joint angles; never returns a command
+  // that jumps: every mode change ramps from where the robot is at a capped speed
+  ServoCommand update(double t, const JointVector& measured);
+
+  Mode mode() const { return mode_; }
+  // a short state text for the operator, e.g. "external", "external: HOLD (watchdog)",
+  // "external: stand (watchdog)", "gait: moving to p0"
+  std::string status() const;
+  // the joint targets of the last update (rad)
+  const JointVector& targets() const { return out_; }
+  bool watchdog_holding() const { return wd_stage_ >= 1; }
+  bool watchdog_safe_action() const { return wd_stage_ >= 2; }
+
+ private:
+  const RobotDescription& robot_;
+  Gait gait_;
+  SupervisorConfig cfg_;
+  Mode mode_ = Mode::kStop;
+  // implementation state (the helper filling this in may add members)
+  JointVector out_ = JointVector::Zero();
+  JointVector posture_ = JointVector::Zero();
+  JointVector hold_ = JointVector::Zero();
+  JointVector ext_target_ = JointVector::Zero();
+  double ext_expiry_ = -1.0;
+  double last_alive_ = 0.0;
+  double mode_t0_ = 0.0;
+  double gait_t0_ = -1.0;
+  int wd_stage_ = 0;
+  bool have_out_ = false;
+  bool reached_ = false;
+  bool pending_measured_ = true;
+  Gait next_gait_;                                   // set_gait's gait, active at the next entry
+  JointVector ext_pending_q_ = JointVector::Zero();  // the latest target, not yet applied
+  bool ext_pending_ = false;
+  bool have_ext_ = false;      // a target has been applied since entering external mode
+  bool hold_capture_ = false;  // HOLD: take the measured angles at the next update
+  double last_t_ = 0.0;        // robot time of the previous update
+
+  // move the targets towards goal by at most one capped step of dt; sets reached_ on arrival
+  void ramp_to(const JointVector& goal, double dt);
+  // external mode: apply a queued target, advance the watchdog's stages
+  void update_watchdog(double t, const JointVector& measured);
+};
+
+}  // namespace bipedlab

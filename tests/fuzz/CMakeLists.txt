@@ -1,0 +1,7 @@
+# the wire decoders' fuzz target, built by clang with libFuzzer + ASan + UBSan (BIPEDLAB_FUZZ)
+add_executable(fuzz_wire fuzz_wire.cc)
+target_link_libraries(fuzz_wire PRIVATE bipedlab_net)
+target_compile_options(fuzz_wire PRIVATE -fsanitize=fuzzer)
+target_link_options(fuzz_wire PRIVATE -fsanitize=fuzzer)
+add_executable(make_fuzz_seeds make_seeds.cc)
+target_link_libraries(make_fuzz_seeds PRIVATE bipedlab_net)

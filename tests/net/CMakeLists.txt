@@ -1,0 +1,9 @@
+bipedlab_test(test_net
+  SOURCES test_frame.cc test_auth.cc
+  LIBS bipedlab_net LABELS unit)
+bipedlab_test(test_server
+  SOURCES test_server.cc
+  LIBS bipedlab_app LABELS integration TIMEOUT 120)
+bipedlab_test(test_server_load
+  SOURCES test_server_load.cc
+  LIBS bipedlab_app LABELS integration TIMEOUT 120 SERIAL)

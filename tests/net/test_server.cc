@@ -1,0 +1,413 @@
+// the resident over loopback with the simulated robot: authentication, bad input, the lease,
+// mode commands, the watchdog (on the sim clock), lockstep and many observers
+#include <gtest/gtest.h>
+
+#include <boost/asio.hpp>
+#include <chrono>
+#include <thread>
+
+#include "app/embedded_robot.h"
+#include "net/auth.h"
+#include "net/client.h"
+#include "net/frame.h"
+
+using namespace bipedlab;
+using namespace bipedlab::net;
+namespace asio = boost::asio;
+using asio::ip::tcp;
+
+namespace {
+const std::string kKey(32, '\x5a');
+
+ClientOptions opts(std::uint16_t port, bool controller = false) {
+  ClientOptions o;
+  o.port = port;
+  o.key = kKey;
+  o.controller = controller;
+  return o;
+}
+
+// a raw connection speaking frames by hand
+struct Raw {
+  asio::io_context io;
+  tcp::socket sock{io};
+  FrameDecoder dec;
+  explicit Raw(std::uint16_t port) { sock.connect({asio::ip::make_address("127.0.0.1"), port}); }
+  void send_bytes(const std::string& b) { asio::write(sock, asio::buffer(b)); }
+  void send(MsgType t, const google::protobuf::MessageLite& m, std::uint32_t seq = 1) {
+    send_bytes(encode_frame(t, seq, m.SerializeAsString()));
+  }
+  // the next frame, or false when the server closed the connection
+  bool next(Frame& f, double timeout_s = 3.0) {
+    auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (!dec.next(f)) {
+      if (std::chrono::steady_clock::now() > deadline) return false;
+      sock.non_blocking(true);
+      char buf[4096];
+      boost::system::error_code ec;
+      std::size_t n = sock.read_some(asio::buffer(buf), ec);
+      if (ec == asio::error::would_block) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        continue;
+      }
+      if (ec) return false;
+      dec.feed(buf, n);
+    }
+    return true;
+  }
+  // read until the server closes; the Error frames seen on the way
+  std::vector<wire::Error> until_closed(double timeout_s = 3.0) {
+    std::vector<wire::Error> errs;
+    Frame f;
+    while (next(f, timeout_s))
+      if (f.type == MsgType::kError) {
+        wire::Error e;
+        e.ParseFromString(f.payload);
+        errs.push_back(e);
+      }
+    return errs;
+  }
+  // Hello + correct (or wrong) authentication
+  bool authenticate(const std::string& key = kKey) {
+    wire::Hello h;
+    h.set_protocol_version(1);
+    send(MsgType::kHello, h);
+    Frame f;
+    if (!next(f) || f.type != MsgType::kServerInfo) return false;
+    wire::ServerInfo si;
+    si.ParseFromString(f.payload);
+    wire::AuthResponse r;
+    r.set_hmac(auth_hmac(key, si.nonce(), si.session_id()));
+    send(MsgType::kAuthResponse, r, 2);
+    return next(f) && f.type == MsgType::kAck;
+  }
+};
+
+bool has_code(const std::vector<wire::Error>& errs, wire::ErrorCode c) {
+  for (const auto& e : errs)
+    if (e.code() == c && e.closing()) return true;
+  return false;
+}
+
+// wait (wall clock) until the condition holds or the timeout passes
+template <class F>
+bool eventually(F f, double timeout_s) {
+  auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (std::chrono::steady_clock::now() < end) {
+    if (f()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return f();
+}
+}  // namespace
+
+TEST(Server, ConnectAuthenticateAndStream) {
+  EmbeddedRobot robot(kKey, false);
+  Client c(opts(robot.port()));
+  ASSERT_TRUE(c.connect()) << c.error();
+  EXPECT_EQ(c.server_info().robot_hash(), robot.robot().hash());
+  wire::StateFrame s;
+  ASSERT_TRUE(c.wait_state(0, s, 2.0));
+  ASSERT_TRUE(c.wait_state(s.cycle() + 5, s, 2.0));
+  EXPECT_EQ(s.servos_size(), 18);
+  EXPECT_FALSE(s.has_truth());  // not asked for
+  EXPECT_FALSE(c.is_controller());
+}
+
+TEST(Server, GroundTruthOnlyWhenAskedFor) {
+  EmbeddedRobot robot(kKey, false);
+  ClientOptions o = opts(robot.port());
+  o.ground_truth = true;
+  Client c(o);
+  ASSERT_TRUE(c.connect()) << c.error();
+  wire::StateFrame s;
+  ASSERT_TRUE(c.wait_state(0, s, 2.0));
+  EXPECT_TRUE(s.has_truth());
+  EXPECT_GT(s.truth().base_pos().z(), 0.15);
+}
+
+TEST(Server, WrongKeyIsRefusedAndDisconnected) {
+  EmbeddedRobot robot(kKey, false);
+  ClientOptions o = opts(robot.port());
+  o.key = std::string(32, 'x');
+  Client c(o);
+  EXPECT_FALSE(c.connect(3.0));
+  EXPECT_NE(c.error().find("authentication failed"), std::string::npos) << c.error();
+  EXPECT_TRUE(eventually([&] { return robot.server().stats().auth_failures == 1; }, 1.0));
+  // raw: the Error, then the close
+  Raw r(robot.port());
+  EXPECT_FALSE(r.authenticate(std::string(32, 'y')));
+  EXPECT_TRUE(eventually([&] { return robot.server().clients() == 0; }, 2.0));
+}
+
+TEST(Server, UnauthenticatedConnectionIsClosedAfterTwoSeconds) {
+  EmbeddedRobot robot(kKey, false);
+  Raw r(robot.port());
+  auto t0 = std::chrono::steady_clock::now();
+  auto errs = r.until_closed(5.0);
+  double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_TRUE(has_code(errs, wire::ERR_AUTH_TIMEOUT));
+  EXPECT_GT(waited, 1.8);
+  EXPECT_LT(waited, 4.0);
+}
+
+TEST(Server, CommandBeforeAuthenticationIsRefused) {
+  EmbeddedRobot robot(kKey, false);
+  Raw r(robot.port());
+  wire::ModeCommand m;
+  m.set_mode(wire::MODE_RELAX);
+  r.send(MsgType::kModeCommand, m);
+  EXPECT_TRUE(has_code(r.until_closed(), wire::ERR_NOT_AUTHENTICATED));
+  // after Hello, still no command before the AuthResponse
+  Raw r2(robot.port());
+  wire::Hello h;
+  r2.send(MsgType::kHello, h);
+  r2.send(MsgType::kModeCommand, m, 2);
+  EXPECT_TRUE(has_code(r2.until_closed(), wire::ERR_NOT_AUTHENTICATED));
+}
+
+TEST(Server, BadFramesGetAnErrorAndADisconnectAndHarmNobodyElse) {
+  EmbeddedRobot robot(kKey, false);
+  Client watcher(opts(robot.port()));
+  ASSERT_TRUE(watcher.connect()) << watcher.error();
+  const std::string good = encode_frame(MsgType::kHeartbeat, 3, "");
+  struct Case {
+    const char* name;
+    std::string bytes;
+    wire::ErrorCode code;
+  };
+  std::string magic = good, crc = encode_frame(MsgType::kHeartbeat, 3, "abc"), version = good,
+              type = good, length = good;
+  magic[0] = 'X';
+  crc[17] = 'Z';
+  version[2] = 7;
+  type[3] = 99;
+  put_u32(reinterpret_cast<std::uint8_t*>(length.data()) + 8, 70000);
+  std::vector<Case> cases = {{"bad magic", magic, wire::ERR_BAD_FRAME},
+                             {"bad crc", crc, wire::ERR_BAD_FRAME},
+                             {"wrong version", version, wire::ERR_BAD_FRAME},
+                             {"unknown type", type, wire::ERR_UNKNOWN_TYPE},
+                             {"length over the limit", length, wire::ERR_BAD_FRAME}};
+  std::uint64_t bad0 = robot.server().stats().bad_frames;
+  for (const Case& c : cases) {
+    Raw r(robot.port());
+    ASSERT_TRUE(r.authenticate()) << c.name;
+    r.send_bytes(c.bytes);
+    EXPECT_TRUE(has_code(r.until_closed(), c.code)) << c.name;
+  }
+  // a frame cut short, then the peer leaves
+  {
+    Raw r(robot.port());
+    ASSERT_TRUE(r.authenticate());
+    r.send_bytes(good.substr(0, 10));
+    r.sock.close();
+  }
+  // a payload that does not parse as its type
+  {
+    Raw r(robot.port());
+    ASSERT_TRUE(r.authenticate());
+    r.send_bytes(encode_frame(MsgType::kSubscribe, 3, std::string("\xff\xff\xff", 3)));
+    EXPECT_TRUE(has_code(r.until_closed(), wire::ERR_BAD_MESSAGE));
+  }
+  EXPECT_TRUE(eventually(
+      [&] { return robot.server().stats().bad_frames >= bad0 + cases.size() + 1; }, 2.0));
+  // the loop kept its pace and the watcher kept receiving
+  wire::StateFrame s;
+  ASSERT_TRUE(watcher.latest_state(s));
+  wire::StateFrame later;
+  EXPECT_TRUE(watcher.wait_state(s.cycle() + 10, later, 2.0));
+  EXPECT_TRUE(watcher.connected());
+  EXPECT_EQ(robot.loop().failure(), "");
+}
+
+TEST(Server, AnObserverCannotCommand) {
+  EmbeddedRobot robot(kKey, false);
+  Client other(opts(robot.port()));
+  ASSERT_TRUE(other.connect());
+  Raw r(robot.port());
+  ASSERT_TRUE(r.authenticate());
+  wire::Subscribe s;
+  s.set_role(wire::ROLE_OBSERVER);
+  r.send(MsgType::kSubscribe, s, 3);
+  wire::ModeCommand m;
+  m.set_mode(wire::MODE_RELAX);
+  r.send(MsgType::kModeCommand, m, 4);
+  EXPECT_TRUE(has_code(r.until_closed(), wire::ERR_NOT_CONTROLLER));
+  // the command was not applied
+  wire::StateFrame st;
+  ASSERT_TRUE(other.wait_state(0, st, 1.0));
+  ASSERT_TRUE(other.wait_state(st.cycle() + 10, st, 1.0));
+  EXPECT_NE(st.mode(), wire::MODE_RELAX);
+  EXPECT_TRUE(other.connected());
+}
+
+TEST(Server, OneControllerAtATimeAndForcedTakeOver) {
+  EmbeddedRobot robot(kKey, false);
+  Client a(opts(robot.port(), true));
+  ASSERT_TRUE(a.connect());
+  EXPECT_TRUE(a.is_controller());
+  // a second controller without force is refused, naming the lease
+  Client b(opts(robot.port(), true));
+  EXPECT_FALSE(b.connect());
+  EXPECT_NE(b.error().find("lease"), std::string::npos) << b.error();
+  EXPECT_TRUE(a.is_controller());
+  ClientOptions fo = opts(robot.port(), true);
+  fo.force = true;
+  Client c(fo);
+  ASSERT_TRUE(c.connect());
+  EXPECT_TRUE(c.is_controller());
+  EXPECT_TRUE(eventually([&] { return !a.is_controller(); }, 2.0));
+  std::string why;
+  EXPECT_TRUE(c.wait_reply(c.send_mode(wire::MODE_STAND), 2.0, &why)) << why;
+}
+
+TEST(Server, ModeCommandsChangeTheRobotsBehaviour) {
+  EmbeddedRobot robot(kKey, true);  // lockstep: the sim clock only moves when stepped
+  ClientOptions o = opts(robot.port(), true);
+  o.ground_truth = true;
+  o.state_stream = false;
+  Client c(o);
+  ASSERT_TRUE(c.connect()) << c.error();
+  std::string why;
+  wire::StateFrame s;
+  ASSERT_TRUE(c.step(nullptr, 0, s));
+  const double x0 = s.truth().base_pos().x();
+  std::uint32_t q = c.send_mode(wire::MODE_GAIT);
+  ASSERT_TRUE(c.step(nullptr, 0, s));
+  EXPECT_TRUE(c.wait_reply(q, 2.0, &why)) << why;
+  for (int k = 0; k < 1500; ++k) ASSERT_TRUE(c.step(nullptr, 0, s)) << c.error();
+  EXPECT_EQ(s.mode(), wire::MODE_GAIT);
+  EXPECT_GT(s.truth().base_pos().x() - x0, 0.15) << "the gait walks forward";
+  EXPECT_FALSE(s.truth().fallen());
+  q = c.send_mode(wire::MODE_RELAX);
+  for (int k = 0; k < 200; ++k) ASSERT_TRUE(c.step(nullptr, 0, s));
+  EXPECT_TRUE(c.wait_reply(q, 2.0, &why)) << why;
+  EXPECT_LT(s.truth().base_pos().z(), 0.15) << "relaxed, the robot collapses";
+  for (const auto& sv : s.servos()) EXPECT_FALSE(sv.torque_enabled());
+}
+
+TEST(Server, WatchdogHoldsThenActsOnTheSimClock) {
+  EmbeddedRobot robot(kKey, true);
+  ClientOptions o = opts(robot.port(), true);
+  o.state_stream = false;
+  o.heartbeat_s = 3600;  // no heartbeats: only the targets keep the controller alive
+  Client c(o);
+  ASSERT_TRUE(c.connect()) << c.error();
+  wire::StateFrame s;
+  ASSERT_TRUE(c.step(nullptr, 0, s));
+  c.send_mode(wire::MODE_EXTERNAL);
+  JointVector q = JointVector::Zero();
+  for (int i = 0; i < kNumJoints; ++i) q[i] = s.servos(i).angle_rad();
+  for (int k = 0; k < 50; ++k) ASSERT_TRUE(c.step(&q, s.time() + 0.05, s));
+  ASSERT_EQ(s.mode(), wire::MODE_EXTERNAL);
+  const double t_last = s.time();
+  double t_hold = -1, t_safe = -1;
+  for (int k = 0; k < 150; ++k) {
+    ASSERT_TRUE(c.step(nullptr, 0, s));
+    if (t_hold < 0 && s.status().find("HOLD") != std::string::npos) t_hold = s.time();
+    if (t_safe < 0 && s.status().find("stand") != std::string::npos) t_safe = s.time();
+  }
+  // the last targets expire at t_last + 0.05; the watchdog counts from the last valid input
+  EXPECT_NEAR(t_hold - t_last, 0.1, 0.02) << s.status();
+  EXPECT_NEAR(t_safe - t_last, 1.0, 0.02) << s.status();
+  // expired targets are never applied: targets whose expiry has passed change nothing
+  JointVector bent = q;
+  bent[kLElbow] += 0.5;
+  ASSERT_TRUE(c.step(&bent, s.time() - 0.01, s));
+  ASSERT_TRUE(c.step(nullptr, 0, s));
+  EXPECT_LT(std::fabs(s.targets_rad(kLElbow) - bent[kLElbow]), 10.0);  // sanity
+  EXPECT_GT(std::fabs(s.targets_rad(kLElbow) - bent[kLElbow]), 0.2);
+}
+
+TEST(Server, ControllerDisconnectTriggersTheWatchdog) {
+  EmbeddedRobot robot(kKey, false);
+  Client watcher(opts(robot.port()));
+  ASSERT_TRUE(watcher.connect());
+  {
+    Client c(opts(robot.port(), true));
+    ASSERT_TRUE(c.connect());
+    std::string why;
+    ASSERT_TRUE(c.wait_reply(c.send_mode(wire::MODE_EXTERNAL), 2.0, &why)) << why;
+    wire::StateFrame s;
+    ASSERT_TRUE(c.latest_state(s) || c.wait_state(0, s, 1.0));
+    JointVector q = JointVector::Zero();
+    for (int i = 0; i < kNumJoints; ++i) q[i] = s.servos(i).angle_rad();
+    for (int k = 0; k < 20; ++k) {
+      c.send_targets(q, s.time() + 0.2);
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }  // the controller leaves
+  wire::StateFrame s;
+  ASSERT_TRUE(watcher.latest_state(s));
+  const double t_gone = s.time();
+  double t_hold = -1;
+  EXPECT_TRUE(eventually(
+      [&] {
+        watcher.latest_state(s);
+        if (t_hold < 0 && s.status().find("HOLD") != std::string::npos) t_hold = s.time();
+        return t_hold > 0;
+      },
+      2.0))
+      << s.status();
+  EXPECT_LT(t_hold - t_gone, 0.15);
+  EXPECT_TRUE(eventually(
+      [&] {
+        watcher.latest_state(s);
+        return s.status().find("stand") != std::string::npos;
+      },
+      3.0))
+      << s.status();
+}
+
+TEST(Server, LockstepStepsAreConsecutiveControlSteps) {
+  EmbeddedRobot robot(kKey, true);
+  ClientOptions o = opts(robot.port(), true);
+  o.state_stream = false;
+  Client c(o);
+  ASSERT_TRUE(c.connect()) << c.error();
+  EXPECT_TRUE(c.server_info().lockstep());
+  wire::StateFrame s;
+  ASSERT_TRUE(c.step(nullptr, 0, s));
+  std::uint64_t cyc = s.cycle();
+  for (int k = 0; k < 100; ++k) {
+    ASSERT_TRUE(c.step(nullptr, 0, s));
+    EXPECT_EQ(s.cycle(), ++cyc);
+    EXPECT_NEAR(s.time(), static_cast<double>(cyc) * 0.01, 1e-9);
+  }
+}
+
+TEST(Server, SimControlsOverTheWire) {
+  EmbeddedRobot robot(kKey, true);
+  ClientOptions o = opts(robot.port(), true);
+  o.state_stream = false;
+  o.ground_truth = true;
+  Client c(o);
+  ASSERT_TRUE(c.connect()) << c.error();
+  wire::StateFrame s;
+  ASSERT_TRUE(c.step(nullptr, 0, s));
+  wire::SimControl push;
+  push.mutable_force()->set_body("torso");
+  push.mutable_force()->mutable_force()->set_x(25);
+  push.mutable_force()->set_duration_s(0.2);
+  std::uint32_t seq = c.send_sim_control(push);
+  bool fell = false;
+  for (int k = 0; k < 300; ++k) {
+    ASSERT_TRUE(c.step(nullptr, 0, s));
+    fell = fell || s.truth().fallen();
+  }
+  std::string why;
+  EXPECT_TRUE(c.wait_reply(seq, 2.0, &why)) << why;
+  EXPECT_TRUE(fell);
+  wire::SimControl bad;
+  bad.mutable_force()->set_body("tail");
+  seq = c.send_sim_control(bad);
+  ASSERT_TRUE(c.step(nullptr, 0, s));
+  EXPECT_FALSE(c.wait_reply(seq, 2.0, &why));
+  EXPECT_NE(why.find("tail"), std::string::npos) << why;
+  wire::SimControl reset;
+  reset.mutable_reset()->set_seed(3);
+  seq = c.send_sim_control(reset);
+  ASSERT_TRUE(c.step(nullptr, 0, s));
+  EXPECT_TRUE(c.wait_reply(seq, 2.0, &why)) << why;
+  EXPECT_FALSE(s.truth().fallen());
+}
