@@ -4,7 +4,8 @@
 
 namespace bipedlab {
 
-EmbeddedRobot::EmbeddedRobot(const std::string& key, bool lockstep, std::uint64_t seed)
+EmbeddedRobot::EmbeddedRobot(const std::string& key, bool lockstep, std::uint64_t seed,
+                             std::uint16_t port)
     : robot_(RobotDescription::load(RobotDescription::default_path())),
       gait_(Gait::load(Gait::default_path(), robot_)) {
   auto model = sim::RobotModel::load(sim::RobotModel::default_path(), robot_);
@@ -16,7 +17,7 @@ EmbeddedRobot::EmbeddedRobot(const std::string& key, bool lockstep, std::uint64_
   loop_ = std::make_unique<ResidentLoop>(*backend_, robot_, gait_, SupervisorConfig{}, lockstep);
   net::ServerConfig cfg;
   cfg.address = "127.0.0.1";
-  cfg.port = 0;
+  cfg.port = port;
   cfg.key = key;
   cfg.lockstep = lockstep;
   server_ = std::make_unique<net::Server>(cfg, *loop_, robot_);

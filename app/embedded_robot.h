@@ -15,7 +15,8 @@ namespace bipedlab {
 class EmbeddedRobot {
  public:
   // starts at once; throws ConfigError / std::runtime_error on bad files or a failed start
-  EmbeddedRobot(const std::string& key, bool lockstep, std::uint64_t seed = 1);
+  EmbeddedRobot(const std::string& key, bool lockstep, std::uint64_t seed = 1,
+                std::uint16_t port = 0);
   ~EmbeddedRobot();
   std::uint16_t port() const { return server_->port(); }
   sim::SimBackend& backend() { return *backend_; }

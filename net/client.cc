@@ -514,3 +514,175 @@ std::uint64_t Client::reconnects() const {
 }
 
 }  // namespace bipedlab::net
+
+namespace bipedlab::net {
+
+struct LockstepClient::Impl {
+  asio::io_context io;
+  tcp::socket sock{io};
+  FrameDecoder dec;
+  std::array<char, 65536> buf{};
+  std::uint32_t seq = 0;
+  std::string pending;  // frames to send with the next step
+  std::map<std::uint32_t, std::pair<bool, std::string>> replies;
+
+  std::string frame(MsgType t, const google::protobuf::MessageLite& m) {
+    return encode_frame(t, ++seq, m.SerializeAsString());
+  }
+  // the next frame, blocking up to the deadline
+  bool next(Frame& f, Clock::time_point deadline, std::string& err) {
+    while (!dec.next(f)) {
+      if (dec.error() != FrameError::kNone) {
+        err = std::string("bad frame from the server: ") + frame_error_text(dec.error());
+        return false;
+      }
+      if (Clock::now() > deadline) {
+        err = "timed out waiting for the server";
+        return false;
+      }
+      boost::system::error_code ec;
+      std::size_t n = sock.read_some(asio::buffer(buf), ec);
+      if (ec) {
+        err = "connection closed: " + ec.message();
+        return false;
+      }
+      dec.feed(buf.data(), n);
+    }
+    return true;
+  }
+};
+
+LockstepClient::LockstepClient(ClientOptions opts) : impl_(new Impl), opts_(std::move(opts)) {}
+
+LockstepClient::~LockstepClient() { close(); }
+
+void LockstepClient::close() {
+  boost::system::error_code ig;
+  impl_->sock.close(ig);
+}
+
+bool LockstepClient::connect(double timeout_s) {
+  Impl& im = *impl_;
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double>(timeout_s));
+  boost::system::error_code ec;
+  tcp::resolver res(im.io);
+  auto eps = res.resolve(opts_.host, std::to_string(opts_.port), ec);
+  if (!ec) asio::connect(im.sock, eps, ec);
+  if (ec) {
+    error_ =
+        "cannot connect to " + opts_.host + ":" + std::to_string(opts_.port) + ": " + ec.message();
+    return false;
+  }
+  im.sock.set_option(tcp::no_delay(true), ec);
+  auto fail = [&](const std::string& why) {
+    error_ = why;
+    close();
+    return false;
+  };
+  auto expect = [&](MsgType want, Frame& f) {
+    if (!im.next(f, deadline, error_)) return false;
+    if (f.type == MsgType::kError) {
+      wire::Error e;
+      e.ParseFromString(f.payload);
+      error_ = "server: " + e.text();
+      return false;
+    }
+    if (f.type != want) {
+      error_ = std::string("expected ") + type_name(want) + ", got " + type_name(f.type);
+      return false;
+    }
+    return true;
+  };
+  wire::Hello h;
+  h.set_protocol_version(kProtocolVersion);
+  h.set_client_name(opts_.name);
+  asio::write(im.sock, asio::buffer(im.frame(MsgType::kHello, h)), ec);
+  Frame f;
+  if (ec || !expect(MsgType::kServerInfo, f) || !info_.ParseFromString(f.payload))
+    return fail(error_.empty() ? "handshake failed" : error_);
+  if (!info_.lockstep()) return fail("the resident does not run in lockstep (--lockstep)");
+  wire::AuthResponse r;
+  r.set_hmac(auth_hmac(opts_.key, info_.nonce(), info_.session_id()));
+  wire::Subscribe s;
+  s.set_role(wire::ROLE_CONTROLLER);
+  s.set_force(opts_.force);
+  s.set_ground_truth(opts_.ground_truth);
+  s.set_state_stream(false);
+  std::string out = im.frame(MsgType::kAuthResponse, r) + im.frame(MsgType::kSubscribe, s);
+  asio::write(im.sock, asio::buffer(out), ec);
+  if (ec || !expect(MsgType::kAck, f) || !expect(MsgType::kAck, f)) return fail(error_);
+  return true;
+}
+
+std::uint32_t LockstepClient::send_mode(wire::ModeKind mode) {
+  wire::ModeCommand m;
+  m.set_mode(mode);
+  impl_->pending += impl_->frame(MsgType::kModeCommand, m);
+  return impl_->seq;
+}
+
+std::uint32_t LockstepClient::send_sim_control(const wire::SimControl& c) {
+  impl_->pending += impl_->frame(MsgType::kSimControl, c);
+  return impl_->seq;
+}
+
+bool LockstepClient::step(const JointVector* targets, double expiry, wire::StateFrame& out,
+                          double timeout_s) {
+  Impl& im = *impl_;
+  wire::LockstepStep st;
+  if (targets) {
+    for (int i = 0; i < kNumJoints; ++i) st.mutable_targets()->add_q_rad((*targets)[i]);
+    st.mutable_targets()->set_expiry(expiry);
+  }
+  st.set_steps(1);
+  // a heartbeat keeps the watchdog content in steps without targets; all in one write
+  wire::Heartbeat hb;
+  std::string bytes = std::move(im.pending) + im.frame(MsgType::kHeartbeat, hb);
+  im.pending.clear();
+  bytes += im.frame(MsgType::kLockstepStep, st);
+  const std::uint32_t step_seq = im.seq;
+  boost::system::error_code ec;
+  asio::write(im.sock, asio::buffer(bytes), ec);
+  if (ec) {
+    error_ = "send failed: " + ec.message();
+    return false;
+  }
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double>(timeout_s));
+  Frame f;
+  while (im.next(f, deadline, error_)) {
+    if (f.type == MsgType::kAck) {
+      wire::Ack a;
+      a.ParseFromString(f.payload);
+      im.replies[a.ack_seq()] = {true, a.text()};
+    } else if (f.type == MsgType::kError) {
+      wire::Error e;
+      e.ParseFromString(f.payload);
+      im.replies[e.ack_seq()] = {false, e.text()};
+      if (e.ack_seq() == step_seq || e.closing()) {
+        error_ = "server: " + e.text();
+        return false;
+      }
+    } else if (f.type == MsgType::kStateFrame) {
+      if (!out.ParseFromString(f.payload)) {
+        error_ = "a StateFrame does not parse";
+        return false;
+      }
+      if (out.last_command_seq() >= step_seq) return true;
+    }
+  }
+  return false;
+}
+
+bool LockstepClient::reply(std::uint32_t seq, std::string* why) const {
+  auto it = impl_->replies.find(seq);
+  if (it == impl_->replies.end()) {
+    if (why) *why = "no reply yet";
+    return false;
+  }
+  if (why) *why = it->second.second;
+  return it->second.first;
+}
+
+}  // namespace bipedlab::net

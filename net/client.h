@@ -84,3 +84,39 @@ class Client {
 bool parse_host_port(const std::string& s, std::string& host, std::uint16_t& port);
 
 }  // namespace bipedlab::net
+
+namespace bipedlab::net {
+
+// a synchronous client for lockstep experiments: no thread of its own, the caller's thread
+// writes each step and reads its reply (one round trip per control step). Not thread-safe:
+// one thread drives it. It takes the controller lease.
+class LockstepClient {
+ public:
+  explicit LockstepClient(ClientOptions opts);
+  ~LockstepClient();
+  // connect, authenticate, subscribe as controller (no stream); false with error()
+  bool connect(double timeout_s = 5.0);
+  void close();
+  std::string error() const { return error_; }
+  const wire::ServerInfo& server_info() const { return info_; }
+
+  // queue a command; it is sent with the next step and applied before that step
+  std::uint32_t send_mode(wire::ModeKind mode);
+  std::uint32_t send_sim_control(const wire::SimControl& c);
+  // advance one control step (with external targets, if given) and read the StateFrame after
+  // it; replies to queued commands are collected on the way (reply())
+  bool step(const JointVector* targets, double expiry, wire::StateFrame& out,
+            double timeout_s = 2.0);
+  // the reply to a command sent before the last step: true Ack, false Error (text in *why) or
+  // no reply yet
+  bool reply(std::uint32_t seq, std::string* why = nullptr) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  ClientOptions opts_;
+  wire::ServerInfo info_;
+  std::string error_;
+};
+
+}  // namespace bipedlab::net

@@ -275,14 +275,21 @@ class Server::Session : public std::enable_shared_from_this<Server::Session> {
           } catch (const std::exception& e) {
             err = e.what();
           }
-          asio::post(self->srv_.io_, [self, seq, err] {
+          auto reply = [self, seq, err] {
             if (err.empty()) {
               self->send_ack(seq);
             } else {
               ++self->srv_.stats_.refused;
               self->send_error(seq, wire::ERR_REFUSED, err, false);
             }
-          });
+          };
+          // in lockstep the loop steps on the I/O thread: reply at once, before the step's
+          // StateFrame; otherwise hand the reply to the I/O thread
+          if (self->srv_.io_.get_executor().running_in_this_thread()) {
+            reply();
+          } else {
+            asio::post(self->srv_.io_, reply);
+          }
         },
         seq);
   }
@@ -517,7 +524,8 @@ void Server::remove(Session* s) {
 }
 
 void Server::publish(const LoopSnapshot& s) {
-  if (!started_) return;
+  // in lockstep the step handler replies to the stepper and streams to the others itself
+  if (!started_ || cfg_.lockstep) return;
   auto copy = std::make_shared<const LoopSnapshot>(s);
   asio::post(io_, [this, copy] { broadcast(copy, nullptr); });
 }

@@ -9,3 +9,7 @@ add_test(NAME cli.python_example
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/python_example.sh $<TARGET_FILE:bipedlab-resident>
           ${CMAKE_BINARY_DIR}/python ${CMAKE_SOURCE_DIR}/examples/python_client.py)
 set_tests_properties(cli.python_example PROPERTIES LABELS integration TIMEOUT 120)
+
+add_test(NAME cli.bipedlab_bad_input
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bipedlab_bad_input.sh $<TARGET_FILE:bipedlab>)
+set_tests_properties(cli.bipedlab_bad_input PROPERTIES LABELS integration TIMEOUT 120)

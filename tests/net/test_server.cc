@@ -411,3 +411,64 @@ TEST(Server, SimControlsOverTheWire) {
   EXPECT_TRUE(c.wait_reply(seq, 2.0, &why)) << why;
   EXPECT_FALSE(s.truth().fallen());
 }
+
+TEST(Server, LockstepClientStepsWithOneRoundTripAndCollectsReplies) {
+  EmbeddedRobot robot(kKey, true);
+  ClientOptions o = opts(robot.port(), true);
+  o.ground_truth = true;
+  LockstepClient c(o);
+  ASSERT_TRUE(c.connect()) << c.error();
+  wire::StateFrame s;
+  ASSERT_TRUE(c.step(nullptr, 0, s)) << c.error();
+  std::uint64_t cyc = s.cycle();
+  std::uint32_t q = c.send_mode(wire::MODE_EXTERNAL);
+  ASSERT_TRUE(c.step(nullptr, 0, s));
+  std::string why;
+  EXPECT_TRUE(c.reply(q, &why)) << why;
+  EXPECT_EQ(s.mode(), wire::MODE_EXTERNAL);
+  // 2 s of steps without targets: its heartbeats keep the watchdog from the safe action, the
+  // missing targets do not make it jump
+  for (int k = 0; k < 200; ++k) {
+    ASSERT_TRUE(c.step(nullptr, 0, s));
+    EXPECT_EQ(s.cycle(), cyc + 2 + static_cast<std::uint64_t>(k));
+  }
+  EXPECT_EQ(s.status().find("stand"), std::string::npos) << s.status();
+  EXPECT_TRUE(s.has_truth());
+  EXPECT_FALSE(s.truth().fallen());
+  // an unknown body is refused, the session goes on
+  wire::SimControl bad;
+  bad.mutable_hold()->set_body("wing");
+  q = c.send_sim_control(bad);
+  ASSERT_TRUE(c.step(nullptr, 0, s));
+  EXPECT_FALSE(c.reply(q, &why));
+  EXPECT_NE(why.find("wing"), std::string::npos) << why;
+  ASSERT_TRUE(c.step(nullptr, 0, s));
+}
+
+TEST(Server, LockstepClientRefusesARealTimeResident) {
+  EmbeddedRobot robot(kKey, false);
+  LockstepClient c(opts(robot.port(), true));
+  EXPECT_FALSE(c.connect());
+  EXPECT_NE(c.error().find("lockstep"), std::string::npos) << c.error();
+}
+
+TEST(Server, ClientReconnectsWithBackoffWhenTheResidentRestarts) {
+  std::uint16_t port;
+  ClientOptions o;
+  o.key = kKey;
+  o.reconnect = true;
+  std::unique_ptr<Client> c;
+  {
+    EmbeddedRobot first(kKey, false);
+    port = first.port();
+    o.port = port;
+    c = std::make_unique<Client>(o);
+    ASSERT_TRUE(c->connect()) << c->error();
+  }  // the resident goes away
+  EXPECT_TRUE(eventually([&] { return !c->connected(); }, 2.0));
+  EmbeddedRobot second(kKey, false, 1, port);
+  EXPECT_TRUE(eventually([&] { return c->connected(); }, 8.0)) << c->error();
+  EXPECT_GE(c->reconnects(), 1u);
+  wire::StateFrame s;
+  EXPECT_TRUE(c->wait_state(0, s, 2.0));
+}

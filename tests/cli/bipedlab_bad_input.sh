@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# bipedlab --headless: bad input gets one line and exit status 2; a probe of the embedded robot
+# reports the shared keys
+set -u
+BIN="$1"
+TMP="$(mktemp -d)"; trap 'rm -rf "$TMP"' EXIT
+export XDG_CONFIG_HOME="$TMP/config"  # a fresh user: the key file is created on first start
+fails=0
+expect() {
+  local name="$1" want="$2"; shift 2
+  "$BIN" "$@" >"$TMP/out" 2>"$TMP/err"; local rc=$?
+  local lines; lines=$(wc -l <"$TMP/err")
+  if [ $rc -ne 2 ] || [ "$lines" -ne 1 ] || ! grep -qF -- "$want" "$TMP/err"; then
+    echo "FAIL $name: rc=$rc, $lines stderr lines, wanted '$want':"; cat "$TMP/err"; fails=$((fails+1))
+  else
+    echo "ok   $name: $(cat "$TMP/err")"
+  fi
+}
+printf 'abc\n' >"$TMP/shortkey"; chmod 600 "$TMP/shortkey"
+printf '%064x\n' 1 >"$TMP/openkey"; chmod 644 "$TMP/openkey"
+expect no_command "--headless needs a command" --headless
+expect unknown_command "unknown command 'dance'" --headless dance
+expect bad_address "probe: expected HOST:PORT, got 'localhost'" --headless probe localhost
+expect bad_port "probe: expected HOST:PORT, got 'h:99999'" --headless probe h:99999
+expect bad_seconds "--seconds: expected a number in [0.1, 86400], got -1" --headless probe --seconds -1
+expect short_key "expected at least 32 hex digits" --headless probe --key "$TMP/shortkey"
+expect open_key "readable by group or others" --headless probe --key "$TMP/openkey"
+expect missing_key "/nonexistent/key: key file" --headless probe --key /nonexistent/key
+# the embedded robot, probed for 1 s
+"$BIN" --headless probe --seconds 1 --json >"$TMP/p.out" 2>/dev/null || { echo "FAIL probe run"; fails=$((fails+1)); }
+for key in frames rate_hz jitter_p50_ms jitter_p99_ms jitter_max_ms dropped; do
+  tail -1 "$TMP/p.out" | grep -q "\"$key\"" || { echo "FAIL probe report lacks $key"; fails=$((fails+1)); }
+done
+[ "$(stat -c %a "$TMP/config/bipedlab/key")" = 600 ] || { echo "FAIL key file not created 0600"; fails=$((fails+1)); }
+# nothing listens there: a runtime failure (1), not bad input
+"$BIN" --headless probe 127.0.0.1:1 --seconds 1 >/dev/null 2>&1; rc=$?
+[ $rc -eq 1 ] || { echo "FAIL probe of a closed port exited $rc"; fails=$((fails+1)); }
+exit $fails
