@@ -5,17 +5,7 @@ set -u
 BIN="$1"
 TMP="$(mktemp -d)"; trap 'rm -rf "$TMP"' EXIT
 export XDG_CONFIG_HOME="$TMP/config"  # a fresh user: the key file is created on first start
-fails=0
-expect() {
-  local name="$1" want="$2"; shift 2
-  "$BIN" "$@" >"$TMP/out" 2>"$TMP/err"; local rc=$?
-  local lines; lines=$(wc -l <"$TMP/err")
-  if [ $rc -ne 2 ] || [ "$lines" -ne 1 ] || ! grep -qF -- "$want" "$TMP/err"; then
-    echo "FAIL $name: rc=$rc, $lines stderr lines, wanted '$want':"; cat "$TMP/err"; fails=$((fails+1))
-  else
-    echo "ok   $name: $(cat "$TMP/err")"
-  fi
-}
+. "$(dirname "$0")/expect.sh"
 printf 'abc\n' >"$TMP/shortkey"; chmod 600 "$TMP/shortkey"
 printf '%064x\n' 1 >"$TMP/openkey"; chmod 644 "$TMP/openkey"
 expect no_command "--headless needs a command" --headless

@@ -3,17 +3,7 @@
 set -u
 BIN="$1"; RES="$2"
 TMP="$(mktemp -d)"; trap 'rm -rf "$TMP"' EXIT
-fails=0
-expect() {  # expect NAME EXPECTED-SUBSTRING ARGS...
-  local name="$1" want="$2"; shift 2
-  "$BIN" "$@" >"$TMP/out" 2>"$TMP/err"; local rc=$?
-  local lines; lines=$(wc -l <"$TMP/err")
-  if [ $rc -ne 2 ] || [ "$lines" -ne 1 ] || ! grep -qF -- "$want" "$TMP/err"; then
-    echo "FAIL $name: rc=$rc, $lines stderr lines, wanted '$want':"; cat "$TMP/err"; fails=$((fails+1))
-  else
-    echo "ok   $name: $(cat "$TMP/err")"
-  fi
-}
+. "$(dirname "$0")/expect.sh"
 sed 's/"L3": 74.9, //' "$RES/robot/bioloid.json" >"$TMP/no_l3.json"
 sed 's/"id": 17,/"id": "x",/' "$RES/robot/bioloid.json" >"$TMP/bad_id.json"
 printf '<mujoco><worldbody><body name="torso"/></worldbody></mujoco>' >"$TMP/empty.xml"

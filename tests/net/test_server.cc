@@ -10,22 +10,15 @@
 #include "net/auth.h"
 #include "net/client.h"
 #include "net/frame.h"
+#include "tests/net/support.h"
 
 using namespace bipedlab;
 using namespace bipedlab::net;
+using namespace bipedlab::net::test;
 namespace asio = boost::asio;
 using asio::ip::tcp;
 
 namespace {
-const std::string kKey(32, '\x5a');
-
-ClientOptions opts(std::uint16_t port, bool controller = false) {
-  ClientOptions o;
-  o.port = port;
-  o.key = kKey;
-  o.controller = controller;
-  return o;
-}
 
 // a raw connection speaking frames by hand
 struct Raw {

@@ -8,20 +8,11 @@
 
 #include "app/embedded_robot.h"
 #include "net/client.h"
+#include "tests/net/support.h"
 
 using namespace bipedlab;
 using namespace bipedlab::net;
-
-namespace {
-const std::string kKey(32, '\x5a');
-ClientOptions opts(std::uint16_t port, bool controller = false) {
-  ClientOptions o;
-  o.port = port;
-  o.key = kKey;
-  o.controller = controller;
-  return o;
-}
-}  // namespace
+using namespace bipedlab::net::test;
 
 TEST(ServerLoad, EightObserversAndAControllerFor30Seconds) {
   EmbeddedRobot robot(kKey, false);
