@@ -69,7 +69,7 @@ class Server {
   mutable std::mutex count_mu_;
   std::size_t count_ = 0;
   std::uint64_t next_session_ = 1;
-  bool started_ = false;
+  std::atomic<bool> started_{false};  // read by the loop thread in publish()
 };
 
 }  // namespace bipedlab::net
