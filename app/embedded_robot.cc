@@ -15,6 +15,7 @@ EmbeddedRobot::EmbeddedRobot(const std::string& key, bool lockstep, std::uint64_
   backend_->set_standing_posture(gait_.postures[0]);
   if (backend_->configure() != Result::kOk) throw std::runtime_error(backend_->last_error());
   loop_ = std::make_unique<ResidentLoop>(*backend_, robot_, gait_, SupervisorConfig{}, lockstep);
+  loop_->enable_estimator(EstimatorConfig::load(EstimatorConfig::default_path()));
   net::ServerConfig cfg;
   cfg.address = "127.0.0.1";
   cfg.port = port;

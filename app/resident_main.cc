@@ -17,6 +17,7 @@
 #include "net/auth.h"
 #include "net/server.h"
 #include "sim/gait_run.h"
+#include "sim/ins_eval.h"
 #include "sim/mj_model.h"
 #include "sim/sim_backend.h"
 #include "sim/sim_config.h"
@@ -42,6 +43,10 @@ Without --mode it serves the robot over TCP (docs/protocol.md) until SIGINT/SIGT
   --robot FILE        robot description (default: resources/robot/bioloid.json)
   --model FILE        MuJoCo model (default: resources/robot/bioloid.xml)
   --sim-config FILE   simulation parameters (default: resources/robot/sim.json)
+  --estimator FILE    estimator parameters (default: resources/robot/estimator.json)
+  --calibration FILE  IMU calibration to load at start (bipedlab-imu-calibration JSON)
+  --ins-report FILE   with --mode gait: calibrate the IMU, walk, and write the estimator's
+                      errors against the simulator's ground truth (JSON) to FILE
   --describe          load and cross-check the robot description and the model, report them
   --report FILE       write the JSON report to FILE
   --json              print the JSON report on stdout as the last line
@@ -112,6 +117,7 @@ int run(const Args& args) {
                  r.duration_s, r.distance_m * 100, r.speed_cm_s, r.falls);
   };
   sim::GaitRunResult r;
+  nlohmann::json ins_keys;  // with --ins-report: the estimator's figures join the report
   if (mode == "relax") {
     // torque off: the robot collapses, as a relaxed real robot would
     backend.set_standing_posture(gait.postures[0]);
@@ -130,12 +136,42 @@ int run(const Args& args) {
       r.cycles = c + 1;
     }
     backend.deactivate();
+  } else if (args.has("ins-report")) {
+    if (mode != "gait") throw UsageError("--ins-report: needs --mode gait");
+    EstimatorConfig ecfg =
+        EstimatorConfig::load(args.str("estimator", EstimatorConfig::default_path()));
+    sim::InsEvalOptions io;
+    io.duration_s = duration;
+    io.seed = seed;
+    if (!args.flag("quiet"))
+      std::cerr << "resident: calibrating the IMU, then " << duration
+                << " s of the initial gait with the estimator" << std::endl;
+    sim::InsEvalResult ir = sim::run_ins_eval(backend, robot, gait, ecfg, io);
+    nlohmann::json ins = sim::to_json(ir);
+    ins["command"] = "ins-eval";
+    ins["seed"] = seed;
+    std::string path = args.str("ins-report", "");
+    std::ofstream out(path);
+    if (!out) throw UsageError("--ins-report: cannot write '" + path + "'");
+    out << ins.dump(2) << "\n";
+    if (!args.flag("quiet")) std::cerr << "resident: estimator report written to " << path << std::endl;
+    r.duration_s = ir.duration_s;
+    r.cycles = static_cast<std::uint64_t>(std::llround(ir.duration_s / kControlPeriod));
+    ins_keys = ins;
   } else {
     r = sim::run_gait(backend, robot, gait, duration, seed, progress);
   }
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   nlohmann::json report = sim::to_json(r);
+  if (!ins_keys.is_null()) {
+    // the estimator's run measures speeds its own way (speed_true_cm_s, speed_est_cm_s)
+    report.erase("distance_m");
+    report.erase("speed_cm_s");
+    report.erase("lateral_m");
+    for (auto it = ins_keys.begin(); it != ins_keys.end(); ++it)
+      if (!report.contains(it.key())) report[it.key()] = it.value();
+  }
   report["command"] = "resident";
   report["backend"] = backend_name;
   report["mode"] = mode;
@@ -147,7 +183,8 @@ int run(const Args& args) {
   report["overruns"] = backend.overruns();
   report["ok"] = !r.error;
   if (r.error) report["error"] = r.error_message;
-  std::cerr << "resident: " << mode << " " << r.duration_s << " s: distance " << r.distance_m * 100
+  if (ins_keys.is_null())
+    std::cerr << "resident: " << mode << " " << r.duration_s << " s: distance " << r.distance_m * 100
             << " cm, speed " << r.speed_cm_s << " cm/s, falls " << r.falls << ", "
             << report["realtime_factor"].get<double>() << "x real time" << std::endl;
   emit_report(report, args);
@@ -189,6 +226,10 @@ int serve(const Args& args) {
   backend.set_standing_posture(gait.postures[0]);
   if (backend.configure() != Result::kOk) throw std::runtime_error(backend.last_error());
   ResidentLoop loop(backend, robot, gait, SupervisorConfig{}, lockstep);
+  EstimatorConfig ecfg = EstimatorConfig::load(args.str("estimator", EstimatorConfig::default_path()));
+  ImuCalibration cal;
+  if (args.has("calibration")) cal = ImuCalibration::load(args.str("calibration", ""));
+  loop.enable_estimator(ecfg, cal);
   net::Server server(scfg, loop, robot);
   loop.set_publisher([&server](const LoopSnapshot& s) { server.publish(s); });
   server.start();
@@ -241,7 +282,8 @@ int main(int argc, char** argv) {
   try {
     Args args(argc, argv, {"describe", "json", "help", "lockstep", "quiet"},
               {"robot", "model", "report", "backend", "mode", "duration", "seed", "gait",
-               "sim-config", "listen", "port", "port-file", "key"});
+               "sim-config", "listen", "port", "port-file", "key", "estimator", "calibration",
+         "ins-report"});
     if (args.flag("help")) {
       std::cout << kUsage;
       return 0;

@@ -2,6 +2,8 @@
 add_library(bipedlab_core STATIC
   ax12.cc
   backend.cc
+  calibration.cc
+  estimator.cc
   gait.cc
   cli.cc
   config.cc

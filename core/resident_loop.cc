@@ -31,6 +31,10 @@ void ResidentLoop::stop() {
   running_ = false;
 }
 
+void ResidentLoop::enable_estimator(const EstimatorConfig& cfg, const ImuCalibration& cal) {
+  estimator_ = std::make_unique<Estimator>(robot_, cfg, cal);
+}
+
 void ResidentLoop::post(Command cmd, std::uint32_t seq) {
   std::lock_guard<std::mutex> lk(queue_mu_);
   queue_.emplace_back(std::move(cmd), seq);
@@ -71,6 +75,8 @@ bool ResidentLoop::one_step(LoopSnapshot& out) {
     return false;
   }
   const double t = out.raw.time;
+  // the estimator sees the raw state only, before any command of this step
+  if (estimator_) estimator_->update(out.raw);
   if (last_time_ > 0 && t - last_time_ > 1.5 * kControlPeriod) ++overruns_;
   last_time_ = t;
   // commands queued since the last step, in order
@@ -79,7 +85,7 @@ bool ResidentLoop::one_step(LoopSnapshot& out) {
     std::lock_guard<std::mutex> lk(queue_mu_);
     cmds.swap(queue_);
   }
-  LoopContext ctx{supervisor_, overrides_, backend_, backend_.sim_controls(), t};
+  LoopContext ctx{supervisor_, overrides_, backend_, backend_.sim_controls(), t, estimator_.get()};
   for (auto& [cmd, seq] : cmds) {
     cmd(ctx);
     if (seq) last_seq_ = seq;
@@ -101,6 +107,8 @@ bool ResidentLoop::one_step(LoopSnapshot& out) {
   out.overruns = overruns_;
   out.last_command_seq = last_seq_;
   out.ok = true;
+  out.has_estimate = estimator_ != nullptr;
+  if (estimator_) out.estimate = estimator_->estimate();
   if (SimControls* sim = backend_.sim_controls()) {
     out.has_truth = true;
     out.truth = sim->ground_truth();

@@ -9,11 +9,13 @@
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
 
 #include "core/backend.h"
+#include "core/estimator.h"
 #include "core/gait.h"
 #include "core/sim_controls.h"
 #include "core/supervisor.h"
@@ -30,6 +32,8 @@ struct LoopSnapshot {
   std::uint32_t last_command_seq = 0;  // sequence number of the newest applied command
   bool has_truth = false;              // sim only
   GroundTruth truth;
+  bool has_estimate = false;           // the estimator runs in this loop
+  Estimate estimate;
   bool ok = true;  // false: the backend failed (error text in status)
 };
 
@@ -50,6 +54,7 @@ struct LoopContext {
   RobotBackend& backend;
   SimControls* sim;  // nullptr on a real robot
   double time;       // robot time of the current step
+  Estimator* estimator;  // nullptr when the loop runs none
 };
 
 class ResidentLoop {
@@ -72,6 +77,8 @@ class ResidentLoop {
   void post(Command cmd, std::uint32_t seq = 0);
   // set before start(); called on the loop thread after every step
   void set_publisher(Publisher p) { publisher_ = std::move(p); }
+  // set before start(): run the estimator on every step's raw state (thesis §4.4)
+  void enable_estimator(const EstimatorConfig& cfg, const ImuCalibration& cal = {});
 
   // lockstep only: apply the queued commands, run one control step, return its snapshot;
   // thread-safe (serialised)
@@ -104,6 +111,7 @@ class ResidentLoop {
   ServoOverrides overrides_;
   double last_time_ = 0.0;
   std::string failure_;
+  std::unique_ptr<Estimator> estimator_;
 };
 
 }  // namespace bipedlab

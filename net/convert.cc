@@ -83,7 +83,24 @@ void fill_state(const LoopSnapshot& s, const RobotDescription& robot, bool with_
   set_vec(out->mutable_accel(), s.raw.accel);
   out->set_touch_left(s.raw.touch[0]);
   out->set_touch_right(s.raw.touch[1]);
-  out->mutable_estimate()->set_valid(false);  // filled once the estimator exists
+  wire::Estimate* e = out->mutable_estimate();
+  e->set_valid(s.has_estimate && s.estimate.valid);
+  if (s.has_estimate) {
+    const Estimate& x = s.estimate;
+    set_vec(e->mutable_gravity_imu(), x.imu.gravity);
+    set_vec(e->mutable_gravity_km(), x.model.gravity);
+    set_vec(e->mutable_gravity(), x.fused.gravity);
+    set_vec(e->mutable_velocity_imu(), x.imu.lin_vel);
+    set_vec(e->mutable_velocity_km(), x.model.lin_vel);
+    set_vec(e->mutable_velocity(), x.fused.lin_vel);
+    set_vec(e->mutable_angular_velocity_imu(), x.imu.ang_vel);
+    set_vec(e->mutable_angular_velocity_km(), x.model.ang_vel);
+    set_vec(e->mutable_angular_velocity(), x.fused.ang_vel);
+    e->set_force_left(x.force[0]);
+    e->set_force_right(x.force[1]);
+    e->set_phase(x.phase);
+    e->set_falling(x.fallen);
+  }
   out->mutable_counters()->set_loop_cycles(s.raw.cycle);
   out->mutable_counters()->set_loop_overruns(s.overruns);
   out->set_last_command_seq(s.last_command_seq);

@@ -24,7 +24,7 @@ endfunction()
 bipedlab_test(test_core
   SOURCES core/test_ax12.cc core/test_robot_description.cc core/test_kinematics.cc
           core/test_config.cc core/test_gait.cc core/test_backend_types.cc
-          core/test_supervisor.cc
+          core/test_supervisor.cc core/test_estimator.cc core/test_calibration.cc
   LIBS bipedlab_core LABELS unit)
 
 # the layering check must reject a forbidden include (a check that cannot fail is no check)

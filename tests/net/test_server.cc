@@ -9,6 +9,7 @@
 #include "app/embedded_robot.h"
 #include "net/auth.h"
 #include "net/client.h"
+#include "net/convert.h"
 #include "net/frame.h"
 #include "tests/net/support.h"
 
@@ -464,4 +465,26 @@ TEST(Server, ClientReconnectsWithBackoffWhenTheResidentRestarts) {
   EXPECT_GE(c->reconnects(), 1u);
   wire::StateFrame s;
   EXPECT_TRUE(c->wait_state(0, s, 2.0));
+}
+
+TEST(Server, StateFramesCarryTheEstimatorsOutputs) {
+  EmbeddedRobot robot(kKey, true);
+  ClientOptions o = opts(robot.port(), true);
+  o.ground_truth = true;
+  LockstepClient c(o);
+  ASSERT_TRUE(c.connect()) << c.error();
+  wire::StateFrame s;
+  for (int k = 0; k < 100; ++k) ASSERT_TRUE(c.step(nullptr, 0, s)) << c.error();
+  ASSERT_TRUE(s.estimate().valid());
+  // standing: the three gravity estimates point where the truth does (no calibration: the
+  // sim's start-up biases allow a few degrees)
+  Eigen::Vector3d truth = from_vec(s.truth().gravity_imu());
+  for (const auto* g : {&s.estimate().gravity_imu(), &s.estimate().gravity_km(),
+                        &s.estimate().gravity()}) {
+    Eigen::Vector3d e = from_vec(*g);
+    double deg = std::acos(std::clamp(e.normalized().dot(truth.normalized()), -1.0, 1.0)) * 57.3;
+    EXPECT_LT(deg, 6.0);
+  }
+  EXPECT_GT(s.estimate().force_left() + s.estimate().force_right(), 10.0);
+  EXPECT_FALSE(s.estimate().falling());
 }
