@@ -4,6 +4,7 @@
 
 #include <boost/asio.hpp>
 #include <chrono>
+#include <fstream>
 #include <thread>
 
 #include "app/embedded_robot.h"
@@ -479,12 +480,60 @@ TEST(Server, StateFramesCarryTheEstimatorsOutputs) {
   // standing: the three gravity estimates point where the truth does (no calibration: the
   // sim's start-up biases allow a few degrees)
   Eigen::Vector3d truth = from_vec(s.truth().gravity_imu());
-  for (const auto* g : {&s.estimate().gravity_imu(), &s.estimate().gravity_km(),
-                        &s.estimate().gravity()}) {
+  for (const auto* g :
+       {&s.estimate().gravity_imu(), &s.estimate().gravity_km(), &s.estimate().gravity()}) {
     Eigen::Vector3d e = from_vec(*g);
     double deg = std::acos(std::clamp(e.normalized().dot(truth.normalized()), -1.0, 1.0)) * 57.3;
     EXPECT_LT(deg, 6.0);
   }
   EXPECT_GT(s.estimate().force_left() + s.estimate().force_right(), 10.0);
   EXPECT_FALSE(s.estimate().falling());
+}
+
+TEST(Server, PostureGaitAndServoWritesOverTheWire) {
+  EmbeddedRobot robot(kKey, true);
+  ClientOptions o = opts(robot.port(), true);
+  o.state_stream = false;
+  Client c(o);
+  ASSERT_TRUE(c.connect()) << c.error();
+  wire::StateFrame s;
+  ASSERT_TRUE(c.step(nullptr, 0, s));
+  std::string why;
+  // a posture: both elbows bent 40°, reached smoothly in posture mode
+  JointVector p = JointVector::Zero();
+  for (int i = 0; i < kNumJoints; ++i) p[i] = s.servos(i).angle_rad();
+  p[kLElbow] = p[kRElbow] = 40 * M_PI / 180;
+  std::uint32_t q1 = c.send_posture(p), q2 = c.send_mode(wire::MODE_POSTURE);
+  for (int k = 0; k < 150; ++k) ASSERT_TRUE(c.step(nullptr, 0, s));
+  EXPECT_TRUE(c.wait_reply(q1, 2.0, &why)) << why;
+  EXPECT_TRUE(c.wait_reply(q2, 2.0, &why)) << why;
+  EXPECT_NEAR(s.servos(kLElbow).angle_rad(), p[kLElbow], 2 * M_PI / 180);
+  EXPECT_NEAR(s.servos(kRElbow).angle_rad(), p[kRElbow], 2 * M_PI / 180);
+  // a gait with a posture outside a joint's limits is refused, naming the joint
+  std::ifstream in(Gait::default_path());
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::string bad = text;
+  bad.replace(bad.find("\"r_knee\": 60"), 12, "\"r_knee\": 160");
+  std::uint32_t q3 = c.send_gait(bad);
+  ASSERT_TRUE(c.step(nullptr, 0, s));
+  EXPECT_FALSE(c.wait_reply(q3, 2.0, &why));
+  EXPECT_NE(why.find("r_knee"), std::string::npos) << why;
+  std::uint32_t q4 = c.send_gait(text);
+  ASSERT_TRUE(c.step(nullptr, 0, s));
+  EXPECT_TRUE(c.wait_reply(q4, 2.0, &why)) << why;
+  // an operator's torque-off on one servo holds across modes
+  wire::ServoWrite w;
+  w.set_joint(kLElbow);
+  w.set_set_torque_enable(true);
+  w.set_torque_enable(false);
+  std::uint32_t q5 = c.send_servo_write(w);
+  c.send_mode(wire::MODE_STAND);
+  for (int k = 0; k < 5; ++k) ASSERT_TRUE(c.step(nullptr, 0, s));
+  EXPECT_TRUE(c.wait_reply(q5, 2.0, &why)) << why;
+  EXPECT_FALSE(s.servos(kLElbow).torque_enabled());
+  EXPECT_TRUE(s.servos(kRElbow).torque_enabled());
+  // a malformed ServoWrite is bad input: Error and disconnect
+  w.set_joint(40);
+  c.send_servo_write(w);
+  EXPECT_TRUE(eventually([&] { return !c.connected(); }, 2.0));
 }
