@@ -1,5 +1,5 @@
-// bipedlab: the desktop application of a supervised session; `--headless` runs its jobs from
-// the command line (the desktop window comes with the app's issue).
+// bipedlab: the desktop application of a supervised session (ui/, Qt); `--headless` runs its
+// jobs from the command line without a display (no QApplication is made on that path).
 #include <iostream>
 #include <memory>
 
@@ -8,11 +8,23 @@
 #include "core/cli.h"
 #include "core/config.h"
 #include "net/auth.h"
+#include "net/client.h"
+#include "ui/gui.h"
 
 using namespace bipedlab;
 
 namespace {
-const char* kUsage = R"(usage: bipedlab --headless COMMAND [options]
+const char* kUsage = R"(usage: bipedlab [--connect HOST:PORT] [--key FILE]     the desktop window
+       bipedlab --screenshot FILE.png [--after S]          a PNG of the window, then exit
+       bipedlab --headless COMMAND [options]               jobs without a display
+
+The desktop window operates the robot in a supervised session: connection, modes (F5 relax,
+F6 home, F7 stand, F8 walk, Esc STOP from anywhere), servo table, live plots and a 3D view.
+Without --connect it uses the saved address; an empty address starts the embedded simulated
+robot. --screenshot starts the embedded robot, walks it for --after seconds (default 3) and
+writes the whole window to FILE.png (needs a display: e.g. xvfb-run -a); with --stats it
+prints the GUI thread's figures as JSON on stdout (CPU share, 3D frame rate, replot rate),
+--series KEY,KEY,... chooses the plotted series (e.g. q/l_knee,gyro/x).
 
 Commands:
   probe [HOST:PORT]   observe a resident's state stream: rate, period jitter, dropped frames,
@@ -66,17 +78,52 @@ int cmd_probe(const Args& args) {
   emit_report(j, args);
   return 0;
 }
+// the desktop window: options checked here, before any QApplication exists
+int gui(const Args& args, int argc, char** argv) {
+  ui::GuiOptions o;
+  o.after_s = args.number("after", 3.0, 0.1, 600.0);
+  for (const char* opt : {"after", "series"})
+    if (args.has(opt) && !args.has("screenshot"))
+      throw UsageError(std::string("--") + opt + ": only with --screenshot");
+  if (args.flag("stats") && !args.has("screenshot"))
+    throw UsageError("--stats: only with --screenshot");
+  o.stats = args.flag("stats");
+  o.series = args.str("series", "");
+  if (args.has("screenshot")) {
+    o.screenshot = args.str("screenshot", "");
+    if (o.screenshot.empty()) throw UsageError("--screenshot: expected a file name");
+  }
+  if (args.has("connect")) {
+    std::string host;
+    std::uint16_t port = 0;
+    o.address = args.str("connect", "");
+    if (!net::parse_host_port(o.address, host, port))
+      throw UsageError("--connect: expected HOST:PORT, got '" + o.address + "'");
+    o.have_address = true;
+  }
+  if (args.has("key")) {
+    load_key(args);  // a bad key file is bad input here too
+    o.key_file = args.str("key", "");
+    o.have_key_file = true;
+  }
+  if (args.has("report") || args.has("seconds") || args.flag("json"))
+    throw UsageError("--report, --seconds and --json are options of --headless commands");
+  return ui::run_gui(argc, argv, o);
+}
 }  // namespace
 
 int main(int argc, char** argv) {
   try {
-    Args args(argc, argv, {"headless", "json", "help"}, {"key", "report", "seconds"});
+    Args args(argc, argv, {"headless", "json", "help", "stats"},
+              {"key", "report", "seconds", "screenshot", "after", "connect", "series"});
     if (args.flag("help")) {
       std::cout << kUsage;
       return 0;
     }
-    if (!args.flag("headless"))
-      throw UsageError("the desktop window is not built yet: use --headless COMMAND (see --help)");
+    if (!args.flag("headless")) return gui(args, argc, argv);
+    if (args.flag("stats")) throw UsageError("--stats: only with --screenshot");
+    for (const char* o : {"screenshot", "after", "connect", "series"})
+      if (args.has(o)) throw UsageError(std::string("--") + o + ": only for the desktop window");
     if (args.positional().empty()) throw UsageError("--headless needs a command (see --help)");
     const std::string& cmd = args.positional()[0];
     if (cmd == "probe") return cmd_probe(args);

@@ -154,7 +154,8 @@ int run(const Args& args) {
     std::ofstream out(path);
     if (!out) throw UsageError("--ins-report: cannot write '" + path + "'");
     out << ins.dump(2) << "\n";
-    if (!args.flag("quiet")) std::cerr << "resident: estimator report written to " << path << std::endl;
+    if (!args.flag("quiet"))
+      std::cerr << "resident: estimator report written to " << path << std::endl;
     r.duration_s = ir.duration_s;
     r.cycles = static_cast<std::uint64_t>(std::llround(ir.duration_s / kControlPeriod));
     ins_keys = ins;
@@ -184,9 +185,9 @@ int run(const Args& args) {
   report["ok"] = !r.error;
   if (r.error) report["error"] = r.error_message;
   if (ins_keys.is_null())
-    std::cerr << "resident: " << mode << " " << r.duration_s << " s: distance " << r.distance_m * 100
-            << " cm, speed " << r.speed_cm_s << " cm/s, falls " << r.falls << ", "
-            << report["realtime_factor"].get<double>() << "x real time" << std::endl;
+    std::cerr << "resident: " << mode << " " << r.duration_s << " s: distance "
+              << r.distance_m * 100 << " cm, speed " << r.speed_cm_s << " cm/s, falls " << r.falls
+              << ", " << report["realtime_factor"].get<double>() << "x real time" << std::endl;
   emit_report(report, args);
   if (r.error) {
     std::cerr << "resident: " << r.error_message << std::endl;
@@ -226,7 +227,8 @@ int serve(const Args& args) {
   backend.set_standing_posture(gait.postures[0]);
   if (backend.configure() != Result::kOk) throw std::runtime_error(backend.last_error());
   ResidentLoop loop(backend, robot, gait, SupervisorConfig{}, lockstep);
-  EstimatorConfig ecfg = EstimatorConfig::load(args.str("estimator", EstimatorConfig::default_path()));
+  EstimatorConfig ecfg =
+      EstimatorConfig::load(args.str("estimator", EstimatorConfig::default_path()));
   ImuCalibration cal;
   if (args.has("calibration")) cal = ImuCalibration::load(args.str("calibration", ""));
   loop.enable_estimator(ecfg, cal);
@@ -280,10 +282,10 @@ int serve(const Args& args) {
 
 int main(int argc, char** argv) {
   try {
-    Args args(argc, argv, {"describe", "json", "help", "lockstep", "quiet"},
-              {"robot", "model", "report", "backend", "mode", "duration", "seed", "gait",
-               "sim-config", "listen", "port", "port-file", "key", "estimator", "calibration",
-         "ins-report"});
+    Args args(
+        argc, argv, {"describe", "json", "help", "lockstep", "quiet"},
+        {"robot", "model", "report", "backend", "mode", "duration", "seed", "gait", "sim-config",
+         "listen", "port", "port-file", "key", "estimator", "calibration", "ins-report"});
     if (args.flag("help")) {
       std::cout << kUsage;
       return 0;

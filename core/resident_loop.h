@@ -32,7 +32,7 @@ struct LoopSnapshot {
   std::uint32_t last_command_seq = 0;  // sequence number of the newest applied command
   bool has_truth = false;              // sim only
   GroundTruth truth;
-  bool has_estimate = false;           // the estimator runs in this loop
+  bool has_estimate = false;  // the estimator runs in this loop
   Estimate estimate;
   bool ok = true;  // false: the backend failed (error text in status)
 };
@@ -52,8 +52,8 @@ struct LoopContext {
   Supervisor& supervisor;
   ServoOverrides& overrides;
   RobotBackend& backend;
-  SimControls* sim;  // nullptr on a real robot
-  double time;       // robot time of the current step
+  SimControls* sim;      // nullptr on a real robot
+  double time;           // robot time of the current step
   Estimator* estimator;  // nullptr when the loop runs none
 };
 

@@ -1,0 +1,40 @@
+# the desktop app's tests (QTest, label gui): widget tests on Qt's offscreen platform; the GL
+# tests and the screenshot under xvfb-run (the offscreen platform cannot make a GL context),
+# one at a time (xvfb-run -a picks display numbers racily)
+find_package(Qt5 5.15 REQUIRED COMPONENTS Test)
+find_program(XVFB_RUN xvfb-run REQUIRED)
+set(XVFB_ARGS -a -s "-screen 0 1920x1200x24")
+
+# bipedlab_qtest(name [GL] CASES ...): a QTest executable, one ctest test per test function
+function(bipedlab_qtest name)
+  cmake_parse_arguments(T "GL" "" "CASES" ${ARGN})
+  add_executable(${name} ${name}.cc util.h)
+  set_target_properties(${name} PROPERTIES AUTOMOC ON)
+  target_link_libraries(${name} PRIVATE bipedlab_ui Qt5::Test)
+  bipedlab_warnings(${name})
+  foreach(c IN LISTS T_CASES)
+    set(home ${CMAKE_CURRENT_BINARY_DIR}/home/${name}.${c})
+    set(env "BIPEDLAB_RESOURCES=${BIPEDLAB_RESOURCES}" "XDG_CONFIG_HOME=${home}/config")
+    if(T_GL)
+      add_test(NAME ui.gl.${c} COMMAND ${XVFB_RUN} ${XVFB_ARGS} $<TARGET_FILE:${name}> ${c})
+      set_tests_properties(ui.gl.${c} PROPERTIES LABELS gui TIMEOUT 300 RESOURCE_LOCK xvfb
+                           ENVIRONMENT "${env}")
+    else()
+      add_test(NAME ui.${c} COMMAND $<TARGET_FILE:${name}> ${c})
+      set_tests_properties(ui.${c} PROPERTIES LABELS gui TIMEOUT 300
+                           ENVIRONMENT "QT_QPA_PLATFORM=offscreen;${env}")
+    endif()
+  endforeach()
+endfunction()
+
+bipedlab_qtest(test_ui_widgets CASES
+  modeButtons keyboardShortcuts stopDuringWalk servoFault torqueCheckbox plotsReceiveData
+  estimatePlots unreachableRobot refusedKey lostConnection observerAndTakeOver
+  gaitEditor preferencesPersist)
+bipedlab_qtest(test_ui_gl GL CASES viewRendersPose contactsGhostCamera windowWalking)
+
+add_test(NAME ui.gl.screenshot
+  COMMAND ${XVFB_RUN} ${XVFB_ARGS} ${CMAKE_CURRENT_SOURCE_DIR}/screenshot.sh
+          $<TARGET_FILE:bipedlab>)
+set_tests_properties(ui.gl.screenshot PROPERTIES LABELS gui TIMEOUT 300 RESOURCE_LOCK xvfb
+                     ENVIRONMENT "BIPEDLAB_RESOURCES=${BIPEDLAB_RESOURCES}")

@@ -1,0 +1,25 @@
+# bipedlab_ui: the Qt widgets of the desktop app — main window, servo table, plots
+# (QCustomPlot), the 3D view (QOpenGLWidget + MuJoCo's renderer) and the connection session.
+# Only ui/ and app/ may use Qt (the other layers forbid its headers).
+find_package(Qt5 5.15 REQUIRED COMPONENTS Widgets PrintSupport)
+find_package(QCustomPlot REQUIRED)
+
+add_library(bipedlab_ui STATIC
+  feed.cc
+  gait_editor.cc
+  gui.cc
+  main_window.cc
+  plot_panel.cc
+  robot_scene.cc
+  robot_view.cc
+  servo_table.cc
+  session.cc
+)
+set_target_properties(bipedlab_ui PROPERTIES AUTOMOC ON)
+# Qt's and QCustomPlot's headers come in as system headers (imported targets, /usr/include)
+target_link_libraries(bipedlab_ui PUBLIC bipedlab_app bipedlab_net bipedlab_sim Qt5::Widgets
+                      QCustomPlot::QCustomPlot)
+bipedlab_warnings(bipedlab_ui)
+bipedlab_layer(bipedlab_ui DIR ${CMAKE_CURRENT_SOURCE_DIR}
+  FORBID ${BIPEDLAB_FORBID_DB}
+  ALLOW bipedlab_app bipedlab_net bipedlab_sim Qt5::Widgets QCustomPlot::QCustomPlot)

@@ -1,0 +1,174 @@
+#include "ui/gui.h"
+
+#include <QApplication>
+#include <QImage>
+#include <QTimer>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <iostream>
+
+#include "ui/main_window.h"
+#include "ui/plot_panel.h"
+#include "ui/robot_view.h"
+
+namespace bipedlab::ui {
+
+namespace {
+bool has_display() {
+  const char* qpa = std::getenv("QT_QPA_PLATFORM");
+  if (qpa && *qpa) return true;  // the user chose a platform (offscreen, wayland, ...)
+  const char* d = std::getenv("DISPLAY");
+  const char* w = std::getenv("WAYLAND_DISPLAY");
+  return (d && *d) || (w && *w);
+}
+
+// CPU time of the calling thread (s)
+double thread_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// what the GUI thread did over a measured interval
+struct Figures {
+  double wall = 0, cpu = 0, paint_ms = 0, replot_ms = 0, tick_ms = 0;
+  long view_frames = 0, replots = 0, ticks = 0;
+  std::uint64_t frames = 0;
+  static Figures of(MainWindow& w) {
+    Figures f;
+    f.wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+    f.cpu = thread_cpu_s();
+    if (w.view()) {
+      f.paint_ms = w.view()->paint_ms();
+      f.view_frames = w.view()->frames();
+    }
+    f.replot_ms = w.plots()->replot_ms();
+    f.replots = w.plots()->replots();
+    f.tick_ms = w.tick_ms();
+    f.ticks = w.ticks();
+    f.frames = w.stats().frames;
+    return f;
+  }
+};
+
+void print_figures(const Figures& a, const Figures& b, MainWindow& w) {
+  const double s = b.wall - a.wall;
+  auto per = [](double ms, long n) { return n > 0 ? ms / static_cast<double>(n) : 0.0; };
+  std::printf(
+      "{\"seconds\": %.2f, \"ui_cpu_share\": %.3f, \"view_fps\": %.1f, "
+      "\"view_paint_ms\": %.2f, \"plot_replot_hz\": %.1f, \"plot_replot_ms\": %.2f, "
+      "\"tick_hz\": %.1f, \"tick_ms\": %.2f, \"state_rate_hz\": %.1f, "
+      "\"plotted_series\": %d}\n",
+      s, (b.cpu - a.cpu) / s, static_cast<double>(b.view_frames - a.view_frames) / s,
+      per(b.paint_ms - a.paint_ms, b.view_frames - a.view_frames),
+      static_cast<double>(b.replots - a.replots) / s,
+      per(b.replot_ms - a.replot_ms, b.replots - a.replots),
+      static_cast<double>(b.ticks - a.ticks) / s, per(b.tick_ms - a.tick_ms, b.ticks - a.ticks),
+      static_cast<double>(b.frames - a.frames) / s, w.plots()->visible_series());
+  std::fflush(stdout);
+}
+
+// the screenshot run: walk for a while, then grab the whole window
+int screenshot(QApplication& app, const GuiOptions& o) {
+  WindowOptions wo;
+  wo.persist = false;  // a picture of the defaults, and the user's settings stay untouched
+  wo.address = o.address;
+  wo.have_address = o.have_address;
+  wo.key_file = o.key_file;
+  wo.have_key_file = o.have_key_file;
+  MainWindow w(wo);
+  if (!o.series.empty())
+    w.plots()->set_selected(QString::fromStdString(o.series).split(',', Qt::SkipEmptyParts));
+  w.resize(1600, 1000);
+  w.show();
+  using clk = std::chrono::steady_clock;
+  const auto t0 = clk::now();
+  clk::time_point walking{};
+  bool sent = false, measuring = false;
+  Figures start;
+  int rc = 0;
+  QTimer poll;
+  QObject::connect(&poll, &QTimer::timeout, [&] {
+    const auto now = clk::now();
+    if (!sent && w.session()->controller()) {
+      w.send_mode(wire::MODE_GAIT);
+      sent = true;
+      walking = now;
+    }
+    // the figures: from 1 s after the walk started (the window has settled) to the end
+    if (sent && !measuring && now - walking > std::chrono::seconds(1)) {
+      measuring = true;
+      start = Figures::of(w);
+    }
+    const bool done = sent && now - walking > std::chrono::duration<double>(o.after_s) &&
+                      (!w.view() || w.view()->frames() > 0);
+    const bool give_up = now - t0 > std::chrono::duration<double>(o.after_s + 30.0);
+    if (!done && !give_up) return;
+    poll.stop();
+    if (!done) {
+      std::cerr << "bipedlab: screenshot: the robot never came live ("
+                << w.session()->message().toStdString() << "); writing the window anyway"
+                << std::endl;
+      rc = 1;
+    }
+    if (o.stats && measuring) print_figures(start, Figures::of(w), w);
+    const QImage img = w.grab().toImage();
+    if (!img.save(QString::fromStdString(o.screenshot), "PNG")) {
+      std::cerr << "bipedlab: screenshot: cannot write " << o.screenshot << std::endl;
+      rc = 1;
+    } else {
+      std::cerr << "bipedlab: screenshot written to " << o.screenshot << " (" << img.width() << "x"
+                << img.height() << ")" << std::endl;
+    }
+    app.exit(rc);
+  });
+  poll.start(50);
+  return app.exec();
+}
+}  // namespace
+
+int run_gui(int argc, char** argv, const GuiOptions& o) {
+  if (!has_display()) {
+    std::cerr << "bipedlab: no display (DISPLAY is not set): run it on a desktop, under "
+                 "xvfb-run, or use --headless COMMAND (see --help)"
+              << std::endl;
+    return 1;
+  }
+  QApplication::setOrganizationName("BipedLab");
+  QApplication::setApplicationName("bipedlab");
+  QApplication app(argc, argv);
+  // what Qt did not take must be ours: anything else is bad input
+  const QStringList args = QApplication::arguments();
+  for (int i = 1; i < args.size(); ++i) {
+    const QString& a = args[i];
+    static const QStringList with_value = {"--screenshot", "--after", "--connect", "--key",
+                                           "--series"};
+    if (with_value.contains(a)) {
+      ++i;
+      continue;
+    }
+    if (a == "--stats" || with_value.contains(a.section('=', 0, 0))) continue;
+    std::cerr << "bipedlab: unexpected argument '" << a.toStdString() << "' (see --help)"
+              << std::endl;
+    return 2;
+  }
+  try {
+    if (!o.screenshot.empty()) return screenshot(app, o);
+    WindowOptions wo;
+    wo.address = o.address;
+    wo.have_address = o.have_address;
+    wo.key_file = o.key_file;
+    wo.have_key_file = o.have_key_file;
+    MainWindow w(wo);
+    w.show();
+    return app.exec();
+  } catch (const std::exception& e) {
+    std::cerr << "bipedlab: " << e.what() << std::endl;
+    return 1;
+  }
+}
+
+}  // namespace bipedlab::ui

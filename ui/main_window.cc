@@ -1,0 +1,597 @@
+#include "ui/main_window.h"
+
+#include <QAction>
+#include <QApplication>
+#include <QCheckBox>
+#include <QCloseEvent>
+#include <QComboBox>
+#include <QDockWidget>
+#include <QFileDialog>
+#include <QFormLayout>
+#include <QGroupBox>
+#include <QHBoxLayout>
+#include <QKeyEvent>
+#include <QLabel>
+#include <QLineEdit>
+#include <QMenu>
+#include <QMenuBar>
+#include <QOpenGLContext>
+#include <QPushButton>
+#include <QScrollArea>
+#include <QSettings>
+#include <QShortcut>
+#include <QSplitter>
+#include <QStatusBar>
+#include <QToolButton>
+#include <QVBoxLayout>
+
+#include "ui/gait_editor.h"
+#include "ui/plot_panel.h"
+#include "ui/robot_view.h"
+#include "ui/servo_table.h"
+
+namespace bipedlab::ui {
+
+namespace {
+constexpr auto kStaleAfter = std::chrono::milliseconds(300);  // 30 missed frames
+constexpr auto kViewPeriod = std::chrono::milliseconds(33);   // the 3D view at ≤ 30 Hz
+
+struct ModeDef {
+  wire::ModeKind mode;
+  const char* text;
+  Qt::Key key;
+  const char* tip;
+};
+const ModeDef kModes[] = {
+    {wire::MODE_RELAX, "Relax", Qt::Key_F5, "torque off on every servo"},
+    {wire::MODE_HOME, "Home", Qt::Key_F6, "move to the home posture (all joints 0)"},
+    {wire::MODE_STAND, "Stand", Qt::Key_F7, "move to the gait's standing posture p0"},
+    {wire::MODE_GAIT, "Walk", Qt::Key_F8, "the initial gait (p0, then p1..p4)"},
+    {wire::MODE_STOP, "STOP", Qt::Key_Escape, "hold where the robot is — Esc, from anywhere"},
+};
+
+const char* mode_text(int m) {
+  switch (m) {
+    case wire::MODE_STOP:
+      return "stop";
+    case wire::MODE_RELAX:
+      return "relax";
+    case wire::MODE_HOME:
+      return "home";
+    case wire::MODE_STAND:
+      return "stand";
+    case wire::MODE_POSTURE:
+      return "posture";
+    case wire::MODE_GAIT:
+      return "walk (gait)";
+    case wire::MODE_EXTERNAL:
+      return "external";
+  }
+  return "?";
+}
+}  // namespace
+
+MainWindow::MainWindow(const WindowOptions& opts, QWidget* parent)
+    : QMainWindow(parent), opts_(opts) {
+  setWindowTitle("BipedLab");
+  session_ = new Session(this);
+  const RobotDescription& robot = session_->robot();
+
+  // centre: the 3D view beside the plots
+  split_ = new QSplitter(Qt::Horizontal);
+  QOpenGLContext probe;  // the 3D view needs a GL context (not on the offscreen platform)
+  if (opts.view3d && probe.create()) {
+    view_ = new RobotView(robot);
+    split_->addWidget(view_);
+  } else {
+    auto* none = new QLabel("3D view unavailable: no OpenGL context on this display");
+    none->setAlignment(Qt::AlignCenter);
+    split_->addWidget(none);
+  }
+  plots_ = new PlotPanel(robot);
+  split_->addWidget(plots_);
+  split_->setSizes({560, 640});
+  setCentralWidget(split_);
+
+  // left: connection and modes; bottom: the servo table
+  auto* left = new QDockWidget("Robot", this);
+  left->setObjectName("dock_robot");
+  // the panel scrolls rather than making the window tall (small screens)
+  auto* scroll = new QScrollArea();
+  scroll->setWidget(make_robot_panel());
+  scroll->setWidgetResizable(true);
+  scroll->setFrameShape(QFrame::NoFrame);
+  scroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
+  scroll->setMaximumWidth(350);
+  scroll->setMinimumWidth(scroll->widget()->sizeHint().width() + 16);
+  left->setWidget(scroll);
+  left->setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable);
+  addDockWidget(Qt::LeftDockWidgetArea, left);
+  // the gait editor: a tab beside the robot panel
+  auto* gdock = new QDockWidget("Gait editor", this);
+  gdock->setObjectName("dock_gait");
+  editor_ = new GaitEditor(robot);
+  auto* gscroll = new QScrollArea();
+  gscroll->setWidget(editor_);
+  gscroll->setWidgetResizable(true);
+  gscroll->setFrameShape(QFrame::NoFrame);
+  gscroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
+  gdock->setWidget(gscroll);
+  gdock->setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable |
+                     QDockWidget::DockWidgetClosable);
+  addDockWidget(Qt::LeftDockWidgetArea, gdock);
+  tabifyDockWidget(left, gdock);
+  left->raise();
+  connect(editor_, &GaitEditor::capture_requested, this, [this] {
+    if (!have_frame_ || latest_.servos_size() != kNumJoints) {
+      statusBar()->showMessage("capture: no frame from the robot yet", 4000);
+      return;
+    }
+    JointVector q;
+    for (int i = 0; i < kNumJoints; ++i) q[i] = latest_.servos(i).angle_rad();
+    editor_->capture(q);
+  });
+  connect(editor_, &GaitEditor::send_posture, this, [this](const JointVector& q) {
+    // the posture first, then the mode: the loop applies them in this order
+    if (!session_->send_posture(q) || !session_->send_mode(wire::MODE_POSTURE))
+      statusBar()->showMessage("posture: not the controller (take over to command)", 4000);
+    else
+      statusBar()->showMessage("sent: the edited posture (posture mode)", 3000);
+  });
+  connect(editor_, &GaitEditor::upload_gait, this, [this](const std::string& json) {
+    try {
+      Gait::parse(json, "the gait editor", session_->robot());  // the robot would refuse it
+    } catch (const std::exception& e) {
+      statusBar()->showMessage(QString("gait: %1").arg(e.what()), 6000);
+      return;
+    }
+    if (!session_->send_gait(json))
+      statusBar()->showMessage("gait: not the controller (take over to command)", 4000);
+    else
+      statusBar()->showMessage("sent: the edited gait (used at the next Walk)", 3000);
+  });
+  connect(editor_, &GaitEditor::edited, this, [this] {
+    if (view_ && editor_->preview()) {
+      view_->scene().pose(editor_->posture(editor_->current()));
+      view_->update();
+    }
+  });
+
+  auto* bottom = new QDockWidget("Servos", this);
+  bottom->setObjectName("dock_servos");
+  table_ = new ServoTable(robot);
+  bottom->setWidget(table_);
+  bottom->setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable);
+  addDockWidget(Qt::BottomDockWidgetArea, bottom);
+  connect(table_, &ServoTable::torque_toggled, this, [this](int j, bool on) {
+    wire::ServoWrite w;
+    w.set_joint(static_cast<std::uint32_t>(j));
+    w.set_set_torque_enable(true);
+    w.set_torque_enable(on);
+    if (!session_->send_servo_write(w))
+      statusBar()->showMessage("torque: not the controller (take over to command)", 4000);
+  });
+  table_->setContextMenuPolicy(Qt::CustomContextMenu);
+  connect(table_, &QWidget::customContextMenuRequested, this, [this](const QPoint& p) {
+    const int row = table_->rowAt(p.y());
+    if (row < 0) return;
+    QMenu m;
+    m.addSection(QString("inject a fault (sim): %1").arg(table_->item(row, 1)->text()));
+    m.addAction("error bits: angle limit", this, [this, row] { sim_fault(row, 1, 0x02); });
+    m.addAction("error bits: input voltage", this, [this, row] { sim_fault(row, 1, 0x01); });
+    m.addAction("overheat", this, [this, row] { sim_fault(row, 2, 0); });
+    m.addAction("silence (no answer)", this, [this, row] { sim_fault(row, 3, 0); });
+    m.addAction("clear the fault", this, [this, row] { sim_fault(row, 0, 0); });
+    for (QAction* a : m.actions()) a->setEnabled(session_->controller());
+    m.exec(table_->viewport()->mapToGlobal(p));
+  });
+
+  sb_link_ = new QLabel();
+  sb_fps_ = new QLabel();
+  statusBar()->addPermanentWidget(sb_fps_);
+  statusBar()->addPermanentWidget(sb_link_);
+  make_menus();
+
+  // STOP: Esc from any panel (an application-wide shortcut), and an application event filter
+  // for the widgets that keep Esc for themselves (an open menu, a line edit's completer)
+  auto* esc = new QShortcut(QKeySequence(Qt::Key_Escape), this);
+  esc->setContext(Qt::ApplicationShortcut);
+  connect(esc, &QShortcut::activated, this, &MainWindow::stop);
+  qApp->installEventFilter(this);
+
+  connect(session_, &Session::changed, this, &MainWindow::update_link);
+  connect(&timer_, &QTimer::timeout, this, &MainWindow::tick);
+  timer_.setTimerType(Qt::PreciseTimer);
+  timer_.start(20);
+
+  resize(1500, 950);
+  resizeDocks({bottom}, {260}, Qt::Vertical);
+  if (opts_.persist) load_settings();
+  if (opts_.have_address) address_->setText(QString::fromStdString(opts_.address));
+  if (opts_.have_key_file) key_->setText(QString::fromStdString(opts_.key_file));
+  update_link();
+  if (opts_.autoconnect) connect_robot();
+}
+
+MainWindow::~MainWindow() {
+  qApp->removeEventFilter(this);
+  timer_.stop();
+}
+
+QWidget* MainWindow::make_robot_panel() {
+  auto* w = new QWidget();
+  auto* v = new QVBoxLayout(w);
+
+  // connection
+  auto* cg = new QGroupBox("Connection");
+  auto* cf = new QFormLayout();
+  address_ = new QLineEdit();
+  address_->setPlaceholderText("embedded simulated robot");
+  address_->setToolTip("HOST:PORT of a bipedlab-resident; empty: start the simulated robot here");
+  cf->addRow("robot", address_);
+  auto* kr = new QHBoxLayout();
+  key_ = new QLineEdit();
+  key_->setPlaceholderText("~/.config/bipedlab/key");
+  key_->setToolTip("the shared key file (64 hex digits, mode 0600)");
+  auto* browse = new QToolButton();
+  browse->setText("…");
+  connect(browse, &QToolButton::clicked, this, [this] {
+    const QString f = QFileDialog::getOpenFileName(this, "Key file", key_->text());
+    if (!f.isEmpty()) key_->setText(f);
+  });
+  kr->addWidget(key_);
+  kr->addWidget(browse);
+  cf->addRow("key file", kr);
+  role_ = new QComboBox();
+  role_->addItems({"controller", "observer"});
+  role_->setToolTip("the controller commands the robot (one at a time); observers watch");
+  force_ = new QCheckBox("take over");
+  force_->setToolTip("take the controller lease from a live controller");
+  auto* rr = new QHBoxLayout();
+  rr->addWidget(role_);
+  rr->addWidget(force_);
+  cf->addRow("role", rr);
+  auto* br = new QHBoxLayout();
+  connect_btn_ = new QPushButton("Connect");
+  take_btn_ = new QPushButton("Take over");
+  take_btn_->setToolTip("reconnect as the controller, taking the lease");
+  br->addWidget(connect_btn_);
+  br->addWidget(take_btn_);
+  cf->addRow(br);
+  connect(connect_btn_, &QPushButton::clicked, this, [this] {
+    if (session_->link() == Link::kOff || session_->link() == Link::kFailed)
+      connect_robot();
+    else
+      session_->close();
+  });
+  connect(take_btn_, &QPushButton::clicked, this, [this] {
+    role_->setCurrentIndex(0);
+    force_->setChecked(true);
+    connect_robot();
+  });
+  link_lbl_ = new QLabel();
+  link_lbl_->setAlignment(Qt::AlignCenter);
+  link_lbl_->setAutoFillBackground(true);
+  cf->addRow("link", link_lbl_);
+  // the message under the form: a wrapped label sizes itself badly inside a form row
+  auto* cv = new QVBoxLayout();
+  msg_lbl_ = new QLabel();
+  msg_lbl_->setWordWrap(true);
+  msg_lbl_->setSizePolicy(QSizePolicy::Preferred, QSizePolicy::Minimum);
+  cv->addWidget(msg_lbl_);
+  auto* sf = new QFormLayout();
+  rate_lbl_ = new QLabel("–");
+  lat_lbl_ = new QLabel("–");
+  drop_lbl_ = new QLabel("–");
+  time_lbl_ = new QLabel("–");
+  robot_lbl_ = new QLabel("–");
+  robot_lbl_->setWordWrap(true);
+  sf->addRow("rate", rate_lbl_);
+  sf->addRow("latency", lat_lbl_);
+  sf->addRow("dropped", drop_lbl_);
+  sf->addRow("robot time", time_lbl_);
+  sf->addRow("robot", robot_lbl_);
+  cv->addLayout(sf);
+  auto* outer = new QVBoxLayout();
+  outer->addLayout(cf);
+  outer->addLayout(cv);
+  cg->setLayout(outer);
+  v->addWidget(cg);
+
+  // modes
+  auto* mg = new QGroupBox("Mode");
+  auto* mv = new QVBoxLayout(mg);
+  for (const ModeDef& d : kModes) {
+    auto* b = new QPushButton(
+        QString("%1   [%2]").arg(d.text, QKeySequence(d.key).toString(QKeySequence::NativeText)));
+    b->setToolTip(d.tip);
+    b->setFocusPolicy(Qt::TabFocus);
+    if (d.mode == wire::MODE_STOP) {
+      b->setMinimumHeight(44);
+      b->setStyleSheet(
+          "QPushButton { background: #c62828; color: white; font-weight: bold; font-size: 15px; }");
+      connect(b, &QPushButton::clicked, this, &MainWindow::stop);
+    } else {
+      const wire::ModeKind m = d.mode;
+      connect(b, &QPushButton::clicked, this, [this, m] { send_mode(m); });
+    }
+    mode_btn_[d.mode] = b;
+    mv->addWidget(b);
+  }
+  mode_lbl_ = new QLabel("–");
+  status_lbl_ = new QLabel("–");
+  status_lbl_->setWordWrap(true);
+  auto* mf = new QFormLayout();
+  mf->addRow("mode", mode_lbl_);
+  mf->addRow("supervisor", status_lbl_);
+  mv->addLayout(mf);
+  v->addWidget(mg);
+
+  // the view's options
+  auto* vg = new QGroupBox("3D view");
+  auto* vv = new QVBoxLayout(vg);
+  ghost_ = new QCheckBox("ground-truth ghost (sim)");
+  ghost_->setToolTip("the simulator's true torso orientation, drawn translucent");
+  ghost_->setChecked(false);
+  connect(ghost_, &QCheckBox::toggled, this, [this](bool on) {
+    if (view_) view_->set_ghost(on);
+  });
+  vv->addWidget(ghost_);
+  v->addWidget(vg);
+  v->addStretch(1);
+  return w;
+}
+
+void MainWindow::make_menus() {
+  QMenu* file = menuBar()->addMenu("&File");
+  file->addAction("&Quit", this, &QWidget::close, QKeySequence(QKeySequence::Quit));
+  QMenu* robot = menuBar()->addMenu("&Robot");
+  for (const ModeDef& d : kModes) {
+    if (d.mode == wire::MODE_STOP) {
+      // no shortcut of its own: the application-wide Esc fires it (two would be ambiguous)
+      robot->addAction("STOP\tEsc", this, &MainWindow::stop);
+      continue;
+    }
+    const wire::ModeKind m = d.mode;
+    QAction* a = robot->addAction(d.text, this, [this, m] { send_mode(m); });
+    a->setShortcut(QKeySequence(d.key));
+    a->setShortcutContext(Qt::ApplicationShortcut);
+  }
+  robot->addSeparator();
+  QMenu* sim = robot->addMenu("&Simulation");
+  sim_actions_.push_back(sim->addAction("reset the robot (seed 1)", this, &MainWindow::sim_reset));
+  sim_actions_.push_back(
+      sim->addAction("push the torso forward (3 N, 0.2 s)", this, [this] { sim_push(3.0, 0.0); }));
+  sim_actions_.push_back(
+      sim->addAction("push the torso sideways (3 N, 0.2 s)", this, [this] { sim_push(0.0, 3.0); }));
+  QMenu* view = menuBar()->addMenu("&View");
+  for (QDockWidget* d : findChildren<QDockWidget*>()) view->addAction(d->toggleViewAction());
+  view->addAction("reset the 3D camera", this, [this] {
+    if (view_) view_->reset_camera();
+  });
+}
+
+void MainWindow::connect_robot() {
+  Endpoint ep;
+  ep.address = address_->text().trimmed().toStdString();
+  ep.key_file = key_->text().trimmed().toStdString();
+  ep.controller = role_->currentIndex() == 0;
+  ep.force = force_->isChecked();
+  ep.ground_truth = true;
+  // what is shown stays, marked stale, until the new link brings frames
+  session_->open(ep);
+  update_link();
+}
+
+void MainWindow::send_mode(wire::ModeKind m) {
+  if (m == wire::MODE_STOP) return stop();
+  if (!session_->send_mode(m))
+    statusBar()->showMessage(
+        QString("%1: not the controller (take over to command)").arg(mode_text(m)), 4000);
+  else
+    statusBar()->showMessage(QString("sent: %1").arg(mode_text(m)), 2000);
+}
+
+void MainWindow::stop() {
+  // one Esc may reach the filter once per widget it propagates through: act once
+  const auto now = std::chrono::steady_clock::now();
+  if (now - last_stop_ < std::chrono::milliseconds(200)) return;
+  last_stop_ = now;
+  const bool direct = session_->controller();
+  session_->emergency_stop();
+  statusBar()->showMessage(
+      direct ? "STOP sent" : "STOP: taking the controller lease to stop the robot", 4000);
+  if (!direct) {
+    role_->setCurrentIndex(0);
+    force_->setChecked(true);
+  }
+}
+
+bool MainWindow::eventFilter(QObject* obj, QEvent* e) {
+  // Esc that a widget kept for itself (it accepted the shortcut override) still stops
+  if (e->type() == QEvent::KeyPress && static_cast<QKeyEvent*>(e)->key() == Qt::Key_Escape &&
+      obj->isWidgetType()) {
+    auto* ke = static_cast<QKeyEvent*>(e);
+    // a widget of this window, or of a dialog or menu it opened
+    bool ours = false;
+    for (QObject* o = obj; o && !ours; o = o->parent()) ours = o == this;
+    if (ours && !ke->isAutoRepeat() && ke->modifiers() == Qt::NoModifier) stop();
+  }
+  return QMainWindow::eventFilter(obj, e);
+}
+
+void MainWindow::sim_fault(int joint, int kind, unsigned bits) {
+  wire::SimControl c;
+  c.mutable_fault()->set_joint(static_cast<std::uint32_t>(joint));
+  c.mutable_fault()->set_kind(static_cast<wire::SimFault::Kind>(kind));
+  c.mutable_fault()->set_bits(bits);
+  if (!session_->send_sim_control(c)) statusBar()->showMessage("fault: not the controller", 4000);
+}
+
+void MainWindow::sim_push(double fx, double fy) {
+  wire::SimControl c;
+  auto* f = c.mutable_force();
+  f->set_body("torso");
+  f->mutable_force()->set_x(fx);
+  f->mutable_force()->set_y(fy);
+  f->set_duration_s(0.2);
+  if (!session_->send_sim_control(c)) statusBar()->showMessage("push: not the controller", 4000);
+}
+
+void MainWindow::sim_reset() {
+  wire::SimControl c;
+  c.mutable_reset()->set_seed(1);
+  if (!session_->send_sim_control(c)) statusBar()->showMessage("reset: not the controller", 4000);
+}
+
+void MainWindow::tick() {
+  const auto t_start = std::chrono::steady_clock::now();
+  ++ticks_;
+  session_->poll();
+  frames_.clear();
+  session_->feed()->drain(frames_, stats_);
+  const auto now = std::chrono::steady_clock::now();
+  if (!frames_.empty()) {
+    latest_ = frames_.back();
+    have_frame_ = true;
+    plots_->append(frames_);
+    table_->show_frame(latest_);
+    if (view_ && !editor_->preview() && now - last_view_ >= kViewPeriod) {
+      last_view_ = now;
+      view_->show_frame(latest_);
+    }
+  }
+  // stale: frames stopped (or never came on this link) while something is shown
+  const bool stale = have_frame_ && (!stats_.any || now - stats_.last > kStaleAfter);
+  if (stale != stale_) {
+    stale_ = stale;
+    table_->set_stale(stale);
+    plots_->set_stale(stale);
+    if (view_) view_->set_stale(stale);
+    update_status();
+  }
+  plots_->refresh();
+  if (ticks_ % 10 == 0) update_status();  // the text figures at 5 Hz
+  tick_ms_ +=
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count();
+}
+
+void MainWindow::update_status() {
+  const bool live = session_->link() == Link::kLive;
+  if (stats_.any) {
+    rate_lbl_->setText(QString("%1 Hz").arg(stats_.rate_hz, 0, 'f', 0));
+    lat_lbl_->setText(QString("%1 ms").arg(stats_.latency_ms, 0, 'f', 2));
+    drop_lbl_->setText(QString("%1 (gaps %2, server %3)")
+                           .arg(stats_.gaps + stats_.server_dropped + stats_.overflowed)
+                           .arg(stats_.gaps)
+                           .arg(stats_.server_dropped));
+  }
+  if (have_frame_) {
+    time_lbl_->setText(
+        QString("%1 s (cycle %2)").arg(latest_.time(), 0, 'f', 2).arg(latest_.cycle()));
+    mode_lbl_->setText(mode_text(latest_.mode()));
+    status_lbl_->setText(QString::fromStdString(latest_.status()));
+    if (shown_mode_ != latest_.mode()) {
+      // the robot's current mode is the highlighted button
+      shown_mode_ = latest_.mode();
+      for (auto& [m, b] : mode_btn_) {
+        if (m == wire::MODE_STOP) continue;
+        b->setStyleSheet(
+            m == shown_mode_ ? "QPushButton { background: #a5d6a7; font-weight: bold; }" : "");
+      }
+    }
+  }
+  QString quality = "–";
+  QColor col(200, 200, 200);
+  if (stale_) {
+    quality = "STALE";
+    col = QColor(230, 90, 80);
+  } else if (live && stats_.any) {
+    const bool good = stats_.rate_hz >= 90 && stats_.latency_ms < 20;
+    quality = good ? "good" : "degraded";
+    col = good ? QColor(140, 210, 140) : QColor(250, 200, 90);
+  }
+  sb_link_->setText(QString(" link: %1 · %2 ").arg(link_name(session_->link()), quality));
+  QPalette pal = sb_link_->palette();
+  pal.setColor(QPalette::Window, col);
+  sb_link_->setAutoFillBackground(true);
+  sb_link_->setPalette(pal);
+  if (view_) sb_fps_->setText(QString(" 3D: %1 fps ").arg(view_->fps(), 0, 'f', 0));
+}
+
+void MainWindow::update_link() {
+  const Link l = session_->link();
+  QString text = link_name(l);
+  QColor col;
+  switch (l) {
+    case Link::kLive:
+      col = stale_ ? QColor(230, 90, 80) : QColor(140, 210, 140);
+      text = session_->controller() ? "live · controller" : "live · observer";
+      break;
+    case Link::kStarting:
+      col = QColor(250, 220, 120);
+      break;
+    case Link::kRetrying:
+      col = QColor(250, 170, 90);
+      break;
+    case Link::kFailed:
+      col = QColor(230, 90, 80);
+      break;
+    case Link::kOff:
+      col = QColor(200, 200, 200);
+      break;
+  }
+  link_lbl_->setText(text);
+  QPalette pal = link_lbl_->palette();
+  pal.setColor(QPalette::Window, col);
+  link_lbl_->setPalette(pal);
+  msg_lbl_->setText(session_->message());
+  connect_btn_->setText(l == Link::kOff || l == Link::kFailed ? "Connect" : "Disconnect");
+  const bool ctl = session_->controller();
+  for (auto& [m, b] : mode_btn_)
+    if (m != wire::MODE_STOP) b->setEnabled(ctl);
+  const bool sim = ctl && session_->server_info().backend() == "sim";
+  for (QAction* a : sim_actions_) a->setEnabled(sim);
+  take_btn_->setEnabled(l == Link::kLive && !ctl);
+  if (l == Link::kLive) {
+    const auto info = session_->server_info();
+    robot_lbl_->setText(QString("%1 — %2").arg(QString::fromStdString(info.backend()),
+                                               QString::fromStdString(info.robot_name())));
+    // an emergency stop may have switched the role: the panel says what the session does
+    role_->setCurrentIndex(session_->endpoint().controller ? 0 : 1);
+  }
+  update_status();
+}
+
+void MainWindow::load_settings() {
+  QSettings s;
+  address_->setText(s.value("connection/address").toString());
+  key_->setText(s.value("connection/key_file").toString());
+  role_->setCurrentIndex(s.value("connection/role", 0).toInt() == 1 ? 1 : 0);
+  plots_->set_window(s.value("plots/window", 20).toInt());
+  if (s.contains("plots/series")) plots_->set_selected(s.value("plots/series").toStringList());
+  ghost_->setChecked(s.value("view/ghost", false).toBool());
+  if (s.contains("window/geometry")) restoreGeometry(s.value("window/geometry").toByteArray());
+  if (s.contains("window/state")) restoreState(s.value("window/state").toByteArray());
+  if (s.contains("window/split")) split_->restoreState(s.value("window/split").toByteArray());
+}
+
+void MainWindow::save_settings() {
+  QSettings s;
+  s.setValue("connection/address", address_->text().trimmed());
+  s.setValue("connection/key_file", key_->text().trimmed());
+  s.setValue("connection/role", role_->currentIndex());
+  s.setValue("plots/window", plots_->window());
+  s.setValue("plots/series", plots_->selected());
+  s.setValue("view/ghost", ghost_->isChecked());
+  s.setValue("window/geometry", saveGeometry());
+  s.setValue("window/state", saveState());
+  s.setValue("window/split", split_->saveState());
+}
+
+void MainWindow::closeEvent(QCloseEvent* e) {
+  if (opts_.persist) save_settings();
+  QMainWindow::closeEvent(e);
+}
+
+}  // namespace bipedlab::ui

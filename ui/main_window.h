@@ -1,0 +1,115 @@
+// main_window: the desktop application's window — connection panel, mode buttons (STOP on Esc
+// from anywhere), servo table, live plots and the 3D view. A 20 ms timer (tick) drains the
+// state feed and refreshes what changed, so the GUI redraws at ≤ 50 Hz whatever the data rate;
+// nothing on the GUI thread waits for the network.
+#pragma once
+
+#include <QMainWindow>
+#include <QPointer>
+#include <QTimer>
+#include <map>
+#include <vector>
+
+#include "ui/feed.h"
+#include "ui/session.h"
+
+class QCheckBox;
+class QComboBox;
+class QLabel;
+class QLineEdit;
+class QPushButton;
+class QSplitter;
+
+namespace bipedlab::ui {
+
+class GaitEditor;
+class PlotPanel;
+class RobotView;
+class ServoTable;
+
+struct WindowOptions {
+  bool persist = true;      // restore and save preferences and the layout (QSettings)
+  bool autoconnect = true;  // connect at start with the saved (or given) address
+  bool view3d = true;       // the 3D view (when an OpenGL context can be made)
+  std::string address;      // overrides the saved address ("" = keep the saved one)
+  std::string key_file;     // overrides the saved key file
+  bool have_address = false, have_key_file = false;
+};
+
+class MainWindow : public QMainWindow {
+  Q_OBJECT
+
+ public:
+  explicit MainWindow(const WindowOptions& opts = {}, QWidget* parent = nullptr);
+  ~MainWindow() override;
+
+  Session* session() { return session_; }
+  ServoTable* servo_table() { return table_; }
+  PlotPanel* plots() { return plots_; }
+  RobotView* view() { return view_; }  // nullptr without OpenGL
+  GaitEditor* gait_editor() { return editor_; }
+  QPushButton* mode_button(wire::ModeKind m) { return mode_btn_.at(m); }
+  QLineEdit* address_edit() { return address_; }
+  QLineEdit* key_edit() { return key_; }
+  QComboBox* role_box() { return role_; }
+  QCheckBox* take_over_box() { return force_; }
+  QLabel* link_label() { return link_lbl_; }
+  // connect with what the connection panel says
+  void connect_robot();
+  // send a mode (controller only); STOP from any state
+  void send_mode(wire::ModeKind m);
+  void stop();
+  bool stale() const { return stale_; }
+  const LinkStats& stats() const { return stats_; }
+  bool have_frame() const { return have_frame_; }
+  const wire::StateFrame& latest() const { return latest_; }
+  // GUI-thread time spent in ticks and 3D paints is measured by the benchmark
+  long ticks() const { return ticks_; }
+  double tick_ms() const { return tick_ms_; }  // wall time in tick(), in total
+
+ protected:
+  void closeEvent(QCloseEvent* e) override;
+  bool eventFilter(QObject* obj, QEvent* e) override;
+
+ private:
+  QWidget* make_robot_panel();
+  void make_menus();
+  void tick();
+  void update_status();
+  void update_link();
+  void load_settings();
+  void save_settings();
+  void sim_fault(int joint, int kind, unsigned bits);
+  void sim_push(double fx, double fy);
+  void sim_reset();
+
+  WindowOptions opts_;
+  Session* session_ = nullptr;
+  ServoTable* table_ = nullptr;
+  PlotPanel* plots_ = nullptr;
+  RobotView* view_ = nullptr;
+  GaitEditor* editor_ = nullptr;
+  QSplitter* split_ = nullptr;
+  QLineEdit *address_ = nullptr, *key_ = nullptr;
+  QComboBox* role_ = nullptr;
+  QCheckBox* force_ = nullptr;
+  QCheckBox* ghost_ = nullptr;
+  QPushButton *connect_btn_ = nullptr, *take_btn_ = nullptr;
+  QLabel *link_lbl_ = nullptr, *msg_lbl_ = nullptr;
+  QLabel *rate_lbl_ = nullptr, *lat_lbl_ = nullptr, *drop_lbl_ = nullptr, *time_lbl_ = nullptr;
+  QLabel *mode_lbl_ = nullptr, *status_lbl_ = nullptr, *robot_lbl_ = nullptr;
+  QLabel *sb_link_ = nullptr, *sb_fps_ = nullptr;
+  std::map<wire::ModeKind, QPushButton*> mode_btn_;
+  std::vector<QAction*> sim_actions_;
+  QTimer timer_;
+  std::vector<wire::StateFrame> frames_;
+  wire::StateFrame latest_;
+  LinkStats stats_;
+  bool have_frame_ = false, stale_ = false;
+  int shown_mode_ = -1;
+  long ticks_ = 0;
+  double tick_ms_ = 0.0;
+  std::chrono::steady_clock::time_point last_view_{}, last_stop_{};
+};
+
+}  // namespace bipedlab::ui

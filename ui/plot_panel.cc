@@ -1,0 +1,412 @@
+#include "ui/plot_panel.h"
+
+#include <qcustomplot.h>
+
+#include <QCheckBox>
+#include <QHBoxLayout>
+#include <QLabel>
+#include <QMenu>
+#include <QSpinBox>
+#include <QTabWidget>
+#include <QToolButton>
+#include <QVBoxLayout>
+#include <chrono>
+#include <cmath>
+
+namespace bipedlab::ui {
+
+namespace {
+constexpr double kDeg = 180.0 / M_PI;
+constexpr double kKeepS = 60.5;  // data kept per series: the largest window
+const QColor kAxis[3] = {QColor(210, 50, 50), QColor(40, 150, 60), QColor(40, 90, 210)};
+const QColor kImuOnly(40, 110, 220), kModel(235, 130, 20), kFused(20, 20, 20),
+    kTruth(150, 150, 150);
+const char* kXyz[3] = {"x", "y", "z"};
+
+double comp(const wire::Vec3& v, int i) { return i == 0 ? v.x() : i == 1 ? v.y() : v.z(); }
+
+// the estimator's vectors by name
+const wire::Vec3& est_vec(const wire::Estimate& e, const std::string& which) {
+  if (which == "gravity_imu") return e.gravity_imu();
+  if (which == "gravity_km") return e.gravity_km();
+  if (which == "gravity") return e.gravity();
+  if (which == "velocity_imu") return e.velocity_imu();
+  if (which == "velocity_km") return e.velocity_km();
+  return e.velocity();
+}
+}  // namespace
+
+PlotPanel::PlotPanel(const RobotDescription& robot, QWidget* parent) : QWidget(parent) {
+  auto* top = new QVBoxLayout(this);
+  top->setContentsMargins(0, 0, 0, 0);
+  auto* bar = new QHBoxLayout();
+  pause_ = new QCheckBox("Pause");
+  pause_->setToolTip("freeze the plots (data keeps coming in)");
+  window_ = new QSpinBox();
+  window_->setRange(10, 60);
+  window_->setValue(20);
+  window_->setSuffix(" s");
+  window_->setToolTip("time window shown");
+  series_btn_ = new QToolButton();
+  series_btn_->setText("Series");
+  series_btn_->setPopupMode(QToolButton::InstantPopup);
+  series_btn_->setMenu(new QMenu(series_btn_));
+  series_btn_->setToolTip("choose the series of this page");
+  bar->addWidget(series_btn_);
+  bar->addWidget(pause_);
+  bar->addWidget(new QLabel("window"));
+  bar->addWidget(window_);
+  bar->addStretch(1);
+  live_ = new QLabel();
+  live_->setMargin(3);
+  bar->addWidget(live_);
+  set_stale(false);
+  top->addLayout(bar);
+  tabs_ = new QTabWidget();
+  top->addWidget(tabs_, 1);
+  connect(series_btn_->menu(), &QMenu::aboutToShow, this, &PlotPanel::fill_menu);
+  connect(pause_, &QCheckBox::toggled, this, [this] {
+    for (auto& p : pages_) p.dirty = true;
+  });
+  connect(window_, QOverload<int>::of(&QSpinBox::valueChanged), this, [this] {
+    for (auto& p : pages_) p.dirty = true;
+    refresh();
+  });
+  connect(tabs_, &QTabWidget::currentChanged, this, [this] { refresh(); });
+
+  // joints: one rect, the leg joints shown by default
+  const int pj = add_page("Joints", {"joint angle (°)"}, false);
+  for (int i = 0; i < kNumJoints; ++i) {
+    const Joint& j = robot.joint(i);
+    const QString name = QString::fromStdString(j.name);
+    const bool leg = i >= kLHipRoll && i != kLAnkleRoll && i != kRAnkleRoll;
+    add_series(
+        "q/" + name, name, pj, 0, QColor::fromHsv((i * 360 / kNumJoints * 7) % 360, 200, 200),
+        [i](const wire::StateFrame& f, double& v) {
+          if (f.servos_size() <= i) return false;
+          v = f.servos(i).angle_rad() * kDeg;
+          return true;
+        },
+        leg, i % 2 ? Qt::DashLine : Qt::SolidLine);
+  }
+  // the supervisor's joint targets, dotted (off by default)
+  for (int i = 0; i < kNumJoints; ++i) {
+    const QString name = QString::fromStdString(robot.joint(i).name);
+    add_series(
+        "target/" + name, name + " target", pj, 0,
+        QColor::fromHsv((i * 360 / kNumJoints * 7) % 360, 120, 230),
+        [i](const wire::StateFrame& f, double& v) {
+          if (f.targets_rad_size() <= i) return false;
+          v = f.targets_rad(i) * kDeg;
+          return true;
+        },
+        false, Qt::DotLine);
+  }
+  // IMU: gyro and accelerometer
+  const int pi = add_page("IMU", {"gyro (°/s)", "accelerometer (m/s²)"}, false);
+  for (int a = 0; a < 3; ++a) {
+    add_series(
+        QString("gyro/") + kXyz[a], QString("gyro ") + kXyz[a], pi, 0, kAxis[a],
+        [a](const wire::StateFrame& f, double& v) {
+          v = comp(f.gyro(), a) * kDeg;
+          return true;
+        },
+        true);
+    add_series(
+        QString("accel/") + kXyz[a], QString("accel ") + kXyz[a], pi, 1, kAxis[a],
+        [a](const wire::StateFrame& f, double& v) {
+          v = comp(f.accel(), a);
+          return true;
+        },
+        true);
+  }
+  // touch sensors and the walking phase
+  const int pt = add_page("Touch / phase", {"touch (on/off)", "walking phase (estimate)"}, false);
+  pages_[static_cast<std::size_t>(pt)].fixed = {{-0.2, 2.6}, {-0.05, 1.05}};
+  add_series(
+      "touch/left", "left foot", pt, 0, kAxis[1],
+      [](const wire::StateFrame& f, double& v) {
+        v = f.touch_left() ? 2.2 : 1.4;
+        return true;
+      },
+      true);
+  add_series(
+      "touch/right", "right foot", pt, 0, kAxis[0],
+      [](const wire::StateFrame& f, double& v) {
+        v = f.touch_right() ? 0.8 : 0.0;
+        return true;
+      },
+      true);
+  add_series(
+      "phase", "phase", pt, 1, kFused,
+      [](const wire::StateFrame& f, double& v) {
+        if (!f.estimate().valid()) return false;
+        v = f.estimate().phase();
+        return true;
+      },
+      true);
+  // the estimates: one rect per axis, IMU-only / kinematic model / fused (/ truth)
+  for (int kind = 0; kind < 2; ++kind) {
+    const QString what = kind == 0 ? "gravity" : "velocity";
+    const QString unit = kind == 0 ? "m/s²" : "m/s";
+    const int pg = add_page(
+        kind == 0 ? "Gravity" : "Velocity",
+        {what + " x (" + unit + ")", what + " y (" + unit + ")", what + " z (" + unit + ")"}, true);
+    for (int a = 0; a < 3; ++a) {
+      const char* suffix[3] = {"_imu", "_km", ""};
+      const char* label[3] = {"IMU only", "kinematic model", "fused"};
+      const QColor col[3] = {kImuOnly, kModel, kFused};
+      for (int e = 0; e < 3; ++e) {
+        const std::string field = what.toStdString() + suffix[e];
+        add_series(
+            what + suffix[e] + "/" + kXyz[a], QString(label[e]) + " " + kXyz[a], pg, a, col[e],
+            [field, a](const wire::StateFrame& f, double& v) {
+              if (!f.estimate().valid()) return false;
+              v = comp(est_vec(f.estimate(), field), a);
+              return true;
+            },
+            true);
+      }
+      add_series(
+          what + "_truth/" + kXyz[a], QString("truth (sim) ") + kXyz[a], pg, a, kTruth,
+          [kind, a](const wire::StateFrame& f, double& v) {
+            if (!f.has_truth()) return false;
+            v = comp(kind == 0 ? f.truth().gravity_imu() : f.truth().imu_lin_vel(), a);
+            return true;
+          },
+          true, Qt::DashLine);
+    }
+  }
+}
+
+int PlotPanel::add_page(const QString& title, const QStringList& rect_labels, bool estimate) {
+  Page p;
+  p.plot = new QCustomPlot();
+  p.plot->setPlottingHints(QCP::phFastPolylines | QCP::phCacheLabels);
+  p.plot->setNotAntialiasedElements(QCP::aeAll);
+  p.plot->plotLayout()->clear();
+  p.estimate = estimate;
+  QCPMarginGroup* margins = new QCPMarginGroup(p.plot);
+  for (int r = 0; r < rect_labels.size(); ++r) {
+    auto* rect = new QCPAxisRect(p.plot);
+    p.plot->plotLayout()->addElement(r, 0, rect);
+    rect->axis(QCPAxis::atLeft)->setLabel(rect_labels[r]);
+    rect->axis(QCPAxis::atBottom)->setLabel(r + 1 == rect_labels.size() ? "robot time (s)" : "");
+    rect->setMarginGroup(QCP::msLeft | QCP::msRight, margins);
+    auto* legend = new QCPLegend();
+    rect->insetLayout()->addElement(legend, Qt::AlignTop | Qt::AlignLeft);
+    legend->setLayer("legend");
+    legend->setBrush(QColor(255, 255, 255, 200));
+    QFont f = font();
+    f.setPointSizeF(f.pointSizeF() * 0.8);
+    legend->setFont(f);
+    legend->setRowSpacing(-3);
+    legend->setFillOrder(QCPLayoutGrid::foColumnsFirst);
+    legend->setWrap(3);
+    p.rects.push_back(rect);
+    p.legends.push_back(legend);
+    p.fixed.emplace_back(0.0, 0.0);
+  }
+  if (estimate) {
+    p.note = new QCPItemText(p.plot);
+    p.note->setClipAxisRect(p.rects[0]);
+    p.note->position->setAxisRect(p.rects[0]);
+    p.note->position->setType(QCPItemPosition::ptAxisRectRatio);
+    p.note->position->setCoords(0.5, 0.5);
+    p.note->setText("no valid estimate yet: the robot's estimator has not produced one");
+    p.note->setColor(QColor(120, 120, 120));
+  }
+  pages_.push_back(p);
+  tabs_->addTab(p.plot, title);
+  return static_cast<int>(pages_.size()) - 1;
+}
+
+void PlotPanel::add_series(const QString& key, const QString& label, int page, int rect,
+                           const QColor& c,
+                           std::function<bool(const wire::StateFrame&, double&)> value, bool on,
+                           Qt::PenStyle style) {
+  Page& p = pages_[static_cast<std::size_t>(page)];
+  QCPAxisRect* r = p.rects[static_cast<std::size_t>(rect)];
+  Series s;
+  s.key = key;
+  s.label = label;
+  s.page = page;
+  s.rect = rect;
+  s.value = std::move(value);
+  s.graph = p.plot->addGraph(r->axis(QCPAxis::atBottom), r->axis(QCPAxis::atLeft));
+  s.graph->setName(label);
+  QPen pen(c);
+  pen.setStyle(style);
+  pen.setWidthF(1.2);
+  s.graph->setPen(pen);
+  s.graph->removeFromLegend();
+  s.legend = p.legends[static_cast<std::size_t>(rect)];
+  s.on = on;
+  series_.push_back(s);
+  apply_visibility(series_.back());
+}
+
+void PlotPanel::apply_visibility(Series& s) {
+  s.graph->setVisible(s.on);
+  if (s.on)
+    s.graph->addToLegend(s.legend);
+  else
+    s.graph->removeFromLegend(s.legend);
+  pages_[static_cast<std::size_t>(s.page)].dirty = true;
+}
+
+void PlotPanel::fill_menu() {
+  QMenu* m = series_btn_->menu();
+  m->clear();
+  const int page = tabs_->currentIndex();
+  m->addAction("all on", this, [this, page] {
+    for (auto& s : series_)
+      if (s.page == page && !s.on) set_series_on(s.key, true);
+  });
+  m->addAction("all off", this, [this, page] {
+    for (auto& s : series_)
+      if (s.page == page && s.on) set_series_on(s.key, false);
+  });
+  m->addSeparator();
+  for (const auto& s : series_) {
+    if (s.page != page) continue;
+    QAction* a = m->addAction(s.label);
+    a->setCheckable(true);
+    a->setChecked(s.on);
+    const QString key = s.key;
+    connect(a, &QAction::toggled, this, [this, key](bool on) { set_series_on(key, on); });
+  }
+}
+
+void PlotPanel::append(const std::vector<wire::StateFrame>& frames) {
+  for (const auto& f : frames) {
+    const double t = f.time();
+    if (t < t_last_ - 1.0) clear();  // the robot restarted: a new time line
+    t_last_ = t;
+    if (f.estimate().valid()) t_valid_ = t;
+    double v;
+    for (auto& s : series_)
+      if (s.value(f, v)) s.graph->addData(t, v);
+  }
+  if (frames.empty()) return;
+  for (auto& p : pages_) p.dirty = true;
+  // keep the last minute of every series (also while paused)
+  appended_ += frames.size();
+  if (appended_ >= 100) {
+    appended_ = 0;
+    for (auto& s : series_) s.graph->data()->removeBefore(t_last_ - kKeepS);
+  }
+}
+
+void PlotPanel::clear() {
+  for (auto& s : series_) s.graph->data()->clear();
+  t_last_ = t_valid_ = -1e9;
+  for (auto& p : pages_) p.dirty = true;
+}
+
+void PlotPanel::refresh() {
+  if (paused()) return;
+  const int cur = tabs_->currentIndex();
+  if (cur < 0 || cur >= pages()) return;
+  Page& p = pages_[static_cast<std::size_t>(cur)];
+  if (!p.dirty) return;
+  p.dirty = false;
+  const auto t_start = std::chrono::steady_clock::now();
+  const double t1 = t_last_ > -1e8 ? t_last_ : 0.0;
+  const double t0 = t1 - window_->value();
+  for (std::size_t r = 0; r < p.rects.size(); ++r) {
+    p.rects[r]->axis(QCPAxis::atBottom)->setRange(t0, t1);
+    const auto& fx = p.fixed[r];
+    if (fx.first < fx.second) {
+      p.rects[r]->axis(QCPAxis::atLeft)->setRange(fx.first, fx.second);
+      continue;
+    }
+    // fit the value axis to what is visible, with a margin
+    bool first = true;
+    for (auto& s : series_) {
+      if (s.page != cur || s.rect != static_cast<int>(r) || !s.on || s.graph->dataCount() == 0)
+        continue;
+      s.graph->rescaleValueAxis(!first, true);
+      first = false;
+    }
+    QCPAxis* y = p.rects[r]->axis(QCPAxis::atLeft);
+    QCPRange rg = y->range();
+    const double pad = std::max(0.05 * rg.size(), 1e-3);
+    y->setRange(rg.lower - pad, rg.upper + pad);
+  }
+  if (p.note) p.note->setVisible(t_last_ - t_valid_ > 1.0);
+  // draw now, show with the window's next repaint: one flush per tick for every widget
+  p.plot->replot(QCustomPlot::rpQueuedRefresh);
+  ++replots_;
+  replot_ms_ +=
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count();
+}
+
+void PlotPanel::set_stale(bool stale) {
+  live_->setText(stale ? " STALE: no frames " : "");
+  live_->setStyleSheet(stale ? "QLabel { background: #e65a50; color: white; font-weight: bold; }"
+                             : "");
+}
+
+void PlotPanel::set_paused(bool p) { pause_->setChecked(p); }
+bool PlotPanel::paused() const { return pause_->isChecked(); }
+void PlotPanel::set_window(int seconds) { window_->setValue(seconds); }
+int PlotPanel::window() const { return window_->value(); }
+
+QStringList PlotPanel::series() const {
+  QStringList out;
+  for (const auto& s : series_) out << s.key;
+  return out;
+}
+
+QStringList PlotPanel::selected() const {
+  QStringList out;
+  for (const auto& s : series_)
+    if (s.on) out << s.key;
+  return out;
+}
+
+void PlotPanel::set_selected(const QStringList& keys) {
+  for (auto& s : series_) {
+    const bool on = keys.contains(s.key);
+    if (on != s.on) {
+      s.on = on;
+      apply_visibility(s);
+    }
+  }
+  emit selection_changed();
+}
+
+void PlotPanel::set_series_on(const QString& key, bool on) {
+  for (auto& s : series_) {
+    if (s.key != key || s.on == on) continue;
+    s.on = on;
+    apply_visibility(s);
+    emit selection_changed();
+  }
+  refresh();
+}
+
+bool PlotPanel::series_on(const QString& key) const {
+  for (const auto& s : series_)
+    if (s.key == key) return s.on;
+  return false;
+}
+
+int PlotPanel::points(const QString& key) const {
+  for (const auto& s : series_)
+    if (s.key == key) return s.graph->dataCount();
+  return -1;
+}
+
+int PlotPanel::visible_series() const {
+  int n = 0;
+  for (const auto& s : series_) n += s.on && s.page == tabs_->currentIndex();
+  return n;
+}
+
+int PlotPanel::pages() const { return static_cast<int>(pages_.size()); }
+QCustomPlot* PlotPanel::plot(int page) const { return pages_[static_cast<std::size_t>(page)].plot; }
+void PlotPanel::show_page(int page) { tabs_->setCurrentIndex(page); }
+
+}  // namespace bipedlab::ui
