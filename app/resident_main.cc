@@ -45,6 +45,8 @@ Without --mode it serves the robot over TCP (docs/protocol.md) until SIGINT/SIGT
   --sim-config FILE   simulation parameters (default: resources/robot/sim.json)
   --estimator FILE    estimator parameters (default: resources/robot/estimator.json)
   --calibration FILE  IMU calibration to load at start (bipedlab-imu-calibration JSON)
+  --calibrate FILE    run the IMU calibration procedures (gyro bias standing still, then the
+                      accelerometer bias over five static postures) and save them to FILE
   --ins-report FILE   with --mode gait: calibrate the IMU, walk, and write the estimator's
                       errors against the simulator's ground truth (JSON) to FILE
   --describe          load and cross-check the robot description and the model, report them
@@ -195,6 +197,48 @@ int run(const Args& args) {
   }
   return 0;
 }
+// the IMU calibration procedures on the robot, saved to a calibration file (docs/estimator.md)
+int calibrate(const Args& args) {
+  args.choice("backend", "sim", {"sim"});
+  const auto seed = static_cast<std::uint64_t>(args.integer("seed", 1, 0, 1LL << 62));
+  const std::string out = args.str("calibrate", "");
+  check_report_path(args);
+  RobotDescription robot =
+      RobotDescription::load(args.str("robot", RobotDescription::default_path()));
+  auto model = sim::RobotModel::load(args.str("model", sim::RobotModel::default_path()), robot);
+  sim::SimConfig cfg = sim::SimConfig::load(args.str("sim-config", sim::SimConfig::default_path()));
+  Gait gait = Gait::load(args.str("gait", Gait::default_path()), robot);
+  EstimatorConfig ecfg =
+      EstimatorConfig::load(args.str("estimator", EstimatorConfig::default_path()));
+  sim::SimBackend backend(robot, model, cfg, seed, sim::Clock::kLockstep);
+  if (backend.configure() != Result::kOk) throw std::runtime_error(backend.last_error());
+  sim::SimCalibrationOptions co;
+  co.seed = seed;
+  co.standing = gait.postures[0];
+  if (!args.flag("quiet"))
+    std::cerr << "resident: calibrating the IMU (gyro standing still, then five postures)"
+              << std::endl;
+  sim::SimCalibrationResult r = sim::calibrate_imu(backend, robot, ecfg.calibration, co);
+  nlohmann::json report = {{"command", "calibrate"},
+                           {"ok", r.ok},
+                           {"seed", seed},
+                           {"sim_time_s", r.sim_time_s},
+                           {"calibration_file", out}};
+  if (!r.ok) {
+    report["error"] = r.message;
+    emit_report(report, args);
+    std::cerr << "resident: calibration failed: " << r.message << std::endl;
+    return 1;
+  }
+  r.calibration.save(out);
+  report["calibration"] = r.calibration.to_json();
+  if (!args.flag("quiet"))
+    std::cerr << "resident: calibration saved to " << out << " (load it with --calibration)"
+              << std::endl;
+  emit_report(report, args);
+  return 0;
+}
+
 std::atomic<bool> g_stop{false};
 extern "C" void on_signal(int) { g_stop = true; }
 
@@ -282,10 +326,10 @@ int serve(const Args& args) {
 
 int main(int argc, char** argv) {
   try {
-    Args args(
-        argc, argv, {"describe", "json", "help", "lockstep", "quiet"},
-        {"robot", "model", "report", "backend", "mode", "duration", "seed", "gait", "sim-config",
-         "listen", "port", "port-file", "key", "estimator", "calibration", "ins-report"});
+    Args args(argc, argv, {"describe", "json", "help", "lockstep", "quiet"},
+              {"robot", "model", "report", "backend", "mode", "duration", "seed", "gait",
+               "sim-config", "listen", "port", "port-file", "key", "estimator", "calibration",
+               "ins-report", "calibrate"});
     if (args.flag("help")) {
       std::cout << kUsage;
       return 0;
@@ -293,6 +337,7 @@ int main(int argc, char** argv) {
     if (!args.positional().empty())
       throw UsageError("unexpected argument '" + args.positional().front() + "'");
     if (args.flag("describe")) return describe(args);
+    if (args.has("calibrate")) return calibrate(args);
     if (args.has("mode")) return run(args);
     return serve(args);
   } catch (const UsageError& e) {

@@ -26,6 +26,11 @@ expect sim_config "sim_dt.json: physics.timestep_s: must divide the 10 ms contro
 expect bad_model_xml "broken.xml: MuJoCo cannot load the model" --model "$TMP/broken.xml" --lockstep
 expect report_dir "--report: cannot write '/nonexistent/dir/r.json'" --lockstep --report /nonexistent/dir/r.json
 expect bad_seed "--seed: expected an integer, got 'x'" --seed x --lockstep
+printf '{"format":"bipedlab-imu-calibration","version":1,"gyro":{"bias_rad_s":[1,2]}}' >"$TMP/badcal.json"
+expect bad_calibration "badcal.json: gyro.bias_rad_s: expected an array of 3 numbers, got an array of 2" --calibration "$TMP/badcal.json" --port 0 --duration 1
+# the calibration procedure writes a file the resident then loads
+"$BIN" --calibrate "$TMP/cal.json" --quiet >/dev/null 2>&1 || { echo "FAIL --calibrate"; fails=$((fails+1)); }
+"$BIN" --calibration "$TMP/cal.json" --port 0 --duration 0.5 --quiet >/dev/null 2>&1 || { echo "FAIL loading the calibration"; fails=$((fails+1)); }
 # a short gait run reports the shared keys
 "$BIN" --backend sim --mode gait --duration 2 --lockstep --seed 3 --json --quiet >"$TMP/g.out" 2>/dev/null || { echo "FAIL gait run"; fails=$((fails+1)); }
 for key in distance_m speed_cm_s falls duration_s wall_seconds realtime_factor; do
