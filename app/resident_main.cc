@@ -67,6 +67,22 @@ void check_report_path(const Args& args) {
   std::remove((path + ".tmp").c_str());
 }
 
+// the robot description, MJCF model, sim config and gait every sim command loads
+struct SimFiles {
+  RobotDescription robot;
+  std::shared_ptr<const sim::RobotModel> model;
+  sim::SimConfig cfg;
+  Gait gait;
+};
+SimFiles load_sim_files(const Args& args) {
+  SimFiles f{
+      RobotDescription::load(args.str("robot", RobotDescription::default_path())), {}, {}, {}};
+  f.model = sim::RobotModel::load(args.str("model", sim::RobotModel::default_path()), f.robot);
+  f.cfg = sim::SimConfig::load(args.str("sim-config", sim::SimConfig::default_path()));
+  f.gait = Gait::load(args.str("gait", Gait::default_path()), f.robot);
+  return f;
+}
+
 int describe(const Args& args) {
   RobotDescription robot =
       RobotDescription::load(args.str("robot", RobotDescription::default_path()));
@@ -95,11 +111,11 @@ int run(const Args& args) {
   const auto seed = static_cast<std::uint64_t>(args.integer("seed", 1, 0, 1LL << 62));
   const bool lockstep = args.flag("lockstep");
   check_report_path(args);
-  RobotDescription robot =
-      RobotDescription::load(args.str("robot", RobotDescription::default_path()));
-  auto model = sim::RobotModel::load(args.str("model", sim::RobotModel::default_path()), robot);
-  sim::SimConfig cfg = sim::SimConfig::load(args.str("sim-config", sim::SimConfig::default_path()));
-  Gait gait = Gait::load(args.str("gait", Gait::default_path()), robot);
+  SimFiles files = load_sim_files(args);
+  const RobotDescription& robot = files.robot;
+  auto model = files.model;
+  sim::SimConfig cfg = files.cfg;
+  Gait gait = files.gait;
   // stand and relax are gaits that stay in p0 (relax: with torque off)
   if (mode != "gait")
     for (auto& p : gait.postures) p = gait.postures[0];
@@ -203,11 +219,11 @@ int calibrate(const Args& args) {
   const auto seed = static_cast<std::uint64_t>(args.integer("seed", 1, 0, 1LL << 62));
   const std::string out = args.str("calibrate", "");
   check_report_path(args);
-  RobotDescription robot =
-      RobotDescription::load(args.str("robot", RobotDescription::default_path()));
-  auto model = sim::RobotModel::load(args.str("model", sim::RobotModel::default_path()), robot);
-  sim::SimConfig cfg = sim::SimConfig::load(args.str("sim-config", sim::SimConfig::default_path()));
-  Gait gait = Gait::load(args.str("gait", Gait::default_path()), robot);
+  SimFiles files = load_sim_files(args);
+  const RobotDescription& robot = files.robot;
+  auto model = files.model;
+  sim::SimConfig cfg = files.cfg;
+  Gait gait = files.gait;
   EstimatorConfig ecfg =
       EstimatorConfig::load(args.str("estimator", EstimatorConfig::default_path()));
   sim::SimBackend backend(robot, model, cfg, seed, sim::Clock::kLockstep);
@@ -261,11 +277,11 @@ int serve(const Args& args) {
     throw UsageError(std::string("--key: ") + e.what());
   }
   if (created) std::cerr << "resident: created a new key file " << key_path << std::endl;
-  RobotDescription robot =
-      RobotDescription::load(args.str("robot", RobotDescription::default_path()));
-  auto model = sim::RobotModel::load(args.str("model", sim::RobotModel::default_path()), robot);
-  sim::SimConfig cfg = sim::SimConfig::load(args.str("sim-config", sim::SimConfig::default_path()));
-  Gait gait = Gait::load(args.str("gait", Gait::default_path()), robot);
+  SimFiles files = load_sim_files(args);
+  const RobotDescription& robot = files.robot;
+  auto model = files.model;
+  sim::SimConfig cfg = files.cfg;
+  Gait gait = files.gait;
   sim::SimBackend backend(robot, model, cfg, seed,
                           lockstep ? sim::Clock::kLockstep : sim::Clock::kRealTime);
   backend.set_standing_posture(gait.postures[0]);
