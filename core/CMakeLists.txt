@@ -8,6 +8,8 @@ add_library(bipedlab_core STATIC
   cli.cc
   config.cc
   kinematics.cc
+  mlp.cc
+  mlp_train.cc
   resident_loop.cc
   robot.cc
   supervisor.cc

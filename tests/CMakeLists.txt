@@ -27,6 +27,11 @@ bipedlab_test(test_core
           core/test_supervisor.cc core/test_estimator.cc core/test_calibration.cc
   LIBS bipedlab_core LABELS unit)
 
+# the learning code of core: networks, trainer, policies, actor-critic
+bipedlab_test(test_learning
+  SOURCES core/test_mlp.cc
+  LIBS bipedlab_core LABELS unit)
+
 # the layering check must reject a forbidden include (a check that cannot fail is no check)
 add_test(NAME layering.rejects_forbidden_include
   COMMAND ${CMAKE_COMMAND} -DSCRIPT=${BIPEDLAB_LAYERING_SCRIPT} -DWORK=${CMAKE_CURRENT_BINARY_DIR}/layering
