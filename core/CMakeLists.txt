@@ -1,5 +1,6 @@
 # bipedlab_core: plain C++17 + Eigen + header-only nlohmann-json. No Qt, no sockets, no MuJoCo.
 add_library(bipedlab_core STATIC
+  acer.cc
   ax12.cc
   backend.cc
   calibration.cc
@@ -10,8 +11,12 @@ add_library(bipedlab_core STATIC
   kinematics.cc
   mlp.cc
   mlp_train.cc
+  replay.cc
   resident_loop.cc
+  rl_learner.cc
+  rl_policy.cc
   robot.cc
+  step_size.cc
   supervisor.cc
 )
 target_include_directories(bipedlab_core PUBLIC ${CMAKE_SOURCE_DIR})

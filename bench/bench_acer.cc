@@ -1,0 +1,145 @@
+// bench_acer: replay steps per second of the optimisation thread at the thesis's sizes (state 47,
+// action 8, N_A 240, N_C 480, λ 0.8, N = 10^4) for each step-size method, against the machine's
+// peak from an Eigen GEMM in the same process. Prints one JSON object.
+//   bench_acer [--seconds S]   (per measurement, default 2)
+#include <Eigen/Core>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <string>
+
+#include "core/acer.h"
+#include "core/replay.h"
+#include "core/rl_learner.h"
+#include "core/rl_policy.h"
+#include "core/step_size.h"
+
+using namespace bipedlab;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+double since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// the best of a few timed runs of C = A·B (n × n), in GFLOP/s
+double gemm_gflops(int n, double seconds) {
+  Eigen::MatrixXd A = Eigen::MatrixXd::Random(n, n), B = Eigen::MatrixXd::Random(n, n), C(n, n);
+  double best = 0.0;
+  const auto t0 = Clock::now();
+  while (since(t0) < seconds) {
+    const auto t = Clock::now();
+    C.noalias() = A * B;
+    const double s = since(t);
+    best = std::max(best, 2.0 * double(n) * n * n / s * 1e-9);
+  }
+  if (C(0, 0) == 12345.678) std::printf(" ");  // keep C alive
+  return best;
+}
+
+// FLOPs of one forward pass of sizes {in, h, out} on B columns, and of one column's backward
+double forward_flops(int in, int h, int out, double B) {
+  return 2.0 * (double(in) * h + double(h) * out) * B;
+}
+double backward_flops(int in, int h, int out) {
+  // dW = d·aᵀ for both layers, plus the hidden layer's back-propagated delta
+  return 2.0 * (double(in) * h + double(h) * out) + 2.0 * double(h) * out;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  double seconds = 2.0;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--seconds") == 0 && i + 1 < argc) {
+      seconds = std::atof(argv[++i]);
+    } else {
+      std::fprintf(stderr, "bench_acer: unknown argument '%s' (usage: bench_acer [--seconds S])\n",
+                   argv[i]);
+      return 2;
+    }
+  }
+  const int S = 47, A = 8, NA = 240, NC = 480, N = 10000;
+  std::mt19937_64 rng(1);
+  std::normal_distribution<double> n01;
+  const Standardizer sc = Standardizer::identity(S);
+  GaussianActor actor(S, NA, Eigen::VectorXd::Constant(A, -0.5), Eigen::VectorXd::Constant(A, 0.5),
+                      Eigen::VectorXd::Constant(A, 0.05), sc);
+  actor.init(1, 0.01);
+  Critic critic(S, NC, sc);
+  critic.init(2);
+  // a full database of 20 s episodes (2000 samples, time limit)
+  ReplayBuffer db(N, S, A);
+  Eigen::VectorXd x = Eigen::VectorXd::NullaryExpr(S, [&] { return n01(rng); });
+  for (int t = 0; t < N; ++t) {
+    Transition tr;
+    tr.x = x;
+    const auto s = actor.sample(x, rng);
+    tr.u = s.u;
+    tr.log_density = s.log_density;
+    tr.r = n01(rng);
+    tr.x_next = x + 0.1 * Eigen::VectorXd::NullaryExpr(S, [&] { return n01(rng); });
+    tr.time_limit = t % 2000 == 1999;
+    x = tr.x_next;
+    db.add(tr);
+  }
+
+  const double peak = gemm_gflops(512, seconds);
+  nlohmann::json out;
+  out["sizes"] = {{"state", S},          {"action", A},   {"actor_hidden", NA},
+                  {"critic_hidden", NC}, {"lambda", 0.8}, {"database", N}};
+  out["eigen_gemm_512_gflops"] = peak;
+  for (const char* method : {"constant", "adam", "fixed_point"}) {
+    StepSizeConfig c;
+    c.method = method;
+    c.rate = 1e-6;
+    auto as = make_step_size(c), cs = make_step_size(c);
+    Acer acer;
+    GaussianActor a = actor;
+    Critic v = critic;
+    long long steps = 0, window_sum = 0;
+    const auto t0 = Clock::now();
+    double el = 0.0;
+    while ((el = since(t0)) < seconds) {
+      for (int k = 0; k < 100; ++k) {
+        const ReplayStepInfo info = acer.step(a, v, db, rng, *as, *cs);
+        window_sum += info.length;
+        ++steps;
+      }
+    }
+    const double rate = double(steps) / el;
+    const double L = double(window_sum) / double(steps);
+    // forward: actor on L columns, critic on L + 1; backward: one column each; the fixed-point
+    // estimator repeats both at the window's start parameters
+    double flops = forward_flops(S, NA, A, L) + forward_flops(S, NC, 1, L + 1) +
+                   backward_flops(S, NA, A) + backward_flops(S, NC, 1);
+    if (std::strcmp(method, "fixed_point") == 0) flops *= 2.0;
+    const double gflops = rate * flops * 1e-9;
+    out[method] = {{"replay_steps_per_s", rate},
+                   {"mean_window", L},
+                   {"mflop_per_step", flops * 1e-6},
+                   {"gflops", gflops},
+                   {"ratio_to_gemm_peak", gflops / peak}};
+  }
+  // the Learner's optimisation thread (fixed point, the default), control thread registering
+  {
+    LearnerConfig cfg;
+    cfg.ramp = 1e9;
+    cfg.cap = 1e9;  // always pending: measure the thread's own rate
+    cfg.max_backlog = 1e12;
+    Learner l(cfg, sc);
+    for (int t = 0; t < 2000; ++t) l.register_sample(db.at(t));
+    l.start();
+    const long long s0 = l.stats().replay_steps;
+    const auto t0 = Clock::now();
+    std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
+    const long long s1 = l.stats().replay_steps;
+    const double el = since(t0);
+    l.stop();
+    out["learner_thread_fixed_point_replay_steps_per_s"] = double(s1 - s0) / el;
+    out["learner_thread_steps_per_control_step_at_100hz"] = double(s1 - s0) / el / 100.0;
+  }
+  std::printf("%s\n", out.dump(2).c_str());
+  return 0;
+}

@@ -1,0 +1,163 @@
+// rl_learner: Algorithm 1's two threads around the actor, the critic, the replay database and
+// the two step-size estimators.
+//  - control thread: act(x) draws u ~ π(·|x; θ) from a snapshot of the actor (copied under a
+//    lock, never blocked by a replay step); register_sample(t) stores the sample and adds
+//    v(t) = min(ramp·t, cap) pending replay steps (t = control steps registered so far).
+//  - optimisation: start() runs a thread that performs pending steps (real-time mode); or the
+//    caller runs them with run_pending() (lockstep mode: deterministic for the config's seed).
+// A non-finite D, weight or reward stops learning with a message; the actor and critic keep the
+// last parameters that passed the check. Save/load of the whole learning state as JSON.
+#pragma once
+
+#include <Eigen/Core>
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <string>
+#include <thread>
+
+#include "core/acer.h"
+#include "core/config.h"
+#include "core/replay.h"
+#include "core/rl_policy.h"
+#include "core/step_size.h"
+
+namespace bipedlab {
+
+struct LearnerConfig {
+  int state_dim = 47;               // x (the robot's state, thesis §5.4)
+  int action_dim = 8;               // u_θ (the optimization space)
+  int actor_hidden = 240;           // N_A
+  int critic_hidden = 480;          // N_C
+  double actor_output_gain = 0.01;  // fresh actor: μ ≈ 0
+  // the actor's output interval and noise, in the action's units (radians in the robot);
+  // empty: a_min = −1, a_max = 1, σ = 0.1 per output
+  Eigen::VectorXd a_min, a_max, sigma;
+  int replay_capacity = 10000;  // N
+  AcerConfig acer;              // γ, λ, b
+  // v(t) = min(ramp·t, cap) replay steps per control step, t counted in control steps
+  double ramp = 0.1;
+  double cap = 10.0;
+  int min_replay_size = 1;   // no replay steps are added while the database is smaller
+  double max_backlog = 0.0;  // real-time mode: pending steps beyond are dropped (0: 100·cap)
+  int publish_every = 10;    // real-time mode: the acting snapshot is refreshed this often
+  int backup_every = 100;    // last-good copies for divergence, every this many replay steps
+  StepSizeConfig actor_step, critic_step;
+  std::uint64_t seed = 1;  // every random stream (initial weights, noise, i, K)
+
+  // the scalar keys (not the dimensions or a_min/a_max/σ, which the caller sets):
+  // actor_hidden, critic_hidden, actor_output_gain, replay_capacity, gamma, lambda, b, ramp, cap,
+  // min_replay_size, max_backlog, publish_every, backup_every, actor_step {..}, critic_step {..},
+  // seed. Unknown keys or impossible values throw ConfigError naming the key.
+  static LearnerConfig from_config(const ConfigNode& n);
+  static LearnerConfig from_config(const ConfigNode& n, LearnerConfig defaults);
+  nlohmann::json to_json() const;
+};
+
+class Learner {
+ public:
+  // the scaler standardises the state for both networks (per-feature mean and std)
+  Learner(LearnerConfig cfg, const Standardizer& state_scaler);
+  ~Learner();
+  Learner(const Learner&) = delete;
+  Learner& operator=(const Learner&) = delete;
+
+  const LearnerConfig& config() const { return cfg_; }
+
+  struct Action {
+    Eigen::VectorXd u;         // u_θ = μ + η (add it to u_ip)
+    Eigen::VectorXd mean;      // μ (the deterministic policy, for evaluation)
+    double log_density = 0.0;  // ln π(u | x; θ): store it with the sample
+  };
+  // control thread only (it owns the noise stream)
+  Action act(const Eigen::VectorXd& x);
+  // μ(x) of the latest snapshot (evaluation walks)
+  Eigen::VectorXd mean_action(const Eigen::VectorXd& x);
+  // control thread: Algorithm 1 lines 3-4. A non-finite sample stops learning (diverged).
+  void register_sample(const Transition& t);
+
+  // lockstep mode: perform up to max pending replay steps in the caller's thread; returns the
+  // number performed. Not while the thread runs (throws std::logic_error).
+  int run_pending(long long max = -1);
+  // real-time mode
+  void start();
+  void stop();  // finishes the step in progress; pending steps stay pending
+  bool running() const { return running_; }
+
+  struct Stats {
+    long long control_steps = 0;
+    long long replay_steps = 0;
+    double pending = 0.0;
+    double dropped = 0.0;                        // real-time backlog beyond max_backlog
+    double steps_per_control_step = 0.0;         // achieved: replay_steps / control_steps
+    double target_steps_per_control_step = 0.0;  // v(t) now
+    double actor_rate = 0.0, critic_rate = 0.0;  // current β_θ, β_v
+    double last_D = 0.0;
+    double mean_abs_D = 0.0;  // over the last 1000 replay steps (exponential average)
+    int database_size = 0;
+    long long discontinuities = 0;
+    bool diverged = false;
+    std::string message;  // why learning stopped
+  };
+  Stats stats() const;
+  bool diverged() const { return diverged_; }
+
+  // consistent copies (taken between replay steps)
+  GaussianActor actor() const;
+  Critic critic() const;
+
+  // {"format":"bipedlab-learner","version":1, "config":..., "actor":..., "critic":...,
+  //  "actor_step":..., "critic_step":..., "counters":...}; the database is not saved
+  nlohmann::json to_json() const;
+  void save(const std::string& path) const;  // throws std::runtime_error naming the file
+  // restores actor, critic (with their scalers), step-size state and counters; throws
+  // ConfigError naming the field when a shape or the format does not match this learner
+  void load(const ConfigNode& n);
+  void load_file(const std::string& path);
+
+ private:
+  bool replay_one();  // one replay step; false if none could be done
+  void publish();     // refresh the acting snapshot
+  void diverge(const std::string& why);
+  void thread_main();
+
+  LearnerConfig cfg_;
+  // learning state (the optimising party holds learn_mu_ during a step)
+  mutable std::mutex learn_mu_;
+  GaussianActor actor_;
+  Critic critic_;
+  Eigen::VectorXd good_actor_, good_critic_;
+  std::unique_ptr<StepSize> actor_step_, critic_step_;
+  Acer acer_;
+  std::mt19937_64 opt_rng_;
+  ReplayBuffer::Window window_;
+  double last_D_ = 0.0, mean_abs_D_ = 0.0;
+
+  // database, pending steps, counters
+  mutable std::mutex db_mu_;
+  std::condition_variable cv_;
+  ReplayBuffer db_;
+  double pending_ = 0.0, dropped_ = 0.0;
+  long long control_steps_ = 0;
+  std::atomic<long long> replay_steps_{0};
+  std::string message_;
+
+  // acting snapshot
+  mutable std::mutex snap_mu_;
+  GaussianActor snapshot_;
+  long long snapshot_version_ = 0;
+  GaussianActor control_actor_;  // the control thread's copy
+  long long control_version_ = -1;
+  std::mt19937_64 control_rng_;
+
+  std::atomic<bool> diverged_{false};
+  std::atomic<bool> running_{false};
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+}  // namespace bipedlab

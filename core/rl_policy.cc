@@ -1,0 +1,196 @@
+#include "core/rl_policy.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace bipedlab {
+
+namespace {
+constexpr double kLog2Pi = 1.8378770664093454836;
+
+std::vector<double> to_vec(const Eigen::VectorXd& v) {
+  return std::vector<double>(v.data(), v.data() + v.size());
+}
+Eigen::VectorXd read_vec(const ConfigNode& n, int size, double lo, double hi) {
+  const std::vector<double> v = n.as_numbers(std::size_t(size), lo, hi);
+  return Eigen::Map<const Eigen::VectorXd>(v.data(), size);
+}
+}  // namespace
+
+void backward_column(const Mlp& net, const Mlp::Workspace& ws, Eigen::Index col,
+                     const Eigen::VectorXd& dy, Eigen::Ref<Eigen::VectorXd> grad,
+                     Mlp::Workspace& scratch) {
+  scratch.act.resize(ws.act.size());
+  for (std::size_t l = 0; l < ws.act.size(); ++l) scratch.act[l] = ws.act[l].col(col);
+  net.backward(scratch, dy, grad);
+}
+
+// ---- actor ----
+
+GaussianActor::GaussianActor(int state_dim, int hidden, Eigen::VectorXd a_min,
+                             Eigen::VectorXd a_max, Eigen::VectorXd sigma, Standardizer scaler)
+    : net_({state_dim, hidden, int(a_min.size())}, Activation::kSigmoid),
+      scaler_(std::move(scaler)),
+      a_min_(std::move(a_min)),
+      a_max_(std::move(a_max)),
+      sigma_(std::move(sigma)) {
+  if (a_max_.size() != a_min_.size() || sigma_.size() != a_min_.size())
+    throw std::invalid_argument("actor: a_min, a_max and sigma must have the action's size");
+  if ((a_max_.array() <= a_min_.array()).any())
+    throw std::invalid_argument("actor: a_max must exceed a_min");
+  if (!(sigma_.array() > 0.0).all() || !sigma_.allFinite())
+    throw std::invalid_argument("actor: sigma must be positive");
+  if (scaler_.size() != state_dim)
+    throw std::invalid_argument("actor: the scaler must have the state's size");
+  derive();
+}
+
+void GaussianActor::derive() {
+  center_ = 0.5 * (a_max_ + a_min_);
+  half_ = 0.5 * (a_max_ - a_min_);
+  log_norm_ = sigma_.array().log().sum() + 0.5 * double(sigma_.size()) * kLog2Pi;
+}
+
+void GaussianActor::set_sigma(const Eigen::VectorXd& sigma) {
+  if (sigma.size() != sigma_.size() || !(sigma.array() > 0.0).all())
+    throw std::invalid_argument("actor: sigma must be positive with the action's size");
+  sigma_ = sigma;
+  derive();
+}
+
+void GaussianActor::init(std::uint64_t seed, double output_gain) {
+  init(seed, output_gain, Eigen::VectorXd::Zero(action_dim()));
+}
+
+void GaussianActor::init(std::uint64_t seed, double output_gain,
+                         const Eigen::VectorXd& initial_mean) {
+  net_.init(seed, output_gain);
+  // the output biases are the last entries of the parameter vector: μ = c + h ⊙ b = initial_mean
+  net_.params().tail(action_dim()) = (initial_mean - center_).cwiseQuotient(half_);
+}
+
+Eigen::VectorXd GaussianActor::mean(const Eigen::VectorXd& x) const {
+  return center_ + half_.cwiseProduct(net_.forward(scaler_.apply(x)));
+}
+
+GaussianActor::Sample GaussianActor::sample(const Eigen::VectorXd& x, std::mt19937_64& rng) const {
+  Sample s;
+  s.mean = mean(x);
+  std::normal_distribution<double> n01;
+  Eigen::VectorXd z(action_dim());
+  for (Eigen::Index j = 0; j < z.size(); ++j) z[j] = n01(rng);
+  s.u = s.mean + sigma_.cwiseProduct(z);               // eq. 2.4: u = g(x; θ) + η
+  s.log_density = -0.5 * z.squaredNorm() - log_norm_;  // ln N(u; μ, diag σ²)
+  return s;
+}
+
+double GaussianActor::log_density(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const {
+  return -0.5 * (u - mean(x)).cwiseQuotient(sigma_).squaredNorm() - log_norm_;
+}
+
+Eigen::VectorXd GaussianActor::grad_log_density(const Eigen::VectorXd& x,
+                                                const Eigen::VectorXd& u) const {
+  Mlp::Workspace ws, scratch;
+  log_density_batch(x, u, ws);
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(num_params());
+  add_grad_log_density(ws, 0, u, 1.0, g, scratch);
+  return g;
+}
+
+Eigen::VectorXd GaussianActor::log_density_batch(const Eigen::MatrixXd& X, const Eigen::MatrixXd& U,
+                                                 Mlp::Workspace& ws) const {
+  const Eigen::MatrixXd& Y = net_.forward(scaler_.apply(X), ws);
+  Eigen::VectorXd out(X.cols());
+  for (Eigen::Index c = 0; c < X.cols(); ++c)
+    out[c] = -0.5 * ((U.col(c) - center_ - half_.cwiseProduct(Y.col(c))).array() / sigma_.array())
+                        .square()
+                        .sum() -
+             log_norm_;
+  return out;
+}
+
+void GaussianActor::add_grad_log_density(const Mlp::Workspace& ws, Eigen::Index col,
+                                         const Eigen::VectorXd& u, double weight,
+                                         Eigen::Ref<Eigen::VectorXd> grad,
+                                         Mlp::Workspace& scratch) const {
+  // ∂ln π/∂y = h ⊙ (u − μ)/σ²
+  const Eigen::VectorXd mu = center_ + half_.cwiseProduct(ws.act.back().col(col));
+  const Eigen::VectorXd dy =
+      weight * half_.cwiseProduct((u - mu).cwiseQuotient(sigma_.cwiseAbs2()));
+  backward_column(net_, ws, col, dy, grad, scratch);
+}
+
+nlohmann::json GaussianActor::to_json() const {
+  return {{"net", net_.to_json()},
+          {"scaler", scaler_.to_json()},
+          {"a_min", to_vec(a_min_)},
+          {"a_max", to_vec(a_max_)},
+          {"sigma", to_vec(sigma_)}};
+}
+
+GaussianActor GaussianActor::from_config(const ConfigNode& n, int state_dim, int action_dim) {
+  n.expect_keys({"net", "scaler", "a_min", "a_max", "sigma"});
+  Mlp net = Mlp::from_config(n.at("net"));
+  if (net.layers() != 2 || net.inputs() != state_dim || net.outputs() != action_dim)
+    n.at("net").at("sizes").fail("expected [" + std::to_string(state_dim) + ", hidden, " +
+                                 std::to_string(action_dim) + "]");
+  if (net.hidden_activation() != Activation::kSigmoid)
+    n.at("net").at("hidden").fail("expected sigmoid");
+  Standardizer sc = Standardizer::from_config(n.at("scaler"), state_dim);
+  Eigen::VectorXd lo = read_vec(n.at("a_min"), action_dim, -1e6, 1e6);
+  Eigen::VectorXd hi = read_vec(n.at("a_max"), action_dim, -1e6, 1e6);
+  if ((hi.array() <= lo.array()).any()) n.at("a_max").fail("expected a_max > a_min");
+  Eigen::VectorXd sigma = read_vec(n.at("sigma"), action_dim, 1e-12, 1e6);
+  GaussianActor a(state_dim, net.sizes()[1], lo, hi, sigma, sc);
+  a.net_ = std::move(net);
+  return a;
+}
+
+// ---- critic ----
+
+Critic::Critic(int state_dim, int hidden, Standardizer scaler)
+    : net_({state_dim, hidden, 1}, Activation::kSigmoid), scaler_(std::move(scaler)) {
+  if (scaler_.size() != state_dim)
+    throw std::invalid_argument("critic: the scaler must have the state's size");
+}
+
+void Critic::init(std::uint64_t seed, double output_gain) { net_.init(seed, output_gain); }
+
+double Critic::value(const Eigen::VectorXd& x) const { return net_.forward(scaler_.apply(x))[0]; }
+
+Eigen::VectorXd Critic::grad_value(const Eigen::VectorXd& x) const {
+  Mlp::Workspace ws, scratch;
+  values(x, ws);
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(num_params());
+  add_grad_value(ws, 0, 1.0, g, scratch);
+  return g;
+}
+
+Eigen::VectorXd Critic::values(const Eigen::MatrixXd& X, Mlp::Workspace& ws) const {
+  return net_.forward(scaler_.apply(X), ws).row(0).transpose();
+}
+
+void Critic::add_grad_value(const Mlp::Workspace& ws, Eigen::Index col, double weight,
+                            Eigen::Ref<Eigen::VectorXd> grad, Mlp::Workspace& scratch) const {
+  backward_column(net_, ws, col, Eigen::VectorXd::Constant(1, weight), grad, scratch);
+}
+
+nlohmann::json Critic::to_json() const {
+  return {{"net", net_.to_json()}, {"scaler", scaler_.to_json()}};
+}
+
+Critic Critic::from_config(const ConfigNode& n, int state_dim) {
+  n.expect_keys({"net", "scaler"});
+  Mlp net = Mlp::from_config(n.at("net"));
+  if (net.layers() != 2 || net.inputs() != state_dim || net.outputs() != 1)
+    n.at("net").at("sizes").fail("expected [" + std::to_string(state_dim) + ", hidden, 1]");
+  if (net.hidden_activation() != Activation::kSigmoid)
+    n.at("net").at("hidden").fail("expected sigmoid");
+  Critic c(state_dim, net.sizes()[1], Standardizer::from_config(n.at("scaler"), state_dim));
+  c.net_ = std::move(net);
+  return c;
+}
+
+}  // namespace bipedlab

@@ -1,0 +1,122 @@
+// rl_policy: the actor and the critic of the real-time actor-critic (thesis §2.4, §5.4).
+//  - GaussianActor: u = μ(x; θ) + η, η ~ N(0, diag σ²) (eq. 2.4). μ is an MLP (N_A sigmoid hidden
+//    units, linear outputs) of the standardised state, mapped affinely per output:
+//    μ = c + h ⊙ y with c = (a_max + a_min)/2, h = (a_max − a_min)/2, so the net output y ∈ [−1, 1]
+//    covers [a_min, a_max] (§5.4). The map is not clamped (a clamp would zero the gradient); σ is
+//    in the action's units (the pipeline converts its degrees to radians).
+//  - Critic: V(x; v), an MLP (N_C sigmoid hidden units, one linear output) of the standardised
+//    state (§5.4).
+// Both offer batched forward passes (one column per sample) and the gradient of one column from
+// a batch's workspace, which is what the replay step needs.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <random>
+
+#include "core/config.h"
+#include "core/mlp.h"
+
+namespace bipedlab {
+
+// gradient of a loss with dL/dY = dy (one column) for column `col` of a batch forward pass held
+// in `ws`, added to grad; `scratch` is reused between calls
+void backward_column(const Mlp& net, const Mlp::Workspace& ws, Eigen::Index col,
+                     const Eigen::VectorXd& dy, Eigen::Ref<Eigen::VectorXd> grad,
+                     Mlp::Workspace& scratch);
+
+class GaussianActor {
+ public:
+  GaussianActor() = default;
+  // throws std::invalid_argument on mismatched sizes, a_max ≤ a_min or σ ≤ 0
+  GaussianActor(int state_dim, int hidden, Eigen::VectorXd a_min, Eigen::VectorXd a_max,
+                Eigen::VectorXd sigma, Standardizer scaler);
+
+  // hidden weights uniform ±1/√fan_in, output weights scaled by `output_gain`, output biases set
+  // so that μ = `initial_mean` (default 0) for every x when output_gain = 0: a fresh actor adds
+  // ≈ 0 to the inverse-prediction policy
+  void init(std::uint64_t seed, double output_gain = 0.01);
+  void init(std::uint64_t seed, double output_gain, const Eigen::VectorXd& initial_mean);
+
+  int state_dim() const { return net_.inputs(); }
+  int action_dim() const { return net_.outputs(); }
+  const Eigen::VectorXd& sigma() const { return sigma_; }
+  void set_sigma(const Eigen::VectorXd& sigma);
+  const Eigen::VectorXd& a_min() const { return a_min_; }
+  const Eigen::VectorXd& a_max() const { return a_max_; }
+  const Standardizer& scaler() const { return scaler_; }
+  Mlp& net() { return net_; }
+  const Mlp& net() const { return net_; }
+  Eigen::VectorXd& params() { return net_.params(); }
+  const Eigen::VectorXd& params() const { return net_.params(); }
+  Eigen::Index num_params() const { return net_.num_params(); }
+
+  // μ(x; θ)
+  Eigen::VectorXd mean(const Eigen::VectorXd& x) const;
+  struct Sample {
+    Eigen::VectorXd u;         // the action μ + η
+    Eigen::VectorXd mean;      // μ
+    double log_density = 0.0;  // ln π(u | x; θ)
+  };
+  Sample sample(const Eigen::VectorXd& x, std::mt19937_64& rng) const;
+  // ln π(u | x; θ) = −½ Σ ((u − μ)/σ)² − Σ ln σ − (m/2) ln 2π
+  double log_density(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const;
+  // ∇_θ ln π(u | x; θ) by backpropagation
+  Eigen::VectorXd grad_log_density(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const;
+
+  // batched: X state_dim × B, U action_dim × B → ln π per column; leaves the forward pass in ws
+  Eigen::VectorXd log_density_batch(const Eigen::MatrixXd& X, const Eigen::MatrixXd& U,
+                                    Mlp::Workspace& ws) const;
+  // after log_density_batch(X, U, ws): grad += weight · ∇_θ ln π(u | x_col; θ)
+  void add_grad_log_density(const Mlp::Workspace& ws, Eigen::Index col, const Eigen::VectorXd& u,
+                            double weight, Eigen::Ref<Eigen::VectorXd> grad,
+                            Mlp::Workspace& scratch) const;
+
+  // {"net":..., "scaler":..., "a_min":[..], "a_max":[..], "sigma":[..]}
+  nlohmann::json to_json() const;
+  // throws ConfigError naming the field on a wrong shape (state_dim, action_dim as expected)
+  static GaussianActor from_config(const ConfigNode& n, int state_dim, int action_dim);
+
+ private:
+  Mlp net_;
+  Standardizer scaler_;
+  Eigen::VectorXd a_min_, a_max_, sigma_;
+  Eigen::VectorXd center_, half_;  // μ = center + half ⊙ y
+  double log_norm_ = 0.0;          // Σ ln σ + (m/2) ln 2π
+  void derive();
+};
+
+class Critic {
+ public:
+  Critic() = default;
+  Critic(int state_dim, int hidden, Standardizer scaler);
+  // weights uniform ±1/√fan_in (output layer × output_gain), biases 0: V ≈ 0
+  void init(std::uint64_t seed, double output_gain = 1.0);
+
+  int state_dim() const { return net_.inputs(); }
+  const Standardizer& scaler() const { return scaler_; }
+  Mlp& net() { return net_; }
+  const Mlp& net() const { return net_; }
+  Eigen::VectorXd& params() { return net_.params(); }
+  const Eigen::VectorXd& params() const { return net_.params(); }
+  Eigen::Index num_params() const { return net_.num_params(); }
+
+  double value(const Eigen::VectorXd& x) const;
+  // ∇_v V(x; v)
+  Eigen::VectorXd grad_value(const Eigen::VectorXd& x) const;
+  // batched V of the columns of X; leaves the forward pass in ws
+  Eigen::VectorXd values(const Eigen::MatrixXd& X, Mlp::Workspace& ws) const;
+  // after values(X, ws): grad += weight · ∇_v V(x_col; v)
+  void add_grad_value(const Mlp::Workspace& ws, Eigen::Index col, double weight,
+                      Eigen::Ref<Eigen::VectorXd> grad, Mlp::Workspace& scratch) const;
+
+  nlohmann::json to_json() const;
+  static Critic from_config(const ConfigNode& n, int state_dim);
+
+ private:
+  Mlp net_;
+  Standardizer scaler_;
+};
+
+}  // namespace bipedlab

@@ -1,0 +1,553 @@
+// the actor-critic with experience replay: policy and critic gradients, the replay database,
+// the estimator D (eqs 2.10-2.12) against its closed form, and the Learner (Algorithm 1).
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <thread>
+
+#include "core/acer.h"
+#include "core/config.h"
+#include "core/replay.h"
+#include "core/rl_learner.h"
+#include "core/rl_policy.h"
+#include "core/step_size.h"
+
+using namespace bipedlab;
+
+namespace {
+Eigen::VectorXd randn(int n, std::mt19937_64& rng, double s = 1.0) {
+  std::normal_distribution<double> n01;
+  return Eigen::VectorXd::NullaryExpr(n, [&] { return s * n01(rng); });
+}
+
+GaussianActor small_actor(std::uint64_t seed, int S = 5, int A = 3) {
+  Eigen::VectorXd lo = Eigen::VectorXd::LinSpaced(A, -1.0, -0.5);
+  Eigen::VectorXd hi = Eigen::VectorXd::LinSpaced(A, 0.5, 2.0);
+  Eigen::VectorXd sigma = Eigen::VectorXd::LinSpaced(A, 0.2, 0.4);
+  Standardizer sc{Eigen::VectorXd::LinSpaced(S, -0.5, 0.5), Eigen::VectorXd::LinSpaced(S, 0.5, 2)};
+  GaussianActor a(S, 7, lo, hi, sigma, sc);
+  a.init(seed, 1.0);
+  return a;
+}
+
+Critic small_critic(std::uint64_t seed, int S = 5) {
+  Critic c(S, 9, Standardizer{Eigen::VectorXd::Zero(S), Eigen::VectorXd::Constant(S, 1.5)});
+  c.init(seed, 1.0);
+  return c;
+}
+
+// a chain of n samples from the actor (x_{t+1} = next x), stored densities = the actor's
+ReplayBuffer chain(const GaussianActor& actor, int n, std::mt19937_64& rng, int capacity = 100) {
+  ReplayBuffer db(capacity, actor.state_dim(), actor.action_dim());
+  Eigen::VectorXd x = randn(actor.state_dim(), rng);
+  for (int t = 0; t < n; ++t) {
+    Transition tr;
+    tr.x = x;
+    const GaussianActor::Sample s = actor.sample(x, rng);
+    tr.u = s.u;
+    tr.log_density = s.log_density;
+    tr.r = randn(1, rng)[0];
+    tr.x_next = randn(actor.state_dim(), rng);
+    x = tr.x_next;
+    db.add(tr);
+  }
+  return db;
+}
+
+// V of every stored state and x_next of the newest
+Eigen::VectorXd values_of(const Critic& c, const ReplayBuffer& db, int i, int L) {
+  Eigen::VectorXd V(L + 1);
+  for (int k = 0; k < L; ++k) V[k] = c.value(db.at(i + k).x);
+  V[L] = c.value(db.at(i + L - 1).x_next);
+  return V;
+}
+}  // namespace
+
+// ---- policy and critic ----
+
+TEST(RlPolicy, LogDensityGradientEqualsFiniteDifferences) {
+  std::mt19937_64 rng(11);
+  GaussianActor a = small_actor(5);
+  for (int trial = 0; trial < 3; ++trial) {
+    const Eigen::VectorXd x = randn(5, rng), u = a.mean(x) + randn(3, rng, 0.3);
+    const Eigen::VectorXd g = a.grad_log_density(x, u);
+    const double h = 1e-5;
+    for (Eigen::Index i = 0; i < a.num_params(); ++i) {
+      GaussianActor p = a, m = a;
+      p.params()[i] += h;
+      m.params()[i] -= h;
+      const double fd = (p.log_density(x, u) - m.log_density(x, u)) / (2 * h);
+      ASSERT_NEAR(g[i], fd, 1e-6 * std::max(1.0, std::abs(fd))) << "param " << i;
+    }
+  }
+}
+
+TEST(RlPolicy, CriticGradientEqualsFiniteDifferences) {
+  std::mt19937_64 rng(12);
+  Critic c = small_critic(6);
+  const Eigen::VectorXd x = randn(5, rng);
+  const Eigen::VectorXd g = c.grad_value(x);
+  const double h = 1e-5;
+  for (Eigen::Index i = 0; i < c.num_params(); ++i) {
+    Critic p = c, m = c;
+    p.params()[i] += h;
+    m.params()[i] -= h;
+    const double fd = (p.value(x) - m.value(x)) / (2 * h);
+    ASSERT_NEAR(g[i], fd, 1e-7 * std::max(1.0, std::abs(fd))) << "param " << i;
+  }
+}
+
+TEST(RlPolicy, FreshActorAddsZeroSamplesHaveTheirDensityAndBatchMatches) {
+  std::mt19937_64 rng(13);
+  GaussianActor a = small_actor(1);
+  a.init(2, 0.0);  // output gain 0: μ ≡ 0 whatever a_min, a_max
+  for (int t = 0; t < 5; ++t) EXPECT_LT(a.mean(randn(5, rng, 3.0)).norm(), 1e-12);
+  a.init(2, 0.01);
+  EXPECT_LT(a.mean(randn(5, rng)).norm(), 0.05);
+  // the affine map: net output ±1 ↦ a_max / a_min
+  GaussianActor b = small_actor(3);
+  b.net().params().setZero();
+  b.net().params().tail(3).setConstant(1.0);
+  EXPECT_LT((b.mean(randn(5, rng)) - b.a_max()).norm(), 1e-12);
+  b.net().params().tail(3).setConstant(-1.0);
+  EXPECT_LT((b.mean(randn(5, rng)) - b.a_min()).norm(), 1e-12);
+  // sample's density, the batch densities, σ per output
+  a.init(4, 1.0);
+  Eigen::MatrixXd X(5, 20), U(3, 20);
+  Eigen::VectorXd ld(20);
+  Eigen::MatrixXd Z(3, 20);
+  for (int c = 0; c < 20; ++c) {
+    X.col(c) = randn(5, rng);
+    const auto s = a.sample(X.col(c), rng);
+    U.col(c) = s.u;
+    ld[c] = s.log_density;
+    Z.col(c) = (s.u - s.mean).cwiseQuotient(a.sigma());
+    EXPECT_NEAR(s.log_density, a.log_density(X.col(c), s.u), 1e-10);
+  }
+  Mlp::Workspace ws;
+  EXPECT_LT((a.log_density_batch(X, U, ws) - ld).norm(), 1e-9);
+  EXPECT_LT(std::abs(Z.mean()), 0.5);  // standardised noise
+}
+
+TEST(RlPolicy, JsonRoundTripAndShapeErrorsNameTheField) {
+  GaussianActor a = small_actor(7);
+  GaussianActor b =
+      GaussianActor::from_config(ConfigNode::parse(a.to_json().dump(), "a.json"), 5, 3);
+  EXPECT_EQ((a.params() - b.params()).norm(), 0.0);
+  EXPECT_EQ((a.sigma() - b.sigma()).norm(), 0.0);
+  try {
+    GaussianActor::from_config(ConfigNode::parse(a.to_json().dump(), "a.json"), 6, 3);
+    FAIL() << "state size not checked";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("a.json"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("sizes"), std::string::npos) << e.what();
+  }
+  Critic c = small_critic(8);
+  Critic d = Critic::from_config(ConfigNode::parse(c.to_json().dump(), "c.json"), 5);
+  EXPECT_EQ((c.params() - d.params()).norm(), 0.0);
+}
+
+// ---- replay database ----
+
+TEST(Replay, RingWrapsKeepingTheMostRecentSamples) {
+  ReplayBuffer db(5, 2, 1);
+  for (int t = 0; t < 12; ++t) {
+    Transition tr;
+    tr.x = Eigen::Vector2d(t, 0);
+    tr.x_next = Eigen::Vector2d(t + 1, 0);
+    tr.u = Eigen::VectorXd::Constant(1, t);
+    tr.r = t;
+    db.add(tr);
+  }
+  EXPECT_EQ(db.size(), 5);
+  EXPECT_EQ(db.total_added(), 12);
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(db.at(i).r, 7 + i);
+  EXPECT_EQ(db.discontinuities(), 0);
+  // windows stop at the newest sample
+  EXPECT_EQ(db.window_length(2, 10), 3);
+  ReplayBuffer::Window w;
+  db.window(3, 10, w);
+  EXPECT_EQ(w.length, 2);
+  EXPECT_EQ(w.X(0, 0), 10);
+  EXPECT_EQ(w.X(0, 2), 12);  // x_next of the newest
+  // uniform start over the stored samples
+  std::mt19937_64 rng(1);
+  std::vector<int> hist(5, 0);
+  for (int k = 0; k < 5000; ++k) ++hist[std::size_t(db.draw_start(rng))];
+  for (int h : hist) EXPECT_NEAR(h, 1000, 150);
+  // a sample whose x is not its predecessor's x_next breaks the chain
+  Transition tr = db.at(4);
+  tr.x = Eigen::Vector2d(100, 0);
+  db.add(tr);
+  EXPECT_EQ(db.discontinuities(), 1);
+  EXPECT_TRUE(db.ends_episode(3));
+  EXPECT_THROW(db.add(Transition{}), std::invalid_argument);
+}
+
+// ---- D ----
+
+TEST(Acer, MonteCarloMeanOfDMatchesClosedFormWithPiEqualMu) {
+  std::mt19937_64 rng(21);
+  const GaussianActor a = small_actor(3);
+  const Critic c = small_critic(4);
+  const ReplayBuffer db = chain(a, 12, rng);  // the stored densities are the actor's: ρ ≡ 1
+  AcerConfig cfg;
+  cfg.gamma = 0.9;
+  cfg.lambda = 0.8;
+  Acer acer(cfg);
+  for (int i : {0, 6}) {
+    const int Lmax = db.size() - i;  // cut at the newest sample
+    const Eigen::VectorXd V = values_of(c, db, i, Lmax);
+    double closed = 0.0;
+    for (int k = 0; k < Lmax; ++k) {
+      const double d = db.at(i + k).r + cfg.gamma * V[k + 1] - V[k];  // eq. 2.12
+      closed += std::pow(cfg.gamma * cfg.lambda, k) * d;
+    }
+    const int n = 40000;
+    double sum = 0.0, sum2 = 0.0;
+    ReplayBuffer::Window w;
+    for (int t = 0; t < n; ++t) {
+      db.window(i, acer.draw_K(rng), w);
+      const double D = acer.estimate_D(a, c, w);
+      sum += D;
+      sum2 += D * D;
+    }
+    const double mean = sum / n, se = std::sqrt((sum2 / n - mean * mean) / n);
+    EXPECT_NEAR(mean, closed, 4 * se + 1e-9) << "start " << i << " (se " << se << ")";
+    // K = 0 is plain TD(0)
+    db.window(i, 0, w);
+    EXPECT_NEAR(acer.estimate_D(a, c, w), db.at(i).r + cfg.gamma * V[1] - V[0], 1e-12);
+  }
+}
+
+TEST(Acer, ImportanceWeightsAreTruncatedAtB) {
+  std::mt19937_64 rng(22);
+  const GaussianActor a = small_actor(3);
+  const Critic c = small_critic(4);
+  ReplayBuffer base = chain(a, 6, rng);
+  AcerConfig cfg;
+  cfg.gamma = 0.95;
+  cfg.b = 3.0;
+  Acer acer(cfg);
+  for (double shift : {+0.5, -0.5, +5.0}) {  // ln ρ_j = −shift for every j (stored shifted)
+    ReplayBuffer db(100, 5, 3);
+    for (int t = 0; t < base.size(); ++t) {
+      Transition tr = base.at(t);
+      tr.log_density = a.log_density(tr.x, tr.u) + shift;
+      db.add(tr);
+    }
+    ReplayBuffer::Window w;
+    db.window(0, 5, w);
+    ASSERT_EQ(w.length, 6);
+    const Eigen::VectorXd V = values_of(c, db, 0, 6);
+    double expect = 0.0;
+    for (int k = 0; k < 6; ++k) {
+      const double d = db.at(k).r + cfg.gamma * V[k + 1] - V[k];
+      const double w_k = std::min(std::exp(-shift * (k + 1)), cfg.b);  // min(Π ρ, b)
+      expect += std::pow(cfg.gamma, k) * d * w_k;
+    }
+    EXPECT_NEAR(acer.estimate_D(a, c, w), expect, 1e-9) << "shift " << shift;
+  }
+}
+
+TEST(Acer, WindowsStopAtEpisodeEnds) {
+  std::mt19937_64 rng(23);
+  const GaussianActor a = small_actor(3);
+  const Critic c = small_critic(4);
+  AcerConfig cfg;
+  cfg.gamma = 0.9;
+  Acer acer(cfg);
+  for (bool terminal : {true, false}) {
+    ReplayBuffer base = chain(a, 10, rng);
+    ReplayBuffer db(100, 5, 3);
+    for (int t = 0; t < 10; ++t) {
+      Transition tr = base.at(t);
+      if (t == 4) (terminal ? tr.terminal : tr.time_limit) = true;  // episode 0..4, then 5..9
+      db.add(tr);
+    }
+    EXPECT_EQ(db.window_length(1, 100), 4);
+    EXPECT_EQ(db.window_length(4, 100), 1);
+    EXPECT_EQ(db.window_length(5, 100), 5);
+    EXPECT_EQ(db.window_length(1, 2), 3);
+    ReplayBuffer::Window w;
+    db.window(2, 100, w);
+    ASSERT_EQ(w.length, 3);
+    EXPECT_EQ(w.last_terminal, terminal);
+    const Eigen::VectorXd V = values_of(c, db, 2, 3);  // V[3] = V(x_next of sample 4)
+    double expect = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      const double next = (k == 2 && terminal) ? 0.0 : V[k + 1];  // terminal: V = 0
+      expect += std::pow(cfg.gamma, k) * (db.at(2 + k).r + cfg.gamma * next - V[k]);
+    }
+    EXPECT_NEAR(acer.estimate_D(a, c, w), expect, 1e-10) << (terminal ? "terminal" : "limit");
+  }
+}
+
+TEST(Acer, StepMovesAlongDTimesTheGradients) {
+  std::mt19937_64 rng(24);
+  GaussianActor a = small_actor(3);
+  Critic c = small_critic(4);
+  const ReplayBuffer db = chain(a, 8, rng);
+  Acer acer;
+  ConstantStep sa(1e-3), sc(1e-2);
+  const GaussianActor a0 = a;
+  const Critic c0 = c;
+  const ReplayStepInfo info = acer.step_at(a, c, db, 2, 3, sa, sc);
+  EXPECT_EQ(info.length, 4);
+  const Transition s = db.at(2);
+  EXPECT_LT((a.params() - (a0.params() + 1e-3 * info.D * a0.grad_log_density(s.x, s.u))).norm(),
+            1e-12);
+  EXPECT_LT((c.params() - (c0.params() + 1e-2 * info.D * c0.grad_value(s.x))).norm(), 1e-12);
+  // the fixed-point estimator recomputes the gradient at the window's start: at the start
+  // parameters themselves it equals the step's gradient
+  GaussianActor a1 = a0;
+  Critic c1 = c0;
+  acer.step_at(a1, c1, db, 2, 3, sa, sc);
+  const Eigen::VectorXd g = acer.actor_gradient();
+  struct Probe : StepSize {
+    Eigen::VectorXd at;
+    void step(Eigen::Ref<Eigen::VectorXd>, const Eigen::VectorXd&, const GradientAt& f) override {
+      f(start, at);
+    }
+    Eigen::VectorXd start;
+    double rate() const override { return 0; }
+    const char* method() const override { return "probe"; }
+    nlohmann::json state_json() const override { return {}; }
+    void load_state(const ConfigNode&, Eigen::Index) override {}
+  } probe;
+  probe.start = a0.params();
+  GaussianActor a2 = a0;
+  Critic c2 = c0;
+  acer.step_at(a2, c2, db, 2, 3, probe, sc);
+  const Eigen::VectorXd g0 = acer.actor_gradient();
+  EXPECT_LT((probe.at - g0).norm(), 1e-12 * (1 + g0.norm()));
+  (void)g;
+}
+
+// ---- learning a toy task ----
+
+namespace {
+// a 1-D point mass to be driven to the origin: p' = clip(p + 0.5 u, ±2), r = −p'², 10 steps
+struct PointMass {
+  static constexpr int kSteps = 10;
+  double p = 0.0;
+  Eigen::VectorXd state() const { return Eigen::VectorXd::Constant(1, p); }
+  double step(double u) {
+    p = std::clamp(p + 0.5 * u, -2.0, 2.0);
+    return -p * p;
+  }
+};
+
+LearnerConfig toy_config(std::uint64_t seed) {
+  LearnerConfig cfg;
+  cfg.state_dim = 1;
+  cfg.action_dim = 1;
+  cfg.actor_hidden = 16;
+  cfg.critic_hidden = 32;
+  cfg.a_min = Eigen::VectorXd::Constant(1, -3.0);
+  cfg.a_max = Eigen::VectorXd::Constant(1, 3.0);
+  cfg.sigma = Eigen::VectorXd::Constant(1, 0.4);
+  cfg.replay_capacity = 2000;
+  cfg.acer.gamma = 0.9;
+  cfg.ramp = 1.0;
+  cfg.cap = 10.0;
+  cfg.actor_step.rate = 1e-3;
+  cfg.critic_step.rate = 1e-2;
+  cfg.seed = seed;
+  return cfg;
+}
+
+// the mean return of the deterministic policy μ over fixed starts
+double evaluate(Learner& l) {
+  double total = 0.0;
+  for (int s = 0; s < 11; ++s) {
+    PointMass m;
+    m.p = -1.5 + 0.3 * s;
+    for (int t = 0; t < PointMass::kSteps; ++t) total += m.step(l.mean_action(m.state())[0]);
+  }
+  return total / 11;
+}
+
+double train(Learner& l, int episodes, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> start(-1.5, 1.5);
+  for (int e = 0; e < episodes; ++e) {
+    PointMass m;
+    m.p = start(rng);
+    for (int t = 0; t < PointMass::kSteps; ++t) {
+      const Eigen::VectorXd x = m.state();
+      const Learner::Action a = l.act(x);
+      Transition tr;
+      tr.x = x;
+      tr.u = a.u;
+      tr.log_density = a.log_density;
+      tr.r = m.step(a.u[0]);
+      tr.x_next = m.state();
+      tr.time_limit = t + 1 == PointMass::kSteps;
+      l.register_sample(tr);
+      l.run_pending();
+    }
+  }
+  return evaluate(l);
+}
+
+Standardizer toy_scaler() {
+  return Standardizer{Eigen::VectorXd::Zero(1), Eigen::VectorXd::Constant(1, 0.9)};
+}
+}  // namespace
+
+TEST(Learner, ActorCriticWithReplayImprovesAToyControlTask) {
+  for (const char* method : {"fixed_point", "adam"}) {
+    LearnerConfig cfg = toy_config(5);
+    cfg.actor_step.method = cfg.critic_step.method = method;
+    Learner l(cfg, toy_scaler());
+    const double before = evaluate(l);
+    const double after = train(l, 300, 9);
+    const Learner::Stats s = l.stats();
+    std::printf("toy task (%s): return %.3f -> %.3f, %lld replay steps, rates %.3g %.3g\n", method,
+                before, after, s.replay_steps, s.actor_rate, s.critic_rate);
+    EXPECT_FALSE(s.diverged) << s.message;
+    // the initial policy (u ≈ 0) scores ≈ −8; the optimum ≈ −0.4 (clip at ±3 per step)
+    EXPECT_LT(before, -6.0);
+    EXPECT_GT(after, before + 0.6 * (0.0 - before)) << method;
+  }
+}
+
+TEST(Learner, LockstepIsDeterministicForASeed) {
+  auto run = [](std::uint64_t seed) {
+    Learner l(toy_config(seed), toy_scaler());
+    train(l, 20, 3);
+    return std::make_pair(l.actor().params(), l.critic().params());
+  };
+  const auto a = run(1), b = run(1), c = run(2);
+  EXPECT_EQ((a.first - b.first).norm(), 0.0);
+  EXPECT_EQ((a.second - b.second).norm(), 0.0);
+  EXPECT_GT((a.first - c.first).norm(), 0.0);
+}
+
+TEST(Learner, ThreadedModePerformsPendingStepsAndStopsCleanly) {
+  LearnerConfig cfg = toy_config(3);
+  cfg.ramp = 5.0;
+  cfg.cap = 5.0;
+  cfg.max_backlog = 1e6;  // nothing dropped: every pending step must get done
+  Learner l(cfg, toy_scaler());
+  l.start();
+  EXPECT_TRUE(l.running());
+  EXPECT_THROW(l.run_pending(), std::logic_error);
+  PointMass m;
+  m.p = 1.0;
+  for (int t = 0; t < 200; ++t) {
+    const Eigen::VectorXd x = m.state();
+    const Learner::Action a = l.act(x);
+    Transition tr{x, a.u, a.log_density, m.step(a.u[0]), m.state(), false, false};
+    if (t % 10 == 9) {
+      tr.time_limit = true;
+      l.register_sample(tr);
+      m.p = 1.0;
+    } else {
+      l.register_sample(tr);
+    }
+  }
+  // all 1000 pending steps get done
+  for (int k = 0; k < 500 && l.stats().pending >= 1.0; ++k)
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  l.stop();
+  EXPECT_FALSE(l.running());
+  const Learner::Stats s = l.stats();
+  EXPECT_EQ(s.control_steps, 200);
+  EXPECT_EQ(s.replay_steps, 1000);
+  EXPECT_EQ(s.dropped, 0.0);
+  EXPECT_NEAR(s.steps_per_control_step, 5.0, 0.01);
+  EXPECT_FALSE(s.diverged);
+  // restart and stop again; stop twice is harmless
+  l.start();
+  l.stop();
+  l.stop();
+}
+
+TEST(Learner, DivergenceStopsWithAMessageAndKeepsTheLastGoodParameters) {
+  // a NaN reward
+  {
+    Learner l(toy_config(1), toy_scaler());
+    train(l, 2, 1);
+    const Eigen::VectorXd good = l.actor().params();
+    Transition tr{Eigen::VectorXd::Zero(1),
+                  Eigen::VectorXd::Zero(1),
+                  0.0,
+                  NAN,
+                  Eigen::VectorXd::Zero(1),
+                  false,
+                  false};
+    l.register_sample(tr);
+    EXPECT_TRUE(l.diverged());
+    EXPECT_NE(l.stats().message.find("reward"), std::string::npos) << l.stats().message;
+    EXPECT_EQ(l.run_pending(), 0);
+    EXPECT_EQ((l.actor().params() - good).norm(), 0.0);
+  }
+  // an absurd constant rate blows the weights up
+  {
+    LearnerConfig cfg = toy_config(1);
+    cfg.actor_step.method = cfg.critic_step.method = "constant";
+    cfg.critic_step.rate = 1e150;
+    cfg.backup_every = 1;
+    Learner l(cfg, toy_scaler());
+    train(l, 5, 1);
+    const Learner::Stats s = l.stats();
+    EXPECT_TRUE(s.diverged);
+    EXPECT_FALSE(s.message.empty());
+    EXPECT_TRUE(l.actor().params().allFinite());
+    EXPECT_TRUE(l.critic().params().allFinite());
+    EXPECT_TRUE(l.act(Eigen::VectorXd::Zero(1)).u.allFinite());
+  }
+}
+
+TEST(Learner, SaveLoadRoundTripAndShapeChecks) {
+  Learner a(toy_config(4), toy_scaler());
+  train(a, 10, 2);
+  const std::string text = a.to_json().dump();
+  Learner b(toy_config(99), toy_scaler());
+  b.load(ConfigNode::parse(text, "learner.json"));
+  EXPECT_EQ((a.actor().params() - b.actor().params()).norm(), 0.0);
+  EXPECT_EQ((a.critic().params() - b.critic().params()).norm(), 0.0);
+  EXPECT_EQ(a.stats().actor_rate, b.stats().actor_rate);
+  EXPECT_EQ(a.stats().replay_steps, b.stats().replay_steps);
+  const Eigen::VectorXd x = Eigen::VectorXd::Constant(1, 0.7);
+  EXPECT_EQ((a.mean_action(x) - b.mean_action(x)).norm(), 0.0);
+  // another network size: the error names the file and the field
+  LearnerConfig other = toy_config(4);
+  other.actor_hidden = 17;
+  other.state_dim = 2;
+  Learner c(other, Standardizer::identity(2));
+  try {
+    c.load(ConfigNode::parse(text, "learner.json"));
+    FAIL() << "shape not checked";
+  } catch (const ConfigError& e) {
+    const std::string w = e.what();
+    EXPECT_NE(w.find("learner.json"), std::string::npos) << w;
+    EXPECT_NE(w.find("actor"), std::string::npos) << w;
+  }
+  nlohmann::json bad = nlohmann::json::parse(text);
+  bad["version"] = 2;
+  EXPECT_THROW(b.load(ConfigNode::parse(bad.dump(), "learner.json")), ConfigError);
+}
+
+TEST(Learner, ConfigRefusesImpossibleValuesNamingTheKey) {
+  for (const char* text : {R"({"gamma": 1.0})", R"({"lambda": 1})", R"({"b": 1.0})",
+                           R"({"replay_capacity": 0})", R"({"gama": 0.9})"}) {
+    try {
+      LearnerConfig::from_config(ConfigNode::parse(text, "exp.json"));
+      FAIL() << text;
+    } catch (const ConfigError& e) {
+      const std::string key = nlohmann::json::parse(text).begin().key();
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+  }
+  const LearnerConfig c = LearnerConfig::from_config(
+      ConfigNode::parse(R"({"ramp": 0.5, "cap": 4, "actor_step": {"method": "adam"}})", "e.json"));
+  EXPECT_EQ(c.ramp, 0.5);
+  EXPECT_EQ(c.cap, 4.0);
+  EXPECT_EQ(c.actor_step.method, "adam");
+}
