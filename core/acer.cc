@@ -89,7 +89,8 @@ ReplayStepInfo Acer::step_window(GaussianActor& actor, Critic& critic,
   const int L = win.length;
   // g(θ', ξ) of this window for the actor: the weights and ∇ln π at θ', d at the current v
   GradientAt actor_at = [&](const Eigen::VectorXd& theta, Eigen::VectorXd& out) {
-    shadow_actor_ = actor;
+    if (shadow_actor_.num_params() != actor.num_params() || shadow_actor_.sigma() != actor.sigma())
+      shadow_actor_ = actor;  // the structure once; then only the parameters
     shadow_actor_.params() = theta;
     const Eigen::VectorXd lp =
         shadow_actor_.log_density_batch(win.X.leftCols(L), win.U, ws_shadow_);
@@ -100,7 +101,7 @@ ReplayStepInfo Acer::step_window(GaussianActor& actor, Critic& critic,
   };
   // for the critic: d and ∇V at v', the weights of the current θ (before the actor's step)
   GradientAt critic_at = [&](const Eigen::VectorXd& v, Eigen::VectorXd& out) {
-    shadow_critic_ = critic;
+    if (shadow_critic_.num_params() != critic.num_params()) shadow_critic_ = critic;
     shadow_critic_.params() = v;
     const Eigen::VectorXd V = shadow_critic_.values(win.X, ws_shadow_);
     td(V, win, d2_);

@@ -350,6 +350,7 @@ void Learner::load(const ConfigNode& n) {
   critic_ = std::move(c);
   actor_step_ = std::move(as);
   critic_step_ = std::move(cst);
+  acer_ = Acer(cfg_.acer);  // drops scratch copies of the old networks (scalers may differ)
   good_actor_ = actor_.params();
   good_critic_ = critic_.params();
   {

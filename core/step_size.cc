@@ -146,21 +146,39 @@ void FixedPointStep::step(Eigen::Ref<Eigen::VectorXd> params, const Eigen::Vecto
   } else {
     grad_at(theta_t_, gp_);
   }
-  G_ += g;                   // eq. 2.14: G_{t,n} = Σ g(θ_{t+i}, ξ_{t+i})
-  Gp_ += gp_;                // eq. 2.14: G'_{t,n} = Σ g(θ_t, ξ_{t+i})
-  pair_sum_ += gp_.dot(S_);  // eq. 2.17: Σ_i g_i^T Σ_{i'<i} g_{i'}
-  S_ += gp_;
-  sq_sum_ += gp_.squaredNorm();   // E‖g(θ_t, ξ)‖² of eq. 2.16
-  params.noalias() -= rate_ * g;  // eq. 2.13
-  ++i_;
-  bool early = false;
-  if (i_ >= 2 && i_ < n_) {
-    // the path already turned back (q only grows along a window): stop the window now
-    const double gp2 = Gp_.squaredNorm();
-    const double diff2 = (G_ - Gp_).squaredNorm();
-    early = !std::isfinite(diff2) || diff2 > cfg_.q_return * gp2;
+  // one fused pass over the parameters:
+  //   G += g (eq. 2.14: G_{t,n} = Σ g(θ_{t+i}, ξ_{t+i})), G' += g' (eq. 2.14: G'_{t,n} =
+  //   Σ g(θ_t, ξ_{t+i})), Σ_i g_i^T Σ_{i'<i} g_{i'} (eq. 2.17), ‖g'‖² (eq. 2.16's E‖g‖²),
+  //   θ −= β g (eq. 2.13), and ‖G − G'‖², ‖G'‖² for the early return
+  const Eigen::Index P = g.size();
+  double* G = G_.data();
+  double* Gp = Gp_.data();
+  double* S = S_.data();
+  double* th = params.data();
+  const double* gv = g.data();
+  const double* gpv = gp_.data();
+  const double beta = rate_;
+  double pair = 0.0, sq = 0.0, diff2 = 0.0, gp2 = 0.0, tsum = 0.0;
+  for (Eigen::Index j = 0; j < P; ++j) {
+    G[j] += gv[j];
+    Gp[j] += gpv[j];
+    pair += gpv[j] * S[j];
+    S[j] += gpv[j];
+    sq += gpv[j] * gpv[j];
+    th[j] -= beta * gv[j];
+    tsum += th[j];
+    const double dd = G[j] - Gp[j];
+    diff2 += dd * dd;
+    gp2 += Gp[j] * Gp[j];
   }
-  if (i_ >= n_ || early || !params.allFinite()) end_window(params);
+  const bool finite = std::isfinite(diff2) && std::isfinite(gp2) && std::isfinite(sq) &&
+                      std::isfinite(pair) && std::isfinite(tsum);
+  pair_sum_ += pair;
+  sq_sum_ += sq;
+  ++i_;
+  // q beyond q_return part-way: the path already turned back, stop the window now
+  const bool early = i_ >= 2 && i_ < n_ && (!finite || diff2 > cfg_.q_return * gp2);
+  if (i_ >= n_ || early || !finite) end_window(params);
 }
 
 void FixedPointStep::end_window(Eigen::Ref<Eigen::VectorXd> params) {
