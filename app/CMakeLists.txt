@@ -1,6 +1,7 @@
 # bipedlab-resident: the program on the robot (core + sim backend + net; no Qt)
 add_executable(bipedlab-resident resident_main.cc)
 target_link_libraries(bipedlab-resident PRIVATE bipedlab_core bipedlab_sim bipedlab_net)
+target_link_libraries(bipedlab-resident PRIVATE bipedlab_hw)  # --backend dynamixel
 bipedlab_warnings(bipedlab-resident)
 
 # the app's pieces that do not need Qt (embedded robot, headless jobs), shared with tests

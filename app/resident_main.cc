@@ -14,6 +14,8 @@
 #include "core/kinematics.h"
 #include "core/resident_loop.h"
 #include "core/robot.h"
+#include "hw/dynamixel_backend.h"
+#include "hw/scan.h"
 #include "net/auth.h"
 #include "net/server.h"
 #include "sim/gait_run.h"
@@ -30,7 +32,11 @@ const char* kUsage = R"(usage: bipedlab-resident [options]
 Without --mode it serves the robot over TCP (docs/protocol.md) until SIGINT/SIGTERM (or
 --duration); with --mode it runs that mode locally, headless, and reports.
 
-  --backend sim       the robot to drive (sim: the embedded MuJoCo robot)
+  --backend NAME      the robot to drive: sim (the embedded MuJoCo robot, default) or
+                      dynamixel (the real robot: AX-12+ buses, IMU, touch; docs/hardware.md)
+  --hw-config FILE    dynamixel: hardware file (default: resources/robot/hardware.json)
+  --scan              dynamixel: ping IDs 0-253 on each bus and list what answers
+  --bus DEVICE        with --scan: only this bus
   --listen ADDR       address to serve on (default 127.0.0.1: this machine only)
   --port P            TCP port (default 7450; 0: any free port)
   --port-file FILE    write the bound port to FILE once listening
@@ -338,20 +344,148 @@ int serve(const Args& args) {
   emit_report(report, args);
   return loop.failure().empty() ? 0 : 1;
 }
+// --- the real robot (--backend dynamixel, docs/hardware.md) ---
+hw::HardwareConfig load_hw_config(const Args& args, const RobotDescription& robot) {
+  hw::HardwareConfig hc =
+      hw::HardwareConfig::load(args.str("hw-config", hw::HardwareConfig::default_path()));
+  hc.check(robot);
+  return hc;
+}
+
+// --scan: what answers on each bus, like dxl_monitor
+int dynamixel_scan(const Args& args) {
+  RobotDescription robot =
+      RobotDescription::load(args.str("robot", RobotDescription::default_path()));
+  hw::HardwareConfig hc = load_hw_config(args, robot);
+  const std::string only = args.str("bus", "");
+  if (args.has("bus") && only.empty()) throw UsageError("--bus: expected a serial device");
+  check_report_path(args);
+  hw::ScanResult r = hw::scan(hc, robot, only);
+  if (!r.bus_errors.empty() && r.found.empty()) throw UsageError(r.bus_errors.front());
+  for (const auto& e : r.bus_errors) std::cerr << "scan: " << e << std::endl;
+  std::fprintf(stderr, "%-4s %-14s %4s %6s %4s %6s %5s  %s\n", "bus", "device", "ID", "model",
+               "fw", "volts", "temp", "joint");
+  for (const auto& e : r.found)
+    std::fprintf(stderr, "%-4d %-14s %4d %6d %4d %6.1f %5d  %s%s\n", e.bus, e.device.c_str(),
+                 e.id, e.model, e.firmware, e.voltage, e.temperature, e.joint.c_str(),
+                 e.wrong_bus ? (" WRONG BUS: the robot description puts it on bus " +
+                                std::to_string(e.expected_bus))
+                                   .c_str()
+                             : "");
+  std::cerr << "scan: " << r.found.size() << " servos in " << r.seconds << " s";
+  if (!r.missing_ids.empty()) {
+    std::cerr << "; missing IDs:";
+    for (int id : r.missing_ids) std::cerr << " " << id;
+  }
+  std::cerr << std::endl;
+  emit_report(hw::to_json(r), args);
+  return 0;
+}
+
+int dynamixel_main(const Args& args) {
+  // the simulator's options mean nothing on the real robot
+  for (const char* o : {"lockstep", "ins-report", "calibrate", "sim-config", "model", "seed",
+                        "describe"})
+    if (args.has(o) || args.flag(o))
+      throw UsageError(std::string("--") + o + ": not available with --backend dynamixel");
+  if (args.has("mode"))
+    throw UsageError("--mode: not available with --backend dynamixel (serve it, or --scan)");
+  if (args.flag("scan")) return dynamixel_scan(args);
+  if (args.has("bus")) throw UsageError("--bus: only with --scan");
+  const double duration = args.number("duration", 0.0, 0.0, 1e6);
+  net::ServerConfig scfg;
+  scfg.address = args.str("listen", "127.0.0.1");
+  scfg.port = static_cast<std::uint16_t>(args.integer("port", 7450, 0, 65535));
+  scfg.lockstep = false;
+  check_report_path(args);
+  const std::string key_path = args.str("key", net::default_key_path());
+  bool created = false;
+  try {
+    scfg.key =
+        args.has("key") ? net::load_key(key_path) : net::load_or_create_key(key_path, &created);
+  } catch (const std::exception& e) {
+    throw UsageError(std::string("--key: ") + e.what());
+  }
+  if (created) std::cerr << "resident: created a new key file " << key_path << std::endl;
+  RobotDescription robot =
+      RobotDescription::load(args.str("robot", RobotDescription::default_path()));
+  Gait gait = Gait::load(args.str("gait", Gait::default_path()), robot);
+  EstimatorConfig ecfg =
+      EstimatorConfig::load(args.str("estimator", EstimatorConfig::default_path()));
+  ImuCalibration cal;
+  if (args.has("calibration")) cal = ImuCalibration::load(args.str("calibration", ""));
+  // config errors (the file, a missing device, the IMU/GPIO files) throw ConfigError: exit 2
+  hw::DynamixelBackend backend(robot, load_hw_config(args, robot));
+  if (backend.configure() != Result::kOk) throw std::runtime_error(backend.last_error());
+  ResidentLoop loop(backend, robot, gait, SupervisorConfig{}, false);
+  loop.enable_estimator(ecfg, cal);
+  net::Server server(scfg, loop, robot);
+  loop.set_publisher([&server](const LoopSnapshot& s) { server.publish(s); });
+  server.start();
+  if (args.has("port-file")) {
+    std::ofstream pf(args.str("port-file", ""));
+    pf << server.port() << "\n";
+  }
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  if (loop.start() != Result::kOk) {
+    server.stop();
+    throw std::runtime_error(backend.last_error());
+  }
+  if (!args.flag("quiet"))
+    std::cerr << "resident: dynamixel backend on " << backend.config().buses.size()
+              << " buses, serving on " << scfg.address << ":" << server.port() << std::endl;
+  std::string last_fault;
+  while (!g_stop) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    const std::string f = backend.fault();
+    if (f != last_fault && !f.empty()) std::cerr << "resident: FAULT: " << f << std::endl;
+    last_fault = f;
+    if (!loop.failure().empty()) break;
+    if (duration > 0 && static_cast<double>(loop.cycles()) * kControlPeriod >= duration) break;
+  }
+  server.stop();
+  loop.stop();
+  const auto& st = server.stats();
+  nlohmann::json report = {{"command", "serve"},
+                           {"backend", "dynamixel"},
+                           {"lockstep", false},
+                           {"port", server.port()},
+                           {"control_cycles", loop.cycles()},
+                           {"overruns", loop.overruns() + backend.overruns()},
+                           {"connections", st.connections.load()},
+                           {"frames_sent", st.frames_sent.load()},
+                           {"frames_dropped", st.frames_dropped.load()},
+                           {"hardware", backend.stats_json()},
+                           {"ok", loop.failure().empty() && !backend.faulted()}};
+  if (!loop.failure().empty())
+    report["error"] = loop.failure();
+  else if (backend.faulted())
+    report["error"] = backend.fault();
+  if (!args.flag("quiet"))
+    std::cerr << "resident: stopped after " << loop.cycles() << " control cycles" << std::endl;
+  emit_report(report, args);
+  return report["ok"].get<bool>() ? 0 : 1;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
   try {
-    Args args(argc, argv, {"describe", "json", "help", "lockstep", "quiet"},
+    Args args(argc, argv, {"describe", "json", "help", "lockstep", "quiet", "scan"},
               {"robot", "model", "report", "backend", "mode", "duration", "seed", "gait",
                "sim-config", "listen", "port", "port-file", "key", "estimator", "calibration",
-               "ins-report", "calibrate"});
+               "ins-report", "calibrate", "bus", "hw-config"});
     if (args.flag("help")) {
       std::cout << kUsage;
       return 0;
     }
     if (!args.positional().empty())
       throw UsageError("unexpected argument '" + args.positional().front() + "'");
+    if (args.choice("backend", "sim", {"sim", "dynamixel"}) == "dynamixel")
+      return dynamixel_main(args);
+    for (const char* o : {"scan", "bus", "hw-config"})
+      if (args.has(o) || args.flag(o))
+        throw UsageError(std::string("--") + o + ": needs --backend dynamixel");
     if (args.flag("describe")) return describe(args);
     if (args.has("calibrate")) return calibrate(args);
     if (args.has("mode")) return run(args);

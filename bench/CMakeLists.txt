@@ -8,3 +8,6 @@ bipedlab_warnings(bench_net)
 add_executable(bench_acer bench_acer.cc)
 target_link_libraries(bench_acer PRIVATE bipedlab_core)
 bipedlab_warnings(bench_acer)
+add_executable(bench_bus bench_bus.cc)  # the Dynamixel cycle against the emulator
+target_link_libraries(bench_bus PRIVATE bipedlab_hw_emulator)
+bipedlab_warnings(bench_bus)
