@@ -38,15 +38,20 @@ ScanResult scan(const HardwareConfig& cfg, const RobotDescription& robot,
         e.error = err;
         Bytes d;
         std::uint8_t e2 = 0;
-        if (bus.read(static_cast<std::uint8_t>(id), ax12::kModelNumber, 3, d, &e2) ==
-                Comm::kSuccess &&
-            d.size() == 3) {
+        // the servo is there: a lost reply is retried (a busy host, not an absent servo)
+        auto read = [&](std::uint8_t address, std::uint8_t length) {
+          for (int k = 0; k < 3; ++k)
+            if (bus.read(static_cast<std::uint8_t>(id), address, length, d, &e2) ==
+                    Comm::kSuccess &&
+                d.size() == length)
+              return true;
+          return false;
+        };
+        if (read(ax12::kModelNumber, 3)) {
           e.model = word(d[0], d[1]);
           e.firmware = d[2];
         }
-        if (bus.read(static_cast<std::uint8_t>(id), ax12::kPresentVoltage, 2, d, &e2) ==
-                Comm::kSuccess &&
-            d.size() == 2) {
+        if (read(ax12::kPresentVoltage, 2)) {
           e.voltage = ax12::volts_from_raw(d[0]);
           e.temperature = d[1];
         }

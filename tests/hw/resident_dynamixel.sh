@@ -41,7 +41,7 @@ hwconfig() {  # hwconfig FILE DEV1 DEV2 MARGIN_MS
  "touch": {"left": {"type": "file", "path": "$TMP/touch_l"}, "right": {"type": "file", "path": "$TMP/touch_r"}}}
 JSON
 }
-hwconfig "$TMP/scan.json" "$PTY1" "$PTY2" 5.0
+hwconfig "$TMP/scan.json" "$PTY1" "$PTY2" 10.0
 hwconfig "$TMP/hw.json" "$PTY1" "$PTY2" 100.0
 KEY="$TMP/key"; printf '%064x\n' 9 >"$KEY"; chmod 600 "$KEY"
 

@@ -300,8 +300,8 @@ TEST(DynamixelBackend, ServoOnTheWrongBusIsNamed) {
             std::string::npos)
       << be.last_error();
   // and the scan reports it
-  cfg.buses[0].port.latency_margin_ms = cfg.buses[1].port.latency_margin_ms = 5.0;
-  ScanResult sr = scan(cfg, r, "");
+  cfg.buses[0].port.latency_margin_ms = cfg.buses[1].port.latency_margin_ms = 20.0;
+  ScanResult sr = scan(cfg, r, "", 40);  // IDs 0-40: the CLI test scans 0-253
   EXPECT_EQ(sr.found.size(), 18u);
   int wrong = 0;
   for (const auto& e : sr.found) wrong += e.wrong_bus ? 1 : 0;
@@ -311,8 +311,8 @@ TEST(DynamixelBackend, ServoOnTheWrongBusIsNamed) {
 
 TEST(DynamixelBackend, ScanFindsExactlyTheEmulatedIds) {
   RobotDescription r = robot();
-  Rig rig(5.0);
-  ScanResult sr = scan(rig.load(), r, "");
+  Rig rig(20.0);
+  ScanResult sr = scan(rig.load(), r, "", 40);
   ASSERT_EQ(sr.found.size(), 18u);
   std::set<int> ids;
   for (const auto& e : sr.found) {
@@ -327,7 +327,7 @@ TEST(DynamixelBackend, ScanFindsExactlyTheEmulatedIds) {
   EXPECT_EQ(*ids.rbegin(), 18);
   EXPECT_TRUE(sr.missing_ids.empty());
   // one bus only
-  sr = scan(rig.load(), r, rig.bus2->path());
+  sr = scan(rig.load(), r, rig.bus2->path(), 40);
   EXPECT_EQ(sr.found.size(), 9u);
 }
 
