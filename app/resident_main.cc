@@ -8,6 +8,7 @@
 #include <iostream>
 #include <thread>
 
+#include "core/calibration_procedure.h"
 #include "core/cli.h"
 #include "core/config.h"
 #include "core/gait.h"
@@ -50,7 +51,9 @@ Without --mode it serves the robot over TCP (docs/protocol.md) until SIGINT/SIGT
   --model FILE        MuJoCo model (default: resources/robot/bioloid.xml)
   --sim-config FILE   simulation parameters (default: resources/robot/sim.json)
   --estimator FILE    estimator parameters (default: resources/robot/estimator.json)
-  --calibration FILE  IMU calibration to load at start (bipedlab-imu-calibration JSON)
+  --calibration FILE  serving: the IMU calibration file (bipedlab-imu-calibration JSON), loaded
+                      at start if it exists and rewritten by each calibrate-mode run (default:
+                      ~/.config/bipedlab/imu-calibration.json)
   --calibrate FILE    run the IMU calibration procedures (gyro bias standing still, then the
                       accelerometer bias over five static postures) and save them to FILE
   --ins-report FILE   with --mode gait: calibrate the IMU, walk, and write the estimator's
@@ -295,9 +298,22 @@ int serve(const Args& args) {
   ResidentLoop loop(backend, robot, gait, SupervisorConfig{}, lockstep);
   EstimatorConfig ecfg =
       EstimatorConfig::load(args.str("estimator", EstimatorConfig::default_path()));
+  // the IMU calibration file: loaded at start if it exists, rewritten (atomically, off the loop
+  // thread) by every successful calibrate-mode run
+  const std::string cal_path = args.str("calibration", ImuCalibration::default_path());
   ImuCalibration cal;
-  if (args.has("calibration")) cal = ImuCalibration::load(args.str("calibration", ""));
+  if (std::ifstream(cal_path).good()) {
+    cal = ImuCalibration::load(cal_path);
+    if (!args.flag("quiet")) std::cerr << "resident: IMU calibration from " << cal_path << "\n";
+  } else if (!args.flag("quiet")) {
+    std::cerr << "resident: no IMU calibration in " << cal_path << " yet (calibrate mode)\n";
+  }
   loop.enable_estimator(ecfg, cal);
+  CalibrationSaver cal_saver(cal_path, [&loop, &args](bool, const std::string& msg) {
+    if (!args.flag("quiet")) std::cerr << "resident: " << msg << std::endl;
+    loop.note_calibration(msg);
+  });
+  loop.set_calibration_handler([&cal_saver](const ImuCalibration& c) { cal_saver.save(c); });
   net::Server server(scfg, loop, robot);
   loop.set_publisher([&server](const LoopSnapshot& s) { server.publish(s); });
   server.start();

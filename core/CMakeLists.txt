@@ -4,6 +4,7 @@ add_library(bipedlab_core STATIC
   ax12.cc
   backend.cc
   calibration.cc
+  calibration_procedure.cc
   estimator.cc
   gait.cc
   cli.cc

@@ -1,8 +1,15 @@
 #include "core/calibration.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <Eigen/Dense>
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -79,11 +86,39 @@ nlohmann::json ImuCalibration::to_json() const {
 }
 
 void ImuCalibration::save(const std::string& path) const {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw ConfigError(path + ": cannot open file for writing");
-  out << to_json().dump(2) << "\n";
-  out.flush();
-  if (!out) throw ConfigError(path + ": write error");
+  const std::string text = to_json().dump(2) + "\n";
+  // the temporary file beside the target (same file system: rename is atomic)
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw ConfigError(path + ": cannot open file for writing");
+  std::size_t done = 0;
+  bool ok = true;
+  while (ok && done < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    ok = n > 0;
+    if (ok) done += static_cast<std::size_t>(n);
+  }
+  const int err = ok ? 0 : errno;
+  ok = ok && ::fsync(fd) == 0;
+  ok = (::close(fd) == 0) && ok;
+  if (!ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string why = std::strerror(err ? err : errno);
+    std::remove(tmp.c_str());
+    throw ConfigError(path + ": write error (" + why + ")");
+  }
+}
+
+std::string ImuCalibration::default_path() {
+  const char* xdg = std::getenv("XDG_CONFIG_HOME");
+  std::string dir;
+  if (xdg && *xdg) {
+    dir = xdg;
+  } else {
+    const char* home = std::getenv("HOME");
+    dir = std::string(home && *home ? home : ".") + "/.config";
+  }
+  return dir + "/bipedlab/imu-calibration.json";
 }
 
 namespace {
@@ -136,11 +171,13 @@ void StillnessCheck::restart() {
   a_sq_.setZero();
   have_first_ = false;
   have_first_block_ = false;
+  reason_.clear();
 }
 
 bool StillnessCheck::add(const RawState& raw, std::string& why) {
   if (!raw.gyro.allFinite() || !raw.accel.allFinite()) {
     why = "non-finite IMU sample at t = " + fmt(raw.time) + " s";
+    reason_ = "non-finite IMU sample";
     return false;
   }
   if (!have_first_) {
@@ -156,6 +193,8 @@ bool StillnessCheck::add(const RawState& raw, std::string& why) {
       why = std::string("joint ") + kJointNames[i] + " moved " + std::to_string(moved) +
             " servo units (limit " + std::to_string(cfg_.max_joint_motion_units) +
             "): the robot is not static";
+      reason_ = std::string("joint ") + kJointNames[i] + " moved " + std::to_string(moved) +
+                " servo units > limit " + std::to_string(cfg_.max_joint_motion_units);
       return false;
     }
   }
@@ -176,11 +215,15 @@ bool StillnessCheck::add(const RawState& raw, std::string& why) {
   if (g_std > cfg_.max_gyro_std_deg_s) {
     why = "gyro std " + fmt(g_std, 2) + " deg/s over " + fmt(cfg_.block_s, 1) + " s (limit " +
           fmt(cfg_.max_gyro_std_deg_s, 2) + "): the robot is not static";
+    reason_ =
+        "gyro std " + fmt(g_std, 2) + " °/s > limit " + fmt(cfg_.max_gyro_std_deg_s, 2) + " °/s";
     return false;
   }
   if (a_std > cfg_.max_accel_std_m_s2) {
     why = "accelerometer std " + fmt(a_std, 3) + " m/s^2 over " + fmt(cfg_.block_s, 1) +
           " s (limit " + fmt(cfg_.max_accel_std_m_s2, 3) + "): the robot is not static";
+    reason_ = "accelerometer std " + fmt(a_std, 3) + " m/s² > limit " +
+              fmt(cfg_.max_accel_std_m_s2, 3) + " m/s²";
     return false;
   }
   if (!have_first_block_) {
@@ -189,6 +232,8 @@ bool StillnessCheck::add(const RawState& raw, std::string& why) {
   } else if ((am - first_accel_mean_).norm() > cfg_.max_accel_drift_m_s2) {
     why = "accelerometer mean moved " + fmt((am - first_accel_mean_).norm(), 3) + " m/s^2 (limit " +
           fmt(cfg_.max_accel_drift_m_s2, 3) + "): the robot is turning";
+    reason_ = "accelerometer mean moved " + fmt((am - first_accel_mean_).norm(), 3) +
+              " m/s² > limit " + fmt(cfg_.max_accel_drift_m_s2, 3) + " m/s²";
     return false;
   }
   return true;

@@ -50,8 +50,13 @@ struct ImuCalibration {
   static constexpr int kVersion = 1;
 
   nlohmann::json to_json() const;
-  // write the calibration file; throws ConfigError naming the file when it cannot be written
+  // write the calibration file atomically (a temporary file beside it, flushed to disk, then
+  // renamed over it: a crash never leaves a half file); throws ConfigError naming the file
+  // when it cannot be written
   void save(const std::string& path) const;
+  // where the resident keeps its calibration: $XDG_CONFIG_HOME/bipedlab/imu-calibration.json,
+  // else ~/.config/bipedlab/imu-calibration.json
+  static std::string default_path();
   // read and validate a calibration file (format, version, 3-vectors, unknown keys are errors);
   // throws ConfigError naming the file and the field
   static ImuCalibration load(const std::string& path);
@@ -67,6 +72,9 @@ class StillnessCheck {
   void restart();
   // false, with a one-line reason in `why`, as soon as the robot is seen moving
   bool add(const RawState& raw, std::string& why);
+  // after a false add(): the measured figure against its limit, e.g. "gyro std 3.21 °/s >
+  // limit 2.50 °/s"
+  const std::string& reason() const { return reason_; }
 
  private:
   CalibrationConfig cfg_;
@@ -77,6 +85,7 @@ class StillnessCheck {
   Eigen::Vector3d first_accel_mean_ = Eigen::Vector3d::Zero();
   bool have_first_block_ = false;
   std::array<std::uint16_t, kNumJoints> first_pos_{};
+  std::string reason_;
 };
 
 // gyro-bias calibration (thesis §4.4.1): average the gyro at rest for gyro_duration_s, with the
@@ -97,6 +106,8 @@ class GyroBiasCalibration {
   int samples() const { return n_; }
   // why it was rejected, or "" (a one-line message for the operator)
   const std::string& message() const { return message_; }
+  // rejected because the robot moved: the figure against its limit (StillnessCheck::reason)
+  const std::string& motion() const { return still_.reason(); }
 
  private:
   CalibrationConfig cfg_;
@@ -158,6 +169,9 @@ class AccelBiasCalibration {
   const std::vector<Eigen::Vector3d>& posture_means() const { return means_; }
   const std::vector<std::string>& posture_names() const { return names_; }
   const std::string& message() const { return message_; }
+  // rejected because the robot moved (not for a posture too close to another): the figure
+  // against its limit (StillnessCheck::reason), else ""
+  const std::string& motion() const { return still_.reason(); }
   // fit eq 4.4 over the postures; false (with message()) with too few postures or a fit that
   // failed
   bool solve();

@@ -1,5 +1,6 @@
 #include "core/resident_loop.h"
 
+#include <algorithm>
 #include <chrono>
 
 namespace bipedlab {
@@ -14,6 +15,7 @@ Result ResidentLoop::start() {
   if (running_) return Result::kOk;
   Result r = backend_.activate();
   if (r != Result::kOk) return r;
+  if (!calib_) make_calibration();
   running_ = true;
   stop_ = false;
   if (!lockstep_) thread_ = std::thread([this] { run(); });
@@ -33,6 +35,67 @@ void ResidentLoop::stop() {
 
 void ResidentLoop::enable_estimator(const EstimatorConfig& cfg, const ImuCalibration& cal) {
   estimator_ = std::make_unique<Estimator>(robot_, cfg, cal);
+  calib_cfg_ = cfg.calibration;
+  active_cal_ = cal;
+  calib_.reset();
+}
+
+void ResidentLoop::set_calibration_config(const CalibrationConfig& cfg,
+                                          const CalibrationProcedureOptions& options) {
+  calib_cfg_ = cfg;
+  calib_opt_ = options;
+  calib_.reset();
+}
+
+void ResidentLoop::make_calibration() {
+  CalibrationProcedureOptions o = calib_opt_;
+  // the moves stay below the supervisor's ramp cap, so that the ramp follows them exactly
+  o.max_speed_rad_s =
+      std::min(o.max_speed_rad_s, 0.8 * supervisor_.config().transition_speed_rad_s);
+  calib_ = std::make_unique<CalibrationProcedure>(robot_, calib_cfg_, o);
+  // the postures' DH solves (a few ms) now, not in a control step (redone there only if the
+  // gait's p0 changes)
+  calib_->prepare(supervisor_.standing());
+}
+
+void ResidentLoop::note_calibration(const std::string& note) {
+  post([this, note](LoopContext&) {
+    if (calib_progress_.state != CalibrationState::kIdle) calib_progress_.text += "; " + note;
+  });
+}
+
+void ResidentLoop::run_calibration(double t, const RawState& raw, const JointVector& measured) {
+  const bool calibrating = supervisor_.mode() == Mode::kCalibrate;
+  if (calibrating && supervisor_.calibration_epoch() != calib_epoch_) {
+    // a new request (a request while running starts again)
+    calib_epoch_ = supervisor_.calibration_epoch();
+    if (!calib_) make_calibration();
+    if (!calib_->start(supervisor_.standing(), measured)) {
+      calib_progress_ = calib_->progress();
+      supervisor_.request_mode(Mode::kStop, t);
+      return;
+    }
+  } else if (!calibrating && calib_ && calib_->running()) {
+    // any other mode (STOP, relax, ...) ends the run at once
+    calib_->abort(std::string("calibration aborted: ") + mode_name(supervisor_.mode()) +
+                  " requested");
+    calib_progress_ = calib_->progress();
+    return;
+  }
+  if (!calibrating || !calib_ || !calib_->running()) return;
+  supervisor_.set_calibration_goal(calib_->step(raw, measured));
+  calib_progress_ = calib_->progress();
+  if (calib_->running()) return;
+  if (calib_->state() == CalibrationState::kDone) {
+    // the estimator applies the new biases at once (it re-initialises, the robot standing)
+    active_cal_ = calib_->result();
+    if (estimator_) estimator_->set_calibration(active_cal_);
+    if (calib_handler_) calib_handler_(active_cal_);
+    supervisor_.request_mode(Mode::kStand, t);
+  } else {
+    // the robot moved (or the fit failed): hold where it is, the operator decides
+    supervisor_.request_mode(Mode::kStop, t);
+  }
 }
 
 void ResidentLoop::post(Command cmd, std::uint32_t seq) {
@@ -92,6 +155,7 @@ bool ResidentLoop::one_step(LoopSnapshot& out) {
   }
   // update → write
   const JointVector measured = joint_angles(robot_, out.raw);
+  run_calibration(t, out.raw, measured);
   last_cmd_ = supervisor_.update(t, measured);
   for (std::size_t k = 0; k < static_cast<std::size_t>(kNumJoints); ++k) {
     // an operator's torque-off is kept whatever the mode; a torque limit is rewritten as set
@@ -103,6 +167,10 @@ bool ResidentLoop::one_step(LoopSnapshot& out) {
   ++cycles_;
   out.mode = supervisor_.mode();
   out.status = supervisor_.status();
+  if (out.mode == Mode::kCalibrate && calib_progress_.state == CalibrationState::kRunning)
+    out.status = calib_progress_.text;
+  out.calibration = calib_progress_;
+  out.imu_calibration = active_cal_;
   out.targets = supervisor_.targets();
   out.overruns = overruns_;
   out.last_command_seq = last_seq_;

@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "core/backend.h"
+#include "core/calibration_procedure.h"
 #include "core/estimator.h"
 #include "core/gait.h"
 #include "core/sim_controls.h"
@@ -34,6 +35,10 @@ struct LoopSnapshot {
   GroundTruth truth;
   bool has_estimate = false;  // the estimator runs in this loop
   Estimate estimate;
+  // the IMU calibration: the last run's progress (kIdle: none since the start) and the
+  // calibration the estimator applies now (loaded at start or the last successful run)
+  CalibrationProgress calibration;
+  ImuCalibration imu_calibration;
   bool ok = true;  // false: the backend failed (error text in status)
 };
 
@@ -77,8 +82,19 @@ class ResidentLoop {
   void post(Command cmd, std::uint32_t seq = 0);
   // set before start(); called on the loop thread after every step
   void set_publisher(Publisher p) { publisher_ = std::move(p); }
-  // set before start(): run the estimator on every step's raw state (thesis §4.4)
+  // set before start(): run the estimator on every step's raw state (thesis §4.4); its
+  // calibration section configures the calibration procedure too
   void enable_estimator(const EstimatorConfig& cfg, const ImuCalibration& cal = {});
+  // set before start(): the calibration procedure's thresholds and options (calibrate mode)
+  void set_calibration_config(const CalibrationConfig& cfg,
+                              const CalibrationProcedureOptions& options = {});
+  // set before start(): called on the loop thread when a calibration run succeeded, after the
+  // estimator took the new calibration (e.g. to save it: hand the file I/O to another thread)
+  void set_calibration_handler(std::function<void(const ImuCalibration&)> h) {
+    calib_handler_ = std::move(h);
+  }
+  // thread-safe: a note appended to the last run's text (e.g. "saved to FILE")
+  void note_calibration(const std::string& note);
 
   // lockstep only: apply the queued commands, run one control step, return its snapshot;
   // thread-safe (serialised)
@@ -94,6 +110,9 @@ class ResidentLoop {
  private:
   void run();
   bool one_step(LoopSnapshot& out);
+  // calibrate mode: start, step or abort the procedure before the supervisor's update
+  void run_calibration(double t, const RawState& raw, const JointVector& measured);
+  void make_calibration();
 
   RobotBackend& backend_;
   const RobotDescription& robot_;
@@ -112,6 +131,14 @@ class ResidentLoop {
   double last_time_ = 0.0;
   std::string failure_;
   std::unique_ptr<Estimator> estimator_;
+  // the calibration procedure (calibrate mode)
+  CalibrationConfig calib_cfg_;
+  CalibrationProcedureOptions calib_opt_;
+  std::unique_ptr<CalibrationProcedure> calib_;
+  std::uint64_t calib_epoch_ = 0;
+  CalibrationProgress calib_progress_;
+  ImuCalibration active_cal_;
+  std::function<void(const ImuCalibration&)> calib_handler_;
 };
 
 }  // namespace bipedlab

@@ -22,9 +22,9 @@ struct ModeName {
   const char* name;
 };
 constexpr ModeName kModeNames[] = {
-    {Mode::kRelax, "relax"},     {Mode::kHome, "home"}, {Mode::kStand, "stand"},
-    {Mode::kPosture, "posture"}, {Mode::kGait, "gait"}, {Mode::kExternal, "external"},
-    {Mode::kStop, "stop"},
+    {Mode::kRelax, "relax"},     {Mode::kHome, "home"},           {Mode::kStand, "stand"},
+    {Mode::kPosture, "posture"}, {Mode::kGait, "gait"},           {Mode::kExternal, "external"},
+    {Mode::kStop, "stop"},       {Mode::kCalibrate, "calibrate"},
 };
 }  // namespace
 
@@ -68,6 +68,9 @@ bool Supervisor::request_mode(Mode m, double t, std::string* why) {
   ext_pending_ = false;
   ext_expiry_ = -1.0;
   hold_capture_ = false;
+  // calibrate mode: a new run; the targets hold until the procedure's first goal
+  have_calib_goal_ = false;
+  if (m == Mode::kCalibrate) ++calib_epoch_;
   return true;
 }
 
@@ -78,6 +81,12 @@ void Supervisor::set_posture(const JointVector& q) {
 }
 
 void Supervisor::set_gait(const Gait& g) { next_gait_ = g; }
+
+void Supervisor::set_calibration_goal(const JointVector& q) {
+  if (mode_ != Mode::kCalibrate) return;
+  calib_goal_ = robot_.clamp(q);
+  have_calib_goal_ = true;
+}
 
 void Supervisor::external_targets(const JointVector& q, double expiry, double t) {
   // outside external mode, or after the safe action, targets are harmless no-ops
@@ -108,9 +117,9 @@ void Supervisor::controller_lost(double t) {
   ext_pending_ = false;
 }
 
-void Supervisor::ramp_to(const JointVector& goal, double dt) {
+void Supervisor::ramp_to(const JointVector& goal, double dt, bool capped) {
   // at the transition speed until the goal is reached, then at the servo's own speed
-  const double speed = reached_ ? kServoSpeedRadS : cfg_.transition_speed_rad_s;
+  const double speed = reached_ && !capped ? kServoSpeedRadS : cfg_.transition_speed_rad_s;
   const double step = speed * dt;
   const JointVector g = robot_.clamp(goal);
   bool at_goal = true;
@@ -224,6 +233,11 @@ ServoCommand Supervisor::update(double t, const JointVector& measured) {
       // hold the measured angles of the first update after the request
       ramp_to(hold_, dt);
       break;
+    case Mode::kCalibrate:
+      // the procedure's goals move slowly; the ramp caps them at the transition speed whatever
+      // they do (before the first goal: hold the measured angles of the entry)
+      ramp_to(have_calib_goal_ ? calib_goal_ : hold_, dt, true);
+      break;
   }
   // whatever the mode, the targets stay inside the joint limits
   out_ = robot_.clamp(out_);
@@ -237,6 +251,7 @@ std::string Supervisor::status() const {
   switch (mode_) {
     case Mode::kRelax:
     case Mode::kStop:
+    case Mode::kCalibrate:  // the loop shows the procedure's progress instead
       return name;
     case Mode::kHome:
       return reached_ ? name : name + ": moving to home";

@@ -3,6 +3,7 @@
 // and the measured joint angles, and writes the servo command it returns.
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 #include "core/backend.h"
@@ -12,13 +13,14 @@
 namespace bipedlab {
 
 enum class Mode {
-  kRelax,     // torque off on every servo
-  kHome,      // move smoothly to the home posture (all joints 0)
-  kStand,     // move smoothly to the gait's standing posture p0
-  kPosture,   // move smoothly to the uploaded posture
-  kGait,      // move smoothly to p0, then play the initial gait (eq. 5.3)
-  kExternal,  // follow JointTargets from the controller, under the watchdog
-  kStop,      // hold where the robot is (targets = measured positions at the stop)
+  kRelax,      // torque off on every servo
+  kHome,       // move smoothly to the home posture (all joints 0)
+  kStand,      // move smoothly to the gait's standing posture p0
+  kPosture,    // move smoothly to the uploaded posture
+  kGait,       // move smoothly to p0, then play the initial gait (eq. 5.3)
+  kExternal,   // follow JointTargets from the controller, under the watchdog
+  kStop,       // hold where the robot is (targets = measured positions at the stop)
+  kCalibrate,  // the IMU calibration procedure: follow its slowly moving goals (the loop runs it)
 };
 const char* mode_name(Mode m);
 // parse a mode name ("relax", "home", ...); false if unknown
@@ -51,6 +53,15 @@ class Supervisor {
   void heartbeat(double t);
   // the controller disconnected: in external mode, the same as a silent watchdog
   void controller_lost(double t);
+  // calibrate mode: the procedure's joint goal of this step (clamped to the joint limits); the
+  // targets ramp to it at no more than the transition speed. Before the first goal of an entry
+  // the targets hold the measured angles
+  void set_calibration_goal(const JointVector& q);
+  // counts the entries into kCalibrate: a new value means a new calibration was requested
+  std::uint64_t calibration_epoch() const { return calib_epoch_; }
+  // the standing posture of the active gait (p0), where the calibration stands
+  const JointVector& standing() const { return gait_.postures[0]; }
+  const SupervisorConfig& config() const { return cfg_; }
 
   // one control step at robot time t, from the measured joint angles; never returns a command
   // that jumps: every mode change ramps from where the robot is at a capped speed
@@ -89,9 +100,13 @@ class Supervisor {
   bool have_ext_ = false;      // a target has been applied since entering external mode
   bool hold_capture_ = false;  // HOLD: take the measured angles at the next update
   double last_t_ = 0.0;        // robot time of the previous update
+  JointVector calib_goal_ = JointVector::Zero();
+  bool have_calib_goal_ = false;
+  std::uint64_t calib_epoch_ = 0;
 
-  // move the targets towards goal by at most one capped step of dt; sets reached_ on arrival
-  void ramp_to(const JointVector& goal, double dt);
+  // move the targets towards goal by at most one capped step of dt; sets reached_ on arrival;
+  // `capped`: at the transition speed even once reached
+  void ramp_to(const JointVector& goal, double dt, bool capped = false);
   // external mode: apply a queued target, advance the watchdog's stages
   void update_watchdog(double t, const JointVector& measured);
 };

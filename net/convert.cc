@@ -22,6 +22,8 @@ wire::ModeKind to_wire(Mode m) {
       return wire::MODE_EXTERNAL;
     case Mode::kStop:
       return wire::MODE_STOP;
+    case Mode::kCalibrate:
+      return wire::MODE_CALIBRATE;
   }
   return wire::MODE_STOP;
 }
@@ -40,6 +42,8 @@ Mode from_wire(wire::ModeKind m) {
       return Mode::kGait;
     case wire::MODE_EXTERNAL:
       return Mode::kExternal;
+    case wire::MODE_CALIBRATE:
+      return Mode::kCalibrate;
     default:
       return Mode::kStop;
   }
@@ -100,6 +104,27 @@ void fill_state(const LoopSnapshot& s, const RobotDescription& robot, bool with_
     e->set_force_right(x.force[1]);
     e->set_phase(x.phase);
     e->set_falling(x.fallen);
+  }
+  const CalibrationProgress& cp = s.calibration;
+  const ImuCalibration& ic = s.imu_calibration;
+  if (cp.state != CalibrationState::kIdle || ic.has_gyro || ic.has_accel) {
+    wire::CalibrationStatus* c = out->mutable_calibration();
+    // the enums share their order: idle, running, done, failed
+    c->set_state(static_cast<wire::CalibrationState>(static_cast<int>(cp.state)));
+    c->set_stage(calibration_stage_name(cp.stage));
+    c->set_posture(static_cast<std::uint32_t>(cp.posture));
+    c->set_postures(static_cast<std::uint32_t>(cp.postures));
+    c->set_posture_name(cp.posture_name);
+    c->set_fraction(cp.fraction);
+    c->set_elapsed_s(cp.elapsed_s);
+    c->set_text(cp.text);
+    c->set_has_gyro_bias(ic.has_gyro);
+    if (ic.has_gyro) set_vec(c->mutable_gyro_bias_rad_s(), ic.gyro_bias);
+    c->set_has_accel_bias(ic.has_accel);
+    if (ic.has_accel) {
+      set_vec(c->mutable_accel_bias_m_s2(), ic.accel_bias);
+      c->set_accel_residual_m_s2(ic.accel_residual_m_s2);
+    }
   }
   out->mutable_counters()->set_loop_cycles(s.raw.cycle);
   out->mutable_counters()->set_loop_overruns(s.overruns);

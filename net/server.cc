@@ -174,6 +174,7 @@ class Server::Session : public std::enable_shared_from_this<Server::Session> {
       info.set_server_version("0.1.0");
       info.set_backend(srv_.cfg_.backend);
       if (srv_.cfg_.lockstep) info.add_capabilities("lockstep");
+      info.add_capabilities("calibrate");  // MODE_CALIBRATE runs the IMU calibration
       if (srv_.cfg_.backend == "sim") {
         info.add_capabilities("sim_controls");
         info.add_capabilities("ground_truth");

@@ -47,67 +47,40 @@ SimCalibrationResult calibrate_imu(SimBackend& backend, const RobotDescription& 
     r.message = backend.last_error();
     return r;
   }
+  // the resident's procedure (core/calibration_procedure.h), its goals written straight to the
+  // servos: one implementation for the simulated and the real robot
+  CalibrationProcedureOptions po;
+  po.gyro = options.gyro;
+  po.accel = options.accel;
+  po.transition_s = options.transition_s;
+  po.settle_s = options.settle_s;
+  CalibrationProcedure proc(robot, config, po);
   RawState s;
-  long long steps = 0;
-  auto fail = [&](const std::string& why) {
-    r.message = why;
-    r.sim_time_s = static_cast<double>(steps) * kControlPeriod;
-    return r;
-  };
-  auto hold = [&](const JointVector& q) {
-    ++steps;
-    if (step(backend, robot, q, s)) return true;
+  long long steps = 1;
+  if (!step(backend, robot, options.standing, s)) {
     r.message = backend.last_error();
-    return false;
-  };
-  if (options.gyro) {
-    GyroBiasCalibration gyro(config);
-    while (gyro.status() == GyroBiasCalibration::Status::kCollecting) {
-      if (!hold(options.standing)) return fail(r.message);
-      gyro.add(s);
-    }
-    if (gyro.status() != GyroBiasCalibration::Status::kDone) return fail(gyro.message());
-    r.calibration.has_gyro = true;
-    r.calibration.gyro_bias = gyro.bias();
-    r.calibration.gyro_duration_s = gyro.samples() * kControlPeriod;
+    return r;
   }
-  if (options.accel) {
-    try {
-      r.postures = accel_calibration_postures(robot, options.standing, config.posture_tilt_deg);
-    } catch (const std::runtime_error& e) {
-      return fail(e.what());
-    }
-    AccelBiasCalibration accel(config);
-    JointVector current = options.standing;
-    auto move_to = [&](const JointVector& target) {
-      const int n = std::max(1, steps_of(options.transition_s));
-      for (int k = 1; k <= n; ++k)
-        if (!hold(current + (target - current) * (static_cast<double>(k) / n))) return false;
-      current = target;
-      for (int k = 0; k < steps_of(options.settle_s); ++k)
-        if (!hold(current)) return false;
-      return true;
-    };
-    for (const CalibrationPosture& p : r.postures) {
-      if (!move_to(p.q)) return fail(r.message);
-      accel.begin_posture(p.name);
-      while (accel.status() == AccelBiasCalibration::Status::kCollecting) {
-        if (!hold(current)) return fail(r.message);
-        accel.add(s);
+  if (proc.start(options.standing, joint_angles(robot, s))) {
+    for (;;) {
+      const JointVector& goal = proc.step(s, joint_angles(robot, s));
+      if (!proc.running()) break;
+      ++steps;
+      if (!step(backend, robot, goal, s)) {
+        proc.abort(backend.last_error());
+        break;
       }
-      if (accel.status() != AccelBiasCalibration::Status::kPostureDone)
-        return fail(accel.message());
     }
-    if (!move_to(options.standing)) return fail(r.message);
-    if (!accel.solve()) return fail(accel.message());
-    r.posture_means = accel.posture_means();
-    r.calibration.has_accel = true;
-    r.calibration.accel_bias = accel.fit().bias;
-    r.calibration.accel_postures = accel.postures();
-    r.calibration.accel_residual_m_s2 = accel.fit().residual_rms;
   }
-  r.ok = true;
+  r.postures = proc.postures();
+  r.posture_means = proc.posture_means();
   r.sim_time_s = static_cast<double>(steps) * kControlPeriod;
+  if (proc.state() != CalibrationState::kDone) {
+    r.message = proc.progress().text;
+    return r;
+  }
+  r.calibration = proc.result();
+  r.ok = true;
   return r;
 }
 

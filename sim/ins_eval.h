@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/calibration.h"
+#include "core/calibration_procedure.h"
 #include "core/estimator.h"
 #include "core/gait.h"
 #include "sim/sim_backend.h"
@@ -39,9 +40,10 @@ struct SimCalibrationResult {
   double sim_time_s = 0.0;                     // simulated time the procedures took
 };
 
-// reset the robot to `standing` with the seed, activate it and run the procedures as the
-// resident would: the gyro average standing still, then the five postures of
-// accel_calibration_postures(), each reached slowly, held, and collected
+// reset the robot to `standing` with the seed, activate it and run the resident's procedure
+// (CalibrationProcedure) on it, its goals written to the servos: to standing, the gyro average
+// standing still, then the five postures of accel_calibration_postures(), each reached slowly,
+// held, and collected, back to standing, eq 4.4 solved
 SimCalibrationResult calibrate_imu(SimBackend& backend, const RobotDescription& robot,
                                    const CalibrationConfig& config,
                                    const SimCalibrationOptions& options);

@@ -66,6 +66,8 @@ const char* mode_text(int m) {
       return "walk (gait)";
     case wire::MODE_EXTERNAL:
       return "external";
+    case wire::MODE_CALIBRATE:
+      return "calibrate IMU";
   }
   return "?";
 }
@@ -318,6 +320,18 @@ QWidget* MainWindow::make_robot_panel() {
     mode_btn_[d.mode] = b;
     mv->addWidget(b);
   }
+  {
+    // the IMU calibration (a minute standing and tilting in place, then stand): deliberately
+    // without a shortcut; STOP (Esc) aborts it
+    auto* b = new QPushButton("Calibrate IMU");
+    b->setToolTip(
+        "gyro bias standing still (30 s), then the accelerometer bias over five static postures; "
+        "the robot must be free to tilt and untouched. The resident applies and saves the result");
+    b->setFocusPolicy(Qt::TabFocus);
+    connect(b, &QPushButton::clicked, this, [this] { send_mode(wire::MODE_CALIBRATE); });
+    mode_btn_[wire::MODE_CALIBRATE] = b;
+    mv->addWidget(b);
+  }
   mode_lbl_ = new QLabel("–");
   status_lbl_ = new QLabel("–");
   status_lbl_->setWordWrap(true);
@@ -491,6 +505,19 @@ void MainWindow::update_status() {
         QString("%1 s (cycle %2)").arg(latest_.time(), 0, 'f', 2).arg(latest_.cycle()));
     mode_lbl_->setText(mode_text(latest_.mode()));
     status_lbl_->setText(QString::fromStdString(latest_.status()));
+    // the calibration's end (the result, or why it failed) stays in the status bar a while;
+    // what the robot reported when the window connected is not news
+    const bool cal_end =
+        latest_.has_calibration() && (latest_.calibration().state() == wire::CAL_DONE ||
+                                      latest_.calibration().state() == wire::CAL_FAILED);
+    const std::string cal_text = cal_end ? latest_.calibration().text() : std::string();
+    if (!cal_seen_) {
+      cal_seen_ = true;
+      shown_cal_text_ = cal_text;
+    } else if (cal_text != shown_cal_text_) {
+      shown_cal_text_ = cal_text;
+      if (!cal_text.empty()) statusBar()->showMessage(QString::fromStdString(cal_text), 20000);
+    }
     if (shown_mode_ != latest_.mode()) {
       // the robot's current mode is the highlighted button
       shown_mode_ = latest_.mode();

@@ -8,6 +8,7 @@
 #include <QPointer>
 #include <QTimer>
 #include <map>
+#include <string>
 #include <vector>
 
 #include "ui/feed.h"
@@ -107,6 +108,8 @@ class MainWindow : public QMainWindow {
   LinkStats stats_;
   bool have_frame_ = false, stale_ = false;
   int shown_mode_ = -1;
+  bool cal_seen_ = false;       // a frame's calibration status was looked at
+  std::string shown_cal_text_;  // the calibration's end last shown in the status bar
   long ticks_ = 0;
   double tick_ms_ = 0.0;
   std::chrono::steady_clock::time_point last_view_{}, last_stop_{};

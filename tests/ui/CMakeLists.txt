@@ -30,7 +30,7 @@ endfunction()
 bipedlab_qtest(test_ui_widgets CASES
   modeButtons keyboardShortcuts stopDuringWalk servoFault torqueCheckbox plotsReceiveData
   estimatePlots unreachableRobot refusedKey lostConnection observerAndTakeOver
-  gaitEditor preferencesPersist)
+  gaitEditor preferencesPersist calibrateButton)
 bipedlab_qtest(test_ui_gl GL CASES viewRendersPose contactsGhostCamera windowWalking)
 
 add_test(NAME ui.gl.screenshot

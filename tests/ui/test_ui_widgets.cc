@@ -9,6 +9,7 @@
 #include <QLineEdit>
 #include <QPushButton>
 #include <QSettings>
+#include <QStatusBar>
 #include <QTemporaryDir>
 #include <QTimer>
 #include <cmath>
@@ -103,6 +104,39 @@ class WidgetTests : public QObject {
     QVERIFY(max_abs_diff(obs.last(), held) < 1e-6);
     // the window shows the robot's mode
     QVERIFY(wait_until([&] { return w->latest().mode() == wire::MODE_STOP; }, 5));
+  }
+
+  // "Calibrate IMU" starts the robot's calibration procedure, its progress is the supervisor
+  // line; STOP aborts it and the status bar says so
+  void calibrateButton() {
+    auto w = test::controller_window();
+    QVERIFY2(w->session()->controller(), qPrintable(w->session()->message()));
+    Observer obs(w->session()->embedded()->port());
+    QVERIFY2(obs.ok(), obs.error().c_str());
+    QTest::qWait(400);  // the window has looked at the robot's state once (5 Hz)
+    QPushButton* b = w->mode_button(wire::MODE_CALIBRATE);
+    QVERIFY(b);
+    QVERIFY(b->text().startsWith("Calibrate IMU"));
+    QTest::mouseClick(b, Qt::LeftButton);
+    QVERIFY(obs.wait(
+        [](const wire::StateFrame& f) {
+          return f.mode() == wire::MODE_CALIBRATE && f.calibration().state() == wire::CAL_RUNNING &&
+                 f.status().rfind("calibrate ", 0) == 0;
+        },
+        10));
+    QVERIFY(wait_until([&] { return w->latest().mode() == wire::MODE_CALIBRATE; }, 5));
+    QTest::mouseClick(w->mode_button(wire::MODE_STOP), Qt::LeftButton);
+    QVERIFY(obs.wait(
+        [](const wire::StateFrame& f) {
+          return f.mode() == wire::MODE_STOP &&
+                 f.calibration().text() == "calibration aborted: stop requested";
+        },
+        10));
+    QVERIFY2(
+        wait_until([&] { return w->statusBar()->currentMessage().contains("calibration aborted"); },
+                   5),
+        qPrintable(w->statusBar()->currentMessage() + " | " +
+                   QString::fromStdString(w->latest().calibration().text())));
   }
 
   // F5..F8 are the mode buttons' shortcuts
