@@ -5,11 +5,11 @@ target_link_libraries(bipedlab-resident PRIVATE bipedlab_hw)  # --backend dynami
 bipedlab_warnings(bipedlab-resident)
 
 # the app's pieces that do not need Qt (embedded robot, headless jobs), shared with tests
-add_library(bipedlab_app STATIC embedded_robot.cc probe.cc)
+add_library(bipedlab_app STATIC embedded_robot.cc probe.cc control_link.cc ip_jobs.cc)
 target_link_libraries(bipedlab_app PUBLIC bipedlab_core bipedlab_sim bipedlab_net)
 bipedlab_warnings(bipedlab_app)
 
 # bipedlab: the desktop application (ui/, Qt5) and its headless jobs (no display needed)
-add_executable(bipedlab bipedlab_main.cc)
+add_executable(bipedlab bipedlab_main.cc ip_commands.cc)
 target_link_libraries(bipedlab PRIVATE bipedlab_app bipedlab_ui)
 bipedlab_warnings(bipedlab)

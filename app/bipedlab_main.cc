@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "app/embedded_robot.h"
+#include "app/ip_commands.h"
 #include "app/probe.h"
 #include "core/cli.h"
 #include "core/config.h"
@@ -30,6 +31,23 @@ Commands:
   probe [HOST:PORT]   observe a resident's state stream: rate, period jitter, dropped frames,
                       latency; without HOST:PORT, an embedded simulated robot is started
       --seconds N     how long to observe (default 5)
+  fit-ip --out DIR    record the initial gait, fit the inverse-prediction policy (thesis §5.3)
+                      and write DIR/dataset.json, policy.json, fit.json, mse.csv/png,
+                      pca.csv/png; a policy that misses the MSE target never replaces one
+                      already in DIR (it goes to policy.unconverged.json)
+      --cycles N      walking cycles recorded per run (default 3)  --runs N (3)   --state reduced|full (default
+      reduced: x_r of eq. 5.4, 21 features; full: the 47-dim state)
+      --dataset FILE  fit on a recorded dataset instead of recording
+      --horizon K     fit u_{t+K} = g(x_t) (τ of thesis §3.2; default 2; 1: eq. 5.4)
+      --augment N --noise S  N noisy copies of each state, noise S × the feature's std (4, 0.1)
+      --method rprop|adam  --hidden N (100)  --mse X (1 servo unit²)  --max-epochs N
+      --max-seconds S --lr X (adam)  --kp X --kv X (PD attractor of eq. 5.10; 0: off)
+  walk --policy FILE  walk with a policy in external mode and measure the speed
+      --gait-mode     walk the initial gait instead (the resident's gait mode)
+      --duration S    seconds of walking (default 60)
+      --hold BODY     sim: hold BODY (e.g. l_foot) for --hold-for S (1) at --hold-at S (10)
+  fit-ip and walk use an embedded simulated robot in lockstep (--seed N, default 1), or the
+  resident at --connect HOST:PORT (real time unless it runs --lockstep); --gait FILE, --quiet
 
 Options of every command:
   --key FILE          shared key file (default: ~/.config/bipedlab/key, created if missing)
@@ -38,19 +56,11 @@ Options of every command:
 Exit status: 0 done, 1 runtime failure, 2 bad input.
 )";
 
-std::string load_key(const Args& args) {
-  try {
-    if (args.has("key")) return net::load_key(args.str("key", ""));
-    return net::load_or_create_key(net::default_key_path());
-  } catch (const std::exception& e) {
-    throw UsageError(std::string("--key: ") + e.what());
-  }
-}
-
 int cmd_probe(const Args& args) {
+  if (args.has("connect")) throw UsageError("probe: give the address as probe HOST:PORT");
   const double seconds = args.number("seconds", 5.0, 0.1, 86400.0);
   net::ClientOptions opts;
-  opts.key = load_key(args);
+  opts.key = load_key_arg(args);
   opts.name = "bipedlab-probe";
   std::unique_ptr<EmbeddedRobot> embedded;
   if (args.positional().size() >= 2) {
@@ -102,7 +112,7 @@ int gui(const Args& args, int argc, char** argv) {
     o.have_address = true;
   }
   if (args.has("key")) {
-    load_key(args);  // a bad key file is bad input here too
+    load_key_arg(args);  // a bad key file is bad input here too
     o.key_file = args.str("key", "");
     o.have_key_file = true;
   }
@@ -114,19 +124,25 @@ int gui(const Args& args, int argc, char** argv) {
 
 int main(int argc, char** argv) {
   try {
-    Args args(argc, argv, {"headless", "json", "help", "stats"},
-              {"key", "report", "seconds", "screenshot", "after", "connect", "series"});
+    Args args(argc, argv, {"headless", "json", "help", "stats", "quiet", "gait-mode"},
+              {"key",      "report", "seconds",    "screenshot",  "after",   "connect",
+               "series",   "out",    "cycles",     "state",       "dataset", "method",
+               "hidden",   "mse",    "max-epochs", "max-seconds", "lr",      "kp",
+               "kv",       "policy", "duration",   "seed",        "hold",    "hold-at",
+               "hold-for", "gait",   "horizon",    "runs",        "augment", "noise"});
     if (args.flag("help")) {
       std::cout << kUsage;
       return 0;
     }
     if (!args.flag("headless")) return gui(args, argc, argv);
     if (args.flag("stats")) throw UsageError("--stats: only with --screenshot");
-    for (const char* o : {"screenshot", "after", "connect", "series"})
+    for (const char* o : {"screenshot", "after", "series"})
       if (args.has(o)) throw UsageError(std::string("--") + o + ": only for the desktop window");
     if (args.positional().empty()) throw UsageError("--headless needs a command (see --help)");
     const std::string& cmd = args.positional()[0];
     if (cmd == "probe") return cmd_probe(args);
+    if (cmd == "fit-ip") return cmd_fit_ip(args);
+    if (cmd == "walk") return cmd_walk(args);
     throw UsageError("unknown command '" + cmd + "' (see --help)");
   } catch (const UsageError& e) {
     std::cerr << "bipedlab: " << e.what() << std::endl;

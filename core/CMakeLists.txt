@@ -9,6 +9,7 @@ add_library(bipedlab_core STATIC
   gait.cc
   cli.cc
   config.cc
+  ip_policy.cc
   kinematics.cc
   mlp.cc
   mlp_train.cc

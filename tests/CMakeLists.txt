@@ -30,7 +30,7 @@ bipedlab_test(test_core
 
 # the learning code of core: networks, trainer, policies, actor-critic
 bipedlab_test(test_learning
-  SOURCES core/test_mlp.cc core/test_rl.cc core/test_step_size.cc
+  SOURCES core/test_mlp.cc core/test_ip_policy.cc core/test_rl.cc core/test_step_size.cc
   LIBS bipedlab_core LABELS unit)
 
 # the layering check must reject a forbidden include (a check that cannot fail is no check)
@@ -43,6 +43,7 @@ if(NOT BIPEDLAB_CORE_ONLY)
   add_subdirectory(sim)
   add_subdirectory(net)
   add_subdirectory(cli)
+  add_subdirectory(app)
   add_subdirectory(ui)
   add_subdirectory(hw)
 endif()

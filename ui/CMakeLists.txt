@@ -10,6 +10,7 @@ add_library(bipedlab_ui STATIC
   gui.cc
   main_window.cc
   plot_panel.cc
+  plot_png.cc
   robot_scene.cc
   robot_view.cc
   servo_table.cc

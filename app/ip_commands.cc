@@ -1,0 +1,250 @@
+// the headless commands of the inverse-prediction stage: fit-ip and walk (app/ip_commands.h)
+#include "app/ip_commands.h"
+
+#include <sys/stat.h>
+
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <memory>
+
+#include "app/embedded_robot.h"
+#include "app/ip_jobs.h"
+#include "core/config.h"
+#include "net/auth.h"
+#include "ui/plot_png.h"
+
+namespace bipedlab {
+
+namespace {
+
+bool file_exists(const std::string& p) {
+  struct stat st {};
+  return ::stat(p.c_str(), &st) == 0;
+}
+
+void make_dir(const std::string& dir) {
+  if (dir.empty()) throw UsageError("--out: expected a directory");
+  if (::mkdir(dir.c_str(), 0755) != 0 && errno != EEXIST)
+    throw UsageError("--out: cannot create the directory " + dir);
+  struct stat st {};
+  if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
+    throw UsageError("--out: " + dir + " is not a directory");
+}
+
+StateSet state_arg(const Args& args) {
+  StateSet s = StateSet::kReduced;
+  parse_state_set(args.choice("state", "reduced", {"reduced", "full"}), s);
+  return s;
+}
+
+void progress_line(const Args& args, const std::string& line) {
+  if (!args.flag("quiet")) std::cerr << "bipedlab: " << line << std::endl;
+}
+
+void write_plot(const PlotSpec& spec, const std::string& path, const Args& args) {
+  std::string why;
+  if (!ui::save_plot_png(spec, path, &why))
+    std::cerr << "bipedlab: " << why << std::endl;
+  else
+    progress_line(args, "wrote " + path);
+}
+
+}  // namespace
+
+std::string load_key_arg(const Args& args) {
+  try {
+    if (args.has("key")) return net::load_key(args.str("key", ""));
+    return net::load_or_create_key(net::default_key_path());
+  } catch (const std::exception& e) {
+    throw UsageError(std::string("--key: ") + e.what());
+  }
+}
+
+RobotSession::RobotSession(const Args& args, std::uint64_t seed, bool truth)
+    : robot(RobotDescription::load(RobotDescription::default_path())),
+      gait(Gait::load(args.str("gait", Gait::default_path()), robot)) {
+  net::ClientOptions opts;
+  opts.key = load_key_arg(args);
+  opts.name = "bipedlab-learner";
+  if (args.has("connect")) {
+    if (!net::parse_host_port(args.str("connect", ""), opts.host, opts.port))
+      throw UsageError("--connect: expected HOST:PORT, got '" + args.str("connect", "") + "'");
+  } else {
+    embedded = std::make_unique<EmbeddedRobot>(opts.key, true, seed);
+    opts.port = embedded->port();
+  }
+  try {
+    link = connect_link(opts, truth);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(std::string("cannot connect to the robot at ") + opts.host + ":" +
+                             std::to_string(opts.port) + ": " + e.what());
+  }
+}
+
+RobotSession::~RobotSession() = default;
+
+int cmd_fit_ip(const Args& args) {
+  const std::string out = args.str("out", "");
+  if (out.empty()) throw UsageError("fit-ip: --out DIR is required");
+  const auto seed = std::uint64_t(args.integer("seed", 1, 0, 1LL << 62));
+  RecordConfig rc;
+  rc.cycles = args.number("cycles", 3.0, 1.0, 50.0);
+  rc.runs = int(args.integer("runs", 3, 1, 100));
+  rc.state = state_arg(args);
+  rc.seed = seed;
+  FitConfig fc;
+  fc.hidden = int(args.integer("hidden", 100, 1, 10000));
+  fc.horizon = int(args.integer("horizon", 2, 1, 100));
+  fc.augment = int(args.integer("augment", 4, 0, 100));
+  fc.noise = args.number("noise", 0.1, 0.0, 10.0);
+  fc.train.method = args.choice("method", "rprop", {"rprop", "adam"});
+  fc.train.mse_target = args.number("mse", 1.0, 0.0, 1e6);
+  fc.train.max_epochs = int(args.integer("max-epochs", 20000, 1, 100000000));
+  fc.train.max_seconds = args.number("max-seconds", 600.0, 0.1, 86400.0);
+  fc.train.seed = seed;
+  fc.train.adam_lr = args.number("lr", 1e-3, 1e-9, 10.0);
+  fc.pd.kp = args.number("kp", 0.0, 0.0, 1e6);
+  fc.pd.kv = args.number("kv", 0.0, 0.0, 1e4);
+  IpDataset data;
+  std::unique_ptr<RobotSession> session;
+  const RobotDescription robot = RobotDescription::load(RobotDescription::default_path());
+  if (args.has("dataset")) {
+    data = IpDataset::load(args.str("dataset", ""));  // ConfigError: exit 2
+    if (args.has("state") && data.state != rc.state)
+      throw UsageError("--state " + std::string(state_set_name(rc.state)) +
+                       ": the dataset holds a " + state_set_name(data.state) + " state");
+  }
+  make_dir(out);
+  if (!args.has("dataset")) {
+    session = std::make_unique<RobotSession>(args, seed, true);
+    progress_line(args, "recording " + std::to_string(rc.runs) + " run(s) of " +
+                            std::to_string(rc.cycles) + " cycles of the initial gait");
+    RecordResult rr = record_gait(*session->link, robot, session->gait, rc,
+                                  [&](const std::string& l) { progress_line(args, l); });
+    if (!rr.ok) {
+      std::cerr << "bipedlab: " << rr.error << std::endl;
+      return 1;
+    }
+    data = std::move(rr.data);
+    data.save(out + "/dataset.json", robot);
+    progress_line(args,
+                  "wrote " + out + "/dataset.json (" + std::to_string(data.size()) + " samples)");
+  }
+  progress_line(args, "training " + std::string(fc.train.method) + " to MSE < " +
+                          std::to_string(fc.train.mse_target) + " servo units²");
+  FitResult fr = fit_inverse_policy(data, robot, fc, [&](int epoch, double mse) {
+    if (epoch % 500 == 0)
+      progress_line(args, "epoch " + std::to_string(epoch) + " MSE " + std::to_string(mse));
+    return true;
+  });
+  nlohmann::json report = {{"command", "fit-ip"},
+                           {"out", out},
+                           {"seed", seed},
+                           {"state", state_set_name(data.state)},
+                           {"samples", data.size()},
+                           {"method", fc.train.method},
+                           {"hidden", fc.hidden},
+                           {"horizon_steps", fc.horizon},
+                           {"mse_target", fc.train.mse_target}};
+  if (!fr.ok) {
+    report["error"] = fr.error;
+    emit_report(report, args);
+    std::cerr << "bipedlab: " << fr.error << " (no policy written)" << std::endl;
+    return 1;
+  }
+  report["train_seconds"] = fr.train.seconds;
+  report["seconds_to_target"] = fr.train.seconds_to_target;
+  report["mse"] = fr.train.mse;
+  report["epochs"] = fr.train.epochs;
+  report["reached_target"] = fr.train.reached_target;
+  // a policy that did not reach the target never replaces a policy already in DIR
+  std::string policy_path = out + "/policy.json";
+  if (!fr.train.reached_target && file_exists(policy_path))
+    policy_path = out + "/policy.unconverged.json";
+  fr.policy.save(policy_path);
+  report["policy"] = policy_path;
+  {
+    std::ofstream f(out + "/mse.csv");
+    f << "epoch,mse_servo_units2\n";
+    for (const auto& [e, m] : fr.train.curve) f << e << "," << m << "\n";
+  }
+  PcaResult pca = pca_of(data);
+  {
+    std::ofstream f(out + "/pca.csv");
+    f << "time_s,state_pc1,state_pc2,action_pc1\n";
+    for (Eigen::Index i = 0; i < pca.action_pc.size(); ++i)
+      f << data.time[size_t(i)] << "," << pca.state_pc(i, 0) << "," << pca.state_pc(i, 1) << ","
+        << pca.action_pc[i] << "\n";
+  }
+  report["pca_state_variance_2pc"] = pca.state_var2;
+  report["pca_action_variance_1pc"] = pca.action_var1;
+  PlotSpec mse{"Inverse-prediction fit: MSE vs epoch", "epoch", "MSE (servo units²)", {}, true};
+  PlotSeries ms{"MSE", {}, {}, {}, PlotSeries::Style::kLine};
+  for (const auto& [e, m] : fr.train.curve) {
+    ms.x.push_back(e);
+    ms.y.push_back(std::max(m, 1e-6));
+  }
+  mse.series.push_back(ms);
+  write_plot(mse, out + "/mse.png", args);
+  PlotSpec pc{"Internal representation (PCA, thesis Fig 5.3)", "state PC1", "state PC2", {}, false};
+  PlotSeries pts{"states along the walk", {}, {}, {}, PlotSeries::Style::kLineDots};
+  for (Eigen::Index i = 0; i < pca.state_pc.rows(); ++i) {
+    pts.x.push_back(pca.state_pc(i, 0));
+    pts.y.push_back(pca.state_pc(i, 1));
+  }
+  pc.series.push_back(pts);
+  write_plot(pc, out + "/pca.png", args);
+  PlotSpec pa{"State PC1 vs action PC1", "state PC1", "action PC1", {}, false};
+  PlotSeries pa_s{"(x, u) along the walk", {}, {}, {}, PlotSeries::Style::kLineDots};
+  for (Eigen::Index i = 0; i < pca.state_pc.rows(); ++i) {
+    pa_s.x.push_back(pca.state_pc(i, 0));
+    pa_s.y.push_back(pca.action_pc[i]);
+  }
+  pa.series.push_back(pa_s);
+  write_plot(pa, out + "/pca_action.png", args);
+  std::ofstream(out + "/fit.json") << report.dump(2) << "\n";
+  progress_line(args, "MSE " + std::to_string(fr.train.mse) + " after " +
+                          std::to_string(fr.train.epochs) + " epochs in " +
+                          std::to_string(fr.train.seconds) + " s; policy " + policy_path);
+  emit_report(report, args);
+  return 0;
+}
+
+int cmd_walk(const Args& args) {
+  const bool gait_only = args.flag("gait-mode");
+  if (!gait_only && !args.has("policy"))
+    throw UsageError("walk: --policy FILE is required (or --gait-mode for the initial gait)");
+  InversePolicy policy;
+  if (!gait_only) policy = InversePolicy::load(args.str("policy", ""));  // ConfigError: exit 2
+  WalkConfig wc;
+  wc.duration_s = args.number("duration", 60.0, 0.1, 86400.0);
+  wc.seed = std::uint64_t(args.integer("seed", 1, 0, 1LL << 62));
+  if (args.has("hold")) {
+    wc.hold_body = args.str("hold", "");
+    wc.hold_at_s = args.number("hold-at", 10.0, 0.0, wc.duration_s);
+    wc.hold_s = args.number("hold-for", 1.0, 0.01, 60.0);
+  }
+  RobotSession s(args, wc.seed, true);
+  if (!wc.hold_body.empty() && !s.link->lockstep())
+    throw UsageError("--hold: only on a simulated robot in lockstep");
+  auto progress = [&](const std::string& l) { progress_line(args, l); };
+  WalkResult r = gait_only ? walk_gait(*s.link, s.robot, s.gait, wc, progress)
+                           : walk_policy(*s.link, s.robot, s.gait, policy, wc, progress);
+  nlohmann::json report = r.to_json();
+  report["command"] = "walk";
+  report["controller"] = gait_only ? "initial_gait" : "inverse_prediction";
+  if (!gait_only) report["policy"] = args.str("policy", "");
+  report["seed"] = wc.seed;
+  progress_line(args, "walked " + std::to_string(r.duration_s) + " s at " +
+                          std::to_string(r.speed_cm_s) + " cm/s (" + r.speed_source + "), " +
+                          std::to_string(r.falls) + " falls");
+  emit_report(report, args);
+  if (!r.ok) {
+    std::cerr << "bipedlab: " << r.error << std::endl;
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace bipedlab

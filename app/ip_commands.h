@@ -1,0 +1,34 @@
+// ip_commands: `bipedlab --headless fit-ip` and `bipedlab --headless walk` (usage in
+// bipedlab_main.cc), and the robot session every learning command opens: the embedded
+// lockstep simulator, or a resident given by --connect HOST:PORT.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "app/control_link.h"
+#include "core/cli.h"
+#include "core/gait.h"
+#include "core/robot.h"
+
+namespace bipedlab {
+
+class EmbeddedRobot;
+
+// the shared key from --key FILE (or the default key file); UsageError when unreadable
+std::string load_key_arg(const Args& args);
+
+struct RobotSession {
+  // --connect HOST:PORT, else an embedded simulated robot in lockstep with `seed`; --gait FILE
+  RobotSession(const Args& args, std::uint64_t seed, bool truth);
+  ~RobotSession();
+  RobotDescription robot;
+  Gait gait;
+  std::unique_ptr<EmbeddedRobot> embedded;
+  std::unique_ptr<ControlLink> link;
+};
+
+int cmd_fit_ip(const Args& args);
+int cmd_walk(const Args& args);
+
+}  // namespace bipedlab

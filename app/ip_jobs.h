@@ -1,0 +1,107 @@
+// ip_jobs: the inverse-prediction stage of the pipeline (thesis §5.3) as jobs on a ControlLink —
+// record the initial gait's (x_t, u_{t+1}) pairs, fit the policy, walk a policy (or the gait
+// itself, for comparison) and measure it. The learner's path reads only the StateFrame's raw
+// sensors and estimates; the ground truth, where the link has it, only measures the walk.
+#pragma once
+
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "app/control_link.h"
+#include "core/gait.h"
+#include "core/ip_policy.h"
+#include "core/mlp_train.h"
+
+namespace bipedlab {
+
+// a line of progress for the operator ("record: cycle 2/3")
+using JobProgress = std::function<void(const std::string&)>;
+
+struct RecordConfig {
+  double cycles = 3.0;  // walking cycles recorded per run (thesis: 2-3)
+  int runs = 3;         // runs, each from standing (seeds seed, seed + 1, ...)
+  StateSet state = StateSet::kReduced;
+  std::uint64_t seed = 1;
+  double stand_s = 1.0;  // standing in p0 before the gait starts
+};
+
+struct RecordResult {
+  bool ok = false;
+  std::string error;
+  IpDataset data;
+};
+
+// stand, play the initial gait (the resident's gait mode) and record; a fall stops the
+// recording with an error (nothing is returned to save)
+RecordResult record_gait(ControlLink& link, const RobotDescription& robot, const Gait& gait,
+                         const RecordConfig& cfg, const JobProgress& progress = {});
+
+struct FitConfig {
+  int hidden = 100;  // N_w (thesis)
+  // τ of §3.2 (u_{t+τ} = g(x_t)), in control steps: 1 is eq. 5.4's next command; a longer
+  // horizon makes the command lead the posture by the servos' lag
+  int horizon = 2;
+  // input-noise augmentation: each sample repeated `augment` times with Gaussian noise of
+  // `noise` (in units of each feature's std) on the standardised state, so the policy also
+  // knows what to do a little off the recorded cycle (0 copies: off)
+  int augment = 4;
+  double noise = 0.1;
+  TrainConfig train;  // mse_target in servo units² (thesis: 5)
+  PdGains pd;
+};
+
+struct FitResult {
+  bool ok = false;
+  std::string error;
+  InversePolicy policy;
+  TrainResult train;
+};
+
+// fit the inverse-prediction network on a dataset: inputs divided by their std (§5.3), outputs
+// standardised and scaled back; the MSE is in servo units² of the joint commands
+FitResult fit_inverse_policy(const IpDataset& data, const RobotDescription& robot,
+                             const FitConfig& cfg, const TrainProgress& progress = {});
+
+struct WalkConfig {
+  double duration_s = 60.0;
+  std::uint64_t seed = 1;
+  double stand_s = 1.0;  // standing in p0 (the gait's) before walking
+  // sim only: hold this body in place for hold_s from hold_at_s (time-independence test)
+  std::string hold_body;
+  double hold_at_s = -1.0, hold_s = 1.0;
+};
+
+struct WalkResult {
+  bool ok = false;
+  std::string error;
+  double duration_s = 0.0;  // walking time (episodes summed)
+  double distance_m = 0.0;
+  double speed_cm_s = 0.0;
+  std::string speed_source;  // "ground_truth" (sim) or "estimate" (fused velocity)
+  int falls = 0;
+  double heading_change_deg = 0.0;
+  // while holding: RMS over the leg joints of (command − measured), mean over the hold (deg)
+  double hold_gap_deg = -1.0;
+  double gap_deg = 0.0;  // the same over the whole walk outside the hold
+  nlohmann::json to_json() const;
+};
+
+// walk with the policy in external mode: u_ip = π_w(x_r) through the PD attractor (eq. 5.10)
+WalkResult walk_policy(ControlLink& link, const RobotDescription& robot, const Gait& gait,
+                       const InversePolicy& policy, const WalkConfig& cfg,
+                       const JobProgress& progress = {});
+// the same measurement of the time-indexed initial gait (the resident's gait mode)
+WalkResult walk_gait(ControlLink& link, const RobotDescription& robot, const Gait& gait,
+                     const WalkConfig& cfg, const JobProgress& progress = {});
+
+// principal components of a dataset's states and actions (thesis Fig 5.3): per sample the
+// first two PCs of x and the first PC of u, and the variance fractions
+struct PcaResult {
+  Eigen::MatrixXd state_pc;                    // N × 2
+  Eigen::VectorXd action_pc;                   // N
+  double state_var2 = 0.0, action_var1 = 0.0;  // explained variance fractions
+};
+PcaResult pca_of(const IpDataset& data);
+
+}  // namespace bipedlab

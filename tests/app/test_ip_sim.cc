@@ -1,0 +1,190 @@
+// The inverse-prediction policy on the simulated robot, end to end through the protocol:
+// record the initial gait, fit, walk on 5 seeds; time-independence under a held foot; the
+// full-state ablation. Deterministic: lockstep sim, seeded training with no wall-clock limit.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <iostream>
+#include <memory>
+
+#include "app/embedded_robot.h"
+#include "app/ip_jobs.h"
+#include "net/auth.h"
+
+using namespace bipedlab;
+
+namespace {
+
+struct Sim {
+  std::string key = "test-key-test-key-test-key-0123";
+  std::unique_ptr<EmbeddedRobot> robot;
+  std::unique_ptr<ControlLink> link;
+  explicit Sim(std::uint64_t seed) {
+    robot = std::make_unique<EmbeddedRobot>(key, true, seed);
+    net::ClientOptions o;
+    o.key = key;
+    o.port = robot->port();
+    link = connect_link(o, true);
+  }
+};
+
+FitConfig fit_config() {
+  FitConfig fc;  // the product's defaults (horizon 2, 4 noisy copies, MSE < 1 servo unit²)
+  fc.train.max_seconds = 1e9;  // no wall-clock limit: the result must not depend on the machine
+  fc.train.max_epochs = 5000;
+  return fc;
+}
+
+class IpSim : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    Sim s(1);
+    robot_ = std::make_unique<RobotDescription>(s.robot->robot());
+    gait_ = std::make_unique<Gait>(Gait::load(Gait::default_path(), *robot_));
+    RecordConfig rc;  // 3 runs of 3 cycles
+    RecordResult rr = record_gait(*s.link, *robot_, *gait_, rc);
+    ASSERT_TRUE(rr.ok) << rr.error;
+    data_ = std::make_unique<IpDataset>(rr.data);
+    FitResult fr = fit_inverse_policy(*data_, *robot_, fit_config());
+    ASSERT_TRUE(fr.ok) << fr.error;
+    ASSERT_TRUE(fr.train.reached_target) << "MSE " << fr.train.mse;
+    std::cout << "fit: " << data_->size() << " samples, MSE " << fr.train.mse << " after "
+              << fr.train.epochs << " epochs, " << fr.train.seconds << " s" << std::endl;
+    policy_ = std::make_unique<InversePolicy>(fr.policy);
+  }
+  static void TearDownTestSuite() {
+    policy_.reset();
+    data_.reset();
+    gait_.reset();
+    robot_.reset();
+  }
+  static std::unique_ptr<RobotDescription> robot_;
+  static std::unique_ptr<Gait> gait_;
+  static std::unique_ptr<IpDataset> data_;
+  static std::unique_ptr<InversePolicy> policy_;
+};
+std::unique_ptr<RobotDescription> IpSim::robot_;
+std::unique_ptr<Gait> IpSim::gait_;
+std::unique_ptr<IpDataset> IpSim::data_;
+std::unique_ptr<InversePolicy> IpSim::policy_;
+
+}  // namespace
+
+TEST_F(IpSim, RecordingHoldsTheReducedStateAndTheNextCommands) {
+  ASSERT_EQ(data_->x.rows(), 21);
+  ASSERT_EQ(data_->u.rows(), 18);
+  // 3 runs × 3 cycles of the gait, one sample per control step
+  const double expected = 3 * 3 * gait_->cycle_s() / kControlPeriod;
+  EXPECT_NEAR(double(data_->size()), expected, 3 * 2);
+  EXPECT_TRUE(data_->x.allFinite());
+  // the phase feature swings between the feet while walking (eq. 4.24)
+  EXPECT_GT(data_->x.row(20).maxCoeff(), 0.5);
+  EXPECT_LT(data_->x.row(20).minCoeff(), -0.5);
+}
+
+TEST_F(IpSim, LearnedPolicyWalks60sOn5SeedsWithinThirtyPercentOfTheGait) {
+  WalkConfig wc;
+  wc.duration_s = 60;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    wc.seed = seed;
+    Sim s(seed);
+    const WalkResult g = walk_gait(*s.link, *robot_, *gait_, wc);
+    const WalkResult p = walk_policy(*s.link, *robot_, *gait_, *policy_, wc);
+    ASSERT_TRUE(g.ok && p.ok) << g.error << p.error;
+    std::cout << "seed " << seed << ": gait " << g.speed_cm_s << " cm/s, policy " << p.speed_cm_s
+              << " cm/s, falls " << p.falls << std::endl;
+    EXPECT_EQ(p.falls, 0) << "seed " << seed;
+    EXPECT_EQ(p.speed_source, "ground_truth");
+    EXPECT_NEAR(p.speed_cm_s, g.speed_cm_s, 0.3 * g.speed_cm_s) << "seed " << seed;
+  }
+}
+
+TEST_F(IpSim, HeldFootTheGaitRunsAheadThePolicyWaits) {
+  // thesis §3.2: under the time-indexed gait the command runs ahead of a blocked robot; the
+  // inverse-prediction command stays near the robot's actual posture
+  WalkConfig wc;
+  wc.duration_s = 14;
+  wc.hold_body = "l_foot";
+  wc.hold_at_s = 10.0;
+  wc.hold_s = 1.0;
+  Sim s(3);
+  const WalkResult g = walk_gait(*s.link, *robot_, *gait_, wc);
+  const WalkResult p = walk_policy(*s.link, *robot_, *gait_, *policy_, wc);
+  ASSERT_TRUE(g.ok && p.ok) << g.error << p.error;
+  std::cout << "held foot: command-to-posture gap gait " << g.hold_gap_deg << "° (walking "
+            << g.gap_deg << "°), policy " << p.hold_gap_deg << "° (walking " << p.gap_deg << "°)"
+            << std::endl;
+  EXPECT_GT(g.hold_gap_deg, g.gap_deg);
+  EXPECT_LT(p.hold_gap_deg, g.hold_gap_deg);
+}
+
+TEST_F(IpSim, FullStateAblationIsReported) {
+  // the thesis saw a policy on the full 47-dim state collapse to standing; here both are fitted
+  // on the same walk and walked: the reduced policy must walk, the full one is reported
+  Sim s(2);
+  RecordConfig rc;
+  rc.state = StateSet::kFull;
+  RecordResult rr = record_gait(*s.link, *robot_, *gait_, rc);
+  ASSERT_TRUE(rr.ok) << rr.error;
+  ASSERT_EQ(rr.data.x.rows(), 47);
+  FitResult fr = fit_inverse_policy(rr.data, *robot_, fit_config());
+  ASSERT_TRUE(fr.ok) << fr.error;
+  WalkConfig wc;
+  wc.duration_s = 30;
+  wc.seed = 2;
+  const WalkResult full = walk_policy(*s.link, *robot_, *gait_, fr.policy, wc);
+  const WalkResult reduced = walk_policy(*s.link, *robot_, *gait_, *policy_, wc);
+  ASSERT_TRUE(full.ok && reduced.ok);
+  std::cout << "ablation (30 s): reduced 21-dim " << reduced.speed_cm_s << " cm/s, "
+            << reduced.falls << " falls; full 47-dim " << full.speed_cm_s << " cm/s, " << full.falls
+            << " falls (fit MSE " << fr.train.mse << ")" << std::endl;
+  EXPECT_GT(reduced.speed_cm_s, 1.0);
+  EXPECT_EQ(reduced.falls, 0);
+  EXPECT_TRUE(std::isfinite(full.speed_cm_s));
+}
+
+namespace {
+// a link that pushes the robot hard sideways once, `at` steps after the gait starts
+class PushingLink : public ControlLink {
+ public:
+  PushingLink(ControlLink& inner, int at) : in_(inner), at_(at) {}
+  bool send_mode(wire::ModeKind m, std::string* why) override {
+    walking_ = m == wire::MODE_GAIT;
+    return in_.send_mode(m, why);
+  }
+  bool sim_control(const wire::SimControl& c, std::string* why) override {
+    return in_.sim_control(c, why);
+  }
+  bool step(const JointVector* targets, wire::StateFrame& out, std::string* why) override {
+    if (walking_ && ++steps_ == at_) {
+      wire::SimControl push;
+      push.mutable_force()->set_body("torso");
+      push.mutable_force()->mutable_force()->set_y(40.0);
+      push.mutable_force()->set_duration_s(0.3);
+      if (!in_.sim_control(push, why)) return false;
+    }
+    return in_.step(targets, out, why);
+  }
+  bool lockstep() const override { return in_.lockstep(); }
+  bool has_truth() const override { return in_.has_truth(); }
+
+ private:
+  ControlLink& in_;
+  int at_, steps_ = 0;
+  bool walking_ = false;
+};
+}  // namespace
+
+TEST(IpJobs, AFallDuringRecordingStopsWithAMessageAndNoData) {
+  Sim s(4);
+  const RobotDescription robot = s.robot->robot();
+  const Gait gait = Gait::load(Gait::default_path(), robot);
+  PushingLink pushed(*s.link, 150);
+  RecordConfig rc;
+  rc.runs = 1;
+  rc.cycles = 2;
+  RecordResult rr = record_gait(pushed, robot, gait, rc);
+  EXPECT_FALSE(rr.ok);
+  EXPECT_NE(rr.error.find("fell"), std::string::npos) << rr.error;
+  EXPECT_EQ(rr.data.size(), 0);
+}
