@@ -16,6 +16,16 @@ expect bad_seconds "--seconds: expected a number in [0.1, 86400], got -1" --head
 expect short_key "expected at least 32 hex digits" --headless probe --key "$TMP/shortkey"
 expect open_key "readable by group or others" --headless probe --key "$TMP/openkey"
 expect missing_key "/nonexistent/key: key file" --headless probe --key /nonexistent/key
+# the learning commands
+printf '{"format":"bipedlab-policy","version":7}' >"$TMP/oldpolicy.json"
+printf '{"format":"bipedlab-ip-dataset","version":1,"state":"reduced","state_names":[],"samples":1,"time":[0],"run":[0],"x":[[0]],"u_rad":[[0]],"meta":{}}' >"$TMP/badds.json"
+expect fit_no_out "fit-ip: --out DIR is required" --headless fit-ip
+expect fit_bad_state "--state: unknown value 'half' (expected one of: reduced, full)" --headless fit-ip --out "$TMP/o" --state half
+expect fit_bad_dataset "badds.json: state_names: expected 21 names" --headless fit-ip --out "$TMP/o" --dataset "$TMP/badds.json"
+expect fit_missing_dataset "nope.json" --headless fit-ip --out "$TMP/o" --dataset "$TMP/nope.json"
+expect walk_no_policy "walk: --policy FILE is required" --headless walk
+expect walk_old_policy "oldpolicy.json: version: version 7 is not supported" --headless walk --policy "$TMP/oldpolicy.json"
+expect walk_bad_connect "--connect: expected HOST:PORT, got 'nowhere'" --headless walk --gait-mode --connect nowhere
 # the embedded robot, probed for 1 s
 "$BIN" --headless probe --seconds 1 --json >"$TMP/p.out" 2>/dev/null || { echo "FAIL probe run"; fails=$((fails+1)); }
 for key in frames rate_hz jitter_p50_ms jitter_p99_ms jitter_max_ms dropped; do

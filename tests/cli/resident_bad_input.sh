@@ -19,7 +19,7 @@ sed 's/"timestep_s": 0.0025/"timestep_s": 0.003/' "$RES/robot/sim.json" >"$TMP/s
 expect unknown_mode "--mode: unknown value 'dance' (expected one of: gait, stand, relax)" --mode dance --lockstep
 expect negative_duration "--duration: expected a number in [0, 1e+06], got -5" --duration -5 --lockstep
 expect bad_duration "--duration: expected a number, got 'long'" --duration long --lockstep
-expect unknown_backend "--backend: unknown value 'ros' (expected one of: sim)" --backend ros
+expect unknown_backend "--backend: unknown value 'ros' (expected one of: sim, dynamixel)" --backend ros
 expect gait_limit "gait_limit.json: postures_deg.p1.r_knee: 140° is outside the joint's limits [-5, 130]" --gait "$TMP/gait_limit.json" --lockstep
 expect no_gait "/nonexistent/gait.json: cannot open file" --gait /nonexistent/gait.json --lockstep
 expect sim_config "sim_dt.json: physics.timestep_s: must divide the 10 ms control period" --sim-config "$TMP/sim_dt.json" --lockstep
