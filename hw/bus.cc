@@ -2,20 +2,22 @@
 
 #include <fcntl.h>
 #include <linux/serial.h>
+#include <poll.h>
 #include <sys/ioctl.h>
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/read.hpp>
 #include <boost/asio/serial_port.hpp>
 #include <boost/asio/write.hpp>
 #include <cerrno>
 #include <climits>
-#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 
 namespace bipedlab::hw {
 
@@ -122,7 +124,10 @@ std::chrono::microseconds Bus::reply_timeout(std::size_t instruction_len,
 
 Comm Bus::send(const Bytes& packet) {
   if (!is_open() || dead_) return Comm::kTxFail;
-  // a late reply from an earlier transaction is skipped by receive() (another ID or length)
+  // half duplex, one master: whatever waits in the input now answers an earlier, timed-out
+  // instruction. Emptied here (kept as late replies), it cannot pass for this one's reply.
+  drain_input();
+  if (dead_) return Comm::kTxFail;
   io_->parser.reset();
   boost::system::error_code ec;
   asio::write(io_->port, asio::buffer(packet), ec);
@@ -133,14 +138,79 @@ Comm Bus::send(const Bytes& packet) {
   return Comm::kSuccess;
 }
 
+long Bus::read_ready(std::uint8_t* buf, std::size_t cap) {
+  const int fd = io_->port.native_handle();
+  pollfd pfd{fd, POLLIN, 0};
+  const int r = ::poll(&pfd, 1, 0);
+  if (r < 0) return errno == EINTR ? 0 : -1;
+  if (r == 0) return 0;
+  const ssize_t n = ::read(fd, buf, cap);
+  if (n > 0) return static_cast<long>(n);
+  if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)) return 0;
+  return -1;  // EOF or EIO: the device went away
+}
+
+void Bus::keep_late(Packet p) {
+  std::lock_guard<std::mutex> lk(stats_mu_);
+  ++stats_.late_replies;
+  late_.push_back(std::move(p));
+  while (late_.size() > kMaxLate) late_.pop_front();
+}
+
+void Bus::drain_input() {
+  PacketParser parser;  // a late reply's tail without its header is dropped by the parser
+  std::uint8_t buf[256];
+  for (;;) {
+    const long n = read_ready(buf, sizeof buf);
+    if (n < 0) {
+      dead_ = true;
+      return;
+    }
+    if (n == 0) return;
+    for (long i = 0; i < n; ++i) {
+      Packet p;
+      if (parser.feed(buf[i], p) == PacketParser::Status::kPacket) keep_late(std::move(p));
+    }
+  }
+}
+
+Comm Bus::feed(const std::uint8_t* data, std::size_t n, std::uint8_t id,
+               std::size_t expected_params, Packet& out, bool& pending) {
+  for (std::size_t i = 0; i < n; ++i) {
+    Packet p;
+    switch (io_->parser.feed(data[i], p)) {
+      case PacketParser::Status::kNeedMore:
+        pending = io_->parser.pending() > 0;  // a packet under way
+        break;
+      case PacketParser::Status::kPacket:
+        pending = false;
+        // a late reply to an earlier, timed-out transaction (another ID, or ours with another
+        // length and no error) is not this one's: kept, and wait on. A servo refusing the
+        // instruction (error byte set) answers without the data: a valid exchange carrying its
+        // error.
+        if (p.id != id || (p.params.size() != expected_params && p.code == 0)) {
+          keep_late(std::move(p));
+          break;
+        }
+        out = std::move(p);
+        return Comm::kSuccess;
+      case PacketParser::Status::kBadChecksum:
+      case PacketParser::Status::kBadLength:
+        pending = false;
+        return Comm::kRxCorrupt;
+    }
+  }
+  return Comm::kRxTimeout;
+}
+
 Comm Bus::receive(std::uint8_t id, std::size_t expected_params, Packet& out,
                   std::chrono::microseconds timeout) {
   const auto deadline = Clock::now() + timeout;
   std::uint8_t buf[256];
-  bool got_bytes = false;  // a packet under way at the deadline: corrupt, not silent
+  bool pending = false;  // a packet under way at the deadline: corrupt, not silent
   for (;;) {
     const auto now = Clock::now();
-    if (now >= deadline) return got_bytes ? Comm::kRxCorrupt : Comm::kRxTimeout;
+    if (now >= deadline) break;
     boost::system::error_code ec = asio::error::would_block;
     std::size_t n = 0;
     io_->port.async_read_some(asio::buffer(buf),
@@ -157,50 +227,67 @@ Comm Bus::receive(std::uint8_t id, std::size_t expected_params, Packet& out,
       io_->ctx.restart();
       io_->ctx.run();
     }
-    if (ec == asio::error::operation_aborted || ec == asio::error::would_block)
-      return got_bytes ? Comm::kRxCorrupt : Comm::kRxTimeout;
+    if (ec == asio::error::operation_aborted || ec == asio::error::would_block) break;
     if (ec) {
       // EOF or EIO: the device went away (USB unplugged, the emulator's pty closed)
       dead_ = true;
       return Comm::kPortError;
     }
-    for (std::size_t i = 0; i < n; ++i) {
-      Packet p;
-      switch (io_->parser.feed(buf[i], p)) {
-        case PacketParser::Status::kNeedMore:
-          got_bytes = io_->parser.pending() > 0;  // a packet under way
-          break;
-        case PacketParser::Status::kPacket:
-          got_bytes = false;
-          // a late reply to an earlier, timed-out transaction (another ID, or ours with another
-          // length and no error) is not this one's: wait on. A servo refusing the instruction
-          // (error byte set) answers without the data: a valid exchange carrying its error.
-          if (p.id != id || (p.params.size() != expected_params && p.code == 0)) {
-            break;
-          }
-          out = std::move(p);
-          return Comm::kSuccess;
-        case PacketParser::Status::kBadChecksum:
-        case PacketParser::Status::kBadLength:
-          return Comm::kRxCorrupt;
-      }
-    }
+    const Comm c = feed(buf, n, id, expected_params, out, pending);
+    if (c != Comm::kRxTimeout) return c;
   }
+  // the deadline passed. This thread may have been descheduled across it (a loaded machine)
+  // while the reply came in time: what has arrived by now is read before giving up.
+  for (;;) {
+    const long n = read_ready(buf, sizeof buf);
+    if (n < 0) {
+      dead_ = true;
+      return Comm::kPortError;
+    }
+    if (n == 0) break;
+    const Comm c = feed(buf, static_cast<std::size_t>(n), id, expected_params, out, pending);
+    if (c != Comm::kRxTimeout) return c;
+  }
+  return pending ? Comm::kRxCorrupt : Comm::kRxTimeout;
 }
 
-Comm Bus::transact(const Bytes& packet, std::uint8_t id, Packet* status,
-                   std::size_t status_params) {
+void Bus::collect_late(std::chrono::microseconds duration) {
+  const auto end = Clock::now() + duration;
+  if (!is_open() || dead_) return;
+  drain_input();
+  io_->parser.reset();
+  for (;;) {
+    const auto now = Clock::now();
+    if (now >= end || dead_) break;
+    // 0xFF is never a status packet's ID (the parser reads a third 0xFF as header): every
+    // packet that comes is a late one
+    Packet p;
+    receive(0xFF, 0, p, std::chrono::duration_cast<std::chrono::microseconds>(end - now));
+  }
+  io_->parser.reset();
+}
+
+std::vector<Packet> Bus::take_late() {
+  std::lock_guard<std::mutex> lk(stats_mu_);
+  std::vector<Packet> out(std::make_move_iterator(late_.begin()),
+                          std::make_move_iterator(late_.end()));
+  late_.clear();
+  return out;
+}
+
+Comm Bus::transact(const Bytes& packet, std::uint8_t id, Packet* status, std::size_t status_params,
+                   double timeout_scale) {
   {
     std::lock_guard<std::mutex> lk(stats_mu_);
     ++stats_.transactions;
   }
   Comm c = send(packet);
   if (c == Comm::kSuccess && status) {
-    c = receive(id, status_params, *status, reply_timeout(packet.size(), status_params));
+    const auto timeout = reply_timeout(packet.size(), status_params);
+    c = receive(id, status_params, *status,
+                std::chrono::microseconds(static_cast<long long>(
+                    static_cast<double>(timeout.count()) * std::max(timeout_scale, 1.0))));
   }
-  if (c != Comm::kSuccess && std::getenv("BIPEDLAB_HW_DEBUG"))
-    std::fprintf(stderr, "bus %s: id %d inst %d: %s\n", opt_.device.c_str(), id, packet[4],
-                 comm_name(c));
   std::lock_guard<std::mutex> lk(stats_mu_);
   switch (c) {
     case Comm::kSuccess:
@@ -222,9 +309,9 @@ Comm Bus::transact(const Bytes& packet, std::uint8_t id, Packet* status,
   return c;
 }
 
-Comm Bus::ping(std::uint8_t id, std::uint8_t* error) {
+Comm Bus::ping(std::uint8_t id, std::uint8_t* error, double timeout_scale) {
   Packet st;
-  Comm c = transact(make_ping(id), id, &st, 0);
+  Comm c = transact(make_ping(id), id, &st, 0, timeout_scale);
   if (c == Comm::kSuccess && error) *error = st.code;
   return c;
 }

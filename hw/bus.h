@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -33,6 +34,7 @@ struct BusStats {
   std::uint64_t device_errors = 0;    // status packets with a nonzero error byte
   std::uint64_t tx_failures = 0;      // COMM_TX_FAIL
   std::uint64_t port_errors = 0;      // the port failed (closed, hang-up)
+  std::uint64_t late_replies = 0;     // status packets that came after their exchange had ended
   double cycle_ms_last = 0, cycle_ms_mean = 0, cycle_ms_max = 0;
 };
 
@@ -57,8 +59,9 @@ class Bus {
   void set_return_delay(int units) { return_delay_units_ = units; }
   int return_delay() const { return return_delay_units_; }
 
-  // transactions; `error` receives the servo's error byte on kSuccess
-  Comm ping(std::uint8_t id, std::uint8_t* error);
+  // transactions; `error` receives the servo's error byte on kSuccess. A ping can wait longer
+  // than its deadline (`timeout_scale` × it: a scan's retry)
+  Comm ping(std::uint8_t id, std::uint8_t* error, double timeout_scale = 1.0);
   Comm read(std::uint8_t id, std::uint8_t address, std::uint8_t length, Bytes& data,
             std::uint8_t* error);
   Comm write(std::uint8_t id, std::uint8_t address, const Bytes& data, std::uint8_t* error);
@@ -73,14 +76,36 @@ class Bus {
   std::chrono::microseconds reply_timeout(std::size_t instruction_len,
                                           std::size_t status_params) const;
 
+  // Late replies. A reply can come after its deadline (a loaded host: a USB or pty transport
+  // stalled 100 ms or more), when the host has moved on. Such a packet is never taken as the
+  // answer of another exchange: before every instruction the input is emptied, and a status
+  // from another ID (or of another length) is skipped. Each one is counted and kept (the newest
+  // kMaxLate): the scan takes them as proof that the ID is on the bus.
+  static constexpr std::size_t kMaxLate = 64;
+  // wait `duration` for late replies (no instruction is sent)
+  void collect_late(std::chrono::microseconds duration);
+  // the late replies kept since the last call, oldest first
+  std::vector<Packet> take_late();
+
   BusStats stats() const;
   void record_cycle(double ms);
 
  private:
-  Comm transact(const Bytes& packet, std::uint8_t id, Packet* status, std::size_t status_params);
+  Comm transact(const Bytes& packet, std::uint8_t id, Packet* status, std::size_t status_params,
+                double timeout_scale = 1.0);
   Comm send(const Bytes& packet);
   Comm receive(std::uint8_t id, std::size_t expected_params, Packet& out,
                std::chrono::microseconds timeout);
+  // feed received bytes to the parser: kSuccess with `out` once the awaited status is complete,
+  // kRxCorrupt on a malformed packet, else kRxTimeout (keep waiting); `pending` tells whether a
+  // packet is under way
+  Comm feed(const std::uint8_t* data, std::size_t n, std::uint8_t id, std::size_t expected_params,
+            Packet& out, bool& pending);
+  // the bytes that can be read without waiting; -1 if the port failed
+  long read_ready(std::uint8_t* buf, std::size_t cap);
+  // empty the input before an instruction: whatever is there answers an earlier one
+  void drain_input();
+  void keep_late(Packet p);
   void set_latency_timer();
 
   struct Io;
@@ -91,6 +116,7 @@ class Bus {
   std::string latency_note_;
   mutable std::mutex stats_mu_;
   BusStats stats_;
+  std::deque<Packet> late_;  // under stats_mu_
 };
 
 }  // namespace bipedlab::hw

@@ -109,7 +109,10 @@ Result DynamixelBackend::configure() {
         for (auto& o : workers_) {
           if (o.get() == w.get()) continue;
           std::uint8_t e2 = 0;
-          if (o->port->ping(s.id, &e2) == Comm::kSuccess)
+          Comm oc = Comm::kRxTimeout;
+          for (int k = 0; k < kRetries && oc != Comm::kSuccess && !o->port->dead(); ++k)
+            oc = o->port->ping(s.id, &e2);
+          if (oc == Comm::kSuccess)
             return fail(servo_name(j) + " answers on " +
                         bus_name(o->bus, o->port->options().device) +
                         ", but the robot description puts it on bus " + std::to_string(j.bus));
@@ -118,22 +121,37 @@ Result DynamixelBackend::configure() {
       }
       // return delay (5), status return level (16), shutdown (18): written only if they differ
       // (EEPROM wears), so the deadlines can assume the configured return delay
+      // the servo answered: an exchange that fails now is retried (a reply lost or late on a
+      // loaded host is not a missing servo); the writes are idempotent
+      auto retry = [&](auto&& exchange) {
+        Comm r = Comm::kRxTimeout;
+        for (int k = 0; k < kRetries && r != Comm::kSuccess && !b.dead(); ++k) r = exchange();
+        return r;
+      };
       Bytes d5, d16;
-      c = b.read(s.id, ax12::kReturnDelay, 1, d5, &err);
-      if (c == Comm::kSuccess) c = b.read(s.id, ax12::kStatusReturnLevel, 3, d16, &err);
-      if (c == Comm::kSuccess && (d5.size() != 1 || d16.size() != 3)) c = Comm::kRxCorrupt;
+      c = retry([&] {
+        Comm r = b.read(s.id, ax12::kReturnDelay, 1, d5, &err);
+        return r == Comm::kSuccess && d5.size() != 1 ? Comm::kRxCorrupt : r;
+      });
+      if (c == Comm::kSuccess)
+        c = retry([&] {
+          Comm r = b.read(s.id, ax12::kStatusReturnLevel, 3, d16, &err);
+          return r == Comm::kSuccess && d16.size() != 3 ? Comm::kRxCorrupt : r;
+        });
       if (c != Comm::kSuccess)
         return fail(servo_name(j) + " on " + bn + ": reading its settings: " + comm_name(c));
       shutdown_mask_[static_cast<std::size_t>(s.joint)] = d16[2];
       if (d16[0] != 2) {
-        c = b.write(s.id, ax12::kStatusReturnLevel, {2}, &err);
+        c = retry([&] { return b.write(s.id, ax12::kStatusReturnLevel, {2}, &err); });
         if (c != Comm::kSuccess)
           return fail(servo_name(j) + " on " + bn +
                       ": setting status return level: " + comm_name(c));
       }
       if (d5[0] != cfg_.servo.return_delay) {
-        c = b.write(s.id, ax12::kReturnDelay, {static_cast<std::uint8_t>(cfg_.servo.return_delay)},
-                    &err);
+        c = retry([&] {
+          return b.write(s.id, ax12::kReturnDelay,
+                         {static_cast<std::uint8_t>(cfg_.servo.return_delay)}, &err);
+        });
         if (c != Comm::kSuccess)
           return fail(servo_name(j) + " on " + bn + ": lowering the return delay: " + comm_name(c));
       }
@@ -534,6 +552,7 @@ nlohmann::json DynamixelBackend::stats_json() const {
                      {"device_errors", r.stats.device_errors},
                      {"tx_failures", r.stats.tx_failures},
                      {"port_errors", r.stats.port_errors},
+                     {"late_replies", r.stats.late_replies},
                      {"cycle_ms_mean", r.stats.cycle_ms_mean},
                      {"cycle_ms_max", r.stats.cycle_ms_max},
                      {"cycle_ms_computed", r.budget_ms}});

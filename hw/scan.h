@@ -1,6 +1,9 @@
-// scan: what answers on each configured bus — PING of IDs 0-253, then model number, firmware,
-// voltage and temperature of every servo found (like DynamixelSDK's dxl_monitor), checked
-// against the robot description's bus assignment.
+// scan: what answers on each configured bus — PING of IDs 0-253 (an ID that does not answer is
+// pinged once more with twice the deadline), then model number, firmware, voltage and
+// temperature of every servo found (like DynamixelSDK's dxl_monitor), checked against the robot
+// description's bus assignment. A reply that comes after its deadline (the host or the
+// transport stalled) is not lost: the bus keeps late replies, and the scan counts their IDs as
+// found (flagged `late`) after waiting 250 ms for the last ones.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -24,6 +27,7 @@ struct ScanEntry {
   std::string joint;     // the robot description's joint with this ID ("" if none)
   int expected_bus = 0;  // its bus in the robot description (0 if none)
   bool wrong_bus = false;
+  bool late = false;  // its reply came only after the deadline (a slow adapter or a busy host)
 };
 
 struct ScanResult {

@@ -31,6 +31,18 @@ int id_of(const RobotDescription& r, int joint) { return r.joint(joint).id; }
 // a SYNC_WRITE has no reply: give the emulator's thread a moment before reading its registers
 void settle() { std::this_thread::sleep_for(std::chrono::milliseconds(100)); }
 
+// an emulated register once the emulator has taken what was sent: polled until it reads `want`
+// or 3 s have passed (a loaded machine can stall the pty for 100 ms and more); the last value
+int reg8_when(const BusEmulator& emu, int id, int address, int want) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(3);
+  int v = emu.reg8(id, address);
+  while (v != want && std::chrono::steady_clock::now() < end) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    v = emu.reg8(id, address);
+  }
+  return v;
+}
+
 // n cycles of read → write(cmd); returns the last state
 RawState cycles(DynamixelBackend& be, const ServoCommand& cmd, int n) {
   RawState st;
@@ -55,9 +67,12 @@ struct Started {
   RobotDescription robot_ = robot();
   std::unique_ptr<Rig> rig;
   std::unique_ptr<DynamixelBackend> be;
-  explicit Started(const std::string& servo_extra = "", double margin_ms = 100.0) {
+  explicit Started(const std::string& servo_extra = "", double margin_ms = 100.0,
+                   double fault_hold_s = -1.0) {
     rig = std::make_unique<Rig>(margin_ms, servo_extra);
-    be = std::make_unique<DynamixelBackend>(robot_, rig->load());
+    HardwareConfig cfg = rig->load();
+    if (fault_hold_s >= 0) cfg.servo.fault_hold_s = fault_hold_s;
+    be = std::make_unique<DynamixelBackend>(robot_, cfg);
     EXPECT_EQ(be->configure(), Result::kOk) << be->last_error();
     EXPECT_EQ(be->activate(), Result::kOk) << be->last_error();
   }
@@ -147,38 +162,72 @@ TEST(DynamixelBackend, ResidentLoopStandsTheRobot) {
   EXPECT_EQ(s.rig->bus1->reg8(13, ax12::kTorqueEnable), 0);
 }
 
+// The hold phase is judged on the backend's own clock (RawState::time), never on how long the
+// cycles took: with a silent servo every cycle waits out its deadline (50 ms here), and a loaded
+// machine can stretch one more, so "n cycles" says nothing about how much of fault_hold_s passed.
 TEST(DynamixelBackend, SilentServoFaultsHoldsThenRelaxes) {
-  Started s("", 50.0);
+  constexpr double kHold = 1.0;  // fault_hold_s: ~20 cycles of 50 ms deadlines
+  Started s("", 50.0, kHold);
   DynamixelBackend& be = *s.be;
   ServoCommand cmd = ServoCommand::hold(s.robot_, JointVector::Zero());
   cycles(be, cmd, 40);
+  EXPECT_FALSE(be.faulted()) << be.fault();
   s.rig->bus1->set_silent(7, true);  // r_hip_yaw
-  cycles(be, cmd, 4);
-  EXPECT_TRUE(be.faulted());
+  // timeout_limit (3) failed exchanges of ID 7 in a row: the fault, in the third cycle
+  RawState st;
+  int n = 0;
+  for (; n < 10 && !be.faulted(); ++n) st = cycles(be, cmd, 1);
+  ASSERT_TRUE(be.faulted());
+  EXPECT_EQ(n, 3);
+  const double t_fault = st.time;  // the fault's time: that cycle's
   EXPECT_NE(be.fault().find("servo ID 7 (r_hip_yaw)"), std::string::npos) << be.fault();
   EXPECT_NE(be.fault().find("3 consecutive"), std::string::npos) << be.fault();
   EXPECT_GE(total(be, &BusStats::timeouts), 3u);
-  // stale commands are never driven: a new goal is ignored, the measured posture held
+  // stale commands are never driven: a new goal is ignored, the measured posture held with the
+  // torque on for fault_hold_s (backend time), then the safe action: torque off everywhere
   JointVector q = JointVector::Zero();
   q[kLKnee] = 1.0;
   ServoCommand moved = ServoCommand::hold(s.robot_, q);
-  RawState st = cycles(be, moved, 5);
-  EXPECT_FALSE(st.servos[kRHipYaw].responding);
-  EXPECT_TRUE(st.servos[kLKnee].responding);
-  EXPECT_NEAR(s.rig->bus2->reg16(14, ax12::kGoalPosition), 512, 2);
-  EXPECT_EQ(s.rig->bus2->reg8(14, ax12::kTorqueEnable), 1);  // HOLD phase
-  // after fault_hold_s (0.2 s) the safe action: torque off everywhere
-  cycles(be, moved, 25);
-  EXPECT_EQ(s.rig->bus2->reg8(14, ax12::kTorqueEnable), 0);
-  EXPECT_EQ(s.rig->bus1->reg8(1, ax12::kTorqueEnable), 0);
+  int hold_cycles = 0, hold_checked = 0;
+  for (int i = 0; i < 400 && st.time - t_fault < kHold; ++i) {
+    st = cycles(be, moved, 1);
+    if (st.time - t_fault >= kHold) break;  // this cycle already relaxed: checked below
+    ++hold_cycles;
+    EXPECT_FALSE(st.servos[kRHipYaw].responding);
+    for (int j = 0; j < kNumJoints; ++j)
+      EXPECT_TRUE(st.servos[static_cast<std::size_t>(j)].torque_enabled) << j << " at " << st.time;
+    // ID 14 answered after this cycle's writes: the emulator has them
+    if (st.servos[kLKnee].responding) {
+      ++hold_checked;
+      EXPECT_NEAR(s.rig->bus2->reg16(14, ax12::kGoalPosition), 512, 2);
+      EXPECT_EQ(s.rig->bus2->reg8(14, ax12::kTorqueEnable), 1) << "HOLD phase at " << st.time;
+    }
+  }
+  ASSERT_GE(st.time - t_fault, kHold) << "the hold phase did not end";
+  EXPECT_GE(hold_cycles, 1);
+  EXPECT_GE(hold_checked, 1);
+  EXPECT_TRUE(be.faulted());
+  for (int j = 0; j < kNumJoints; ++j)
+    EXPECT_FALSE(st.servos[static_cast<std::size_t>(j)].torque_enabled) << j;
+  EXPECT_EQ(reg8_when(*s.rig->bus2, 14, ax12::kTorqueEnable, 0), 0);
+  EXPECT_EQ(reg8_when(*s.rig->bus1, 1, ax12::kTorqueEnable, 0), 0);
+  EXPECT_NEAR(s.rig->bus2->reg16(14, ax12::kGoalPosition), 512, 2);  // never the stale goal
   // the operator clears the fault once the servo answers again: torque back, no jump
   s.rig->bus1->set_silent(7, false);
   be.clear_fault();
-  st = cycles(be, ServoCommand::hold(s.robot_, joint_angles(s.robot_, st)), 40);
+  const ServoCommand here = ServoCommand::hold(s.robot_, joint_angles(s.robot_, st));
+  int answered = 0;
+  for (int i = 0; i < 40; ++i) {
+    st = cycles(be, here, 1);
+    answered += st.servos[kRHipYaw].responding ? 1 : 0;
+  }
   EXPECT_FALSE(be.faulted()) << be.fault();
-  EXPECT_TRUE(st.servos[kRHipYaw].responding);
-  settle();
-  EXPECT_EQ(s.rig->bus2->reg8(14, ax12::kTorqueEnable), 1);
+  // ID 7 answers again (a stalled machine may cost the odd exchange, never most of them)
+  EXPECT_GE(answered, 35);
+  for (int j = 0; j < kNumJoints; ++j)
+    EXPECT_TRUE(st.servos[static_cast<std::size_t>(j)].torque_enabled) << j;
+  EXPECT_EQ(reg8_when(*s.rig->bus2, 14, ax12::kTorqueEnable, 1), 1);
+  EXPECT_EQ(reg8_when(*s.rig->bus1, 7, ax12::kTorqueEnable, 1), 1);
 }
 
 TEST(DynamixelBackend, BadChecksumsAreCountedAndPersistentOnesFault) {
