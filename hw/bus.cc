@@ -317,9 +317,9 @@ Comm Bus::ping(std::uint8_t id, std::uint8_t* error, double timeout_scale) {
 }
 
 Comm Bus::read(std::uint8_t id, std::uint8_t address, std::uint8_t length, Bytes& data,
-               std::uint8_t* error) {
+               std::uint8_t* error, double timeout_scale) {
   Packet st;
-  Comm c = transact(make_read(id, address, length), id, &st, length);
+  Comm c = transact(make_read(id, address, length), id, &st, length, timeout_scale);
   if (c == Comm::kSuccess) {
     data = std::move(st.params);
     if (error) *error = st.code;
@@ -327,9 +327,10 @@ Comm Bus::read(std::uint8_t id, std::uint8_t address, std::uint8_t length, Bytes
   return c;
 }
 
-Comm Bus::write(std::uint8_t id, std::uint8_t address, const Bytes& data, std::uint8_t* error) {
+Comm Bus::write(std::uint8_t id, std::uint8_t address, const Bytes& data, std::uint8_t* error,
+                double timeout_scale) {
   Packet st;
-  Comm c = transact(make_write(id, address, data), id, &st, 0);
+  Comm c = transact(make_write(id, address, data), id, &st, 0, timeout_scale);
   if (c == Comm::kSuccess && error) *error = st.code;
   return c;
 }

@@ -59,12 +59,13 @@ class Bus {
   void set_return_delay(int units) { return_delay_units_ = units; }
   int return_delay() const { return return_delay_units_; }
 
-  // transactions; `error` receives the servo's error byte on kSuccess. A ping can wait longer
-  // than its deadline (`timeout_scale` × it: a scan's retry)
+  // transactions; `error` receives the servo's error byte on kSuccess. An exchange can wait
+  // longer than its deadline (`timeout_scale` × it: a retry)
   Comm ping(std::uint8_t id, std::uint8_t* error, double timeout_scale = 1.0);
   Comm read(std::uint8_t id, std::uint8_t address, std::uint8_t length, Bytes& data,
-            std::uint8_t* error);
-  Comm write(std::uint8_t id, std::uint8_t address, const Bytes& data, std::uint8_t* error);
+            std::uint8_t* error, double timeout_scale = 1.0);
+  Comm write(std::uint8_t id, std::uint8_t address, const Bytes& data, std::uint8_t* error,
+             double timeout_scale = 1.0);
   // no status follows a broadcast
   Comm sync_write(std::uint8_t address, std::uint8_t length,
                   const std::vector<std::pair<std::uint8_t, Bytes>>& entries);

@@ -102,7 +102,18 @@ Result DynamixelBackend::configure() {
       const Joint& j = robot_.joint(s.joint);
       Comm c = Comm::kRxTimeout;
       std::uint8_t err = 0;
-      for (int k = 0; k < kRetries && c != Comm::kSuccess; ++k) c = b.ping(s.id, &err);
+      // retries wait longer (1, 2, 4 × the deadline), then a late reply still counts: a loaded
+      // host must not turn a present servo into a missing one
+      for (int k = 0; k < kRetries && c != Comm::kSuccess && !b.dead(); ++k)
+        c = b.ping(s.id, &err, static_cast<double>(1 << k));
+      if (c != Comm::kSuccess && !b.dead()) {
+        b.collect_late(std::chrono::milliseconds(250));
+        for (const Packet& p : b.take_late())
+          if (p.id == s.id) {
+            c = Comm::kSuccess;
+            err = p.code;
+          }
+      }
       if (c != Comm::kSuccess) {
         if (b.dead()) return fail(bn + ": the port failed (" + comm_name(c) + ")");
         // on another bus? the robot description is the one source of the assignment
@@ -111,7 +122,7 @@ Result DynamixelBackend::configure() {
           std::uint8_t e2 = 0;
           Comm oc = Comm::kRxTimeout;
           for (int k = 0; k < kRetries && oc != Comm::kSuccess && !o->port->dead(); ++k)
-            oc = o->port->ping(s.id, &e2);
+            oc = o->port->ping(s.id, &e2, static_cast<double>(1 << k));
           if (oc == Comm::kSuccess)
             return fail(servo_name(j) + " answers on " +
                         bus_name(o->bus, o->port->options().device) +
@@ -121,36 +132,39 @@ Result DynamixelBackend::configure() {
       }
       // return delay (5), status return level (16), shutdown (18): written only if they differ
       // (EEPROM wears), so the deadlines can assume the configured return delay
-      // the servo answered: an exchange that fails now is retried (a reply lost or late on a
-      // loaded host is not a missing servo); the writes are idempotent
+      // the servo answered: an exchange that fails now is retried with a longer deadline (1, 2,
+      // 4 ×: a reply lost or late on a loaded host is not a missing servo); writes are idempotent
       auto retry = [&](auto&& exchange) {
         Comm r = Comm::kRxTimeout;
-        for (int k = 0; k < kRetries && r != Comm::kSuccess && !b.dead(); ++k) r = exchange();
+        for (int k = 0; k < kRetries && r != Comm::kSuccess && !b.dead(); ++k)
+          r = exchange(static_cast<double>(1 << k));
         return r;
       };
       Bytes d5, d16;
-      c = retry([&] {
-        Comm r = b.read(s.id, ax12::kReturnDelay, 1, d5, &err);
+      c = retry([&](double scale) {
+        Comm r = b.read(s.id, ax12::kReturnDelay, 1, d5, &err, scale);
         return r == Comm::kSuccess && d5.size() != 1 ? Comm::kRxCorrupt : r;
       });
       if (c == Comm::kSuccess)
-        c = retry([&] {
-          Comm r = b.read(s.id, ax12::kStatusReturnLevel, 3, d16, &err);
+        c = retry([&](double scale) {
+          Comm r = b.read(s.id, ax12::kStatusReturnLevel, 3, d16, &err, scale);
           return r == Comm::kSuccess && d16.size() != 3 ? Comm::kRxCorrupt : r;
         });
       if (c != Comm::kSuccess)
         return fail(servo_name(j) + " on " + bn + ": reading its settings: " + comm_name(c));
       shutdown_mask_[static_cast<std::size_t>(s.joint)] = d16[2];
       if (d16[0] != 2) {
-        c = retry([&] { return b.write(s.id, ax12::kStatusReturnLevel, {2}, &err); });
+        c = retry([&](double scale) {
+          return b.write(s.id, ax12::kStatusReturnLevel, {2}, &err, scale);
+        });
         if (c != Comm::kSuccess)
           return fail(servo_name(j) + " on " + bn +
                       ": setting status return level: " + comm_name(c));
       }
       if (d5[0] != cfg_.servo.return_delay) {
-        c = retry([&] {
+        c = retry([&](double scale) {
           return b.write(s.id, ax12::kReturnDelay,
-                         {static_cast<std::uint8_t>(cfg_.servo.return_delay)}, &err);
+                         {static_cast<std::uint8_t>(cfg_.servo.return_delay)}, &err, scale);
         });
         if (c != Comm::kSuccess)
           return fail(servo_name(j) + " on " + bn + ": lowering the return delay: " + comm_name(c));
