@@ -5,7 +5,7 @@ target_link_libraries(bipedlab-resident PRIVATE bipedlab_hw)  # --backend dynami
 bipedlab_warnings(bipedlab-resident)
 
 # the app's pieces that do not need Qt (embedded robot, headless jobs), shared with tests
-add_library(bipedlab_app STATIC embedded_robot.cc probe.cc control_link.cc ip_jobs.cc)
+add_library(bipedlab_app STATIC embedded_robot.cc probe.cc control_link.cc ip_jobs.cc experiment.cc)
 target_link_libraries(bipedlab_app PUBLIC bipedlab_core bipedlab_sim bipedlab_net)
 bipedlab_warnings(bipedlab_app)
 

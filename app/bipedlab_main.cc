@@ -38,7 +38,7 @@ Commands:
       --cycles N      walking cycles recorded per run (default 3)  --runs N (3)   --state reduced|full (default
       reduced: x_r of eq. 5.4, 21 features; full: the 47-dim state)
       --dataset FILE  fit on a recorded dataset instead of recording
-      --horizon K     fit u_{t+K} = g(x_t) (τ of thesis §3.2; default 2; 1: eq. 5.4)
+      --horizon K     fit u_{t+K} = g(x_t) (τ of thesis §3.2; default 3; 1: eq. 5.4)
       --augment N --noise S  N noisy copies of each state, noise S × the feature's std (4, 0.1)
       --method rprop|adam  --hidden N (100)  --mse X (1 servo unit²)  --max-epochs N
       --max-seconds S --lr X (adam)  --kp X --kv X (PD attractor of eq. 5.10; 0: off)
@@ -46,7 +46,12 @@ Commands:
       --gait-mode     walk the initial gait instead (the resident's gait mode)
       --duration S    seconds of walking (default 60)
       --hold BODY     sim: hold BODY (e.g. l_foot) for --hold-for S (1) at --hold-at S (10)
-  fit-ip and walk use an embedded simulated robot in lockstep (--seed N, default 1), or the
+  experiment FILE --out DIR   the whole pipeline (thesis §5.2-5.5): record, fit, check, learn
+                      (actor-critic with experience replay), evaluate 10 s and 60 s walks; writes
+                      DIR/report.json, episodes.csv, learning_curve.png, before_after.png,
+                      policy_initial.json, policy_optimized.json (resources/experiments/*.json);
+                      --force overwrites a previous run in DIR, --seed N overrides the config's
+  fit-ip, walk and experiment use an embedded simulated robot in lockstep (--seed N, default 1), or the
   resident at --connect HOST:PORT (real time unless it runs --lockstep); --gait FILE, --quiet
 
 Options of every command:
@@ -124,7 +129,7 @@ int gui(const Args& args, int argc, char** argv) {
 
 int main(int argc, char** argv) {
   try {
-    Args args(argc, argv, {"headless", "json", "help", "stats", "quiet", "gait-mode"},
+    Args args(argc, argv, {"headless", "json", "help", "stats", "quiet", "gait-mode", "force"},
               {"key",      "report", "seconds",    "screenshot",  "after",   "connect",
                "series",   "out",    "cycles",     "state",       "dataset", "method",
                "hidden",   "mse",    "max-epochs", "max-seconds", "lr",      "kp",
@@ -143,6 +148,7 @@ int main(int argc, char** argv) {
     if (cmd == "probe") return cmd_probe(args);
     if (cmd == "fit-ip") return cmd_fit_ip(args);
     if (cmd == "walk") return cmd_walk(args);
+    if (cmd == "experiment") return cmd_experiment(args);
     throw UsageError("unknown command '" + cmd + "' (see --help)");
   } catch (const UsageError& e) {
     std::cerr << "bipedlab: " << e.what() << std::endl;

@@ -9,6 +9,7 @@
 #include <memory>
 
 #include "app/embedded_robot.h"
+#include "app/experiment.h"
 #include "app/ip_jobs.h"
 #include "core/config.h"
 #include "net/auth.h"
@@ -95,7 +96,7 @@ int cmd_fit_ip(const Args& args) {
   rc.seed = seed;
   FitConfig fc;
   fc.hidden = int(args.integer("hidden", 100, 1, 10000));
-  fc.horizon = int(args.integer("horizon", 2, 1, 100));
+  fc.horizon = int(args.integer("horizon", 3, 1, 100));
   fc.augment = int(args.integer("augment", 4, 0, 100));
   fc.noise = args.number("noise", 0.1, 0.0, 10.0);
   fc.train.method = args.choice("method", "rprop", {"rprop", "adam"});
@@ -225,15 +226,26 @@ int cmd_walk(const Args& args) {
     wc.hold_at_s = args.number("hold-at", 10.0, 0.0, wc.duration_s);
     wc.hold_s = args.number("hold-for", 1.0, 0.01, 60.0);
   }
+  // a policy with a learned actor walks with the actor's mean added (no exploration noise)
+  std::unique_ptr<GaussianActor> actor;
+  Residual residual;
+  if (!gait_only && policy.actor.is_object() && policy.actor.contains("actor")) {
+    const ConfigNode n = ConfigNode::parse(policy.actor.dump(), args.str("policy", "") + ": actor");
+    actor = std::make_unique<GaussianActor>(GaussianActor::from_config(n.at("actor"), 47, 8));
+    residual = [&](const Observation& o) {
+      return JointVector(expand_action(actor->mean(state_vector(StateSet::kFull, o))));
+    };
+  }
   RobotSession s(args, wc.seed, true);
   if (!wc.hold_body.empty() && !s.link->lockstep())
     throw UsageError("--hold: only on a simulated robot in lockstep");
   auto progress = [&](const std::string& l) { progress_line(args, l); };
   WalkResult r = gait_only ? walk_gait(*s.link, s.robot, s.gait, wc, progress)
-                           : walk_policy(*s.link, s.robot, s.gait, policy, wc, progress);
+                           : walk_policy(*s.link, s.robot, s.gait, policy, wc, progress, residual);
   nlohmann::json report = r.to_json();
   report["command"] = "walk";
-  report["controller"] = gait_only ? "initial_gait" : "inverse_prediction";
+  report["controller"] =
+      gait_only ? "initial_gait" : (actor ? "inverse_prediction+actor" : "inverse_prediction");
   if (!gait_only) report["policy"] = args.str("policy", "");
   report["seed"] = wc.seed;
   progress_line(args, "walked " + std::to_string(r.duration_s) + " s at " +
@@ -244,6 +256,82 @@ int cmd_walk(const Args& args) {
     std::cerr << "bipedlab: " << r.error << std::endl;
     return 1;
   }
+  return 0;
+}
+
+}  // namespace bipedlab
+
+namespace bipedlab {
+
+int cmd_experiment(const Args& args) {
+  if (args.positional().size() < 2) throw UsageError("experiment: expected a config FILE");
+  const std::string out = args.str("out", "");
+  if (out.empty()) throw UsageError("experiment: --out DIR is required");
+  ExperimentConfig cfg = ExperimentConfig::load(args.positional()[1]);  // ConfigError: exit 2
+  if (args.has("seed")) {
+    cfg.seed = std::uint64_t(args.integer("seed", 1, 0, 1LL << 62));
+    cfg.record.seed = cfg.fit.train.seed = cfg.learner.seed = cfg.seed;
+  }
+  if (file_exists(out + "/report.json") && !args.flag("force"))
+    throw UsageError("experiment: " + out +
+                     " holds a previous run (report.json); use --force to "
+                     "overwrite it or choose another --out");
+  make_dir(out);
+  RobotSession s(args, cfg.seed, true);
+  auto progress = [&](const std::string& l) { progress_line(args, l); };
+  ExperimentResult r = run_experiment(*s.link, s.robot, s.gait, cfg, progress);
+  nlohmann::json report = r.report;
+  report["command"] = "experiment";
+  report["config"] = args.positional()[1];
+  report["out"] = out;
+  if (!r.ok) {
+    report["error"] = r.error;
+    emit_report(report, args);
+    std::cerr << "bipedlab: " << r.error << std::endl;
+    return 1;
+  }
+  InversePolicy initial = r.policy;
+  initial.actor = nullptr;
+  initial.save(out + "/policy_initial.json");
+  r.policy.save(out + "/policy_optimized.json");
+  {
+    std::ofstream f(out + "/episodes.csv");
+    f << "episode,sim_s,steps,reward_mean,reward_std,reward_sum,fell,speed_cm_s\n";
+    for (const auto& e : r.episodes)
+      f << e.episode << "," << e.sim_s << "," << e.steps << "," << e.reward_mean << ","
+        << e.reward_std << "," << e.reward_sum << "," << (e.fell ? 1 : 0) << "," << e.speed_cm_s
+        << "\n";
+  }
+  PlotSpec lc{"Learning curve (thesis Fig 5.6)", "episode", "average reward per step", {}, false};
+  PlotSeries ls{"average reward ± std", {}, {}, {}, PlotSeries::Style::kLineDots};
+  for (const auto& e : r.episodes) {
+    ls.x.push_back(e.episode);
+    ls.y.push_back(e.reward_mean);
+    ls.err.push_back(e.reward_std);
+  }
+  lc.series.push_back(ls);
+  write_plot(lc, out + "/learning_curve.png", args);
+  PlotSpec ba{"Initial vs optimized policy (thesis Figs 5.8-5.9)",
+              "time (s)",
+              "forward distance (m)",
+              {},
+              false};
+  for (const auto& [name, w] :
+       {std::pair<std::string, const WalkResult*>{"initial", &r.initial_long},
+        {"optimized", &r.optimized_long}})
+    ba.series.push_back({name + " (" + std::to_string(w->speed_cm_s).substr(0, 4) + " cm/s)",
+                         w->trace_t,
+                         w->trace_x,
+                         {},
+                         PlotSeries::Style::kLine});
+  write_plot(ba, out + "/before_after.png", args);
+  std::ofstream(out + "/report.json") << report.dump(2) << "\n";
+  progress_line(args, "initial " + std::to_string(r.report["speed_initial_cm_s"].get<double>()) +
+                          " cm/s → optimized " +
+                          std::to_string(r.report["speed_optimized_cm_s"].get<double>()) +
+                          " cm/s (" + std::to_string(r.report["improvement_pct"].get<double>()) +
+                          " %) after " + std::to_string(r.episodes.size()) + " episodes");
+  emit_report(report, args);
   return 0;
 }
 

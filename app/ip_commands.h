@@ -30,5 +30,6 @@ struct RobotSession {
 
 int cmd_fit_ip(const Args& args);
 int cmd_walk(const Args& args);
+int cmd_experiment(const Args& args);
 
 }  // namespace bipedlab

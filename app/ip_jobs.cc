@@ -25,17 +25,6 @@ bool fell(const ControlLink& link, const wire::StateFrame& f) {
   return link.has_truth() && f.has_truth() ? f.truth().fallen() : f.estimate().falling();
 }
 
-// reset (sim), stand in p0 for stand_s; false with the error
-bool stand_up(ControlLink& link, std::uint64_t seed, double stand_s, wire::StateFrame& f,
-              std::string* why) {
-  if (link.lockstep() && !link.reset(seed, why)) return false;
-  if (!link.send_mode(wire::MODE_STAND, why)) return false;
-  const int steps = int(std::lround(stand_s / kControlPeriod));
-  for (int i = 0; i < std::max(steps, 1); ++i)
-    if (!link.step(nullptr, f, why)) return false;
-  return true;
-}
-
 // RMS over the 12 leg joints (indices 6..17) of a − b, in degrees
 double leg_gap_deg(const JointVector& a, const JointVector& b) {
   return std::sqrt((a - b).tail(12).squaredNorm() / 12.0) * 180.0 / M_PI;
@@ -65,7 +54,10 @@ struct WalkMeter {
   void frame(const wire::StateFrame& f, double t, const JointVector& cmd, const JointVector& q) {
     r.duration_s += kControlPeriod;
     // the fused velocity in the head frame: its forward component (x), for hardware
-    est_dist += f.estimate().velocity().x() * kControlPeriod;
+    Observation o;
+    o.gravity = net::from_vec(f.estimate().gravity());
+    o.lin_vel = net::from_vec(f.estimate().velocity());
+    est_dist += forward_speed(o) * kControlPeriod;
     const bool holding = cfg.hold_at_s >= 0 && t >= cfg.hold_at_s && t < cfg.hold_at_s + cfg.hold_s;
     const double gap = leg_gap_deg(cmd, q);
     if (holding) {
@@ -76,6 +68,10 @@ struct WalkMeter {
       ++gap_n;
     }
     if (link.has_truth()) r.heading_change_deg = (yaw_of_quat(f.truth()) - yaw0) * 180.0 / M_PI;
+    if (std::lround(t / kControlPeriod) % 10 == 0) {
+      r.trace_t.push_back(r.duration_s);
+      r.trace_x.push_back(r.distance_m + moved(f));
+    }
   }
   void end_episode(const wire::StateFrame& f) { r.distance_m += moved(f); }
   void finish() {
@@ -111,7 +107,9 @@ WalkResult run_walk(ControlLink& link, const WalkConfig& cfg, const JobProgress&
     JointVector cmd;
     const bool own = control(f, cmd);
     if (!held && cfg.hold_at_s >= 0 && t >= cfg.hold_at_s && !cfg.hold_body.empty()) {
-      if (!link.hold(cfg.hold_body, cfg.hold_s, &why)) return fail("walk: hold: " + why);
+      std::stringstream bodies(cfg.hold_body);  // comma-separated
+      for (std::string body; std::getline(bodies, body, ',');)
+        if (!body.empty() && !link.hold(body, cfg.hold_s, &why)) return fail("walk: hold: " + why);
       held = true;
     }
     if (!link.step(own ? &cmd : nullptr, f, &why)) {
@@ -151,6 +149,16 @@ WalkResult run_walk(ControlLink& link, const WalkConfig& cfg, const JobProgress&
 }
 
 }  // namespace
+
+bool stand_up(ControlLink& link, std::uint64_t seed, double stand_s, wire::StateFrame& f,
+              std::string* why) {
+  if (link.lockstep() && !link.reset(seed, why)) return false;
+  if (!link.send_mode(wire::MODE_STAND, why)) return false;
+  const int steps = int(std::lround(stand_s / kControlPeriod));
+  for (int i = 0; i < std::max(steps, 1); ++i)
+    if (!link.step(nullptr, f, why)) return false;
+  return true;
+}
 
 RecordResult record_gait(ControlLink& link, const RobotDescription& robot, const Gait& gait,
                          const RecordConfig& cfg, const JobProgress& progress) {
@@ -292,7 +300,7 @@ FitResult fit_inverse_policy(const IpDataset& data, const RobotDescription& robo
 
 WalkResult walk_policy(ControlLink& link, const RobotDescription& robot, const Gait& gait,
                        const InversePolicy& policy, const WalkConfig& cfg,
-                       const JobProgress& progress) {
+                       const JobProgress& progress, const Residual& residual) {
   (void)gait;
   PdAttractor pd(robot, policy.pd);
   auto start = [&](const wire::StateFrame& f, std::string* why) {
@@ -301,7 +309,9 @@ WalkResult walk_policy(ControlLink& link, const RobotDescription& robot, const G
   };
   auto control = [&](const wire::StateFrame& f, JointVector& cmd) {
     const Observation o = observation_from(f, robot);
-    cmd = pd.step(policy.act(o, robot), o.q, o.qdot, kControlPeriod);
+    JointVector ubar = policy.act(o, robot);
+    if (residual) ubar += residual(o);
+    cmd = pd.step(robot.clamp(ubar), o.q, o.qdot, kControlPeriod);
     return true;
   };
   return run_walk(link, cfg, progress, start, control);

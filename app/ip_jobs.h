@@ -41,14 +41,15 @@ struct FitConfig {
   int hidden = 100;  // N_w (thesis)
   // τ of §3.2 (u_{t+τ} = g(x_t)), in control steps: 1 is eq. 5.4's next command; a longer
   // horizon makes the command lead the posture by the servos' lag
-  int horizon = 2;
+  int horizon = 3;
   // input-noise augmentation: each sample repeated `augment` times with Gaussian noise of
   // `noise` (in units of each feature's std) on the standardised state, so the policy also
   // knows what to do a little off the recorded cycle (0 copies: off)
   int augment = 4;
   double noise = 0.1;
-  TrainConfig train;  // mse_target in servo units² (thesis: 5)
+  TrainConfig train;  // mse_target in servo units² (thesis: 5; ours: 1, docs/learning.md)
   PdGains pd;
+  FitConfig() { train.mse_target = 1.0; }
 };
 
 struct FitResult {
@@ -67,7 +68,8 @@ struct WalkConfig {
   double duration_s = 60.0;
   std::uint64_t seed = 1;
   double stand_s = 1.0;  // standing in p0 (the gait's) before walking
-  // sim only: hold this body in place for hold_s from hold_at_s (time-independence test)
+  // sim only: hold these bodies (comma-separated) in place for hold_s from hold_at_s
+  // (time-independence test)
   std::string hold_body;
   double hold_at_s = -1.0, hold_s = 1.0;
 };
@@ -83,14 +85,23 @@ struct WalkResult {
   double heading_change_deg = 0.0;
   // while holding: RMS over the leg joints of (command − measured), mean over the hold (deg)
   double hold_gap_deg = -1.0;
-  double gap_deg = 0.0;  // the same over the whole walk outside the hold
+  double gap_deg = 0.0;                  // the same over the whole walk outside the hold
+  std::vector<double> trace_t, trace_x;  // walk time and forward distance, every 0.1 s
   nlohmann::json to_json() const;
 };
 
-// walk with the policy in external mode: u_ip = π_w(x_r) through the PD attractor (eq. 5.10)
+// an addition to the policy's action (the learned actor's mean), or empty
+using Residual = std::function<JointVector(const Observation&)>;
+
+// walk with the policy in external mode: ū = π_w(x_r) (+ residual) through the PD attractor
+// (eq. 5.10)
 WalkResult walk_policy(ControlLink& link, const RobotDescription& robot, const Gait& gait,
                        const InversePolicy& policy, const WalkConfig& cfg,
-                       const JobProgress& progress = {});
+                       const JobProgress& progress = {}, const Residual& residual = {});
+
+// reset (sim) and stand in p0 for stand_s; false with the reason
+bool stand_up(ControlLink& link, std::uint64_t seed, double stand_s, wire::StateFrame& f,
+              std::string* why);
 // the same measurement of the time-indexed initial gait (the resident's gait mode)
 WalkResult walk_gait(ControlLink& link, const RobotDescription& robot, const Gait& gait,
                      const WalkConfig& cfg, const JobProgress& progress = {});

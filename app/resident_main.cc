@@ -379,11 +379,11 @@ int dynamixel_scan(const Args& args) {
   hw::ScanResult r = hw::scan(hc, robot, only);
   if (!r.bus_errors.empty() && r.found.empty()) throw UsageError(r.bus_errors.front());
   for (const auto& e : r.bus_errors) std::cerr << "scan: " << e << std::endl;
-  std::fprintf(stderr, "%-4s %-14s %4s %6s %4s %6s %5s  %s\n", "bus", "device", "ID", "model",
-               "fw", "volts", "temp", "joint");
+  std::fprintf(stderr, "%-4s %-14s %4s %6s %4s %6s %5s  %s\n", "bus", "device", "ID", "model", "fw",
+               "volts", "temp", "joint");
   for (const auto& e : r.found)
-    std::fprintf(stderr, "%-4d %-14s %4d %6d %4d %6.1f %5d  %s%s\n", e.bus, e.device.c_str(),
-                 e.id, e.model, e.firmware, e.voltage, e.temperature, e.joint.c_str(),
+    std::fprintf(stderr, "%-4d %-14s %4d %6d %4d %6.1f %5d  %s%s\n", e.bus, e.device.c_str(), e.id,
+                 e.model, e.firmware, e.voltage, e.temperature, e.joint.c_str(),
                  e.wrong_bus ? (" WRONG BUS: the robot description puts it on bus " +
                                 std::to_string(e.expected_bus))
                                    .c_str()
@@ -400,8 +400,8 @@ int dynamixel_scan(const Args& args) {
 
 int dynamixel_main(const Args& args) {
   // the simulator's options mean nothing on the real robot
-  for (const char* o : {"lockstep", "ins-report", "calibrate", "sim-config", "model", "seed",
-                        "describe"})
+  for (const char* o :
+       {"lockstep", "ins-report", "calibrate", "sim-config", "model", "seed", "describe"})
     if (args.has(o) || args.flag(o))
       throw UsageError(std::string("--") + o + ": not available with --backend dynamixel");
   if (args.has("mode"))

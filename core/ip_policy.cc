@@ -26,6 +26,14 @@ Observation observe(const RobotDescription& robot, const RawState& raw, const Es
   return o;
 }
 
+double forward_speed(const Observation& o) {
+  if (o.gravity.norm() < 1e-6) return o.lin_vel.x();
+  const Eigen::Vector3d down = o.gravity.normalized();
+  Eigen::Vector3d x = Eigen::Vector3d::UnitX() - down * down.x();
+  if (x.norm() < 1e-6) return o.lin_vel.x();
+  return o.lin_vel.dot(x.normalized());
+}
+
 const char* state_set_name(StateSet s) { return s == StateSet::kReduced ? "reduced" : "full"; }
 
 bool parse_state_set(const std::string& name, StateSet& out) {

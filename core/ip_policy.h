@@ -37,6 +37,10 @@ struct Observation {
   bool servos_ok = true;  // every servo responding
 };
 
+// the forward speed (m/s) of the fused velocity estimate: its component along the head frame's
+// x axis made horizontal by the estimated gravity
+double forward_speed(const Observation& o);
+
 // the observation of a resident loop's step (in-process)
 Observation observe(const RobotDescription& robot, const RawState& raw, const Estimate& est,
                     const JointVector& targets);

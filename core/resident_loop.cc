@@ -153,10 +153,29 @@ bool ResidentLoop::one_step(LoopSnapshot& out) {
     cmd(ctx);
     if (seq) last_seq_ = seq;
   }
+  if (ctx.reread) {
+    // the robot was replaced (sim reset): one more tick with the backend's own (new) goals,
+    // then the supervisor starts from what is measured now
+    r = backend_.read(out.raw);
+    if (r != Result::kOk) {
+      {
+        std::lock_guard<std::mutex> lk(fail_mu_);
+        failure_ = std::string("backend ") + result_name(r) + ": " + backend_.last_error();
+      }
+      backend_.write(ServoCommand::relaxed());
+      out.ok = false;
+      out.status = failure();
+      if (publisher_) publisher_(out);
+      return false;
+    }
+    if (estimator_) estimator_->update(out.raw);
+    last_time_ = out.raw.time;
+  }
+  const double t_update = out.raw.time;
   // update → write
   const JointVector measured = joint_angles(robot_, out.raw);
-  run_calibration(t, out.raw, measured);
-  last_cmd_ = supervisor_.update(t, measured);
+  run_calibration(t_update, out.raw, measured);
+  last_cmd_ = supervisor_.update(t_update, measured);
   for (std::size_t k = 0; k < static_cast<std::size_t>(kNumJoints); ++k) {
     // an operator's torque-off is kept whatever the mode; a torque limit is rewritten as set
     if (overrides_.torque_enable[k] == 0) last_cmd_.torque_enable[k] = false;

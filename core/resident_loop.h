@@ -60,6 +60,9 @@ struct LoopContext {
   SimControls* sim;      // nullptr on a real robot
   double time;           // robot time of the current step
   Estimator* estimator;  // nullptr when the loop runs none
+  // set by a command that replaced the robot's state (a sim reset): the loop reads the robot
+  // again before the supervisor's update, so no mode ramps from the state before the reset
+  bool reread = false;
 };
 
 class ResidentLoop {

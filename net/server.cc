@@ -376,8 +376,10 @@ class Server::Session : public std::enable_shared_from_this<Server::Session> {
       switch (sc.action_case()) {
         case wire::SimControl::kReset:
           c.sim->reset(sc.reset().seed());
-          // the robot was stood up: the estimate starts again from the new standing state
+          // the robot was stood up: the estimate starts again from the new standing state, and
+          // the supervisor from the new measured posture (not the one before the reset)
           if (c.estimator) c.estimator->reset();
+          c.reread = true;
           return "";
         case wire::SimControl::kForce:
           c.sim->apply_force(sc.force().body(), from_vec(sc.force().force()),

@@ -1,0 +1,301 @@
+#include "app/experiment.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace bipedlab {
+
+namespace {
+constexpr double kDeg = M_PI / 180.0;
+// the 8 outputs: l/r hip pitch, l/r knee, l/r ankle pitch, hip roll (8, 9), ankle roll (16, 17)
+constexpr int kPitchJoints[6] = {10, 11, 12, 13, 14, 15};
+}  // namespace
+
+double RewardConfig::reward(const Observation& o) const {
+  const double gxy = std::hypot(o.gravity.x(), o.gravity.y());
+  const bool single = o.touch[0] != o.touch[1];
+  const double vx = std::clamp(100.0 * forward_speed(o), -v_clip_cm_s, v_clip_cm_s);
+  return a0 * vx                            // eq. 5.5 (v_x in cm/s, clipped)
+         - a1 * std::abs(o.ang_vel.y())     // eq. 5.5
+         - a2 * std::max(gxy - g_max, 0.0)  // eq. 5.6
+         - a3 * gxy                         // eq. 5.7
+         - a4 * std::abs(o.ang_vel.z())     // eq. 5.8
+         + a5 * (single ? 1.0 : 0.0);       // eq. 5.9
+}
+
+JointVector expand_action(const Eigen::VectorXd& u8) {
+  JointVector d = JointVector::Zero();
+  for (int k = 0; k < 6; ++k) d[kPitchJoints[k]] = u8[k];
+  d[8] = d[9] = u8[6];    // coupled hip roll: the same roll angle on both hips
+  d[16] = d[17] = u8[7];  // coupled ankle roll
+  return d;
+}
+
+ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::string& origin) {
+  const ConfigNode n = ConfigNode::parse(text, origin);
+  n.expect_keys({"description", "seed", "record", "fit", "check_s", "learn", "eval"});
+  ExperimentConfig c;
+  c.seed = std::uint64_t(n.integer_or("seed", 0, 1LL << 62, 1));
+  c.record.seed = c.seed;
+  c.fit.train.seed = c.seed;
+  c.learner.seed = c.seed;
+  if (n.has("record")) {
+    const ConfigNode r = n.at("record");
+    r.expect_keys({"cycles", "runs"});
+    c.record.cycles = r.number_or("cycles", 1, 50, c.record.cycles);
+    c.record.runs = int(r.integer_or("runs", 1, 100, c.record.runs));
+  }
+  if (n.has("fit")) {
+    const ConfigNode f = n.at("fit");
+    f.expect_keys({"hidden", "horizon", "augment", "noise", "mse", "max_epochs", "method"});
+    c.fit.hidden = int(f.integer_or("hidden", 1, 10000, c.fit.hidden));
+    c.fit.horizon = int(f.integer_or("horizon", 1, 100, c.fit.horizon));
+    c.fit.augment = int(f.integer_or("augment", 0, 100, c.fit.augment));
+    c.fit.noise = f.number_or("noise", 0, 10, c.fit.noise);
+    c.fit.train.mse_target = f.number_or("mse", 0, 1e6, 1.0);
+    c.fit.train.max_epochs = int(f.integer_or("max_epochs", 1, 100000000, c.fit.train.max_epochs));
+    if (f.has("method")) c.fit.train.method = f.choice("method", {"rprop", "adam"});
+  } else {
+    c.fit.train.mse_target = 1.0;
+  }
+  c.fit.train.max_seconds = 1e9;  // reproducible: no wall-clock limit
+  c.check_s = n.number_or("check_s", 0, 3600, c.check_s);
+  if (n.has("learn")) {
+    const ConfigNode l = n.at("learn");
+    l.expect_keys({"minutes", "episode_s", "sigma_deg", "action_range_deg", "reward", "learner"});
+    c.learn_minutes = l.number_or("minutes", 0, 1e4, c.learn_minutes);
+    c.episode_s = l.number_or("episode_s", 0.5, 3600, c.episode_s);
+    c.sigma_deg = l.number_or("sigma_deg", 1e-3, 90, c.sigma_deg);
+    c.action_range_deg = l.number_or("action_range_deg", 0.1, 90, c.action_range_deg);
+    if (l.has("reward")) {
+      const ConfigNode r = l.at("reward");
+      r.expect_keys({"a0", "a1", "a2", "a3", "a4", "a5", "g_max", "fall_penalty", "v_clip_cm_s"});
+      RewardConfig& w = c.reward;
+      w.a0 = r.number_or("a0", -1e6, 1e6, w.a0);
+      w.a1 = r.number_or("a1", -1e6, 1e6, w.a1);
+      w.a2 = r.number_or("a2", -1e6, 1e6, w.a2);
+      w.a3 = r.number_or("a3", -1e6, 1e6, w.a3);
+      w.a4 = r.number_or("a4", -1e6, 1e6, w.a4);
+      w.a5 = r.number_or("a5", -1e6, 1e6, w.a5);
+      w.g_max = r.number_or("g_max", 0, 9.81, w.g_max);
+      w.fall_penalty = r.number_or("fall_penalty", 0, 1e6, w.fall_penalty);
+      w.v_clip_cm_s = r.number_or("v_clip_cm_s", 0, 1e4, w.v_clip_cm_s);
+    }
+    if (l.has("learner")) {
+      LearnerConfig d = c.learner;
+      c.learner = LearnerConfig::from_config(l.at("learner"), d);
+      c.learner.seed = c.seed;
+    }
+  }
+  if (n.has("eval")) {
+    const ConfigNode e = n.at("eval");
+    e.expect_keys({"short_s", "long_s"});
+    c.eval_short_s = e.number_or("short_s", 0.1, 3600, c.eval_short_s);
+    c.eval_long_s = e.number_or("long_s", 0.1, 3600, c.eval_long_s);
+  }
+  return c;
+}
+
+ExperimentConfig ExperimentConfig::load(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw ConfigError(path + ": cannot open the experiment file");
+  std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  return parse(text, path);
+}
+
+nlohmann::json ExperimentConfig::to_json() const {
+  return {{"seed", seed},
+          {"record", {{"cycles", record.cycles}, {"runs", record.runs}}},
+          {"fit",
+           {{"hidden", fit.hidden},
+            {"horizon", fit.horizon},
+            {"augment", fit.augment},
+            {"noise", fit.noise},
+            {"mse", fit.train.mse_target},
+            {"max_epochs", fit.train.max_epochs},
+            {"method", fit.train.method}}},
+          {"check_s", check_s},
+          {"learn",
+           {{"minutes", learn_minutes},
+            {"episode_s", episode_s},
+            {"sigma_deg", sigma_deg},
+            {"action_range_deg", action_range_deg},
+            {"reward",
+             {{"a0", reward.a0},
+              {"a1", reward.a1},
+              {"a2", reward.a2},
+              {"a3", reward.a3},
+              {"a4", reward.a4},
+              {"a5", reward.a5},
+              {"g_max", reward.g_max},
+              {"fall_penalty", reward.fall_penalty},
+              {"v_clip_cm_s", reward.v_clip_cm_s}}},
+            {"learner", learner.to_json()}}},
+          {"eval", {{"short_s", eval_short_s}, {"long_s", eval_long_s}}}};
+}
+
+ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot, const Gait& gait,
+                                const ExperimentConfig& cfg, const JobProgress& progress) {
+  using WallClock = std::chrono::steady_clock;
+  const auto t0 = WallClock::now();
+  ExperimentResult res;
+  auto say = [&](const std::string& s) {
+    if (progress) progress(s);
+  };
+  auto fail = [&](const std::string& e) {
+    res.error = e;
+    return res;
+  };
+  // stages 1-2: the initial gait, recorded
+  say("stage record: initial gait, " + std::to_string(cfg.record.runs) + " run(s)");
+  RecordResult rr = record_gait(link, robot, gait, cfg.record, progress);
+  if (!rr.ok) return fail(rr.error);
+  // stage 3: fit
+  say("stage fit: inverse-prediction policy on " + std::to_string(rr.data.size()) + " samples");
+  FitResult fr = fit_inverse_policy(rr.data, robot, cfg.fit);
+  if (!fr.ok) return fail(fr.error);
+  res.policy = fr.policy;
+  const InversePolicy& ip = fr.policy;
+  // stage 4: it walks; its full states give the learner's state scaler
+  say("stage check: the inverse-prediction policy walks " + std::to_string(cfg.check_s) + " s");
+  std::vector<Eigen::VectorXd> states;
+  {
+    WalkConfig wc;
+    wc.duration_s = cfg.check_s;
+    wc.seed = cfg.seed;
+    Residual record_state = [&](const Observation& o) {
+      states.push_back(state_vector(StateSet::kFull, o));
+      return JointVector(JointVector::Zero());
+    };
+    WalkResult check = walk_policy(link, robot, gait, ip, wc, {}, record_state);
+    if (!check.ok) return fail(check.error);
+    if (check.falls > 0)
+      return fail("check: the inverse-prediction policy fell in " + std::to_string(cfg.check_s) +
+                  " s of walking; nothing to learn on");
+    res.report["speed_check_cm_s"] = check.speed_cm_s;
+  }
+  Eigen::MatrixXd S(47, Eigen::Index(states.size()));
+  for (std::size_t i = 0; i < states.size(); ++i) S.col(Eigen::Index(i)) = states[i];
+  LearnerConfig lc = cfg.learner;
+  lc.state_dim = 47;
+  lc.action_dim = 8;
+  lc.a_min = Eigen::VectorXd::Constant(8, -cfg.action_range_deg * kDeg);
+  lc.a_max = Eigen::VectorXd::Constant(8, cfg.action_range_deg * kDeg);
+  lc.sigma = Eigen::VectorXd::Constant(8, cfg.sigma_deg * kDeg);
+  Learner learner(lc, Standardizer::fit(S, 1e-3));
+
+  // stage 5: learn (Algorithm 2), lockstep: the pending replay steps run between control steps
+  const long long episode_steps = std::max(1LL, std::llround(cfg.episode_s / kControlPeriod));
+  const double learn_s = cfg.learn_minutes * 60.0;
+  double learned_s = 0.0;
+  int episode = 0;
+  say("stage learn: " + std::to_string(cfg.learn_minutes) + " simulated minutes");
+  while (learned_s < learn_s) {
+    ++episode;
+    wire::StateFrame f;
+    std::string why;
+    if (!stand_up(link, cfg.seed + 7919ULL * std::uint64_t(episode), 1.0, f, &why) ||
+        !link.send_mode(wire::MODE_EXTERNAL, &why))
+      return fail("learn: " + why);
+    PdAttractor pd(robot, ip.pd);
+    Observation o = observation_from(f, robot);
+    pd.reset(o.q);
+    const double start_x = link.has_truth() ? f.truth().base_pos().x() : 0.0;
+    Eigen::VectorXd x = state_vector(StateSet::kFull, o);
+    EpisodeRecord er;
+    er.episode = episode;
+    double sum = 0, sum2 = 0;
+    for (long long k = 0; k < episode_steps && learned_s < learn_s; ++k) {
+      const Learner::Action a = learner.act(x);                                     // Alg. 2 line 7
+      const JointVector ubar = robot.clamp(ip.act(o, robot) + expand_action(a.u));  // line 9
+      const JointVector cmd = pd.step(ubar, o.q, o.qdot, kControlPeriod);           // eq. 5.10
+      if (!link.step(&cmd, f, &why)) return fail("learn: " + why);
+      o = observation_from(f, robot);
+      const Eigen::VectorXd xn = state_vector(StateSet::kFull, o);
+      const bool fell = o.fallen;  // the estimator's fall flag, never the ground truth
+      double r = cfg.reward.reward(o);
+      if (fell) r -= cfg.reward.fall_penalty;
+      const bool last = k + 1 == episode_steps || learned_s + kControlPeriod >= learn_s;
+      learner.register_sample({x, a.u, a.log_density, r, xn, fell, last && !fell});  // line 10
+      learner.run_pending();
+      if (learner.diverged())
+        return fail("learn: learning diverged: " + learner.stats().message +
+                    " (the last good policy is kept)");
+      learned_s += kControlPeriod;
+      sum += r;
+      sum2 += r * r;
+      ++er.steps;
+      x = xn;
+      if (fell) {
+        er.fell = true;
+        break;
+      }
+    }
+    er.sim_s = learned_s;
+    er.reward_sum = sum;
+    er.reward_mean = sum / er.steps;
+    er.reward_std = std::sqrt(std::max(sum2 / er.steps - er.reward_mean * er.reward_mean, 0.0));
+    if (link.has_truth())
+      er.speed_cm_s = 100.0 * (f.truth().base_pos().x() - start_x) / (er.steps * kControlPeriod);
+    res.episodes.push_back(er);
+    const double wall = std::chrono::duration<double>(WallClock::now() - t0).count();
+    const double left = learned_s > 0 ? wall / learned_s * (learn_s - learned_s) : 0.0;
+    std::ostringstream s;
+    s.precision(3);
+    s << "learn: episode " << episode << ", " << learned_s / 60.0 << " / " << cfg.learn_minutes
+      << " min, reward " << er.reward_mean << (er.fell ? " (fell)" : "") << ", speed "
+      << er.speed_cm_s << " cm/s, replay steps " << learner.stats().replay_steps << ", ~" << left
+      << " s left";
+    say(s.str());
+  }
+
+  // stage 6: evaluate the initial and the optimized policy (the actor's mean, no noise)
+  say("stage evaluate");
+  const GaussianActor actor = learner.actor();
+  Residual optimized = [&](const Observation& ob) {
+    return JointVector(expand_action(actor.mean(state_vector(StateSet::kFull, ob))));
+  };
+  WalkConfig ws;
+  ws.seed = cfg.seed + 100;
+  ws.duration_s = cfg.eval_short_s;
+  res.initial_short = walk_policy(link, robot, gait, ip, ws);
+  res.optimized_short = walk_policy(link, robot, gait, ip, ws, {}, optimized);
+  ws.duration_s = cfg.eval_long_s;
+  res.initial_long = walk_policy(link, robot, gait, ip, ws);
+  res.optimized_long = walk_policy(link, robot, gait, ip, ws, {}, optimized);
+  for (const WalkResult* w :
+       {&res.initial_short, &res.optimized_short, &res.initial_long, &res.optimized_long})
+    if (!w->ok) return fail("evaluate: " + w->error);
+  res.policy.actor = learner.to_json();
+  auto pct = [](double a, double b) { return a != 0 ? 100.0 * (b - a) / std::abs(a) : 0.0; };
+  nlohmann::json& j = res.report;
+  j["speed_initial_cm_s"] = res.initial_short.speed_cm_s;
+  j["speed_optimized_cm_s"] = res.optimized_short.speed_cm_s;
+  j["improvement_pct"] = pct(res.initial_short.speed_cm_s, res.optimized_short.speed_cm_s);
+  j["speed_initial_60s_cm_s"] = res.initial_long.speed_cm_s;
+  j["speed_optimized_60s_cm_s"] = res.optimized_long.speed_cm_s;
+  j["improvement_60s_pct"] = pct(res.initial_long.speed_cm_s, res.optimized_long.speed_cm_s);
+  j["falls_eval"] = res.initial_short.falls + res.optimized_short.falls + res.initial_long.falls +
+                    res.optimized_long.falls;
+  j["falls_eval_optimized"] = res.optimized_short.falls + res.optimized_long.falls;
+  j["falls_eval_initial"] = res.initial_short.falls + res.initial_long.falls;
+  int falls = 0;
+  for (const auto& e : res.episodes) falls += e.fell ? 1 : 0;
+  j["episodes"] = res.episodes.size();
+  j["falls_learning"] = falls;
+  j["learning_sim_minutes"] = learned_s / 60.0;
+  const Learner::Stats st = learner.stats();
+  j["replay_steps"] = st.replay_steps;
+  j["replay_steps_per_control_step"] = st.steps_per_control_step;
+  j["fit_mse"] = fr.train.mse;
+  j["speed_source"] = res.initial_short.speed_source;
+  j["seed"] = cfg.seed;
+  j["wall_seconds"] = std::chrono::duration<double>(WallClock::now() - t0).count();
+  res.ok = true;
+  return res;
+}
+
+}  // namespace bipedlab

@@ -1,0 +1,82 @@
+// experiment: the thesis's pipeline (§5.2-5.5) as one job on a ControlLink — initial gait →
+// record → fit the inverse-prediction policy → check it walks → learn (actor-critic with
+// experience replay, Algorithm 2 on top of Algorithm 1) → evaluate the initial and the optimized
+// policy on 10 s and 60 s walks. The learner's state and reward come from the StateFrame's raw
+// sensors and estimates only; the ground truth, where the link has it, only measures the walks.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "app/ip_jobs.h"
+#include "core/config.h"
+#include "core/rl_learner.h"
+
+namespace bipedlab {
+
+// eqs 5.5-5.9, weights α0..α5 (α4, α5 were lost in the thesis's transcription: our choice)
+struct RewardConfig {
+  double a0 = 0.2;   // forward speed v_x, in cm/s (docs/learning.md: the unit is our reading)
+  double a1 = 1e-3;  // |ω_y| (rad/s): back-and-forth pitching
+  double a2 = 40.0;  // max(‖g_xy‖ − g_max, 0) (m/s²): tilt beyond g_max
+  double a3 = 0.02;  // ‖g_xy‖ (m/s²): any tilt
+  double a4 = 1e-3;  // |ω_z| (rad/s): turning
+  double a5 = 0.01;  // single support (one touch sensor on)
+  double g_max = 9.81 * 0.70710678;  // m/s²: 9.81·sin 45°
+  double fall_penalty = 200.0;       // added once, negatively, at a detected fall
+  // v_x is clipped to ± this before eq. 5.5: a robot diving forward in a fall measures a speed
+  // that no walk reaches, and must not be paid for it
+  double v_clip_cm_s = 6.0;
+  double reward(const Observation& o) const;
+};
+
+struct ExperimentConfig {
+  std::uint64_t seed = 1;
+  RecordConfig record;
+  FitConfig fit;
+  double check_s = 10.0;  // the fitted policy must walk this long without falling
+  // learning
+  double learn_minutes = 3.0;  // simulated walking time of the learning stage
+  double episode_s = 20.0;
+  double sigma_deg = 1.0;         // exploration noise of u_θ (per output, degrees)
+  double action_range_deg = 5.0;  // u_θ ∈ [−range, range] per output
+  RewardConfig reward;
+  LearnerConfig learner;
+  // evaluation
+  double eval_short_s = 10.0, eval_long_s = 60.0;
+
+  // unknown keys, wrong types and impossible values throw ConfigError naming the key
+  static ExperimentConfig load(const std::string& path);
+  static ExperimentConfig parse(const std::string& text, const std::string& origin);
+  nlohmann::json to_json() const;
+};
+
+// the 8-dim optimization space (§5.4.1): pitch hip ×2, knee ×2, pitch ankle ×2, the coupled
+// hip roll (both hips get the same roll) and the coupled ankle roll; arms and hip yaw excluded
+JointVector expand_action(const Eigen::VectorXd& u8);
+
+struct EpisodeRecord {
+  int episode = 0;
+  double sim_s = 0.0;  // learning time at its end
+  int steps = 0;
+  double reward_mean = 0.0;  // per step
+  double reward_std = 0.0;
+  double reward_sum = 0.0;
+  bool fell = false;
+  double speed_cm_s = 0.0;  // evaluation only (ground truth in the sim)
+};
+
+struct ExperimentResult {
+  bool ok = false;
+  std::string error;
+  nlohmann::json report;
+  std::vector<EpisodeRecord> episodes;
+  WalkResult initial_short, optimized_short, initial_long, optimized_long;
+  InversePolicy policy;  // with the actor
+};
+
+ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot, const Gait& gait,
+                                const ExperimentConfig& cfg, const JobProgress& progress = {});
+
+}  // namespace bipedlab
