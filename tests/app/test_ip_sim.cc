@@ -58,6 +58,10 @@ class IpSim : public ::testing::Test {
     gait_.reset();
     robot_.reset();
   }
+  // the checks that share one fit (one process: the fit is the expensive part)
+  static void check_recording();
+  static void check_walks();
+  static void check_held_feet();
   static std::unique_ptr<RobotDescription> robot_;
   static std::unique_ptr<Gait> gait_;
   static std::unique_ptr<IpDataset> data_;
@@ -70,7 +74,7 @@ std::unique_ptr<InversePolicy> IpSim::policy_;
 
 }  // namespace
 
-TEST_F(IpSim, RecordingHoldsTheReducedStateAndTheNextCommands) {
+void IpSim::check_recording() {
   ASSERT_EQ(data_->x.rows(), 21);
   ASSERT_EQ(data_->u.rows(), 18);
   // 3 runs × 3 cycles of the gait, one sample per control step
@@ -82,7 +86,7 @@ TEST_F(IpSim, RecordingHoldsTheReducedStateAndTheNextCommands) {
   EXPECT_LT(data_->x.row(20).minCoeff(), -0.5);
 }
 
-TEST_F(IpSim, LearnedPolicyWalks60sOn5SeedsWithoutFalling) {
+void IpSim::check_walks() {
   WalkConfig wc;
   wc.duration_s = 60;
   double gait_sum = 0, policy_sum = 0;
@@ -109,7 +113,7 @@ TEST_F(IpSim, LearnedPolicyWalks60sOn5SeedsWithoutFalling) {
   EXPECT_GT(policy_sum, 0.4 * gait_sum);
 }
 
-TEST_F(IpSim, HeldFeetCommandToPostureGapIsMeasuredForGaitAndPolicy) {
+void IpSim::check_held_feet() {
   // thesis §3.2: under the time-indexed gait the command runs ahead of a blocked robot; the
   // inverse-prediction command stays near the robot's actual posture
   WalkConfig wc;
@@ -128,6 +132,12 @@ TEST_F(IpSim, HeldFeetCommandToPostureGapIsMeasuredForGaitAndPolicy) {
   // (the thesis's claim that it stays smaller is not reproduced yet: see docs/learning.md)
   EXPECT_GT(g.hold_gap_deg, g.gap_deg + 0.1);
   EXPECT_GE(p.hold_gap_deg, 0.0);
+}
+
+TEST_F(IpSim, RecordFitWalk5SeedsWithoutFallingAndMeasureHeldFeet) {
+  check_recording();
+  check_walks();
+  check_held_feet();
 }
 
 TEST_F(IpSim, FullStateAblationIsReported) {
