@@ -66,6 +66,15 @@ JointVector joint_angles(const RobotDescription& robot, const RawState& s);
 // present speeds of a raw state as joint velocities (rad/s)
 JointVector joint_velocities(const RobotDescription& robot, const RawState& s);
 
+// a real robot's bus health, summed over its buses (a simulator has none)
+struct BusCounters {
+  std::uint64_t timeouts = 0;         // no status packet within the deadline
+  std::uint64_t checksum_errors = 0;  // corrupt status packets (checksum, length, ID)
+  std::uint64_t device_errors = 0;    // status packets with a nonzero error byte
+  double cycle_ms_max = 0.0;          // the longest bus cycle so far
+  std::string fault;                  // the backend's fault state ("" when none)
+};
+
 class RobotBackend {
  public:
   virtual ~RobotBackend() = default;
@@ -84,6 +93,8 @@ class RobotBackend {
   virtual std::string name() const = 0;
   // the simulator's extras, or nullptr on a real robot
   virtual SimControls* sim_controls() { return nullptr; }
+  // thread-safe: the bus counters of a real robot (zeros for a simulator)
+  virtual BusCounters bus_counters() const { return {}; }
 };
 
 }  // namespace bipedlab

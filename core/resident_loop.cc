@@ -192,6 +192,7 @@ bool ResidentLoop::one_step(LoopSnapshot& out) {
   out.imu_calibration = active_cal_;
   out.targets = supervisor_.targets();
   out.overruns = overruns_;
+  out.bus = backend_.bus_counters();
   out.last_command_seq = last_seq_;
   out.ok = true;
   out.has_estimate = estimator_ != nullptr;

@@ -33,6 +33,7 @@ struct LoopSnapshot {
   std::uint32_t last_command_seq = 0;  // sequence number of the newest applied command
   bool has_truth = false;              // sim only
   GroundTruth truth;
+  BusCounters bus;            // the backend's bus health (real robot)
   bool has_estimate = false;  // the estimator runs in this loop
   Estimate estimate;
   // the IMU calibration: the last run's progress (kIdle: none since the start) and the

@@ -554,6 +554,18 @@ std::vector<BusReport> DynamixelBackend::bus_reports() const {
   return out;
 }
 
+BusCounters DynamixelBackend::bus_counters() const {
+  BusCounters c;
+  for (const auto& r : bus_reports()) {
+    c.timeouts += r.stats.timeouts;
+    c.checksum_errors += r.stats.checksum_errors;
+    c.device_errors += r.stats.device_errors;
+    c.cycle_ms_max = std::max(c.cycle_ms_max, r.stats.cycle_ms_max);
+  }
+  c.fault = fault();
+  return c;
+}
+
 nlohmann::json DynamixelBackend::stats_json() const {
   nlohmann::json buses = nlohmann::json::array();
   for (const auto& r : bus_reports())

@@ -66,6 +66,8 @@ class DynamixelBackend final : public RobotBackend {
   std::string fault() const;
   std::vector<BusReport> bus_reports() const;
   nlohmann::json stats_json() const;
+  // the buses' counters summed, and the fault text (streamed in the StateFrame's Counters)
+  BusCounters bus_counters() const override;
   std::uint64_t overruns() const { return overruns_; }
   std::uint64_t imu_errors() const { return imu_errors_; }
   // servos whose torque an error action turned off, by thesis index

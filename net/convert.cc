@@ -128,6 +128,11 @@ void fill_state(const LoopSnapshot& s, const RobotDescription& robot, bool with_
   }
   out->mutable_counters()->set_loop_cycles(s.raw.cycle);
   out->mutable_counters()->set_loop_overruns(s.overruns);
+  out->mutable_counters()->set_bus_timeouts(s.bus.timeouts);
+  out->mutable_counters()->set_bus_checksum_errors(s.bus.checksum_errors);
+  out->mutable_counters()->set_bus_device_errors(s.bus.device_errors);
+  out->mutable_counters()->set_bus_cycle_ms_max(s.bus.cycle_ms_max);
+  out->mutable_counters()->set_backend_fault(s.bus.fault);
   out->set_last_command_seq(s.last_command_seq);
   if (with_truth && s.has_truth) {
     const GroundTruth& t = s.truth;

@@ -238,6 +238,9 @@ TEST(DynamixelBackend, BadChecksumsAreCountedAndPersistentOnesFault) {
   s.rig->bus2->set_bad_checksum(12, 2);  // two corrupt replies: counted, no fault
   cycles(be, cmd, 10);
   EXPECT_EQ(total(be, &BusStats::checksum_errors), 2u);
+  // the same counts reach the StateFrame through the backend interface
+  EXPECT_EQ(be.bus_counters().checksum_errors, 2u);
+  EXPECT_EQ(be.bus_counters().timeouts, total(be, &BusStats::timeouts));
   EXPECT_FALSE(be.faulted());
   s.rig->bus2->set_bad_checksum(12, -1);
   cycles(be, cmd, 5);

@@ -1,5 +1,5 @@
 bipedlab_test(test_net
-  SOURCES test_frame.cc test_auth.cc
+  SOURCES test_frame.cc test_auth.cc test_convert.cc
   LIBS bipedlab_net LABELS unit)
 bipedlab_test(test_server
   SOURCES test_server.cc
