@@ -122,21 +122,24 @@ bool ResidentLoop::step(LoopSnapshot& out) {
   return one_step(out);
 }
 
+bool ResidentLoop::read_backend(LoopSnapshot& out) {
+  const Result r = backend_.read(out.raw);
+  if (r == Result::kOk) return true;
+  {
+    std::lock_guard<std::mutex> lk(fail_mu_);
+    failure_ = std::string("backend ") + result_name(r) + ": " + backend_.last_error();
+  }
+  // stop driving: torque off is the only safe command left
+  backend_.write(ServoCommand::relaxed());
+  out.ok = false;
+  out.status = failure();
+  if (publisher_) publisher_(out);
+  return false;
+}
+
 bool ResidentLoop::one_step(LoopSnapshot& out) {
   // read: the backend waits for the next 10 ms tick (or steps the sim in lockstep)
-  Result r = backend_.read(out.raw);
-  if (r != Result::kOk) {
-    {
-      std::lock_guard<std::mutex> lk(fail_mu_);
-      failure_ = std::string("backend ") + result_name(r) + ": " + backend_.last_error();
-    }
-    // stop driving: torque off is the only safe command left
-    backend_.write(ServoCommand::relaxed());
-    out.ok = false;
-    out.status = failure();
-    if (publisher_) publisher_(out);
-    return false;
-  }
+  if (!read_backend(out)) return false;
   const double t = out.raw.time;
   // the estimator sees the raw state only, before any command of this step
   if (estimator_) estimator_->update(out.raw);
@@ -156,18 +159,7 @@ bool ResidentLoop::one_step(LoopSnapshot& out) {
   if (ctx.reread) {
     // the robot was replaced (sim reset): one more tick with the backend's own (new) goals,
     // then the supervisor starts from what is measured now
-    r = backend_.read(out.raw);
-    if (r != Result::kOk) {
-      {
-        std::lock_guard<std::mutex> lk(fail_mu_);
-        failure_ = std::string("backend ") + result_name(r) + ": " + backend_.last_error();
-      }
-      backend_.write(ServoCommand::relaxed());
-      out.ok = false;
-      out.status = failure();
-      if (publisher_) publisher_(out);
-      return false;
-    }
+    if (!read_backend(out)) return false;
     if (estimator_) estimator_->update(out.raw);
     last_time_ = out.raw.time;
   }

@@ -114,6 +114,8 @@ class ResidentLoop {
  private:
   void run();
   bool one_step(LoopSnapshot& out);
+  // read the robot into out.raw; on a failure stop driving it, publish and return false
+  bool read_backend(LoopSnapshot& out);
   // calibrate mode: start, step or abort the procedure before the supervisor's update
   void run_calibration(double t, const RawState& raw, const JointVector& measured);
   void make_calibration();
