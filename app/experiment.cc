@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 namespace bipedlab {
 
@@ -139,27 +140,54 @@ nlohmann::json ExperimentConfig::to_json() const {
 
 ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot, const Gait& gait,
                                 const ExperimentConfig& cfg, const JobProgress& progress) {
+  ExperimentHooks hooks;
+  hooks.progress = progress;
+  return run_experiment(link, robot, gait, cfg, hooks);
+}
+
+ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot, const Gait& gait,
+                                const ExperimentConfig& cfg, const ExperimentHooks& hooks) {
   using WallClock = std::chrono::steady_clock;
   const auto t0 = WallClock::now();
   ExperimentResult res;
   auto say = [&](const std::string& s) {
-    if (progress) progress(s);
+    if (hooks.progress) hooks.progress(s);
+  };
+  auto stage = [&](const char* name, double fraction) {
+    if (hooks.stage) hooks.stage(name, fraction);
   };
   auto fail = [&](const std::string& e) {
     res.error = e;
     return res;
   };
+  // the operator's stop and pause, polled between control steps
+  auto stopped = [&] {
+    while (hooks.pause && hooks.pause->load() && !(hooks.stop && hooks.stop->load()))
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    return hooks.stop && hooks.stop->load();
+  };
+  const std::string kStopped = "stopped by the operator";
   // stages 1-2: the initial gait, recorded
+  stage("record", 0.0);
   say("stage record: initial gait, " + std::to_string(cfg.record.runs) + " run(s)");
-  RecordResult rr = record_gait(link, robot, gait, cfg.record, progress);
+  RecordResult rr = record_gait(link, robot, gait, cfg.record, hooks.progress);
   if (!rr.ok) return fail(rr.error);
+  res.dataset = rr.data;
+  if (stopped()) return fail(kStopped);
   // stage 3: fit
+  stage("fit", 0.0);
   say("stage fit: inverse-prediction policy on " + std::to_string(rr.data.size()) + " samples");
-  FitResult fr = fit_inverse_policy(rr.data, robot, cfg.fit);
+  const int max_epochs = std::max(1, cfg.fit.train.max_epochs);
+  FitResult fr = fit_inverse_policy(rr.data, robot, cfg.fit, [&](int epoch, double) {
+    stage("fit", std::min(1.0, double(epoch) / max_epochs));
+    return !stopped();
+  });
+  if (stopped()) return fail(kStopped);
   if (!fr.ok) return fail(fr.error);
   res.policy = fr.policy;
   const InversePolicy& ip = fr.policy;
   // stage 4: it walks; its full states give the learner's state scaler
+  stage("check", 0.0);
   say("stage check: the inverse-prediction policy walks " + std::to_string(cfg.check_s) + " s");
   std::vector<Eigen::VectorXd> states;
   {
@@ -192,8 +220,10 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   const double learn_s = cfg.learn_minutes * 60.0;
   double learned_s = 0.0;
   int episode = 0;
+  stage("learn", 0.0);
   say("stage learn: " + std::to_string(cfg.learn_minutes) + " simulated minutes");
   while (learned_s < learn_s) {
+    if (stopped()) return fail(kStopped);
     ++episode;
     wire::StateFrame f;
     std::string why;
@@ -209,6 +239,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     er.episode = episode;
     double sum = 0, sum2 = 0;
     for (long long k = 0; k < episode_steps && learned_s < learn_s; ++k) {
+      if (stopped()) return fail(kStopped);
       const Learner::Action a = learner.act(x);                                     // Alg. 2 line 7
       const JointVector ubar = robot.clamp(ip.act(o, robot) + expand_action(a.u));  // line 9
       const JointVector cmd = pd.step(ubar, o.q, o.qdot, kControlPeriod);           // eq. 5.10
@@ -241,6 +272,8 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     if (link.has_truth())
       er.speed_cm_s = 100.0 * (f.truth().base_pos().x() - start_x) / (er.steps * kControlPeriod);
     res.episodes.push_back(er);
+    if (hooks.episode) hooks.episode(er);
+    stage("learn", std::min(1.0, learned_s / learn_s));
     const double wall = std::chrono::duration<double>(WallClock::now() - t0).count();
     const double left = learned_s > 0 ? wall / learned_s * (learn_s - learned_s) : 0.0;
     std::ostringstream s;
@@ -253,6 +286,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   }
 
   // stage 6: evaluate the initial and the optimized policy (the actor's mean, no noise)
+  stage("evaluate", 0.0);
   say("stage evaluate");
   const GaussianActor actor = learner.actor();
   Residual optimized = [&](const Observation& ob) {
@@ -263,8 +297,12 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   ws.duration_s = cfg.eval_short_s;
   res.initial_short = walk_policy(link, robot, gait, ip, ws);
   res.optimized_short = walk_policy(link, robot, gait, ip, ws, {}, optimized);
+  if (stopped()) return fail(kStopped);
+  stage("evaluate", 0.2);
   ws.duration_s = cfg.eval_long_s;
   res.initial_long = walk_policy(link, robot, gait, ip, ws);
+  if (stopped()) return fail(kStopped);
+  stage("evaluate", 0.6);
   res.optimized_long = walk_policy(link, robot, gait, ip, ws, {}, optimized);
   for (const WalkResult* w :
        {&res.initial_short, &res.optimized_short, &res.initial_long, &res.optimized_long})
@@ -294,6 +332,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   j["speed_source"] = res.initial_short.speed_source;
   j["seed"] = cfg.seed;
   j["wall_seconds"] = std::chrono::duration<double>(WallClock::now() - t0).count();
+  stage("evaluate", 1.0);
   res.ok = true;
   return res;
 }

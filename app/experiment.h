@@ -5,6 +5,8 @@
 // sensors and estimates only; the ground truth, where the link has it, only measures the walks.
 #pragma once
 
+#include <atomic>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -74,8 +76,24 @@ struct ExperimentResult {
   std::vector<EpisodeRecord> episodes;
   WalkResult initial_short, optimized_short, initial_long, optimized_long;
   InversePolicy policy;  // with the actor
+  IpDataset dataset;     // the recorded initial gait (its PCA: thesis Fig 5.3)
 };
 
+// what a host (the app's experiment panel, a recorder) sees of a running experiment and how it
+// steers it; every member is optional. The callbacks run on the experiment's thread.
+struct ExperimentHooks {
+  JobProgress progress;  // a line of text per stage and episode
+  // the stage ("record", "fit", "check", "learn", "evaluate") and the fraction of it done (0..1)
+  std::function<void(const std::string& stage, double fraction)> stage;
+  std::function<void(const EpisodeRecord&)> episode;  // after each learning episode
+  // polled every control step: stop ends the run with the error "stopped by the operator";
+  // while pause is set the experiment holds between control steps (lockstep: the robot waits)
+  const std::atomic<bool>* stop = nullptr;
+  const std::atomic<bool>* pause = nullptr;
+};
+
+ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot, const Gait& gait,
+                                const ExperimentConfig& cfg, const ExperimentHooks& hooks);
 ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot, const Gait& gait,
                                 const ExperimentConfig& cfg, const JobProgress& progress = {});
 
