@@ -95,6 +95,17 @@ class RobotBackend {
   virtual SimControls* sim_controls() { return nullptr; }
   // thread-safe: the bus counters of a real robot (zeros for a simulator)
   virtual BusCounters bus_counters() const { return {}; }
+  // the operator's fault recovery, called on the loop thread between read() and write() (the
+  // resident loop allows it only in a safe mode: recover_faults() in core/resident_loop.h):
+  // leave the backend's fault state and rewrite the torque limit that a servo's shutdown
+  // zeroed on `joint` (thesis index; -1: every servo), lifting the error action latched on it.
+  // Takes effect at the next read(). True when requested; false with the reason in *why when
+  // the backend cannot (the cause is still there, or it has no such recovery)
+  virtual bool recover(int joint, std::string* why) {
+    (void)joint;
+    if (why) *why = name() + " backend: fault recovery is not supported by this backend";
+    return false;
+  }
 };
 
 }  // namespace bipedlab

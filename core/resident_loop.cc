@@ -5,6 +5,21 @@
 
 namespace bipedlab {
 
+std::string recover_faults(LoopContext& c, int joint) {
+  const Mode m = c.supervisor.mode();
+  if (m != Mode::kRelax && m != Mode::kStop)
+    return std::string("fault recovery refused: the robot is in ") + mode_name(m) +
+           " mode (request relax or stop first)";
+  if (joint < -1 || joint >= kNumJoints)
+    return "fault recovery refused: joint " + std::to_string(joint) + " (expected 0.." +
+           std::to_string(kNumJoints - 1) + ", or -1 for every servo)";
+  std::string why;
+  if (!c.backend.recover(joint, &why)) return "fault recovery refused: " + why;
+  // hold where the robot is now: a servo that hung limp gets its torque back at its own angle
+  if (m == Mode::kStop) c.supervisor.request_mode(Mode::kStop, c.time);
+  return "";
+}
+
 ResidentLoop::ResidentLoop(RobotBackend& backend, const RobotDescription& robot, const Gait& gait,
                            SupervisorConfig cfg, bool lockstep)
     : backend_(backend), robot_(robot), supervisor_(robot, gait, cfg), lockstep_(lockstep) {}

@@ -66,6 +66,13 @@ struct LoopContext {
   bool reread = false;
 };
 
+// the operator's fault recovery, as a queued command on the loop thread: allowed only while
+// the robot is in a safe mode — relax (torque off) or stop (holding still; the stop is entered
+// again, so that its targets are the posture measured now and no servo jumps when its torque
+// comes back) — then handed to the backend (RobotBackend::recover; joint -1: every servo).
+// "" when the backend took it, else the one-line reason it was refused
+std::string recover_faults(LoopContext& c, int joint);
+
 class ResidentLoop {
  public:
   using Command = std::function<void(LoopContext&)>;

@@ -77,6 +77,39 @@ std::vector<int> DynamixelBackend::torque_off_servos() const {
 void DynamixelBackend::recover_torque(int joint) { recover_request_ = joint < 0 ? -1 : joint; }
 void DynamixelBackend::clear_fault() { clear_request_ = true; }
 
+bool DynamixelBackend::recover(int joint, std::string* why) {
+  auto refuse = [&](const std::string& w) {
+    if (why) *why = w;
+    return false;
+  };
+  if (!active_) return refuse("dynamixel: not active");
+  if (joint < -1 || joint >= kNumJoints)
+    return refuse("dynamixel: no joint " + std::to_string(joint));
+  // last_ is the newest cycle's state: read() runs on this (the loop's) thread
+  for (const auto& w : workers_) {
+    const std::string bn = bus_name(w->bus, w->port->options().device);
+    if (w->port->dead())
+      return refuse(bn + ": the port failed (closed or hung up); restart the resident");
+    for (const auto& s : w->slots) {
+      const auto j = static_cast<std::size_t>(s.joint);
+      const bool concerned = joint < 0 || joint == s.joint;
+      const ServoState& st = last_.servos[j];
+      // the fault state is left for every servo at once: all of them must answer again
+      if ((faulted_ || concerned) && !st.responding)
+        return refuse(servo_name(robot_.joint(s.joint)) + " on " + bn + " still does not answer");
+      const std::uint8_t bad = st.error & (cfg_.servo.error_mask | shutdown_mask_[j]);
+      if (concerned && bad)
+        return refuse(servo_name(robot_.joint(s.joint)) + " still reports " + error_text(bad) +
+                      " (" + std::to_string(st.temperature) + " °C, " +
+                      std::to_string(st.voltage / 10) + "." + std::to_string(st.voltage % 10) +
+                      " V)");
+    }
+  }
+  if (faulted_) clear_fault();
+  recover_torque(joint);
+  return true;
+}
+
 DynamixelBackend::Worker* DynamixelBackend::worker_of(int joint) {
   for (auto& w : workers_)
     for (const auto& s : w->slots)
@@ -412,7 +445,14 @@ Result DynamixelBackend::read(RawState& state) {
     failures_.fill(0);
     fade_t0_ = t;  // fade the torque in again from where the robot is
     for (std::size_t j = 0; j < static_cast<std::size_t>(kNumJoints); ++j) servo_limit_[j] = 0;
+    // the measured posture, never a goal computed while faulted; torque enable and limits stay
+    // as the newest command has them (relax: off)
+    const ServoCommand newest = cmd_;
     cmd_ = ServoCommand::hold(robot_, joint_angles(robot_, last_));
+    if (have_cmd_) {
+      cmd_.torque_enable = newest.torque_enable;
+      cmd_.torque_limit = newest.torque_limit;
+    }
     prev_cmd_ = cmd_;
   }
   const int rec = recover_request_.exchange(-2);

@@ -60,6 +60,11 @@ class DynamixelBackend final : public RobotBackend {
   void recover_torque(int joint = -1);
   // leave the fault state: positions are re-read and the torque faded in again
   void clear_fault();
+  // the protocol's FaultRecovery (RobotBackend::recover, on the loop thread): refused while a
+  // cause is still there — a dead port, a servo that does not answer (fault state), a servo
+  // still reporting an error of `error_bits` or a shutdown bit — else clear_fault() when in the
+  // fault state and recover_torque(joint)
+  bool recover(int joint, std::string* why) override;
 
   // --- what the operator sees (thread-safe) ---
   bool faulted() const { return faulted_; }

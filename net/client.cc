@@ -439,6 +439,13 @@ std::uint32_t Client::send_sim_control(const wire::SimControl& c) {
   return impl_->send(MsgType::kSimControl, c);
 }
 
+std::uint32_t Client::send_fault_recovery(int joint) {
+  wire::FaultRecovery r;
+  r.set_all_servos(joint < 0);
+  r.set_joint(joint < 0 ? 0u : static_cast<std::uint32_t>(joint));
+  return impl_->send(MsgType::kFaultRecovery, r);
+}
+
 bool Client::wait_reply(std::uint32_t seq, double timeout_s, std::string* why) {
   if (seq == 0) {
     if (why) *why = "not connected";

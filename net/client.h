@@ -64,6 +64,9 @@ class Client {
   std::uint32_t send_gait(const std::string& gait_json);
   std::uint32_t send_servo_write(const wire::ServoWrite& w);
   std::uint32_t send_sim_control(const wire::SimControl& c);
+  // the operator's fault recovery on `joint` (thesis index; -1: every servo); the server
+  // refuses it (Error ERR_REFUSED) unless the robot is in relax or stop mode (docs/protocol.md)
+  std::uint32_t send_fault_recovery(int joint = -1);
   // wait for the Ack (true) or Error (false, text in *why) of a command
   bool wait_reply(std::uint32_t seq, double timeout_s, std::string* why = nullptr);
   // lockstep: advance the robot by one control step (external targets optional) and return

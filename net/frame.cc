@@ -71,6 +71,8 @@ const char* type_name(MsgType t) {
       return "LockstepStep";
     case MsgType::kSimControl:
       return "SimControl";
+    case MsgType::kFaultRecovery:
+      return "FaultRecovery";
   }
   return "?";
 }

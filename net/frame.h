@@ -33,8 +33,9 @@ enum class MsgType : std::uint8_t {
   kServoWrite = 13,
   kLockstepStep = 14,
   kSimControl = 15,
+  kFaultRecovery = 16,
 };
-constexpr std::uint8_t kMaxMsgType = 15;
+constexpr std::uint8_t kMaxMsgType = 16;
 bool known_type(std::uint8_t t);
 const char* type_name(MsgType t);
 

@@ -174,7 +174,8 @@ class Server::Session : public std::enable_shared_from_this<Server::Session> {
       info.set_server_version("0.1.0");
       info.set_backend(srv_.cfg_.backend);
       if (srv_.cfg_.lockstep) info.add_capabilities("lockstep");
-      info.add_capabilities("calibrate");  // MODE_CALIBRATE runs the IMU calibration
+      info.add_capabilities("calibrate");       // MODE_CALIBRATE runs the IMU calibration
+      info.add_capabilities("fault_recovery");  // FaultRecovery (type 16) is understood
       if (srv_.cfg_.backend == "sim") {
         info.add_capabilities("sim_controls");
         info.add_capabilities("ground_truth");
@@ -219,6 +220,7 @@ class Server::Session : public std::enable_shared_from_this<Server::Session> {
       case MsgType::kServoWrite:
       case MsgType::kLockstepStep:
       case MsgType::kSimControl:
+      case MsgType::kFaultRecovery:
         if (!is_controller())
           return fail(wire::ERR_NOT_CONTROLLER,
                       std::string(type_name(f.type)) + " from an observer (take the lease first)",
@@ -356,6 +358,14 @@ class Server::Session : public std::enable_shared_from_this<Server::Session> {
             c.overrides.torque_limit[k] = static_cast<int>(w.torque_limit());
           return std::string();
         });
+      }
+      case MsgType::kFaultRecovery: {
+        wire::FaultRecovery r;
+        if (!r.ParseFromString(f.payload) || (!r.all_servos() && r.joint() >= kNumJoints))
+          return bad_message(f, "FaultRecovery: expected a joint 0..17 or all_servos");
+        const int joint = r.all_servos() ? -1 : static_cast<int>(r.joint());
+        // the loop decides: only in a safe mode, and only if the backend can
+        return post_command(f, [joint](LoopContext& c) { return recover_faults(c, joint); });
       }
       case MsgType::kSimControl:
         return on_sim_control(f);

@@ -424,6 +424,19 @@ void SimBackend::inject_fault(int joint, const ServoFault& fault) {
   }
 }
 
+bool SimBackend::recover(int joint, std::string* why) {
+  if (joint < -1 || joint >= kNumJoints) {
+    if (why) *why = "sim: no joint " + std::to_string(joint);
+    return false;
+  }
+  for (int i = 0; i < kNumJoints; ++i) {
+    Servo& s = servos_[static_cast<std::size_t>(i)];
+    // a silent servo hears nothing, as in write()
+    if ((joint < 0 || joint == i) && !s.silent) s.torque_limit = s.last_written_limit;
+  }
+  return true;
+}
+
 void SimBackend::set_imu_bias(const Eigen::Vector3d& gyro_rad_s,
                               const Eigen::Vector3d& accel_m_s2) {
   gyro_bias_ = gyro_rad_s;

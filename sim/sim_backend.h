@@ -41,6 +41,10 @@ class SimBackend final : public RobotBackend, public SimControls {
   std::string last_error() const override { return error_; }
   std::string name() const override { return "sim"; }
   SimControls* sim_controls() override { return this; }
+  // the operator's recovery, as on the real robot: the torque limit a shutdown zeroed is
+  // rewritten (the last commanded one) on `joint` (-1: all); the cause stays (an injected
+  // fault is cleared with inject_fault(kNone)), so a servo still overheating shuts down again
+  bool recover(int joint, std::string* why) override;
 
   // --- sim-only controls, for tests and experiments ---
   // the posture reset() stands the robot in (default: the zero posture)

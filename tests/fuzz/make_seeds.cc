@@ -46,6 +46,9 @@ int main(int argc, char** argv) {
   wire::SimControl sc;
   sc.mutable_force()->set_body("torso");
   put("simcontrol", MsgType::kSimControl, sc);
+  wire::FaultRecovery fr;
+  fr.set_all_servos(true);
+  put("recovery", MsgType::kFaultRecovery, fr);
   wire::StateFrame st;
   for (int i = 0; i < 18; ++i) st.add_servos()->set_present_position(512);
   put("state", MsgType::kStateFrame, st);

@@ -5,6 +5,10 @@ bipedlab_test(test_hw
 bipedlab_test(test_hw_backend
   SOURCES test_dynamixel_backend.cc
   LIBS bipedlab_hw_emulator LABELS integration TIMEOUT 60)
+# the operator's fault recovery over the wire protocol, on the emulated robot
+bipedlab_test(test_hw_recovery
+  SOURCES test_recovery.cc
+  LIBS bipedlab_hw_emulator bipedlab_net LABELS integration TIMEOUT 60)
 
 # the resident with --backend dynamixel on two emulated buses: --scan, serving, bad input
 add_test(NAME hw.resident_dynamixel

@@ -182,6 +182,9 @@ TEST(Messages, EveryMessageRoundTrips) {
   sc->mutable_force()->set_body("torso");
   sc->mutable_force()->mutable_force()->set_x(3);
   msgs.emplace_back(MsgType::kSimControl, std::move(sc));
+  auto fr = std::make_unique<FaultRecovery>();
+  fr->set_joint(13);
+  msgs.emplace_back(MsgType::kFaultRecovery, std::move(fr));
   ASSERT_EQ(msgs.size(), static_cast<std::size_t>(kMaxMsgType));
   std::string bytes;
   for (std::size_t i = 0; i < msgs.size(); ++i)

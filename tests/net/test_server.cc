@@ -537,3 +537,51 @@ TEST(Server, PostureGaitAndServoWritesOverTheWire) {
   c.send_servo_write(w);
   EXPECT_TRUE(eventually([&] { return !c.connected(); }, 2.0));
 }
+
+TEST(Server, FaultRecoveryRewritesAShutdownOnlyInASafeMode) {
+  EmbeddedRobot robot(kKey, true);
+  ClientOptions o = opts(robot.port(), true);
+  o.state_stream = false;
+  Client c(o);
+  ASSERT_TRUE(c.connect()) << c.error();
+  bool advertised = false;
+  const wire::ServerInfo info = c.server_info();
+  for (const auto& cap : info.capabilities()) advertised |= cap == "fault_recovery";
+  EXPECT_TRUE(advertised);
+  wire::StateFrame s;
+  std::string why;
+  std::uint32_t seq = c.send_mode(wire::MODE_STAND);
+  for (int k = 0; k < 20; ++k) ASSERT_TRUE(c.step(nullptr, 0, s));
+  EXPECT_TRUE(c.wait_reply(seq, 2.0, &why)) << why;
+  // an overload on r_knee: the simulated servo shuts down (torque limit 0) and stays so after
+  // the cause is gone, until the operator rewrites it
+  wire::SimControl fault;
+  fault.mutable_fault()->set_joint(kRKnee);
+  fault.mutable_fault()->set_kind(wire::SimFault::ERROR_BITS);
+  fault.mutable_fault()->set_bits(0x20);  // overload
+  c.send_sim_control(fault);
+  for (int k = 0; k < 3; ++k) ASSERT_TRUE(c.step(nullptr, 0, s));
+  EXPECT_EQ(s.servos(kRKnee).torque_limit(), 0u);
+  fault.mutable_fault()->set_kind(wire::SimFault::NONE);
+  c.send_sim_control(fault);
+  for (int k = 0; k < 3; ++k) ASSERT_TRUE(c.step(nullptr, 0, s));
+  EXPECT_EQ(s.servos(kRKnee).error(), 0u);
+  EXPECT_EQ(s.servos(kRKnee).torque_limit(), 0u);
+  // standing is not a safe mode for a recovery
+  seq = c.send_fault_recovery(kRKnee);
+  ASSERT_TRUE(c.step(nullptr, 0, s));
+  EXPECT_FALSE(c.wait_reply(seq, 2.0, &why));
+  EXPECT_NE(why.find("fault recovery refused: the robot is in stand mode"), std::string::npos)
+      << why;
+  EXPECT_EQ(s.servos(kRKnee).torque_limit(), 0u);
+  // stopped: accepted, the torque limit is back
+  c.send_mode(wire::MODE_STOP);
+  seq = c.send_fault_recovery(kRKnee);
+  for (int k = 0; k < 3; ++k) ASSERT_TRUE(c.step(nullptr, 0, s));
+  EXPECT_TRUE(c.wait_reply(seq, 2.0, &why)) << why;
+  EXPECT_EQ(s.servos(kRKnee).torque_limit(), 1023u);
+  EXPECT_EQ(s.mode(), wire::MODE_STOP);
+  // a joint out of range is bad input: Error and disconnect
+  c.send_fault_recovery(40);
+  EXPECT_TRUE(eventually([&] { return !c.connected(); }, 2.0));
+}
