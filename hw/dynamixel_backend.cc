@@ -624,7 +624,10 @@ nlohmann::json DynamixelBackend::stats_json() const {
                      {"cycle_ms_computed", r.budget_ms}});
   nlohmann::json off = nlohmann::json::array();
   for (int j : torque_off_servos()) off.push_back(j);
+  // raw spidev: the samples whose EA flag was set (DIAG_STAT has the reason)
+  const auto* spi = dynamic_cast<const SpidevImu*>(imu_.get());
   return {{"buses", buses},
+          {"imu_alarms", spi ? spi->alarms() : 0},
           {"fault", fault()},
           {"faulted", faulted()},
           {"relax_all", relax_all_.load()},

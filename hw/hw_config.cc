@@ -120,11 +120,24 @@ HardwareConfig HardwareConfig::load(const std::string& path) {
   if (root.has("imu")) {
     ConfigNode m = root.at("imu");
     m.expect_object();
-    c.imu.type = m.choice("type", {"iio", "none"});
-    if (c.imu.type == "iio") {
-      m.expect_keys(
-          {"type", "device_dir", "axis_map", "axis_sign", "gyro_scale_rad_s", "accel_scale_m_s2"});
-      c.imu.device_dir = resolve(base, m.string("device_dir"));
+    c.imu.type = m.choice("type", {"iio", "spidev", "none"});
+    if (c.imu.type == "iio" || c.imu.type == "spidev") {
+      if (c.imu.type == "iio") {
+        m.expect_keys({"type", "device_dir", "axis_map", "axis_sign", "gyro_scale_rad_s",
+                       "accel_scale_m_s2"});
+        c.imu.device_dir = resolve(base, m.string("device_dir"));
+      } else {
+        m.expect_keys({"type", "device", "speed_hz", "read", "stall_us", "axis_map", "axis_sign",
+                       "gyro_scale_rad_s", "accel_scale_m_s2"});
+        c.imu.device = resolve(base, m.string("device"));
+        if (c.imu.device.empty()) m.at("device").fail("expected a device path");
+        if (m.has("read")) c.imu.burst = m.choice("read", {"burst", "registers"}) == "burst";
+        // the ADIS16360's SCLK limits: 2 MHz for register reads, 1 MHz in a burst read
+        const long long max_hz = c.imu.burst ? 1000000 : 2000000;
+        c.imu.speed_hz =
+            static_cast<std::uint32_t>(m.integer_or("speed_hz", 10000, max_hz, c.imu.speed_hz));
+        c.imu.stall_us = static_cast<int>(m.integer_or("stall_us", 0, 1000, c.imu.stall_us));
+      }
       if (m.has("axis_map")) {
         auto v = m.at("axis_map").as_numbers(3, 0, 2);
         std::set<int> seen;

@@ -41,8 +41,14 @@ struct ServoSettings {
 };
 
 struct ImuConfig {
-  std::string type = "none";  // "iio" (ADIS16360 through the adis16400 IIO driver) or "none"
-  std::string device_dir;     // e.g. /sys/bus/iio/devices/iio:device0 (or a fake directory)
+  // "iio" (ADIS16360 through the adis16400 IIO driver), "spidev" (raw SPI, the fallback without
+  // the driver) or "none"
+  std::string type = "none";
+  std::string device_dir;  // iio: e.g. /sys/bus/iio/devices/iio:device0 (or a fake directory)
+  std::string device;      // spidev: e.g. /dev/spidev0.0
+  std::uint32_t speed_hz = 1000000;  // spidev: SCLK (burst read: at most 1 MHz, datasheet)
+  bool burst = true;  // spidev: one burst read (GLOB_CMD); false: one register a word
+  int stall_us = 50;  // spidev: chip select high between 16-bit words (register reads)
   std::array<int, 3> axis_map{{0, 1, 2}};            // head-frame axis k = device axis axis_map[k]
   std::array<double, 3> axis_sign{{1.0, 1.0, 1.0}};  // ... times axis_sign[k]
   // used only where the directory has no scale file: the datasheet's (facts.md §3b)

@@ -1,10 +1,11 @@
 # the real-robot drivers against the servo-bus emulator (pseudo-terminals, fake device files)
 bipedlab_test(test_hw
-  SOURCES test_protocol.cc test_bus.cc
+  SOURCES test_protocol.cc test_bus.cc test_sensors.cc
   LIBS bipedlab_hw_emulator LABELS unit TIMEOUT 60)
 bipedlab_test(test_hw_backend
-  SOURCES test_dynamixel_backend.cc
+  SOURCES test_dynamixel_backend.cc test_permissions.cc
   LIBS bipedlab_hw_emulator LABELS integration TIMEOUT 60)
+add_dependencies(test_hw_backend bipedlab-resident)  # the permissions test runs it
 # the operator's fault recovery over the wire protocol, on the emulated robot
 bipedlab_test(test_hw_recovery
   SOURCES test_recovery.cc
