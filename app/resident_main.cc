@@ -451,12 +451,23 @@ int dynamixel_main(const Args& args) {
   if (!args.flag("quiet"))
     std::cerr << "resident: dynamixel backend on " << backend.config().buses.size()
               << " buses, serving on " << scfg.address << ":" << server.port() << std::endl;
+  // the buses' health on the terminal: every 10 s and at the end (the app shows it live)
+  auto print_health = [&backend, &args] {
+    if (args.flag("quiet")) return;
+    for (const std::string& l : backend.health_summary()) std::cerr << "resident: " << l << "\n";
+    std::cerr << std::flush;
+  };
   std::string last_fault;
+  auto next_health = std::chrono::steady_clock::now() + std::chrono::seconds(10);
   while (!g_stop) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     const std::string f = backend.fault();
     if (f != last_fault && !f.empty()) std::cerr << "resident: FAULT: " << f << std::endl;
     last_fault = f;
+    if (std::chrono::steady_clock::now() >= next_health) {
+      print_health();
+      next_health += std::chrono::seconds(10);
+    }
     if (!loop.failure().empty()) break;
     if (duration > 0 && static_cast<double>(loop.cycles()) * kControlPeriod >= duration) break;
   }
@@ -478,6 +489,7 @@ int dynamixel_main(const Args& args) {
     report["error"] = loop.failure();
   else if (backend.faulted())
     report["error"] = backend.fault();
+  print_health();
   if (!args.flag("quiet"))
     std::cerr << "resident: stopped after " << loop.cycles() << " control cycles" << std::endl;
   emit_report(report, args);

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "core/ax12.h"
 #include "core/config.h"
@@ -604,6 +605,38 @@ BusCounters DynamixelBackend::bus_counters() const {
   }
   c.fault = fault();
   return c;
+}
+
+std::vector<std::string> DynamixelBackend::health_summary() const {
+  std::vector<std::string> out;
+  char line[512];
+  for (const auto& r : bus_reports()) {
+    const BusStats& b = r.stats;
+    std::snprintf(line, sizeof line,
+                  "%s: %llu cycles, %.2f ms mean / %.2f ms max (%.2f on the wire); %llu timeouts, "
+                  "%llu checksum errors, %llu device errors, %llu late replies, %llu tx failures, "
+                  "%llu port errors",
+                  bus_name(r.bus, r.device).c_str(), static_cast<unsigned long long>(b.cycles),
+                  b.cycle_ms_mean, b.cycle_ms_max, r.budget_ms,
+                  static_cast<unsigned long long>(b.timeouts),
+                  static_cast<unsigned long long>(b.checksum_errors),
+                  static_cast<unsigned long long>(b.device_errors),
+                  static_cast<unsigned long long>(b.late_replies),
+                  static_cast<unsigned long long>(b.tx_failures),
+                  static_cast<unsigned long long>(b.port_errors));
+    out.emplace_back(line);
+  }
+  std::string off;
+  for (int j : torque_off_servos()) off += (off.empty() ? "" : ", ") + robot_.joint(j).name;
+  const std::string f = fault();
+  std::string s = "servos: " + (f.empty() ? std::string("no fault") : "FAULT: " + f);
+  if (relax_all_) s += "; relax all latched";
+  if (!off.empty()) s += "; torque off: " + off;
+  s += "; " + std::to_string(imu_errors_.load()) + " IMU errors, " +
+       std::to_string(touch_errors_.load()) + " touch errors, " + std::to_string(overruns_.load()) +
+       " overruns";
+  out.push_back(s);
+  return out;
 }
 
 nlohmann::json DynamixelBackend::stats_json() const {

@@ -71,6 +71,10 @@ class DynamixelBackend final : public RobotBackend {
   std::string fault() const;
   std::vector<BusReport> bus_reports() const;
   nlohmann::json stats_json() const;
+  // the bus health for the operator's terminal: one line per bus (cycles, cycle time mean / max
+  // against the wire budget, timeouts, checksum and device errors, late replies, TX and port
+  // failures), then one for the backend (fault, servos with torque off, IMU / touch errors)
+  std::vector<std::string> health_summary() const;
   // the buses' counters summed, and the fault text (streamed in the StateFrame's Counters)
   BusCounters bus_counters() const override;
   std::uint64_t overruns() const { return overruns_; }

@@ -66,10 +66,17 @@ sed 's/"servo": {/"servo": {"colour": 1, /' "$TMP/hw.json" >"$TMP/bad2.json"
 expect "unknown config key" "servo.colour: unknown field" --backend dynamixel --hw-config "$TMP/bad2.json" --key "$KEY"
 
 # serving for 3 s: ~300 cycles, no transport or device errors
-"$BIN" --backend dynamixel --hw-config "$TMP/hw.json" --port 0 --key "$KEY" --duration 3 --quiet --json \
+"$BIN" --backend dynamixel --hw-config "$TMP/hw.json" --port 0 --key "$KEY" --duration 3 --json \
   >"$TMP/out" 2>"$TMP/err"
 echo "serve exit $?"
 check "serving: ~100 Hz, no errors" "r['ok'] and r['control_cycles'] >= 290 and all(b['timeouts'] <= 2 and b['checksum_errors'] == 0 and b['device_errors'] == 0 and b['cycles'] >= 290 for b in r['hardware']['buses'])"
+# the bus health on the terminal at the end: a line per bus and the backend's
+if grep -q "^resident: bus 1 ($PTY1): .* cycles, .* ms mean / .* ms max (.* on the wire); .* timeouts, 0 checksum errors, 0 device errors" "$TMP/err" &&
+   grep -q "^resident: bus 2 ($PTY2): " "$TMP/err" && grep -q "^resident: servos: no fault; " "$TMP/err"; then
+  echo "ok   serving: the bus health summary on stderr"
+else
+  echo "FAIL serving: no bus health summary on stderr"; cat "$TMP/err"; fails=$((fails+1))
+fi
 
 # a pty closed mid-run: fault flagged, served on, a clean exit 1 with the reason
 "$BIN" --backend dynamixel --hw-config "$TMP/hw.json" --port 0 --key "$KEY" --duration 3 --quiet --json \

@@ -241,12 +241,21 @@ TEST(DynamixelBackend, BadChecksumsAreCountedAndPersistentOnesFault) {
   // the same counts reach the StateFrame through the backend interface
   EXPECT_EQ(be.bus_counters().checksum_errors, 2u);
   EXPECT_EQ(be.bus_counters().timeouts, total(be, &BusStats::timeouts));
+  // and the resident's terminal summary: bus 2's line counts them, the backend's has no fault
+  const auto health = be.health_summary();
+  ASSERT_EQ(health.size(), 3u);
+  EXPECT_EQ(health[1].rfind("bus 2 (" + s.rig->bus2->path() + "): 20 cycles", 0), 0u) << health[1];
+  EXPECT_NE(health[1].find(" 2 checksum errors, 0 device errors"), std::string::npos) << health[1];
+  EXPECT_NE(health[0].find(" 0 checksum errors"), std::string::npos) << health[0];
+  EXPECT_EQ(health[2].rfind("servos: no fault; 0 IMU errors", 0), 0u) << health[2];
   EXPECT_FALSE(be.faulted());
   s.rig->bus2->set_bad_checksum(12, -1);
   cycles(be, cmd, 5);
   EXPECT_TRUE(be.faulted());
   EXPECT_NE(be.fault().find("servo ID 12 (l_hip_pitch)"), std::string::npos) << be.fault();
   EXPECT_NE(be.fault().find("rx corrupt"), std::string::npos) << be.fault();
+  EXPECT_EQ(be.health_summary().back().rfind("servos: FAULT: servo ID 12 (l_hip_pitch)", 0), 0u)
+      << be.health_summary().back();
 }
 
 TEST(DynamixelBackend, OverheatingTurnsThatServoOffUntilTheOperatorRecovers) {
