@@ -124,6 +124,17 @@ WalkResult run_walk(ControlLink& link, const WalkConfig& cfg, const JobProgress&
     t += kControlPeriod;
     if (fell(link, f)) {
       ++m.r.falls;
+      WalkResult::Fall ev;
+      ev.t = t;
+      const Eigen::Vector3d g = net::from_vec(f.estimate().gravity());
+      ev.tilt_est_deg =
+          std::acos(std::clamp(-g.z() / std::max(g.norm(), 1e-9), -1.0, 1.0)) * 180.0 / M_PI;
+      ev.estimator_flag = f.estimate().falling();
+      if (link.has_truth() && f.has_truth()) {
+        ev.base_z_m = f.truth().base_pos().z();
+        ev.tilt_true_deg = f.truth().tilt_deg();
+      }
+      m.r.fall_events.push_back(ev);
       m.end_episode(f);
       if (!link.lockstep()) {
         link.send_mode(wire::MODE_STOP, nullptr);
@@ -227,10 +238,8 @@ RecordResult record_gait(ControlLink& link, const RobotDescription& robot, const
   return r;
 }
 
-FitResult fit_inverse_policy(const IpDataset& data, const RobotDescription& robot,
-                             const FitConfig& cfg, const TrainProgress& progress) {
-  (void)robot;
-  FitResult r;
+FitArrays prepare_fit_arrays(const IpDataset& data, const FitConfig& cfg) {
+  FitArrays r;
   if (data.size() < 10) {
     r.error = "fit: the dataset has " + std::to_string(data.size()) + " samples (need ≥ 10)";
     return r;
@@ -254,17 +263,12 @@ FitResult fit_inverse_policy(const IpDataset& data, const RobotDescription& robo
     X.col(Eigen::Index(k)) = data.x.col(keep[k]);
     U.col(Eigen::Index(k)) = data.u.col(keep[k] + shift);
   }
-  InversePolicy& p = r.policy;
-  p.state = data.state;
   // §5.3: inputs divided by their std; the outputs scaled back to the commands' range
-  p.input = Standardizer::fit(X, 1e-3);
-  p.output = Standardizer::fit(U, kRadPerUnit);
-  p.net = Mlp({state_dim(data.state), cfg.hidden, kNumJoints}, Activation::kSigmoid);
-  p.net.init(cfg.train.seed);
-  p.pd = cfg.pd;
+  r.input = Standardizer::fit(X, 1e-3);
+  r.output = Standardizer::fit(U, kRadPerUnit);
   // the MSE in servo units²: error of the standardised output × std / (rad per unit)
-  const Eigen::VectorXd unit = p.output.scale / kRadPerUnit;
-  Eigen::MatrixXd Xs = p.input.apply(X), Us = p.output.apply(U);
+  r.unit = r.output.scale / kRadPerUnit;
+  Eigen::MatrixXd Xs = r.input.apply(X), Us = r.output.apply(U);
   if (cfg.augment > 0) {
     std::mt19937_64 rng(cfg.train.seed ^ 0x5eedULL);
     std::normal_distribution<double> n01;
@@ -280,7 +284,29 @@ FitResult fit_inverse_policy(const IpDataset& data, const RobotDescription& robo
     Xs.swap(Xa);
     Us.swap(Ua);
   }
-  r.train = train_mse(p.net, Xs, Us, unit, cfg.train, progress);
+  r.X.swap(Xs);
+  r.Y.swap(Us);
+  r.ok = true;
+  return r;
+}
+
+FitResult fit_inverse_policy(const IpDataset& data, const RobotDescription& robot,
+                             const FitConfig& cfg, const TrainProgress& progress) {
+  (void)robot;
+  FitResult r;
+  FitArrays a = prepare_fit_arrays(data, cfg);
+  if (!a.ok) {
+    r.error = a.error;
+    return r;
+  }
+  InversePolicy& p = r.policy;
+  p.state = data.state;
+  p.input = a.input;
+  p.output = a.output;
+  p.net = Mlp({state_dim(data.state), cfg.hidden, kNumJoints}, Activation::kSigmoid);
+  p.net.init(cfg.train.seed);
+  p.pd = cfg.pd;
+  r.train = train_mse(p.net, a.X, a.Y, a.unit, cfg.train, progress);
   if (!r.train.ok) {
     r.error = "fit: " + r.train.message;
     return r;
@@ -337,6 +363,14 @@ nlohmann::json WalkResult::to_json() const {
                       {"heading_change_deg", heading_change_deg},
                       {"command_gap_deg", gap_deg}};
   if (hold_gap_deg >= 0) j["hold_command_gap_deg"] = hold_gap_deg;
+  nlohmann::json falls_j = nlohmann::json::array();
+  for (const Fall& e : fall_events)
+    falls_j.push_back({{"t_s", e.t},
+                       {"base_z_m", e.base_z_m},
+                       {"tilt_true_deg", e.tilt_true_deg},
+                       {"tilt_estimate_deg", e.tilt_est_deg},
+                       {"estimator_flag", e.estimator_flag}});
+  j["fall_events"] = falls_j;
   if (!error.empty()) j["error"] = error;
   return j;
 }

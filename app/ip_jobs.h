@@ -59,6 +59,19 @@ struct FitResult {
   TrainResult train;
 };
 
+// the arrays the fit trains on, made from a dataset by one implementation (the fit and the
+// training benchmark share it): the pairs (x_t, u_{t+τ}) within a run, the scalers fitted on
+// them, the standardised inputs X and targets Y (augmented copies appended), and the unit scale
+// that makes the MSE of (ŷ − y) · unit servo units²
+struct FitArrays {
+  bool ok = false;
+  std::string error;
+  Standardizer input, output;
+  Eigen::MatrixXd X, Y;  // inputs × M, 18 × M
+  Eigen::VectorXd unit;  // per output: std / (rad per servo unit)
+};
+FitArrays prepare_fit_arrays(const IpDataset& data, const FitConfig& cfg);
+
 // fit the inverse-prediction network on a dataset: inputs divided by their std (§5.3), outputs
 // standardised and scaled back; the MSE is in servo units² of the joint commands
 FitResult fit_inverse_policy(const IpDataset& data, const RobotDescription& robot,
@@ -87,6 +100,13 @@ struct WalkResult {
   double hold_gap_deg = -1.0;
   double gap_deg = 0.0;                  // the same over the whole walk outside the hold
   std::vector<double> trace_t, trace_x;  // walk time and forward distance, every 0.1 s
+  // each fall: when (walk time of its episode), and how it looked to the simulator (base height,
+  // tilt; sim only, -1 without) and to the estimator (its tilt and fall flag)
+  struct Fall {
+    double t = 0.0, base_z_m = -1.0, tilt_true_deg = -1.0, tilt_est_deg = 0.0;
+    bool estimator_flag = false;
+  };
+  std::vector<Fall> fall_events;
   nlohmann::json to_json() const;
 };
 

@@ -11,3 +11,6 @@ bipedlab_warnings(bench_acer)
 add_executable(bench_bus bench_bus.cc)  # the Dynamixel cycle against the emulator
 target_link_libraries(bench_bus PRIVATE bipedlab_hw_emulator)
 bipedlab_warnings(bench_bus)
+add_executable(bench_ip_fit bench_ip_fit.cc)  # the inverse-prediction fit vs PyTorch (torch_ip_fit.py)
+target_link_libraries(bench_ip_fit PRIVATE bipedlab_app)
+bipedlab_warnings(bench_ip_fit)

@@ -2,3 +2,7 @@
 bipedlab_test(test_ip_sim
   SOURCES test_ip_sim.cc
   LIBS bipedlab_app LABELS integration TIMEOUT 600)
+# the fit's training arrays (shared by the fit and bench_ip_fit)
+bipedlab_test(test_ip_fit_arrays
+  SOURCES test_ip_fit_arrays.cc
+  LIBS bipedlab_app LABELS unit)
