@@ -124,17 +124,6 @@ WalkResult run_walk(ControlLink& link, const WalkConfig& cfg, const JobProgress&
     t += kControlPeriod;
     if (fell(link, f)) {
       ++m.r.falls;
-      WalkResult::Fall ev;
-      ev.t = t;
-      const Eigen::Vector3d g = net::from_vec(f.estimate().gravity());
-      ev.tilt_est_deg =
-          std::acos(std::clamp(-g.z() / std::max(g.norm(), 1e-9), -1.0, 1.0)) * 180.0 / M_PI;
-      ev.estimator_flag = f.estimate().falling();
-      if (link.has_truth() && f.has_truth()) {
-        ev.base_z_m = f.truth().base_pos().z();
-        ev.tilt_true_deg = f.truth().tilt_deg();
-      }
-      m.r.fall_events.push_back(ev);
       m.end_episode(f);
       if (!link.lockstep()) {
         link.send_mode(wire::MODE_STOP, nullptr);
@@ -363,14 +352,6 @@ nlohmann::json WalkResult::to_json() const {
                       {"heading_change_deg", heading_change_deg},
                       {"command_gap_deg", gap_deg}};
   if (hold_gap_deg >= 0) j["hold_command_gap_deg"] = hold_gap_deg;
-  nlohmann::json falls_j = nlohmann::json::array();
-  for (const Fall& e : fall_events)
-    falls_j.push_back({{"t_s", e.t},
-                       {"base_z_m", e.base_z_m},
-                       {"tilt_true_deg", e.tilt_true_deg},
-                       {"tilt_estimate_deg", e.tilt_est_deg},
-                       {"estimator_flag", e.estimator_flag}});
-  j["fall_events"] = falls_j;
   if (!error.empty()) j["error"] = error;
   return j;
 }

@@ -100,13 +100,6 @@ struct WalkResult {
   double hold_gap_deg = -1.0;
   double gap_deg = 0.0;                  // the same over the whole walk outside the hold
   std::vector<double> trace_t, trace_x;  // walk time and forward distance, every 0.1 s
-  // each fall: when (walk time of its episode), and how it looked to the simulator (base height,
-  // tilt; sim only, -1 without) and to the estimator (its tilt and fall flag)
-  struct Fall {
-    double t = 0.0, base_z_m = -1.0, tilt_true_deg = -1.0, tilt_est_deg = 0.0;
-    bool estimator_flag = false;
-  };
-  std::vector<Fall> fall_events;
   nlohmann::json to_json() const;
 };
 
