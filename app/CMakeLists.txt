@@ -6,10 +6,12 @@ bipedlab_warnings(bipedlab-resident)
 
 # the app's pieces that do not need Qt (embedded robot, headless jobs), shared with tests
 add_library(bipedlab_app STATIC embedded_robot.cc probe.cc control_link.cc ip_jobs.cc experiment.cc)
-target_link_libraries(bipedlab_app PUBLIC bipedlab_core bipedlab_sim bipedlab_net)
+target_link_libraries(bipedlab_app PUBLIC bipedlab_core bipedlab_sim bipedlab_net bipedlab_rec)
+# the session recorder's ControlLink (rec/, docs/session-log.md)
+target_sources(bipedlab_app PRIVATE recording_link.cc)
 bipedlab_warnings(bipedlab_app)
 
 # bipedlab: the desktop application (ui/, Qt5) and its headless jobs (no display needed)
-add_executable(bipedlab bipedlab_main.cc ip_commands.cc)
+add_executable(bipedlab bipedlab_main.cc ip_commands.cc rec_commands.cc)
 target_link_libraries(bipedlab PRIVATE bipedlab_app bipedlab_ui)
 bipedlab_warnings(bipedlab)

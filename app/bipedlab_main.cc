@@ -6,6 +6,7 @@
 #include "app/embedded_robot.h"
 #include "app/ip_commands.h"
 #include "app/probe.h"
+#include "app/rec_commands.h"
 #include "core/cli.h"
 #include "core/config.h"
 #include "net/auth.h"
@@ -129,14 +130,16 @@ int gui(const Args& args, int argc, char** argv) {
 
 int main(int argc, char** argv) {
   try {
-    Args args(argc, argv, {"headless", "json", "help", "stats", "quiet", "gait-mode", "force"},
-              {"key",      "report", "seconds",    "screenshot",  "after",   "connect",
-               "series",   "out",    "cycles",     "state",       "dataset", "method",
-               "hidden",   "mse",    "max-epochs", "max-seconds", "lr",      "kp",
-               "kv",       "policy", "duration",   "seed",        "hold",    "hold-at",
-               "hold-for", "gait",   "horizon",    "runs",        "augment", "noise"});
+    Args args(
+        argc, argv,
+        {"headless", "json", "help", "stats", "quiet", "gait-mode", "force", "realtime"},
+        {"key",        "report",      "seconds", "screenshot", "after",  "connect",  "series",
+         "out",        "cycles",      "state",   "dataset",    "method", "hidden",   "mse",
+         "max-epochs", "max-seconds", "lr",      "kp",         "kv",     "policy",   "duration",
+         "seed",       "hold",        "hold-at", "hold-for",   "gait",   "horizon",  "runs",
+         "augment",    "noise",       "csv",     "mcap",       "mode",   "estimator"});
     if (args.flag("help")) {
-      std::cout << kUsage;
+      std::cout << kUsage << rec_commands_usage();
       return 0;
     }
     if (!args.flag("headless")) return gui(args, argc, argv);
@@ -149,6 +152,10 @@ int main(int argc, char** argv) {
     if (cmd == "fit-ip") return cmd_fit_ip(args);
     if (cmd == "walk") return cmd_walk(args);
     if (cmd == "experiment") return cmd_experiment(args);
+    if (cmd == "record") return cmd_record(args);
+    if (cmd == "export") return cmd_export(args);
+    if (cmd == "replay-estimator") return cmd_replay_estimator(args);
+    if (cmd == "log-info") return cmd_log_info(args);
     throw UsageError("unknown command '" + cmd + "' (see --help)");
   } catch (const UsageError& e) {
     std::cerr << "bipedlab: " << e.what() << std::endl;

@@ -7,6 +7,8 @@ set(BIPEDLAB_LAYERING_SCRIPT "${CMAKE_CURRENT_LIST_DIR}/check_includes.cmake")
 # forbidden include patterns per layer (extended regular expressions)
 set(BIPEDLAB_FORBID_QT "<Q[A-Za-z]*>|<Qt[A-Za-z]*/|<qcustomplot|<qwt")
 set(BIPEDLAB_FORBID_NET "<boost/asio|<asio|<sys/socket|<netinet/|<arpa/inet|<google/protobuf|<openssl/")
+# the network without protobuf: for layers that use the wire messages but never a socket (rec/)
+set(BIPEDLAB_FORBID_SOCKETS "<boost/asio|<asio|<sys/socket|<netinet/|<arpa/inet|<openssl/")
 set(BIPEDLAB_FORBID_MUJOCO "<mujoco/")
 set(BIPEDLAB_FORBID_DB "<sqlite3")
 

@@ -13,3 +13,8 @@ set_tests_properties(cli.python_example PROPERTIES LABELS integration TIMEOUT 12
 add_test(NAME cli.bipedlab_bad_input
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bipedlab_bad_input.sh $<TARGET_FILE:bipedlab>)
 set_tests_properties(cli.bipedlab_bad_input PROPERTIES LABELS integration TIMEOUT 120)
+
+# session logs: record, export, replay-estimator, log-info (docs/session-log.md)
+add_test(NAME cli.rec_bad_input
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/rec_bad_input.sh $<TARGET_FILE:bipedlab>)
+set_tests_properties(cli.rec_bad_input PROPERTIES LABELS integration TIMEOUT 120)

@@ -1,0 +1,17 @@
+# bipedlab_rec: session logs (crash-safe recording, reading back), replay through the estimator,
+# CSV and MCAP exports. Plain C++17 + core + the wire protocol's protobuf messages + zlib;
+# no Qt, no sockets, no Boost.Asio, no MuJoCo.
+find_package(ZLIB REQUIRED)
+add_library(bipedlab_rec STATIC
+  export.cc
+  mcap.cc
+  replay.cc
+  session_log.cc
+  session_recorder.cc
+)
+target_link_libraries(bipedlab_rec PUBLIC bipedlab_core bipedlab_wire ZLIB::ZLIB Threads::Threads)
+bipedlab_warnings(bipedlab_rec)
+bipedlab_layer(bipedlab_rec DIR ${CMAKE_CURRENT_SOURCE_DIR}
+  FORBID ${BIPEDLAB_FORBID_QT} ${BIPEDLAB_FORBID_SOCKETS} ${BIPEDLAB_FORBID_MUJOCO}
+         ${BIPEDLAB_FORBID_DB}
+  ALLOW bipedlab_core bipedlab_wire ZLIB::ZLIB Threads::Threads)
