@@ -113,6 +113,10 @@ int cmd_record(const Args& args) {
                   {"none", "relax", "home", "stand", "gait", "stop", "calibrate"});
   if (args.flag("realtime") && remote)
     throw UsageError("--realtime: only for the embedded robot (a resident keeps its own time)");
+  if (mode_s == "none" && !remote && !args.flag("realtime"))
+    throw UsageError(
+        "--mode none: the embedded lockstep robot only moves when stepped; observe it with "
+        "--realtime");
   if (args.has("seed") && remote) throw UsageError("--seed: only for the embedded robot");
   net::ClientOptions opts;
   opts.key = load_key_arg(args);
@@ -352,6 +356,11 @@ int cmd_replay_estimator(const Args& args) {
             " m/s, replayed " +
             fmt(r.report["truth"]["replayed"]["vel_rms_fused"].get<double>(), 4) + " m/s";
   if (r.compared == 0) line += " (the log holds no valid recorded estimates)";
+  if (r.started_mid_run)
+    line += " (the log starts at cycle " +
+            std::to_string(r.report["first_cycle"].get<std::uint64_t>()) +
+            ", after the robot's estimator had started: its integrated IMU estimates start "
+            "from another state here)";
   say(args, line);
   emit_report(report, args);
   return 0;

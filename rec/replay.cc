@@ -124,7 +124,8 @@ ReplayResult replay_estimator(LogReader& log, const RobotDescription& robot,
   TruthStats truth_rec, truth_rep;
   LogRecord r;
   wire::StateFrame f;
-  std::uint64_t bad = 0;
+  std::uint64_t bad = 0, first_cycle = 0;
+  bool started_mid_run = false;
   while (log.next(r)) {
     if (r.kind() == RecordType::kSimControl) {
       wire::SimControl sc;
@@ -137,6 +138,8 @@ ReplayResult replay_estimator(LogReader& log, const RobotDescription& robot,
       continue;
     }
     if (!est) {
+      first_cycle = f.cycle();
+      started_mid_run = f.cycle() > 1 || f.estimate().valid();  // a loop's first step is cycle 1
       cal = calibration_from_frame(f);
       est = std::make_unique<Estimator>(robot, config, cal);
     }
@@ -197,6 +200,7 @@ ReplayResult replay_estimator(LogReader& log, const RobotDescription& robot,
     }
   }
   res.stop = log.stop();
+  res.started_mid_run = started_mid_run;
   res.report = {
       {"frames", res.frames},
       {"bad_frames", bad},
@@ -208,6 +212,8 @@ ReplayResult replay_estimator(LogReader& log, const RobotDescription& robot,
       {"calibration_changes", res.calibrations},
       {"max_abs_diff", res.max_abs_diff},
       {"identical", res.compared > 0 && res.max_abs_diff <= 1e-9 && res.validity_mismatches == 0},
+      {"first_cycle", first_cycle},
+      {"started_mid_run", started_mid_run},
       {"replay_vs_recorded",
        {{"gravity_fused_deg", grav_fused.json()},
         {"gravity_imu_deg", grav_imu.json()},

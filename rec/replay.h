@@ -29,7 +29,11 @@ struct ReplayResult {
   std::uint64_t resets = 0;  // estimator resets replayed (a sim reset sent, or time going back)
   std::uint64_t calibrations = 0;  // calibration changes applied
   double max_abs_diff = 0.0;       // the largest difference of any estimate component
-  nlohmann::json report;           // the full comparison (docs/session-log.md)
+  // the log's first frame already had a valid estimate: the robot's estimator started before
+  // the recording, so the replay's integrated (IMU) estimates start from another state and are
+  // not expected to match; the kinematic model's (memoryless but for τ_d) are
+  bool started_mid_run = false;
+  nlohmann::json report;  // the full comparison (docs/session-log.md)
   LogStop stop;
 };
 

@@ -14,6 +14,7 @@ expect rec_bad_duration "--duration: expected a number in [0.01, 604800], got -1
 expect rec_bad_mode "--mode: unknown value 'dance'" --headless record --out "$TMP/x.blog" --mode dance
 expect rec_bad_connect "--connect: expected HOST:PORT, got 'nowhere'" --headless record --out "$TMP/x.blog" --connect nowhere
 expect rec_realtime_remote "--realtime: only for the embedded robot" --headless record --out "$TMP/x.blog" --connect 127.0.0.1:1 --realtime
+expect rec_observe_lockstep "--mode none: the embedded lockstep robot only moves when stepped" --headless record --out "$TMP/x.blog" --mode none
 expect rec_bad_out "--out: cannot create $TMP/no/dir/x.blog" --headless record --out "$TMP/no/dir/x.blog" --duration 0.1
 expect exp_no_log "export: expected a session log: export LOG" --headless export --csv "$TMP/x.csv"
 expect exp_no_format "export: give --csv FILE.csv and/or --mcap FILE.mcap" --headless export "$TMP/text.blog"

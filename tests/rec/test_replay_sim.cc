@@ -59,6 +59,7 @@ TEST(ReplayEstimator, ReproducesTheRecordedEstimatesExactly) {
   EXPECT_EQ(recorded().frames, 400u);
   EXPECT_GT(r.compared, 300u);
   EXPECT_EQ(r.resets, 1u);
+  EXPECT_FALSE(r.started_mid_run);  // recorded from the first step
   EXPECT_EQ(r.validity_mismatches, 0u);
   EXPECT_LE(r.max_abs_diff, 1e-9);
   EXPECT_TRUE(r.report["identical"].get<bool>()) << r.report.dump(1);
