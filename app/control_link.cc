@@ -67,13 +67,22 @@ class RealtimeLink : public ControlLink {
     net::ClientOptions o = opts;
     o.controller = true;
     o.ground_truth = truth;
-    c_ = std::make_unique<net::Client>(o);
+    c_ = std::make_shared<net::Client>(o);
     if (!c_->connect()) throw std::runtime_error(c_->error());
+    init(truth);
+  }
+  // a client already connected (the app's session): it must hold the lease
+  RealtimeLink(std::shared_ptr<net::Client> c, bool truth) : c_(std::move(c)) {
+    if (!c_ || !c_->connected()) throw std::runtime_error("not connected");
+    init(truth);
+  }
+  void init(bool truth) {
     if (!c_->is_controller())
       throw std::runtime_error(
           "another client holds the controller lease (take it over with "
           "the app's take-over, or stop that client)");
-    for (const auto& c : c_->server_info().capabilities()) truth_ = truth_ || c == "ground_truth";
+    const wire::ServerInfo info = c_->server_info();  // a copy: iterate a live object
+    for (const auto& c : info.capabilities()) truth_ = truth_ || c == "ground_truth";
     truth_ = truth_ && truth;
     wire::StateFrame f;
     if (c_->latest_state(f)) cycle_ = f.cycle();
@@ -110,7 +119,7 @@ class RealtimeLink : public ControlLink {
     }
     return true;
   }
-  std::unique_ptr<net::Client> c_;
+  std::shared_ptr<net::Client> c_;
   std::uint64_t cycle_ = 0;
   double last_time_ = 0.0;
   bool truth_ = false;
@@ -142,6 +151,10 @@ std::unique_ptr<ControlLink> connect_link(const net::ClientOptions& opts, bool t
   c.close();
   if (lockstep) return std::make_unique<LockstepLink>(opts, truth);
   return std::make_unique<RealtimeLink>(opts, truth);
+}
+
+std::unique_ptr<ControlLink> realtime_link(std::shared_ptr<net::Client> client, bool truth) {
+  return std::make_unique<RealtimeLink>(std::move(client), truth);
 }
 
 Observation observation_from(const wire::StateFrame& f, const RobotDescription& robot) {

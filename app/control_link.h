@@ -38,6 +38,11 @@ class ControlLink {
 // the ground truth where the resident has one. Throws std::runtime_error when it cannot connect.
 std::unique_ptr<ControlLink> connect_link(const net::ClientOptions& opts, bool truth);
 
+// a real-time link on a client that is connected and holds the controller lease (the app's own
+// session: its STOP and the link's targets go through one client). The ground truth only if the
+// client subscribed to it. Throws std::runtime_error when the client is not the controller.
+std::unique_ptr<ControlLink> realtime_link(std::shared_ptr<net::Client> client, bool truth);
+
 // the controller's observation from a StateFrame (raw sensors and the estimator only)
 Observation observation_from(const wire::StateFrame& f, const RobotDescription& robot);
 

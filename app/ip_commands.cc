@@ -10,7 +10,9 @@
 
 #include "app/embedded_robot.h"
 #include "app/experiment.h"
+#include "app/experiment_output.h"
 #include "app/ip_jobs.h"
+#include "app/learned_policy.h"
 #include "core/config.h"
 #include "net/auth.h"
 #include "ui/plot_png.h"
@@ -25,12 +27,8 @@ bool file_exists(const std::string& p) {
 }
 
 void make_dir(const std::string& dir) {
-  if (dir.empty()) throw UsageError("--out: expected a directory");
-  if (::mkdir(dir.c_str(), 0755) != 0 && errno != EEXIST)
-    throw UsageError("--out: cannot create the directory " + dir);
-  struct stat st {};
-  if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
-    throw UsageError("--out: " + dir + " is not a directory");
+  std::string why;
+  if (!make_run_dir(dir, &why)) throw UsageError("--out: " + why);
 }
 
 StateSet state_arg(const Args& args) {
@@ -188,22 +186,8 @@ int cmd_fit_ip(const Args& args) {
   }
   mse.series.push_back(ms);
   write_plot(mse, out + "/mse.png", args);
-  PlotSpec pc{"Internal representation (PCA, thesis Fig 5.3)", "state PC1", "state PC2", {}, false};
-  PlotSeries pts{"states along the walk", {}, {}, {}, PlotSeries::Style::kLineDots};
-  for (Eigen::Index i = 0; i < pca.state_pc.rows(); ++i) {
-    pts.x.push_back(pca.state_pc(i, 0));
-    pts.y.push_back(pca.state_pc(i, 1));
-  }
-  pc.series.push_back(pts);
-  write_plot(pc, out + "/pca.png", args);
-  PlotSpec pa{"State PC1 vs action PC1", "state PC1", "action PC1", {}, false};
-  PlotSeries pa_s{"(x, u) along the walk", {}, {}, {}, PlotSeries::Style::kLineDots};
-  for (Eigen::Index i = 0; i < pca.state_pc.rows(); ++i) {
-    pa_s.x.push_back(pca.state_pc(i, 0));
-    pa_s.y.push_back(pca.action_pc[i]);
-  }
-  pa.series.push_back(pa_s);
-  write_plot(pa, out + "/pca_action.png", args);
+  write_plot(pca_state_plot(pca), out + "/pca.png", args);
+  write_plot(pca_action_plot(pca), out + "/pca_action.png", args);
   std::ofstream(out + "/fit.json") << report.dump(2) << "\n";
   progress_line(args, "MSE " + std::to_string(fr.train.mse) + " after " +
                           std::to_string(fr.train.epochs) + " epochs in " +
@@ -216,8 +200,8 @@ int cmd_walk(const Args& args) {
   const bool gait_only = args.flag("gait-mode");
   if (!gait_only && !args.has("policy"))
     throw UsageError("walk: --policy FILE is required (or --gait-mode for the initial gait)");
-  InversePolicy policy;
-  if (!gait_only) policy = InversePolicy::load(args.str("policy", ""));  // ConfigError: exit 2
+  LearnedPolicy lp;
+  if (!gait_only) lp = LearnedPolicy::load(args.str("policy", ""));  // ConfigError: exit 2
   WalkConfig wc;
   wc.duration_s = args.number("duration", 60.0, 0.1, 86400.0);
   wc.seed = std::uint64_t(args.integer("seed", 1, 0, 1LL << 62));
@@ -227,25 +211,17 @@ int cmd_walk(const Args& args) {
     wc.hold_s = args.number("hold-for", 1.0, 0.01, 60.0);
   }
   // a policy with a learned actor walks with the actor's mean added (no exploration noise)
-  std::unique_ptr<GaussianActor> actor;
-  Residual residual;
-  if (!gait_only && policy.actor.is_object() && policy.actor.contains("actor")) {
-    const ConfigNode n = ConfigNode::parse(policy.actor.dump(), args.str("policy", "") + ": actor");
-    actor = std::make_unique<GaussianActor>(GaussianActor::from_config(n.at("actor"), 47, 8));
-    residual = [&](const Observation& o) {
-      return JointVector(expand_action(actor->mean(state_vector(StateSet::kFull, o))));
-    };
-  }
+  const Residual residual = lp.residual();
   RobotSession s(args, wc.seed, true);
   if (!wc.hold_body.empty() && !s.link->lockstep())
     throw UsageError("--hold: only on a simulated robot in lockstep");
   auto progress = [&](const std::string& l) { progress_line(args, l); };
-  WalkResult r = gait_only ? walk_gait(*s.link, s.robot, s.gait, wc, progress)
-                           : walk_policy(*s.link, s.robot, s.gait, policy, wc, progress, residual);
+  WalkResult r = gait_only
+                     ? walk_gait(*s.link, s.robot, s.gait, wc, progress)
+                     : walk_policy(*s.link, s.robot, s.gait, lp.policy, wc, progress, residual);
   nlohmann::json report = r.to_json();
   report["command"] = "walk";
-  report["controller"] =
-      gait_only ? "initial_gait" : (actor ? "inverse_prediction+actor" : "inverse_prediction");
+  report["controller"] = gait_only ? "initial_gait" : lp.controller_name();
   if (!gait_only) report["policy"] = args.str("policy", "");
   report["seed"] = wc.seed;
   progress_line(args, "walked " + std::to_string(r.duration_s) + " s at " +
@@ -272,7 +248,7 @@ int cmd_experiment(const Args& args) {
     cfg.seed = std::uint64_t(args.integer("seed", 1, 0, 1LL << 62));
     cfg.record.seed = cfg.fit.train.seed = cfg.learner.seed = cfg.seed;
   }
-  if (file_exists(out + "/report.json") && !args.flag("force"))
+  if (holds_previous_run(out) && !args.flag("force"))
     throw UsageError("experiment: " + out +
                      " holds a previous run (report.json); use --force to "
                      "overwrite it or choose another --out");
@@ -290,42 +266,13 @@ int cmd_experiment(const Args& args) {
     std::cerr << "bipedlab: " << r.error << std::endl;
     return 1;
   }
-  InversePolicy initial = r.policy;
-  initial.actor = nullptr;
-  initial.save(out + "/policy_initial.json");
-  r.policy.save(out + "/policy_optimized.json");
-  {
-    std::ofstream f(out + "/episodes.csv");
-    f << "episode,sim_s,steps,reward_mean,reward_std,reward_sum,fell,speed_cm_s\n";
-    for (const auto& e : r.episodes)
-      f << e.episode << "," << e.sim_s << "," << e.steps << "," << e.reward_mean << ","
-        << e.reward_std << "," << e.reward_sum << "," << (e.fell ? 1 : 0) << "," << e.speed_cm_s
-        << "\n";
-  }
-  PlotSpec lc{"Learning curve (thesis Fig 5.6)", "episode", "average reward per step", {}, false};
-  PlotSeries ls{"average reward ± std", {}, {}, {}, PlotSeries::Style::kLineDots};
-  for (const auto& e : r.episodes) {
-    ls.x.push_back(e.episode);
-    ls.y.push_back(e.reward_mean);
-    ls.err.push_back(e.reward_std);
-  }
-  lc.series.push_back(ls);
-  write_plot(lc, out + "/learning_curve.png", args);
-  PlotSpec ba{"Initial vs optimized policy (thesis Figs 5.8-5.9)",
-              "time (s)",
-              "forward distance (m)",
-              {},
-              false};
-  for (const auto& [name, w] :
-       {std::pair<std::string, const WalkResult*>{"initial", &r.initial_long},
-        {"optimized", &r.optimized_long}})
-    ba.series.push_back({name + " (" + std::to_string(w->speed_cm_s).substr(0, 4) + " cm/s)",
-                         w->trace_t,
-                         w->trace_x,
-                         {},
-                         PlotSeries::Style::kLine});
-  write_plot(ba, out + "/before_after.png", args);
-  std::ofstream(out + "/report.json") << report.dump(2) << "\n";
+  std::vector<std::string> problems;
+  const PlotWriter png = [](const PlotSpec& spec, const std::string& path, std::string* why) {
+    return ui::save_plot_png(spec, path, why);
+  };
+  for (const std::string& f : write_experiment_outputs(r, report, out, png, &problems))
+    progress_line(args, "wrote " + f);
+  for (const std::string& p : problems) std::cerr << "bipedlab: " << p << std::endl;
   progress_line(args, "initial " + std::to_string(r.report["speed_initial_cm_s"].get<double>()) +
                           " cm/s → optimized " +
                           std::to_string(r.report["speed_optimized_cm_s"].get<double>()) +

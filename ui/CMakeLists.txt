@@ -5,12 +5,14 @@ find_package(Qt5 5.15 REQUIRED COMPONENTS Widgets PrintSupport)
 find_package(QCustomPlot REQUIRED)
 
 add_library(bipedlab_ui STATIC
+  experiment_panel.cc
   feed.cc
   gait_editor.cc
   gui.cc
   main_window.cc
   plot_panel.cc
   plot_png.cc
+  policy_walker.cc
   robot_scene.cc
   robot_view.cc
   servo_table.cc

@@ -1,7 +1,9 @@
 #include "ui/gui.h"
 
 #include <QApplication>
+#include <QDir>
 #include <QImage>
+#include <QTabWidget>
 #include <QTimer>
 #include <chrono>
 #include <cstdio>
@@ -9,6 +11,7 @@
 #include <ctime>
 #include <iostream>
 
+#include "ui/experiment_panel.h"
 #include "ui/main_window.h"
 #include "ui/plot_panel.h"
 #include "ui/robot_view.h"
@@ -83,11 +86,34 @@ int screenshot(QApplication& app, const GuiOptions& o) {
   if (!o.series.empty())
     w.plots()->set_selected(QString::fromStdString(o.series).split(',', Qt::SkipEmptyParts));
   w.resize(1600, 1000);
+  ExperimentPanel* panel = w.experiment_panel();
+  const bool experiment = !o.experiment.empty();
+  if (experiment) {
+    QString why;
+    if (!panel->set_config(QString::fromStdString(o.experiment), &why)) {
+      std::cerr << "bipedlab: --experiment: " << why.toStdString() << std::endl;
+      return 2;
+    }
+    QString out = QString::fromStdString(o.out);
+    if (out.isEmpty()) {
+      char tmpl[] = "/tmp/bipedlab-experiment-XXXXXX";
+      if (!mkdtemp(tmpl)) {
+        std::cerr << "bipedlab: --experiment: cannot make a directory in /tmp" << std::endl;
+        return 1;
+      }
+      out = tmpl;
+    }
+    panel->set_out_dir(out);
+    w.tabs()->setCurrentIndex(1);  // the panel, shown: it measures the initial gait first
+  }
   w.show();
   using clk = std::chrono::steady_clock;
   const auto t0 = clk::now();
   clk::time_point walking{};
-  bool sent = false, measuring = false;
+  bool sent = false, measuring = false, run_started = false, run_failed = false;
+  bool run_finished = false;  // the panel showed the run's end
+  QObject::connect(panel, &ExperimentPanel::finished,
+                   [&](bool, const QString&) { run_finished = true; });
   Figures start;
   int rc = 0;
   QTimer poll;
@@ -103,9 +129,20 @@ int screenshot(QApplication& app, const GuiOptions& o) {
       measuring = true;
       start = Figures::of(w);
     }
+    // the experiment: after the initial gait's figures, the run, to its end
+    if (experiment && !run_started && panel->initial_measured()) {
+      QString why;
+      run_started = true;
+      if (!panel->start(true, &why)) {
+        std::cerr << "bipedlab: --experiment: " << why.toStdString() << std::endl;
+        run_failed = true;
+      }
+    }
+    const bool run_over = !experiment || run_failed || run_finished;
     const bool done = sent && now - walking > std::chrono::duration<double>(o.after_s) &&
-                      (!w.view() || w.view()->frames() > 0);
-    const bool give_up = now - t0 > std::chrono::duration<double>(o.after_s + 30.0);
+                      (!w.view() || w.view()->frames() > 0 || experiment) && run_over;
+    const double patience = experiment ? 3600.0 : 30.0;
+    const bool give_up = now - t0 > std::chrono::duration<double>(o.after_s + patience);
     if (!done && !give_up) return;
     poll.stop();
     if (!done) {
@@ -115,6 +152,10 @@ int screenshot(QApplication& app, const GuiOptions& o) {
       rc = 1;
     }
     if (o.stats && measuring) print_figures(start, Figures::of(w), w);
+    if (experiment) {
+      std::cerr << "bipedlab: experiment: " << panel->status().toStdString() << std::endl;
+      if (!panel->done()) rc = 1;
+    }
     const QImage img = w.grab().toImage();
     if (!img.save(QString::fromStdString(o.screenshot), "PNG")) {
       std::cerr << "bipedlab: screenshot: cannot write " << o.screenshot << std::endl;
@@ -144,8 +185,8 @@ int run_gui(int argc, char** argv, const GuiOptions& o) {
   const QStringList args = QApplication::arguments();
   for (int i = 1; i < args.size(); ++i) {
     const QString& a = args[i];
-    static const QStringList with_value = {"--screenshot", "--after", "--connect", "--key",
-                                           "--series"};
+    static const QStringList with_value = {"--screenshot", "--after",      "--connect", "--key",
+                                           "--series",     "--experiment", "--out"};
     if (with_value.contains(a)) {
       ++i;
       continue;

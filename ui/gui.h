@@ -16,6 +16,10 @@ struct GuiOptions {
   bool have_key_file = false;
   bool stats = false;  // with --screenshot: print the UI's figures (JSON) on stdout
   std::string series;  // comma-separated plot series to show ("" = the defaults)
+  // with --screenshot: run this experiment config in the experiment panel (its initial gait
+  // measured first), then write the window with the panel shown; results in `out` (default: a
+  // new directory in /tmp)
+  std::string experiment, out;
 };
 
 // run the desktop app; returns the exit status (2: bad input, 1: runtime failure)

@@ -7,6 +7,7 @@
 #include <QComboBox>
 #include <QDockWidget>
 #include <QFileDialog>
+#include <QFileInfo>
 #include <QFormLayout>
 #include <QGroupBox>
 #include <QHBoxLayout>
@@ -15,6 +16,7 @@
 #include <QLineEdit>
 #include <QMenu>
 #include <QMenuBar>
+#include <QMessageBox>
 #include <QOpenGLContext>
 #include <QPushButton>
 #include <QScrollArea>
@@ -22,11 +24,14 @@
 #include <QShortcut>
 #include <QSplitter>
 #include <QStatusBar>
+#include <QTabWidget>
 #include <QToolButton>
 #include <QVBoxLayout>
 
+#include "ui/experiment_panel.h"
 #include "ui/gait_editor.h"
 #include "ui/plot_panel.h"
+#include "ui/policy_walker.h"
 #include "ui/robot_view.h"
 #include "ui/servo_table.h"
 
@@ -35,6 +40,7 @@ namespace bipedlab::ui {
 namespace {
 constexpr auto kStaleAfter = std::chrono::milliseconds(300);  // 30 missed frames
 constexpr auto kViewPeriod = std::chrono::milliseconds(33);   // the 3D view at ≤ 30 Hz
+constexpr Qt::Key kLearnKey = Qt::Key_F10;
 
 struct ModeDef {
   wire::ModeKind mode;
@@ -47,6 +53,9 @@ const ModeDef kModes[] = {
     {wire::MODE_HOME, "Home", Qt::Key_F6, "move to the home posture (all joints 0)"},
     {wire::MODE_STAND, "Stand", Qt::Key_F7, "move to the gait's standing posture p0"},
     {wire::MODE_GAIT, "Walk", Qt::Key_F8, "the initial gait (p0, then p1..p4)"},
+    {wire::MODE_EXTERNAL, "Walk (learned policy)", Qt::Key_F9,
+     "walk with the loaded policy file (Robot → Load policy…): this app sends the joint targets "
+     "every control step (external mode); Esc stops"},
     {wire::MODE_STOP, "STOP", Qt::Key_Escape, "hold where the robot is — Esc, from anywhere"},
 };
 
@@ -65,7 +74,7 @@ const char* mode_text(int m) {
     case wire::MODE_GAIT:
       return "walk (gait)";
     case wire::MODE_EXTERNAL:
-      return "external";
+      return "external (learned policy)";
     case wire::MODE_CALIBRATE:
       return "calibrate IMU";
   }
@@ -93,7 +102,28 @@ MainWindow::MainWindow(const WindowOptions& opts, QWidget* parent)
   plots_ = new PlotPanel(robot);
   split_->addWidget(plots_);
   split_->setSizes({560, 640});
-  setCentralWidget(split_);
+  // the live view and the experiment panel: tabs of the centre
+  tabs_ = new QTabWidget();
+  tabs_->setDocumentMode(true);
+  tabs_->addTab(split_, "Live");
+  experiment_ = new ExperimentPanel(robot);
+  // scrolled: the panel's plots never make the window taller than the screen
+  auto* escroll = new QScrollArea();
+  escroll->setWidget(experiment_);
+  escroll->setWidgetResizable(true);
+  escroll->setFrameShape(QFrame::NoFrame);
+  tabs_->addTab(escroll, "Experiment");
+  setCentralWidget(tabs_);
+  walker_ = std::make_unique<PolicyWalker>(robot);
+  connect(walker_.get(), &PolicyWalker::progress, this,
+          [this](const QString& l) { statusBar()->showMessage(l, 12000); });
+  connect(walker_.get(), &PolicyWalker::finished, this, [this](const QString& summary, bool) {
+    statusBar()->showMessage(summary, 20000);
+    update_policy_label();
+  });
+  connect(experiment_, &ExperimentPanel::finished, this, [this](bool, const QString& msg) {
+    statusBar()->showMessage(QString("experiment: %1").arg(msg), 20000);
+  });
 
   // left: connection and modes; bottom: the servo table
   auto* left = new QDockWidget("Robot", this);
@@ -211,6 +241,7 @@ MainWindow::MainWindow(const WindowOptions& opts, QWidget* parent)
   if (opts_.persist) load_settings();
   if (opts_.have_address) address_->setText(QString::fromStdString(opts_.address));
   if (opts_.have_key_file) key_->setText(QString::fromStdString(opts_.key_file));
+  update_policy_label();
   update_link();
   if (opts_.autoconnect) connect_robot();
 }
@@ -218,6 +249,7 @@ MainWindow::MainWindow(const WindowOptions& opts, QWidget* parent)
 MainWindow::~MainWindow() {
   qApp->removeEventFilter(this);
   timer_.stop();
+  walker_.reset();  // its worker ends before the session's client closes
 }
 
 QWidget* MainWindow::make_robot_panel() {
@@ -293,6 +325,18 @@ QWidget* MainWindow::make_robot_panel() {
   sf->addRow("dropped", drop_lbl_);
   sf->addRow("robot time", time_lbl_);
   sf->addRow("robot", robot_lbl_);
+  bus_lbl_ = new QLabel("–");
+  bus_lbl_->setWordWrap(true);
+  bus_lbl_->setToolTip(
+      "the servo bus since the resident started: reads that timed out, checksum errors, status "
+      "packets with an error byte, the longest bus cycle (real robot; the sim has no bus)");
+  sf->addRow("bus", bus_lbl_);
+  fault_lbl_ = new QLabel();
+  fault_lbl_->setWordWrap(true);
+  fault_lbl_->setStyleSheet(
+      "QLabel { background: #c62828; color: white; font-weight: bold; padding: 3px; }");
+  fault_lbl_->setVisible(false);
+  sf->addRow(fault_lbl_);
   cv->addLayout(sf);
   auto* outer = new QVBoxLayout();
   outer->addLayout(cf);
@@ -319,6 +363,20 @@ QWidget* MainWindow::make_robot_panel() {
     }
     mode_btn_[d.mode] = b;
     mv->addWidget(b);
+    if (d.mode == wire::MODE_EXTERNAL) {
+      policy_lbl_ = new QLabel();
+      policy_lbl_->setWordWrap(true);
+      policy_lbl_->setStyleSheet("color: #555;");
+      mv->addWidget(policy_lbl_);
+      learn_btn_ = new QPushButton(
+          QString("Learn   [%1]").arg(QKeySequence(kLearnKey).toString(QKeySequence::NativeText)));
+      learn_btn_->setToolTip(
+          "the experiment panel's run: record, fit, check, learn, evaluate — on the panel's own "
+          "simulated robot");
+      learn_btn_->setFocusPolicy(Qt::TabFocus);
+      connect(learn_btn_, &QPushButton::clicked, this, &MainWindow::learn);
+      mv->addWidget(learn_btn_);
+    }
   }
   {
     // the IMU calibration (a minute standing and tilting in place, then stand): deliberately
@@ -371,6 +429,16 @@ void MainWindow::make_menus() {
     a->setShortcut(QKeySequence(d.key));
     a->setShortcutContext(Qt::ApplicationShortcut);
   }
+  QAction* learn = robot->addAction("Learn (experiment panel)", this, &MainWindow::learn);
+  learn->setShortcut(QKeySequence(kLearnKey));
+  learn->setShortcutContext(Qt::ApplicationShortcut);
+  robot->addAction("Load policy…", this, [this] {
+    const QString f =
+        QFileDialog::getOpenFileName(this, "Policy file", walker_->path(), "Policy (*.json)");
+    if (f.isEmpty()) return;
+    QString why;
+    if (!load_policy(f, &why)) QMessageBox::critical(this, "Invalid policy file", why);
+  });
   robot->addSeparator();
   QMenu* sim = robot->addMenu("&Simulation");
   sim_actions_.push_back(sim->addAction("reset the robot (seed 1)", this, &MainWindow::sim_reset));
@@ -399,6 +467,13 @@ void MainWindow::connect_robot() {
 
 void MainWindow::send_mode(wire::ModeKind m) {
   if (m == wire::MODE_STOP) return stop();
+  if (m == wire::MODE_EXTERNAL) return walk_learned();
+  if (walker_->running() && session_->controller()) {
+    // the walk ends before its next step and sends this mode as its last act
+    walker_->stop(m);
+    statusBar()->showMessage(QString("ending the learned walk, then %1").arg(mode_text(m)), 3000);
+    return;
+  }
   if (!session_->send_mode(m))
     statusBar()->showMessage(
         QString("%1: not the controller (take over to command)").arg(mode_text(m)), 4000);
@@ -408,6 +483,7 @@ void MainWindow::send_mode(wire::ModeKind m) {
 
 void MainWindow::stop() {
   // one Esc may reach the filter once per widget it propagates through: act once
+  walker_->stop(wire::MODE_STOP);  // the learned walk sends no more targets
   const auto now = std::chrono::steady_clock::now();
   if (now - last_stop_ < std::chrono::milliseconds(200)) return;
   last_stop_ = now;
@@ -419,6 +495,52 @@ void MainWindow::stop() {
     role_->setCurrentIndex(0);
     force_->setChecked(true);
   }
+}
+
+bool MainWindow::load_policy(const QString& path, QString* why) {
+  if (!walker_->load(path, why)) {
+    statusBar()->showMessage(QString("policy: %1").arg(why ? *why : QString()), 8000);
+    return false;
+  }
+  update_policy_label();
+  update_link();
+  statusBar()->showMessage(QString("policy loaded: %1").arg(path), 4000);
+  return true;
+}
+
+void MainWindow::update_policy_label() {
+  if (!walker_->has_policy()) {
+    policy_lbl_->setText("no policy loaded (Robot → Load policy…)");
+    return;
+  }
+  const LearnedPolicy& lp = walker_->policy();
+  policy_lbl_->setText(QString("policy: %1 (%2 state%3)%4")
+                           .arg(QFileInfo(walker_->path()).fileName())
+                           .arg(state_set_name(lp.policy.state))
+                           .arg(lp.actor ? ", + learned actor" : "")
+                           .arg(walker_->running() ? " — walking" : ""));
+  policy_lbl_->setToolTip(walker_->path());
+}
+
+void MainWindow::walk_learned() {
+  if (!session_->controller()) {
+    statusBar()->showMessage("walk (learned policy): not the controller (take over to command)",
+                             4000);
+    return;
+  }
+  QString why;
+  if (!walker_->start(session_->shared_client(), &why)) {
+    statusBar()->showMessage(QString("walk (learned policy): %1").arg(why), 6000);
+    return;
+  }
+  statusBar()->showMessage(
+      QString("walking with %1 (stand 1 s, then external mode)").arg(walker_->path()), 4000);
+  update_policy_label();
+}
+
+void MainWindow::learn() {
+  tabs_->setCurrentIndex(1);  // the experiment panel
+  if (!experiment_->running()) experiment_->start_interactive();
 }
 
 bool MainWindow::eventFilter(QObject* obj, QEvent* e) {
@@ -504,6 +626,7 @@ void MainWindow::update_status() {
     time_lbl_->setText(
         QString("%1 s (cycle %2)").arg(latest_.time(), 0, 'f', 2).arg(latest_.cycle()));
     mode_lbl_->setText(mode_text(latest_.mode()));
+    update_bus();
     status_lbl_->setText(QString::fromStdString(latest_.status()));
     // the calibration's end (the result, or why it failed) stays in the status bar a while;
     // what the robot reported when the window connected is not news
@@ -546,6 +669,24 @@ void MainWindow::update_status() {
   if (view_) sb_fps_->setText(QString(" 3D: %1 fps ").arg(view_->fps(), 0, 'f', 0));
 }
 
+void MainWindow::update_bus() {
+  const wire::Counters& c = latest_.counters();
+  QString bus = QString("timeouts %1 · checksum %2 · device errors %3")
+                    .arg(c.bus_timeouts())
+                    .arg(c.bus_checksum_errors())
+                    .arg(c.bus_device_errors());
+  if (c.bus_cycle_ms_max() > 0)
+    bus += QString(" · longest cycle %1 ms").arg(c.bus_cycle_ms_max(), 0, 'f', 1);
+  bus_lbl_->setText(bus);
+  const bool bad = c.bus_timeouts() + c.bus_checksum_errors() + c.bus_device_errors() > 0;
+  bus_lbl_->setStyleSheet(bad ? "color: #b26a00;" : "");
+  const QString fault = QString::fromStdString(c.backend_fault());
+  if (fault.isEmpty() != fault_lbl_->text().isEmpty() || fault != fault_lbl_->text()) {
+    fault_lbl_->setText(fault.isEmpty() ? QString() : QString("⚠ backend fault: %1").arg(fault));
+    fault_lbl_->setVisible(!fault.isEmpty());
+  }
+}
+
 void MainWindow::update_link() {
   const Link l = session_->link();
   QString text = link_name(l);
@@ -577,6 +718,7 @@ void MainWindow::update_link() {
   const bool ctl = session_->controller();
   for (auto& [m, b] : mode_btn_)
     if (m != wire::MODE_STOP) b->setEnabled(ctl);
+  mode_btn_[wire::MODE_EXTERNAL]->setEnabled(ctl && walker_->has_policy());
   const bool sim = ctl && session_->server_info().backend() == "sim";
   for (QAction* a : sim_actions_) a->setEnabled(sim);
   take_btn_->setEnabled(l == Link::kLive && !ctl);
@@ -598,6 +740,17 @@ void MainWindow::load_settings() {
   plots_->set_window(s.value("plots/window", 20).toInt());
   if (s.contains("plots/series")) plots_->set_selected(s.value("plots/series").toStringList());
   ghost_->setChecked(s.value("view/ghost", false).toBool());
+  if (s.contains("policy/file")) {
+    QString why;
+    if (!walker_->load(s.value("policy/file").toString(), &why))
+      statusBar()->showMessage(QString("the saved policy did not load: %1").arg(why), 8000);
+    update_policy_label();
+  }
+  if (s.contains("experiment/config")) {
+    QString why;
+    experiment_->set_config(s.value("experiment/config").toString(), &why);
+  }
+  if (s.contains("experiment/out")) experiment_->set_out_dir(s.value("experiment/out").toString());
   if (s.contains("window/geometry")) restoreGeometry(s.value("window/geometry").toByteArray());
   if (s.contains("window/state")) restoreState(s.value("window/state").toByteArray());
   if (s.contains("window/split")) split_->restoreState(s.value("window/split").toByteArray());
@@ -611,6 +764,9 @@ void MainWindow::save_settings() {
   s.setValue("plots/window", plots_->window());
   s.setValue("plots/series", plots_->selected());
   s.setValue("view/ghost", ghost_->isChecked());
+  if (walker_->has_policy()) s.setValue("policy/file", walker_->path());
+  s.setValue("experiment/config", experiment_->config_path());
+  s.setValue("experiment/out", experiment_->out_dir());
   s.setValue("window/geometry", saveGeometry());
   s.setValue("window/state", saveState());
   s.setValue("window/split", split_->saveState());

@@ -8,6 +8,7 @@
 #include <QPointer>
 #include <QTimer>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -20,11 +21,14 @@ class QLabel;
 class QLineEdit;
 class QPushButton;
 class QSplitter;
+class QTabWidget;
 
 namespace bipedlab::ui {
 
+class ExperimentPanel;
 class GaitEditor;
 class PlotPanel;
+class PolicyWalker;
 class RobotView;
 class ServoTable;
 
@@ -49,7 +53,15 @@ class MainWindow : public QMainWindow {
   PlotPanel* plots() { return plots_; }
   RobotView* view() { return view_; }  // nullptr without OpenGL
   GaitEditor* gait_editor() { return editor_; }
+  ExperimentPanel* experiment_panel() { return experiment_; }
+  PolicyWalker* walker() { return walker_.get(); }
+  QTabWidget* tabs() { return tabs_; }
+  // MODE_EXTERNAL: "Walk (learned policy)"
   QPushButton* mode_button(wire::ModeKind m) { return mode_btn_.at(m); }
+  QPushButton* learn_button() { return learn_btn_; }
+  QLabel* bus_label() { return bus_lbl_; }
+  QLabel* fault_label() { return fault_lbl_; }
+  QLabel* policy_label() { return policy_lbl_; }
   QLineEdit* address_edit() { return address_; }
   QLineEdit* key_edit() { return key_; }
   QComboBox* role_box() { return role_; }
@@ -60,6 +72,12 @@ class MainWindow : public QMainWindow {
   // send a mode (controller only); STOP from any state
   void send_mode(wire::ModeKind m);
   void stop();
+  // load a policy file for "Walk (learned policy)"; false with the error naming the field
+  bool load_policy(const QString& path, QString* why);
+  // "Walk (learned policy)": walk with the loaded policy (controller only)
+  void walk_learned();
+  // "Learn": show the experiment panel and start its run
+  void learn();
   bool stale() const { return stale_; }
   const LinkStats& stats() const { return stats_; }
   bool have_frame() const { return have_frame_; }
@@ -78,6 +96,8 @@ class MainWindow : public QMainWindow {
   void tick();
   void update_status();
   void update_link();
+  void update_policy_label();
+  void update_bus();
   void load_settings();
   void save_settings();
   void sim_fault(int joint, int kind, unsigned bits);
@@ -90,6 +110,9 @@ class MainWindow : public QMainWindow {
   PlotPanel* plots_ = nullptr;
   RobotView* view_ = nullptr;
   GaitEditor* editor_ = nullptr;
+  ExperimentPanel* experiment_ = nullptr;
+  std::unique_ptr<PolicyWalker> walker_;
+  QTabWidget* tabs_ = nullptr;
   QSplitter* split_ = nullptr;
   QLineEdit *address_ = nullptr, *key_ = nullptr;
   QComboBox* role_ = nullptr;
@@ -99,6 +122,8 @@ class MainWindow : public QMainWindow {
   QLabel *link_lbl_ = nullptr, *msg_lbl_ = nullptr;
   QLabel *rate_lbl_ = nullptr, *lat_lbl_ = nullptr, *drop_lbl_ = nullptr, *time_lbl_ = nullptr;
   QLabel *mode_lbl_ = nullptr, *status_lbl_ = nullptr, *robot_lbl_ = nullptr;
+  QLabel *bus_lbl_ = nullptr, *fault_lbl_ = nullptr, *policy_lbl_ = nullptr;
+  QPushButton* learn_btn_ = nullptr;
   QLabel *sb_link_ = nullptr, *sb_fps_ = nullptr;
   std::map<wire::ModeKind, QPushButton*> mode_btn_;
   std::vector<QAction*> sim_actions_;

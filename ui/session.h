@@ -66,6 +66,7 @@ class Session : public QObject {
   QString where() const;
   std::uint64_t reconnects() const;
   net::Client* client() { return client_.get(); }
+  std::shared_ptr<net::Client> shared_client() { return client_; }
   wire::ServerInfo server_info() const { return info_; }
   // the in-process simulated robot, when it runs (tests reach its backend through it)
   EmbeddedRobot* embedded() { return embedded_.get(); }

@@ -31,6 +31,8 @@ bipedlab_qtest(test_ui_widgets CASES
   modeButtons keyboardShortcuts stopDuringWalk servoFault torqueCheckbox plotsReceiveData
   estimatePlots unreachableRobot refusedKey lostConnection observerAndTakeOver
   gaitEditor preferencesPersist calibrateButton)
+bipedlab_qtest(test_ui_experiment CASES
+  learnedPolicyWalk badPolicyFile experimentRuns experimentStopAndPause badExperimentConfig busHealth)
 bipedlab_qtest(test_ui_gl GL CASES viewRendersPose contactsGhostCamera windowWalking)
 
 add_test(NAME ui.gl.screenshot

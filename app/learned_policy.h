@@ -1,0 +1,28 @@
+// learned_policy: a policy file as a controller — the inverse-prediction policy (core/ip_policy.h)
+// and, when the file carries one, the reinforcement-learning stage's actor, whose mean (no
+// exploration noise) is added to the policy's action. The headless `walk` and the app's
+// "Walk (learned policy)" load it the same way.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "app/ip_jobs.h"
+#include "core/rl_policy.h"
+
+namespace bipedlab {
+
+struct LearnedPolicy {
+  InversePolicy policy;
+  std::shared_ptr<const GaussianActor> actor;  // null: the policy alone
+
+  // the actor's mean over the 47-dim state, expanded to the joints (§5.4.1); empty without one
+  Residual residual() const;
+  // "inverse_prediction" or "inverse_prediction+actor"
+  const char* controller_name() const;
+  // throws ConfigError naming the file and the field (wrong format, shape, an actor of the
+  // wrong size)
+  static LearnedPolicy load(const std::string& path);
+};
+
+}  // namespace bipedlab

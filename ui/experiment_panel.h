@@ -1,0 +1,125 @@
+// experiment_panel: the learning pipeline in the app (thesis §5.2-5.5). The operator picks an
+// experiment config (resources/experiments/*.json) and an output directory, starts, pauses and
+// stops the run, and watches its stage and progress, its log, the learning curve (average
+// reward per episode ± std, thesis Fig 5.6) as episodes finish, and at the end the speeds
+// before/after (10 s and 60 s walks), the distance over time of both policies (Figs 5.8-5.9)
+// and the PCA of the recorded dataset (Fig 5.3). Until a run is done it shows the initial
+// gait's run figures, measured once on the panel's robot.
+//
+// The panel drives its own robot: an embedded simulated robot in lockstep, started for each
+// job (app/embedded_robot.h), never the robot of the main window's session. run_experiment
+// (app/experiment.h) runs on a worker thread; its callbacks come back to the GUI thread as
+// queued calls. A finished run writes the headless command's files (app/experiment_output.h).
+#pragma once
+
+#include <QString>
+#include <QWidget>
+#include <atomic>
+#include <memory>
+#include <thread>
+
+#include "app/experiment.h"
+#include "core/gait.h"
+
+class QCPErrorBars;
+class QCPGraph;
+class QCPCurve;
+class QComboBox;
+class QCustomPlot;
+class QLabel;
+class QLineEdit;
+class QPlainTextEdit;
+class QProgressBar;
+class QPushButton;
+class QTableWidget;
+
+namespace bipedlab::ui {
+
+class ExperimentPanel : public QWidget {
+  Q_OBJECT
+
+ public:
+  explicit ExperimentPanel(const RobotDescription& robot, QWidget* parent = nullptr);
+  ~ExperimentPanel() override;  // stops a running job and joins it
+
+  // the config file: loaded and checked now; false with ExperimentConfig's error (it names
+  // the key), the previous config stays
+  bool set_config(const QString& path, QString* why);
+  QString config_path() const { return config_path_; }
+  void set_out_dir(const QString& dir);
+  QString out_dir() const;
+
+  // start a run; false with the reason (no config, a job running, an output directory that
+  // holds a previous run and `overwrite` not given, a directory that cannot be made)
+  bool start(bool overwrite, QString* why);
+  // the Start button / Learn: start, asking before overwriting a previous run; errors in a
+  // dialog
+  void start_interactive();
+  void set_paused(bool on);
+  void stop();  // returns at once; the run ends with "stopped by the operator"
+
+  // a run is in progress (not the initial gait's measurement)
+  bool running() const { return busy_.load() && !measuring_; }
+  bool paused() const { return pause_.load(); }
+  bool done() const { return have_result_; }
+  const ExperimentResult& result() const { return result_; }
+  QString stage() const { return stage_; }
+  int progress_percent() const;
+  QString status() const;  // the line under the progress bar (the run's end, or an error)
+  QStringList log_lines() const;
+  int curve_points() const;       // learning-curve points plotted
+  long long robot_steps() const;  // control steps of the panel's robot in the current job
+  QStringList written() const { return written_; }  // files of the last finished run
+  bool initial_measured() const { return initial_done_; }
+  // measure the initial gait's run figures now (else at the first show)
+  void measure_initial_gait();
+
+ signals:
+  void finished(bool ok, const QString& message);
+
+ protected:
+  void showEvent(QShowEvent* e) override;
+
+ private:
+  void log(const QString& line);
+  void set_stage(const QString& stage, double fraction);
+  void add_episode(const EpisodeRecord& e);
+  void run_done(ExperimentResult r);
+  void initial_done(int job, WalkResult shorter, WalkResult longer, QString error);
+  void show_speeds();
+  void plot_distance();
+  void update_buttons();
+  void reap();
+
+  RobotDescription robot_;
+  Gait gait_;
+  ExperimentConfig cfg_;
+  QString config_path_;
+  bool have_config_ = false;
+  QComboBox* config_box_ = nullptr;
+  QLineEdit* out_ = nullptr;
+  QPushButton *start_btn_ = nullptr, *pause_btn_ = nullptr, *stop_btn_ = nullptr;
+  QLabel *stage_lbl_ = nullptr, *status_lbl_ = nullptr;
+  QProgressBar* bar_ = nullptr;
+  QPlainTextEdit* log_ = nullptr;
+  QCustomPlot *curve_ = nullptr, *dist_ = nullptr, *pca_ = nullptr;
+  QCPGraph* curve_graph_ = nullptr;
+  QCPErrorBars* curve_bars_ = nullptr;
+  QCPCurve* pca_curve_ = nullptr;
+  QTableWidget* speeds_ = nullptr;
+
+  std::thread worker_;
+  std::atomic<bool> busy_{false}, stop_{false}, pause_{false};  // busy_: a worker runs
+  bool measuring_ = false;           // the worker's job is the initial gait's measurement
+  int job_ = 0;                      // counts jobs: a stale job's late result is dropped
+  std::atomic<long long> steps_{0};  // control steps of the current (or last) job
+  QString stage_, status_;
+  double fraction_ = 0.0;
+  ExperimentResult result_;
+  bool have_result_ = false;
+  QStringList written_;
+  bool initial_started_ = false, initial_done_ = false;
+  WalkResult gait_short_, gait_long_;
+};
+
+}  // namespace bipedlab::ui

@@ -1,0 +1,93 @@
+// policy_walker: "Walk (learned policy)" — the app as the robot's controller. A worker thread
+// walks the robot with a policy file (app/learned_policy.h) in MODE_EXTERNAL, one control step
+// per state frame: ū = π(x) (+ the learned actor's mean), u = PD(ū) (eq. 5.10), through
+// walk_policy (app/ip_jobs.h) on a real-time ControlLink over the session's own client. The GUI
+// thread never waits for it; stop() returns at once and the worker ends before its next step.
+// Also the StoppableLink both workers of the app (this one and the experiment panel) run on.
+#pragma once
+
+#include <QObject>
+#include <QString>
+#include <atomic>
+#include <memory>
+#include <thread>
+
+#include "app/control_link.h"
+#include "app/learned_policy.h"
+#include "core/gait.h"
+
+namespace bipedlab::ui {
+
+// a ControlLink that ends a job at the operator's word: once `stop` is set, step() and
+// send_mode() fail with "stopped by the operator"; while `pause` is set, step() waits (in
+// lockstep the robot waits with it). It counts the steps taken (also into `counter`, if given,
+// which may be read from any thread). With `follow_external`, a robot that leaves external mode
+// after entering it (another client, a safe action) ends the job too.
+class StoppableLink : public ControlLink {
+ public:
+  StoppableLink(ControlLink& inner, const std::atomic<bool>& stop,
+                const std::atomic<bool>* pause = nullptr, bool follow_external = false,
+                std::atomic<long long>* counter = nullptr)
+      : inner_(inner), stop_(stop), pause_(pause), follow_(follow_external), counter_(counter) {}
+  bool send_mode(wire::ModeKind m, std::string* why) override;
+  bool sim_control(const wire::SimControl& c, std::string* why) override;
+  bool step(const JointVector* targets, wire::StateFrame& out, std::string* why) override;
+  bool lockstep() const override { return inner_.lockstep(); }
+  bool has_truth() const override { return inner_.has_truth(); }
+  long long steps() const { return steps_.load(); }
+
+ private:
+  bool stopped(std::string* why) const;
+  ControlLink& inner_;
+  const std::atomic<bool>& stop_;
+  const std::atomic<bool>* pause_;
+  bool follow_;
+  std::atomic<long long>* counter_;
+  bool external_ = false;  // the robot was seen in external mode since the last mode sent
+  std::atomic<long long> steps_{0};
+};
+
+class PolicyWalker : public QObject {
+  Q_OBJECT
+
+ public:
+  explicit PolicyWalker(const RobotDescription& robot, QObject* parent = nullptr);
+  ~PolicyWalker() override;  // stops the walk and joins the worker
+
+  // load a policy file (InversePolicy JSON, optionally with an actor); false with the error
+  // naming the file and the field, the previous policy stays
+  bool load(const QString& path, QString* why);
+  bool has_policy() const { return have_; }
+  QString path() const { return path_; }
+  const LearnedPolicy& policy() const { return lp_; }
+
+  // start walking through `client` (connected and the controller); false with the reason
+  bool start(std::shared_ptr<net::Client> client, QString* why);
+  // end the walk (returns at once): the worker stops before its next step and, as its last
+  // act, sends `then` (STOP, or the mode the operator chose instead)
+  void stop(wire::ModeKind then = wire::MODE_STOP);
+  bool running() const { return running_.load(); }
+  long long steps() const;  // control steps of the current (or last) walk
+
+ signals:
+  void progress(const QString& line);
+  // the walk ended: what it did, or why it ended
+  void finished(const QString& summary, bool ok);
+
+ private:
+  void join();
+
+  RobotDescription robot_;
+  Gait gait_;
+  LearnedPolicy lp_;
+  QString path_;
+  bool have_ = false;
+  std::thread worker_;
+  std::atomic<bool> running_{false}, stop_{false};
+  std::atomic<int> then_{wire::MODE_STOP};
+  // the worker's links, made by start() and kept until the next start (the worker joined)
+  std::unique_ptr<ControlLink> inner_;
+  std::unique_ptr<StoppableLink> link_;
+};
+
+}  // namespace bipedlab::ui
