@@ -18,6 +18,8 @@ using namespace bipedlab;
 namespace {
 const char* kUsage = R"(usage: bipedlab [--connect HOST:PORT] [--key FILE]     the desktop window
        bipedlab --screenshot FILE.png [--after S]          a PNG of the window, then exit
+       bipedlab --screenshot FILE.png --experiment CONFIG [--out DIR]
+                                                           the experiment panel after a run
        bipedlab --headless COMMAND [options]               jobs without a display
 
 The desktop window operates the robot in a supervised session: connection, modes (F5 relax,
@@ -50,7 +52,8 @@ Commands:
   experiment FILE --out DIR   the whole pipeline (thesis §5.2-5.5): record, fit, check, learn
                       (actor-critic with experience replay), evaluate 10 s and 60 s walks; writes
                       DIR/report.json, episodes.csv, learning_curve.png, before_after.png,
-                      policy_initial.json, policy_optimized.json (resources/experiments/*.json);
+                      pca.png, policy_initial.json, policy_optimized.json
+                      (resources/experiments/*.json);
                       --force overwrites a previous run in DIR, --seed N overrides the config's
   fit-ip, walk and experiment use an embedded simulated robot in lockstep (--seed N, default 1), or the
   resident at --connect HOST:PORT (real time unless it runs --lockstep); --gait FILE, --quiet
@@ -105,6 +108,14 @@ int gui(const Args& args, int argc, char** argv) {
     throw UsageError("--stats: only with --screenshot");
   o.stats = args.flag("stats");
   o.series = args.str("series", "");
+  if (args.has("experiment")) {
+    if (!args.has("screenshot")) throw UsageError("--experiment: only with --screenshot");
+    o.experiment = args.str("experiment", "");
+    if (o.experiment.empty()) throw UsageError("--experiment: expected a config file");
+    o.out = args.str("out", "");
+  } else if (args.has("out")) {
+    throw UsageError("--out: an option of --headless commands (or of --experiment)");
+  }
   if (args.has("screenshot")) {
     o.screenshot = args.str("screenshot", "");
     if (o.screenshot.empty()) throw UsageError("--screenshot: expected a file name");
@@ -130,21 +141,21 @@ int gui(const Args& args, int argc, char** argv) {
 
 int main(int argc, char** argv) {
   try {
-    Args args(
-        argc, argv,
-        {"headless", "json", "help", "stats", "quiet", "gait-mode", "force", "realtime"},
-        {"key",        "report",      "seconds", "screenshot", "after",  "connect",  "series",
-         "out",        "cycles",      "state",   "dataset",    "method", "hidden",   "mse",
-         "max-epochs", "max-seconds", "lr",      "kp",         "kv",     "policy",   "duration",
-         "seed",       "hold",        "hold-at", "hold-for",   "gait",   "horizon",  "runs",
-         "augment",    "noise",       "csv",     "mcap",       "mode",   "estimator"});
+    Args args(argc, argv,
+              {"headless", "json", "help", "stats", "quiet", "gait-mode", "force", "realtime"},
+              {"key",     "report",     "seconds", "screenshot", "after",       "connect",
+               "series",  "experiment", "out",     "cycles",     "state",       "dataset",
+               "method",  "hidden",     "mse",     "max-epochs", "max-seconds", "lr",
+               "kp",      "kv",         "policy",  "duration",   "seed",        "hold",
+               "hold-at", "hold-for",   "gait",    "horizon",    "runs",        "augment",
+               "noise",   "csv",        "mcap",    "mode",       "estimator"});
     if (args.flag("help")) {
       std::cout << kUsage << rec_commands_usage();
       return 0;
     }
     if (!args.flag("headless")) return gui(args, argc, argv);
     if (args.flag("stats")) throw UsageError("--stats: only with --screenshot");
-    for (const char* o : {"screenshot", "after", "series"})
+    for (const char* o : {"screenshot", "after", "series", "experiment"})
       if (args.has(o)) throw UsageError(std::string("--") + o + ": only for the desktop window");
     if (args.positional().empty()) throw UsageError("--headless needs a command (see --help)");
     const std::string& cmd = args.positional()[0];
