@@ -210,10 +210,11 @@ int cmd_record(const Args& args) {
     // a stream: every StateFrame the client receives is recorded on its I/O thread
     net::ClientOptions o = opts;
     o.controller = command;
-    net::Client c(o);
+    // declared before the client: its I/O thread (the callback) never outlives them
     std::mutex mu;
     std::condition_variable cv;
     std::uint64_t seen = 0;
+    net::Client c(o);
     c.on_state([&](const wire::StateFrame& f, net::Clock::time_point) {
       recorder->state(f);
       std::lock_guard<std::mutex> lk(mu);
