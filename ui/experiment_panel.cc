@@ -169,7 +169,7 @@ ExperimentPanel::ExperimentPanel(const RobotDescription& robot, QWidget* parent)
   dist_->axisRect()->insetLayout()->setInsetAlignment(0, Qt::AlignTop | Qt::AlignLeft);
   pca_ = make_plot("PCA of the recorded states (Fig 5.3)", "state PC1", "state PC2");
   pca_curve_ = new QCPCurve(pca_->xAxis, pca_->yAxis);
-  pca_curve_->setPen(QPen(QColor(44, 160, 44, 140), 1.0));
+  pca_curve_->setLineStyle(QCPCurve::lsNone);  // the runs' orbits, as dots
   pca_curve_->setScatterStyle(
       QCPScatterStyle(QCPScatterStyle::ssDisc, QColor(44, 160, 44), QColor(44, 160, 44), 3));
   speeds_ = new QTableWidget(4, 2);
@@ -194,14 +194,19 @@ ExperimentPanel::ExperimentPanel(const RobotDescription& robot, QWidget* parent)
   grid->addWidget(dist_, 0, 1);
   grid->addWidget(pca_, 1, 0);
   grid->addWidget(speeds_box, 1, 1);
+  grid->setColumnStretch(0, 1);
+  grid->setColumnStretch(1, 1);
+  grid->setRowStretch(0, 1);
+  grid->setRowStretch(1, 1);
   split->addWidget(grid_w);
   log_ = new QPlainTextEdit();
   log_->setReadOnly(true);
   log_->setMaximumBlockCount(5000);
   log_->setFont(QFontDatabase::systemFont(QFontDatabase::FixedFont));
   split->addWidget(log_);
-  split->setStretchFactor(0, 4);
+  split->setStretchFactor(0, 5);
   split->setStretchFactor(1, 1);
+  split->setSizes({600, 100});
   v->addWidget(split, 1);
 
   connect(config_box_, QOverload<int>::of(&QComboBox::activated), this, [this](int i) {
@@ -529,10 +534,11 @@ void ExperimentPanel::run_done(ExperimentResult r) {
       y[i] = pca.state_pc(i, 1);
     }
     pca_curve_->setData(x, y);
-    pca_curve_->setName(QString("%1 states, 2 PCs: %2 % of the variance")
-                            .arg(x.size())
-                            .arg(100 * pca.state_var2, 0, 'f', 0));
-    pca_->legend->setVisible(true);
+    if (auto* title = qobject_cast<QCPTextElement*>(pca_->plotLayout()->element(0, 0)))
+      title->setText(
+          QString("PCA of the recorded states (Fig 5.3)\n%1 states; 2 PCs: %2 % of the variance")
+              .arg(x.size())
+              .arg(100 * pca.state_var2, 0, 'f', 0));
     fit_axes(pca_);
   }
   show_speeds();
