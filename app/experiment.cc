@@ -13,12 +13,29 @@ namespace {
 constexpr double kDeg = M_PI / 180.0;
 // the 8 outputs: l/r hip pitch, l/r knee, l/r ankle pitch, hip roll (8, 9), ankle roll (16, 17)
 constexpr int kPitchJoints[6] = {10, 11, 12, 13, 14, 15};
+
+// the forward speed of the reward, low-passed with time constant tau (0: the raw estimate)
+struct SpeedFilter {
+  double tau = 0.0;
+  double cm_s = 0.0;
+  bool started = false;
+  void add(const Observation& o) {
+    const double v = 100.0 * forward_speed(o);
+    const double a = tau > 0 ? kControlPeriod / (tau + kControlPeriod) : 1.0;
+    cm_s = started ? cm_s + a * (v - cm_s) : v;
+    started = true;
+  }
+};
 }  // namespace
 
 double RewardConfig::reward(const Observation& o) const {
+  return reward(o, 100.0 * forward_speed(o));
+}
+
+double RewardConfig::reward(const Observation& o, double v_forward_cm_s) const {
   const double gxy = std::hypot(o.gravity.x(), o.gravity.y());
   const bool single = o.touch[0] != o.touch[1];
-  const double vx = std::clamp(100.0 * forward_speed(o), -v_clip_cm_s, v_clip_cm_s);
+  const double vx = std::clamp(v_forward_cm_s, -v_clip_cm_s, v_clip_cm_s);
   return a0 * vx                            // eq. 5.5 (v_x in cm/s, clipped)
          - a1 * std::abs(o.ang_vel.y())     // eq. 5.5
          - a2 * std::max(gxy - g_max, 0.0)  // eq. 5.6
@@ -37,8 +54,9 @@ JointVector expand_action(const Eigen::VectorXd& u8) {
 
 ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::string& origin) {
   const ConfigNode n = ConfigNode::parse(text, origin);
-  n.expect_keys({"description", "seed", "record", "fit", "check_s", "learn", "eval"});
+  n.expect_keys({"description", "seed", "calibrate", "record", "fit", "check_s", "learn", "eval"});
   ExperimentConfig c;
+  c.calibrate = n.boolean_or("calibrate", c.calibrate);
   c.seed = std::uint64_t(n.integer_or("seed", 0, 1LL << 62, 1));
   c.record.seed = c.seed;
   c.fit.train.seed = c.seed;
@@ -66,15 +84,21 @@ ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::str
   c.check_s = n.number_or("check_s", 0, 3600, c.check_s);
   if (n.has("learn")) {
     const ConfigNode l = n.at("learn");
-    l.expect_keys({"minutes", "episode_s", "sigma_deg", "action_range_deg", "reward", "learner"});
+    l.expect_keys({"minutes", "episode_s", "sigma_deg", "action_range_deg", "action_repeat",
+                   "test_every", "test_s", "reward", "learner"});
+    c.test_every = int(l.integer_or("test_every", 0, 100000, c.test_every));
+    c.test_s = l.number_or("test_s", 0.5, 3600, c.test_s);
+    c.action_repeat = int(l.integer_or("action_repeat", 1, 1000, c.action_repeat));
     c.learn_minutes = l.number_or("minutes", 0, 1e4, c.learn_minutes);
     c.episode_s = l.number_or("episode_s", 0.5, 3600, c.episode_s);
     c.sigma_deg = l.number_or("sigma_deg", 1e-3, 90, c.sigma_deg);
     c.action_range_deg = l.number_or("action_range_deg", 0.1, 90, c.action_range_deg);
     if (l.has("reward")) {
       const ConfigNode r = l.at("reward");
-      r.expect_keys({"a0", "a1", "a2", "a3", "a4", "a5", "g_max", "fall_penalty", "v_clip_cm_s"});
+      r.expect_keys({"a0", "a1", "a2", "a3", "a4", "a5", "g_max", "fall_penalty", "v_clip_cm_s",
+                     "speed_filter_s"});
       RewardConfig& w = c.reward;
+      w.speed_filter_s = r.number_or("speed_filter_s", 0, 60, w.speed_filter_s);
       w.a0 = r.number_or("a0", -1e6, 1e6, w.a0);
       w.a1 = r.number_or("a1", -1e6, 1e6, w.a1);
       w.a2 = r.number_or("a2", -1e6, 1e6, w.a2);
@@ -109,6 +133,7 @@ ExperimentConfig ExperimentConfig::load(const std::string& path) {
 
 nlohmann::json ExperimentConfig::to_json() const {
   return {{"seed", seed},
+          {"calibrate", calibrate},
           {"record", {{"cycles", record.cycles}, {"runs", record.runs}}},
           {"fit",
            {{"hidden", fit.hidden},
@@ -124,6 +149,9 @@ nlohmann::json ExperimentConfig::to_json() const {
             {"episode_s", episode_s},
             {"sigma_deg", sigma_deg},
             {"action_range_deg", action_range_deg},
+            {"action_repeat", action_repeat},
+            {"test_every", test_every},
+            {"test_s", test_s},
             {"reward",
              {{"a0", reward.a0},
               {"a1", reward.a1},
@@ -133,7 +161,8 @@ nlohmann::json ExperimentConfig::to_json() const {
               {"a5", reward.a5},
               {"g_max", reward.g_max},
               {"fall_penalty", reward.fall_penalty},
-              {"v_clip_cm_s", reward.v_clip_cm_s}}},
+              {"v_clip_cm_s", reward.v_clip_cm_s},
+              {"speed_filter_s", reward.speed_filter_s}}},
             {"learner", learner.to_json()}}},
           {"eval", {{"short_s", eval_short_s}, {"long_s", eval_long_s}}}};
 }
@@ -167,6 +196,19 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     return hooks.stop && hooks.stop->load();
   };
   const std::string kStopped = "stopped by the operator";
+  // stage 0: the IMU calibration (the resident's procedure, docs/estimator.md): the fused
+  // velocity in the reward is only as good as the gyro and accelerometer biases it removes
+  if (cfg.calibrate) {
+    stage("calibrate", 0.0);
+    say("stage calibrate: the IMU's biases (gyro still, five static postures)");
+    std::string why, text;
+    if (!calibrate_imu(link, cfg.seed, &text, &why, [&](double fr) {
+          stage("calibrate", fr);
+          return !stopped();
+        }))
+      return fail(stopped() ? kStopped : "calibrate: " + why);
+    say("calibrate: " + text);
+  }
   // stages 1-2: the initial gait, recorded
   stage("record", 0.0);
   say("stage record: initial gait, " + std::to_string(cfg.record.runs) + " run(s)");
@@ -215,14 +257,94 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   lc.sigma = Eigen::VectorXd::Constant(8, cfg.sigma_deg * kDeg);
   Learner learner(lc, Standardizer::fit(S, 1e-3));
 
+  // a test episode: the actor's mean (no noise, nothing registered) walks test_s from standing;
+  // scored by the same reward (estimator only) — the checkpoint with the best score is the
+  // optimized policy. Its walking time counts as learning time.
+  auto test_actor = [&](const GaussianActor& actor, int episode_no, double& walked_s,
+                        TestRecord& tr, std::string* why) {
+    wire::StateFrame f;
+    if (!stand_up(link, cfg.seed + 104729ULL * std::uint64_t(episode_no + 1), 1.0, f, why) ||
+        !link.send_mode(wire::MODE_EXTERNAL, why))
+      return false;
+    PdAttractor pd(robot, ip.pd);
+    Observation o = observation_from(f, robot);
+    pd.reset(o.q);
+    const double start_x = link.has_truth() ? f.truth().base_pos().x() : 0.0;
+    const long long steps = std::max(1LL, std::llround(cfg.test_s / kControlPeriod));
+    JointVector du = JointVector::Zero();
+    double sum = 0.0, v_sum = 0.0;
+    SpeedFilter v_f{cfg.reward.speed_filter_s};
+    long long k = 0;
+    for (; k < steps; ++k) {
+      if (stopped()) {
+        *why = kStopped;
+        return false;
+      }
+      if (k % std::max(1, cfg.action_repeat) == 0)
+        du = expand_action(actor.mean(state_vector(StateSet::kFull, o)));
+      const JointVector ubar = robot.clamp(ip.act(o, robot) + du);
+      const JointVector cmd = pd.step(ubar, o.q, o.qdot, kControlPeriod);  // eq. 5.10
+      if (!link.step(&cmd, f, why)) return false;
+      o = observation_from(f, robot);
+      walked_s += kControlPeriod;
+      v_f.add(o);
+      sum += cfg.reward.reward(o, v_f.cm_s);  // eq. 5.5
+      v_sum += forward_speed(o);
+      if (o.fallen) {
+        tr.fell = true;
+        ++k;
+        break;
+      }
+    }
+    tr.episode = episode_no;
+    tr.sim_s = walked_s;
+    tr.steps = int(k);
+    tr.reward_mean = sum / double(k);
+    tr.speed_est_cm_s = 100.0 * v_sum / double(k);
+    // a fall scores below any walk: the penalty spread over the test's length
+    tr.score = tr.reward_mean - (tr.fell ? cfg.reward.fall_penalty / double(steps) + 1e3 : 0.0);
+    if (link.has_truth())
+      tr.speed_cm_s = 100.0 * (f.truth().base_pos().x() - start_x) / (double(k) * kControlPeriod);
+    return true;
+  };
+  GaussianActor best_actor;
+  TestRecord best;
+  bool have_best = false;
+  auto run_test = [&](int episode_no, double& walked_s) {
+    TestRecord tr;
+    std::string why;
+    const GaussianActor a = learner.actor();
+    if (!test_actor(a, episode_no, walked_s, tr, &why)) return why;
+    res.tests.push_back(tr);
+    if (!have_best || tr.score > best.score) {
+      best = tr;
+      best_actor = a;
+      have_best = true;
+    }
+    std::ostringstream s;
+    s.precision(3);
+    s << "test after episode " << episode_no << ": reward " << tr.reward_mean << ", speed (est.) "
+      << tr.speed_est_cm_s << " cm/s" << (tr.fell ? " (fell)" : "")
+      << (best.episode == episode_no ? " — best so far" : "");
+    say(s.str());
+    return std::string();
+  };
+
   // stage 5: learn (Algorithm 2), lockstep: the pending replay steps run between control steps
   const long long episode_steps = std::max(1LL, std::llround(cfg.episode_s / kControlPeriod));
   const double learn_s = cfg.learn_minutes * 60.0;
   double learned_s = 0.0;
+  // the end, half a step early: a sum of 0.01 s steps misses learn_s by rounding, and a
+  // comparison with learn_s itself would add a one-step episode
+  const double learn_end = learn_s - 0.5 * kControlPeriod;
   int episode = 0;
   stage("learn", 0.0);
   say("stage learn: " + std::to_string(cfg.learn_minutes) + " simulated minutes");
-  while (learned_s < learn_s) {
+  if (cfg.test_every > 0) {
+    const std::string e = run_test(0, learned_s);  // the fresh actor: u_θ ≈ 0
+    if (!e.empty()) return fail("learn: " + e);
+  }
+  while (learned_s < learn_end) {
     if (stopped()) return fail(kStopped);
     ++episode;
     wire::StateFrame f;
@@ -238,32 +360,45 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     EpisodeRecord er;
     er.episode = episode;
     double sum = 0, sum2 = 0;
-    for (long long k = 0; k < episode_steps && learned_s < learn_s; ++k) {
+    const int repeat = std::max(1, cfg.action_repeat);
+    SpeedFilter v_f{cfg.reward.speed_filter_s};
+    for (long long k = 0; k < episode_steps && learned_s < learn_end && !er.fell;) {
       if (stopped()) return fail(kStopped);
-      const Learner::Action a = learner.act(x);                                     // Alg. 2 line 7
-      const JointVector ubar = robot.clamp(ip.act(o, robot) + expand_action(a.u));  // line 9
-      const JointVector cmd = pd.step(ubar, o.q, o.qdot, kControlPeriod);           // eq. 5.10
-      if (!link.step(&cmd, f, &why)) return fail("learn: " + why);
-      o = observation_from(f, robot);
+      const Learner::Action a = learner.act(x);  // Alg. 2 line 7
+      const JointVector du = expand_action(a.u);
+      // the learner's step: u_θ held for `repeat` control steps, its reward their mean
+      double r_step = 0.0;
+      int n = 0;
+      for (; n < repeat && k < episode_steps && learned_s < learn_end; ++n, ++k) {
+        const JointVector ubar = robot.clamp(ip.act(o, robot) + du);         // line 9
+        const JointVector cmd = pd.step(ubar, o.q, o.qdot, kControlPeriod);  // eq. 5.10
+        if (!link.step(&cmd, f, &why)) return fail("learn: " + why);
+        o = observation_from(f, robot);
+        learned_s += kControlPeriod;
+        v_f.add(o);
+        double r = cfg.reward.reward(o, v_f.cm_s);  // eq. 5.5
+        r_step += r;
+        // the estimator's fall flag, never the ground truth
+        if (o.fallen) r -= cfg.reward.fall_penalty;
+        sum += r;
+        sum2 += r * r;
+        ++er.steps;
+        if (o.fallen) {
+          er.fell = true;
+          ++n;
+          break;
+        }
+      }
+      r_step /= n;
+      if (er.fell) r_step -= cfg.reward.fall_penalty;
       const Eigen::VectorXd xn = state_vector(StateSet::kFull, o);
-      const bool fell = o.fallen;  // the estimator's fall flag, never the ground truth
-      double r = cfg.reward.reward(o);
-      if (fell) r -= cfg.reward.fall_penalty;
-      const bool last = k + 1 == episode_steps || learned_s + kControlPeriod >= learn_s;
-      learner.register_sample({x, a.u, a.log_density, r, xn, fell, last && !fell});  // line 10
-      learner.run_pending();
+      const bool last = k >= episode_steps || learned_s >= learn_end;
+      learner.register_sample({x, a.u, a.log_density, r_step, xn, er.fell, last && !er.fell});
+      learner.run_pending();  // line 10
       if (learner.diverged())
         return fail("learn: learning diverged: " + learner.stats().message +
                     " (the last good policy is kept)");
-      learned_s += kControlPeriod;
-      sum += r;
-      sum2 += r * r;
-      ++er.steps;
       x = xn;
-      if (fell) {
-        er.fell = true;
-        break;
-      }
     }
     er.sim_s = learned_s;
     er.reward_sum = sum;
@@ -271,6 +406,10 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     er.reward_std = std::sqrt(std::max(sum2 / er.steps - er.reward_mean * er.reward_mean, 0.0));
     if (link.has_truth())
       er.speed_cm_s = 100.0 * (f.truth().base_pos().x() - start_x) / (er.steps * kControlPeriod);
+    const Learner::Stats ls = learner.stats();
+    er.actor_rate = ls.actor_rate;
+    er.critic_rate = ls.critic_rate;
+    er.mean_abs_D = ls.mean_abs_D;
     res.episodes.push_back(er);
     if (hooks.episode) hooks.episode(er);
     stage("learn", std::min(1.0, learned_s / learn_s));
@@ -283,14 +422,28 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
       << er.speed_cm_s << " cm/s, replay steps " << learner.stats().replay_steps << ", ~" << left
       << " s left";
     say(s.str());
+    if (cfg.test_every > 0 && episode % cfg.test_every == 0 && learned_s < learn_end) {
+      const std::string e = run_test(episode, learned_s);
+      if (!e.empty()) return fail("learn: " + e);
+    }
   }
 
   // stage 6: evaluate the initial and the optimized policy (the actor's mean, no noise)
   stage("evaluate", 0.0);
   say("stage evaluate");
-  const GaussianActor actor = learner.actor();
+  const GaussianActor actor = have_best ? best_actor : learner.actor();
+  if (have_best) {
+    res.report["selected_test_episode"] = best.episode;
+    say("stage evaluate: the optimized policy is the actor tested after episode " +
+        std::to_string(best.episode));
+  }
+  // the actor's mean, held for action_repeat control steps as in learning
+  long long calls = 0;
+  JointVector held = JointVector::Zero();
   Residual optimized = [&](const Observation& ob) {
-    return JointVector(expand_action(actor.mean(state_vector(StateSet::kFull, ob))));
+    if (calls++ % std::max(1, cfg.action_repeat) == 0)
+      held = expand_action(actor.mean(state_vector(StateSet::kFull, ob)));
+    return held;
   };
   WalkConfig ws;
   ws.seed = cfg.seed + 100;
@@ -308,6 +461,8 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
        {&res.initial_short, &res.optimized_short, &res.initial_long, &res.optimized_long})
     if (!w->ok) return fail("evaluate: " + w->error);
   res.policy.actor = learner.to_json();
+  res.policy.actor["actor"] = actor.to_json();  // the selected checkpoint
+  res.policy.actor["action_repeat"] = cfg.action_repeat;
   auto pct = [](double a, double b) { return a != 0 ? 100.0 * (b - a) / std::abs(a) : 0.0; };
   nlohmann::json& j = res.report;
   j["speed_initial_cm_s"] = res.initial_short.speed_cm_s;
@@ -320,10 +475,23 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
                     res.optimized_long.falls;
   j["falls_eval_optimized"] = res.optimized_short.falls + res.optimized_long.falls;
   j["falls_eval_initial"] = res.initial_short.falls + res.initial_long.falls;
+  j["eval"] = {{"initial_short", res.initial_short.to_json()},
+               {"optimized_short", res.optimized_short.to_json()},
+               {"initial_long", res.initial_long.to_json()},
+               {"optimized_long", res.optimized_long.to_json()}};
   int falls = 0;
   for (const auto& e : res.episodes) falls += e.fell ? 1 : 0;
   j["episodes"] = res.episodes.size();
   j["falls_learning"] = falls;
+  nlohmann::json tests = nlohmann::json::array();
+  for (const TestRecord& t : res.tests)
+    tests.push_back({{"episode", t.episode},
+                     {"sim_s", t.sim_s},
+                     {"fell", t.fell},
+                     {"reward_mean", t.reward_mean},
+                     {"speed_estimate_cm_s", t.speed_est_cm_s},
+                     {"speed_cm_s", t.speed_cm_s}});
+  j["tests"] = tests;
   j["learning_sim_minutes"] = learned_s / 60.0;
   const Learner::Stats st = learner.stats();
   j["replay_steps"] = st.replay_steps;

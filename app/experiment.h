@@ -30,11 +30,18 @@ struct RewardConfig {
   // v_x is clipped to ± this before eq. 5.5: a robot diving forward in a fall measures a speed
   // that no walk reaches, and must not be paid for it
   double v_clip_cm_s = 6.0;
+  // the forward speed is low-passed (exponential, this time constant in s; 0: off) before the
+  // clip: the per-step estimate swings through each step, and a clip of a swinging signal
+  // biases its mean towards 0
+  double speed_filter_s = 0.0;
   double reward(const Observation& o) const;
+  double reward(const Observation& o, double v_forward_cm_s) const;
 };
 
 struct ExperimentConfig {
   std::uint64_t seed = 1;
+  // run the resident's IMU calibration first (a real robot may be calibrated already: false)
+  bool calibrate = true;
   RecordConfig record;
   FitConfig fit;
   double check_s = 10.0;  // the fitted policy must walk this long without falling
@@ -43,6 +50,13 @@ struct ExperimentConfig {
   double episode_s = 20.0;
   double sigma_deg = 1.0;         // exploration noise of u_θ (per output, degrees)
   double action_range_deg = 5.0;  // u_θ ∈ [−range, range] per output
+  // control steps per learner step: u_θ is drawn, then held this long (its sample's reward is
+  // the steps' mean); γ and λ then count learner steps (docs/learning.md)
+  int action_repeat = 1;
+  // every test_every episodes (0: never) and before the first, a test episode of test_s walks
+  // the actor's mean; the best-scoring tested actor is the optimized policy (docs/learning.md)
+  int test_every = 0;
+  double test_s = 10.0;
   RewardConfig reward;
   LearnerConfig learner;
   // evaluation
@@ -67,6 +81,18 @@ struct EpisodeRecord {
   double reward_sum = 0.0;
   bool fell = false;
   double speed_cm_s = 0.0;  // evaluation only (ground truth in the sim)
+  double actor_rate = 0.0, critic_rate = 0.0, mean_abs_D = 0.0;  // the learner at its end
+};
+
+// a test episode of the learning stage (the actor's mean from standing, no noise)
+struct TestRecord {
+  int episode = 0;     // tested after this learning episode (0: before the first)
+  double sim_s = 0.0;  // learning time at its end
+  int steps = 0;
+  bool fell = false;
+  double reward_mean = 0.0, score = 0.0;
+  double speed_est_cm_s = 0.0;  // fused estimate (what the selection may use)
+  double speed_cm_s = 0.0;      // ground truth in the sim: reported, never used
 };
 
 struct ExperimentResult {
@@ -74,6 +100,7 @@ struct ExperimentResult {
   std::string error;
   nlohmann::json report;
   std::vector<EpisodeRecord> episodes;
+  std::vector<TestRecord> tests;
   WalkResult initial_short, optimized_short, initial_long, optimized_long;
   InversePolicy policy;  // with the actor
   IpDataset dataset;     // the recorded initial gait (its PCA: thesis Fig 5.3)

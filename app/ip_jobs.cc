@@ -36,7 +36,7 @@ struct WalkMeter {
   const WalkConfig& cfg;
   WalkResult r;
   Eigen::Vector3d start = Eigen::Vector3d::Zero();
-  double yaw0 = 0.0, est_dist = 0.0;
+  double yaw0 = 0.0, est_dist = 0.0, est_total = 0.0;
   double gap_sum = 0.0, hold_sum = 0.0;
   long long gap_n = 0, hold_n = 0;
 
@@ -73,10 +73,14 @@ struct WalkMeter {
       r.trace_x.push_back(r.distance_m + moved(f));
     }
   }
-  void end_episode(const wire::StateFrame& f) { r.distance_m += moved(f); }
+  void end_episode(const wire::StateFrame& f) {
+    r.distance_m += moved(f);
+    est_total += est_dist;
+  }
   void finish() {
     r.speed_cm_s = r.duration_s > 0 ? 100.0 * r.distance_m / r.duration_s : 0.0;
     r.speed_source = link.has_truth() ? "ground_truth" : "estimate";
+    r.speed_estimate_cm_s = r.duration_s > 0 ? 100.0 * est_total / r.duration_s : 0.0;
     r.gap_deg = gap_n ? gap_sum / double(gap_n) : 0.0;
     r.hold_gap_deg = hold_n ? hold_sum / double(hold_n) : -1.0;
     r.ok = r.error.empty();
@@ -124,6 +128,17 @@ WalkResult run_walk(ControlLink& link, const WalkConfig& cfg, const JobProgress&
     t += kControlPeriod;
     if (fell(link, f)) {
       ++m.r.falls;
+      WalkResult::Fall ev;
+      ev.t = t;
+      const Eigen::Vector3d g = net::from_vec(f.estimate().gravity());
+      ev.tilt_est_deg =
+          std::acos(std::clamp(-g.z() / std::max(g.norm(), 1e-9), -1.0, 1.0)) * 180.0 / M_PI;
+      ev.estimator_flag = f.estimate().falling();
+      if (link.has_truth() && f.has_truth()) {
+        ev.base_z_m = f.truth().base_pos().z();
+        ev.tilt_true_deg = f.truth().tilt_deg();
+      }
+      m.r.fall_events.push_back(ev);
       m.end_episode(f);
       if (!link.lockstep()) {
         link.send_mode(wire::MODE_STOP, nullptr);
@@ -160,11 +175,41 @@ bool stand_up(ControlLink& link, std::uint64_t seed, double stand_s, wire::State
   return true;
 }
 
+bool calibrate_imu(ControlLink& link, std::uint64_t seed, std::string* text, std::string* why,
+                   const std::function<bool(double)>& progress) {
+  wire::StateFrame f;
+  if (!stand_up(link, seed, 1.0, f, why) || !link.send_mode(wire::MODE_CALIBRATE, why))
+    return false;
+  for (int k = 0; k < 60000; ++k) {  // 10 min of robot time at most (a run takes ~54 s)
+    if (!link.step(nullptr, f, why)) return false;
+    if (f.mode() != wire::MODE_CALIBRATE && k > 0) break;
+    if (k % 100 == 0 && progress && !progress(f.calibration().fraction())) {
+      link.send_mode(wire::MODE_STOP, nullptr);
+      *why = "stopped";
+      return false;
+    }
+  }
+  if (f.calibration().state() != wire::CAL_DONE) {
+    *why = f.calibration().text().empty() ? std::string("did not finish") : f.calibration().text();
+    return false;
+  }
+  if (text) *text = f.calibration().text();
+  return true;
+}
+
 RecordResult record_gait(ControlLink& link, const RobotDescription& robot, const Gait& gait,
                          const RecordConfig& cfg, const JobProgress& progress) {
   RecordResult r;
   wire::StateFrame f;
   std::string why;
+  if (cfg.calibrate) {
+    std::string text;
+    if (!calibrate_imu(link, cfg.seed, &text, &why)) {
+      r.error = "record: calibrate: " + why;
+      return r;
+    }
+    if (progress) progress("record: " + text);
+  }
   const long long steps = std::llround(cfg.cycles * gait.cycle_s() / kControlPeriod);
   std::vector<Eigen::VectorXd> xs, us;
   std::vector<double> ts;
@@ -348,10 +393,19 @@ nlohmann::json WalkResult::to_json() const {
                       {"distance_m", distance_m},
                       {"speed_cm_s", speed_cm_s},
                       {"speed_source", speed_source},
+                      {"speed_estimate_cm_s", speed_estimate_cm_s},
                       {"falls", falls},
                       {"heading_change_deg", heading_change_deg},
                       {"command_gap_deg", gap_deg}};
   if (hold_gap_deg >= 0) j["hold_command_gap_deg"] = hold_gap_deg;
+  nlohmann::json falls_j = nlohmann::json::array();
+  for (const Fall& e : fall_events)
+    falls_j.push_back({{"t_s", e.t},
+                       {"base_z_m", e.base_z_m},
+                       {"tilt_true_deg", e.tilt_true_deg},
+                       {"tilt_estimate_deg", e.tilt_est_deg},
+                       {"estimator_flag", e.estimator_flag}});
+  j["fall_events"] = falls_j;
   if (!error.empty()) j["error"] = error;
   return j;
 }

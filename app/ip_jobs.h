@@ -23,7 +23,8 @@ struct RecordConfig {
   int runs = 3;         // runs, each from standing (seeds seed, seed + 1, ...)
   StateSet state = StateSet::kReduced;
   std::uint64_t seed = 1;
-  double stand_s = 1.0;  // standing in p0 before the gait starts
+  double stand_s = 1.0;    // standing in p0 before the gait starts
+  bool calibrate = false;  // calibrate the IMU first (the estimator's forces and phase use it)
 };
 
 struct RecordResult {
@@ -94,12 +95,22 @@ struct WalkResult {
   double distance_m = 0.0;
   double speed_cm_s = 0.0;
   std::string speed_source;  // "ground_truth" (sim) or "estimate" (fused velocity)
+  // the fused velocity's forward component integrated over the walk (what a robot without a
+  // ground truth measures; in the sim its difference to speed_cm_s is the estimate's bias)
+  double speed_estimate_cm_s = 0.0;
   int falls = 0;
   double heading_change_deg = 0.0;
   // while holding: RMS over the leg joints of (command − measured), mean over the hold (deg)
   double hold_gap_deg = -1.0;
   double gap_deg = 0.0;                  // the same over the whole walk outside the hold
   std::vector<double> trace_t, trace_x;  // walk time and forward distance, every 0.1 s
+  // each fall: when (walk time of its episode), and how it looked to the simulator (base height,
+  // tilt; sim only, -1 without) and to the estimator (its tilt and fall flag)
+  struct Fall {
+    double t = 0.0, base_z_m = -1.0, tilt_true_deg = -1.0, tilt_est_deg = 0.0;
+    bool estimator_flag = false;
+  };
+  std::vector<Fall> fall_events;
   nlohmann::json to_json() const;
 };
 
@@ -111,6 +122,12 @@ using Residual = std::function<JointVector(const Observation&)>;
 WalkResult walk_policy(ControlLink& link, const RobotDescription& robot, const Gait& gait,
                        const InversePolicy& policy, const WalkConfig& cfg,
                        const JobProgress& progress = {}, const Residual& residual = {});
+
+// the resident's IMU calibration (MODE_CALIBRATE: gyro still, five static postures, eq. 4.4),
+// from standing; true when it finished and the estimator applies it (its result line in *text);
+// `progress` gets the fraction done and returns false to stop
+bool calibrate_imu(ControlLink& link, std::uint64_t seed, std::string* text, std::string* why,
+                   const std::function<bool(double)>& progress = {});
 
 // reset (sim) and stand in p0 for stand_s; false with the reason
 bool stand_up(ControlLink& link, std::uint64_t seed, double stand_s, wire::StateFrame& f,

@@ -69,7 +69,7 @@ double Acer::estimate_D(const GaussianActor& actor, const Critic& critic,
 
 ReplayStepInfo Acer::step_window(GaussianActor& actor, Critic& critic,
                                  const ReplayBuffer::Window& win, StepSize& actor_step,
-                                 StepSize& critic_step) {
+                                 StepSize& critic_step, bool update_actor) {
   ReplayStepInfo info;
   info.start = win.start;
   info.K = win.K;
@@ -110,7 +110,7 @@ ReplayStepInfo Acer::step_window(GaussianActor& actor, Critic& critic,
     shadow_critic_.add_grad_value(ws_shadow_, 0, -D2, out, scratch_);
   };
   // θ ← θ + β_θ·D·∇ln π (eq. 2.10), v ← v + β_v·D·∇V (eq. 2.11), via eq. 2.13's form
-  actor_step.step(actor.params(), g_actor_, actor_at);
+  if (update_actor) actor_step.step(actor.params(), g_actor_, actor_at);
   critic_step.step(critic.params(), g_critic_, critic_at);
   return info;
 }

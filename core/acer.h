@@ -54,8 +54,9 @@ class Acer {
                     const ReplayBuffer::Window& w);
 
   // one replay step on a window: D, the gradients, the actor's then the critic's step
+  // (update_actor false: the critic's step only)
   ReplayStepInfo step_window(GaussianActor& actor, Critic& critic, const ReplayBuffer::Window& w,
-                             StepSize& actor_step, StepSize& critic_step);
+                             StepSize& actor_step, StepSize& critic_step, bool update_actor = true);
   // deterministic entry point: the window starting at i with the given K
   ReplayStepInfo step_at(GaussianActor& actor, Critic& critic, const ReplayBuffer& db, int i, int K,
                          StepSize& actor_step, StepSize& critic_step);

@@ -34,7 +34,8 @@ LearnerConfig LearnerConfig::from_config(const ConfigNode& n) {
 LearnerConfig LearnerConfig::from_config(const ConfigNode& n, LearnerConfig d) {
   n.expect_keys({"actor_hidden", "critic_hidden", "actor_output_gain", "replay_capacity", "gamma",
                  "lambda", "b", "ramp", "cap", "min_replay_size", "max_backlog", "publish_every",
-                 "backup_every", "actor_step", "critic_step", "seed"});
+                 "backup_every", "actor_step", "critic_step", "seed", "actor_warmup"});
+  d.actor_warmup = n.integer_or("actor_warmup", 0, 1LL << 50, d.actor_warmup);
   d.actor_hidden = int(n.integer_or("actor_hidden", 1, 100000, d.actor_hidden));
   d.critic_hidden = int(n.integer_or("critic_hidden", 1, 100000, d.critic_hidden));
   d.actor_output_gain = n.number_or("actor_output_gain", 0.0, 10.0, d.actor_output_gain);
@@ -76,6 +77,7 @@ nlohmann::json LearnerConfig::to_json() const {
           {"ramp", ramp},
           {"cap", cap},
           {"min_replay_size", min_replay_size},
+          {"actor_warmup", actor_warmup},
           {"max_backlog", max_backlog},
           {"publish_every", publish_every},
           {"backup_every", backup_every},
@@ -176,8 +178,9 @@ bool Learner::replay_one() {
     db_.window(i, K, window_);  // copied: the control thread may add meanwhile
   }
   // Algorithm 1, lines 11-14
+  const bool actor_learns = replay_steps_ >= cfg_.actor_warmup;
   const ReplayStepInfo info =
-      acer_.step_window(actor_, critic_, window_, *actor_step_, *critic_step_);
+      acer_.step_window(actor_, critic_, window_, *actor_step_, *critic_step_, actor_learns);
   const long long n = ++replay_steps_;
   last_D_ = info.D;
   if (!info.finite || !actor_.params().allFinite() || !critic_.params().allFinite()) {

@@ -42,7 +42,10 @@ struct LearnerConfig {
   // v(t) = min(ramp·t, cap) replay steps per control step, t counted in control steps
   double ramp = 0.1;
   double cap = 10.0;
-  int min_replay_size = 1;   // no replay steps are added while the database is smaller
+  int min_replay_size = 1;  // no replay steps are added while the database is smaller
+  // replay steps in which only the critic learns, before the actor's first update (a fresh
+  // critic's D is mostly its own error: the actor would follow noise)
+  long long actor_warmup = 0;
   double max_backlog = 0.0;  // real-time mode: pending steps beyond are dropped (0: 100·cap)
   int publish_every = 10;    // real-time mode: the acting snapshot is refreshed this often
   int backup_every = 100;    // last-good copies for divergence, every this many replay steps
@@ -52,7 +55,7 @@ struct LearnerConfig {
   // the scalar keys (not the dimensions or a_min/a_max/σ, which the caller sets):
   // actor_hidden, critic_hidden, actor_output_gain, replay_capacity, gamma, lambda, b, ramp, cap,
   // min_replay_size, max_backlog, publish_every, backup_every, actor_step {..}, critic_step {..},
-  // seed. Unknown keys or impossible values throw ConfigError naming the key.
+  // seed, actor_warmup. Unknown keys or impossible values throw ConfigError naming the key.
   static LearnerConfig from_config(const ConfigNode& n);
   static LearnerConfig from_config(const ConfigNode& n, LearnerConfig defaults);
   nlohmann::json to_json() const;

@@ -122,9 +122,18 @@ void SimBackend::reset(std::uint64_t seed, double settle_s) {
   }
   for (auto& r : speed_ring_) r.fill(0.0);
   ring_pos_ = 0;
-  // start-up biases of the IMU, drawn from the seed
-  for (int k = 0; k < 3; ++k) gyro_bias_[k] = cfg_.gyro_bias_deg_s * kDeg * n01(rng_);
-  for (int k = 0; k < 3; ++k) accel_bias_[k] = cfg_.accel_bias_mg * 1e-3 * kG * n01(rng_);
+  // start-up biases of the IMU, drawn from the seed at power-up (the first reset): placing the
+  // robot back on its feet does not power-cycle the IMU, so a calibration stays valid; with
+  // bias_redrawn_on_reset every reset is a power-up. The draws are made either way, so the
+  // other random streams of a reset do not depend on the choice.
+  Eigen::Vector3d gb, ab;
+  for (int k = 0; k < 3; ++k) gb[k] = cfg_.gyro_bias_deg_s * kDeg * n01(rng_);
+  for (int k = 0; k < 3; ++k) ab[k] = cfg_.accel_bias_mg * 1e-3 * kG * n01(rng_);
+  if (!powered_up_ || cfg_.bias_redrawn_on_reset) {
+    gyro_bias_ = gb;
+    accel_bias_ = ab;
+    powered_up_ = true;
+  }
   // settle on the floor, then restart the clock
   time_ = 0.0;
   int steps = static_cast<int>(std::lround(settle_s / kControlPeriod));

@@ -127,6 +127,8 @@ class SimBackend final : public RobotBackend, public SimControls {
   std::vector<std::array<double, kNumJoints>> speed_ring_;
   std::size_t ring_pos_ = 0;
   Eigen::Vector3d gyro_bias_ = Eigen::Vector3d::Zero(), accel_bias_ = Eigen::Vector3d::Zero();
+  bool powered_up_ =
+      false;  // the start-up biases have been drawn (SimConfig::bias_redrawn_on_reset)
   std::vector<Push> pushes_;
   std::vector<Hold> holds_;
   JointVector standing_ = JointVector::Zero();

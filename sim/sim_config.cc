@@ -41,7 +41,9 @@ SimConfig SimConfig::load(const std::string& path) {
   c.reset_posture_noise_deg = s.number("reset_posture_noise_deg", 0.0, 5.0);
   ConfigNode i = root.at("imu");
   i.expect_keys({"gyro_noise_deg_s", "gyro_bias_deg_s", "gyro_drift_deg_s_per_sqrt_s",
-                 "accel_noise_mg", "accel_bias_mg", "accel_drift_mg_per_sqrt_s"});
+                 "accel_noise_mg", "accel_bias_mg", "accel_drift_mg_per_sqrt_s",
+                 "bias_redrawn_on_reset"});
+  c.bias_redrawn_on_reset = i.boolean_or("bias_redrawn_on_reset", false);
   c.gyro_noise_deg_s = i.number("gyro_noise_deg_s", 0.0, 100.0);
   c.gyro_bias_deg_s = i.number("gyro_bias_deg_s", 0.0, 100.0);
   c.gyro_drift_deg_s_per_sqrt_s = i.number("gyro_drift_deg_s_per_sqrt_s", 0.0, 10.0);

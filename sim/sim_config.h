@@ -30,6 +30,9 @@ struct SimConfig {
   double gyro_drift_deg_s_per_sqrt_s = 0.005;  // bias random walk
   double accel_noise_mg = 9.0;
   double accel_bias_mg = 30.0;
+  // false: the start-up biases are drawn once, at the backend's first reset (power-up), and
+  // kept through later resets; true: redrawn at every reset
+  bool bias_redrawn_on_reset = false;
   double accel_drift_mg_per_sqrt_s = 0.05;
   // touch sensors and falls
   double touch_threshold_n = 1.0;

@@ -25,6 +25,10 @@ struct Sim {
     o.key = key;
     o.port = robot->port();
     link = connect_link(o, truth);
+    // each robot's IMU is calibrated first, as an operator would: its biases persist through
+    // resets (sim.json), and the estimator's forces and phase feed the policy
+    std::string text, why;
+    EXPECT_TRUE(calibrate_imu(*link, seed, &text, &why)) << why;
   }
 };
 
