@@ -56,7 +56,9 @@ Commands:
                       (resources/experiments/*.json);
                       --force overwrites a previous run in DIR, --seed N overrides the config's
   fit-ip, walk and experiment use an embedded simulated robot in lockstep (--seed N, default 1), or the
-  resident at --connect HOST:PORT (real time unless it runs --lockstep); --gait FILE, --quiet
+  resident at --connect HOST:PORT (real time unless it runs --lockstep); --gait FILE, --quiet;
+  the embedded robot's IMU is calibrated first (54 s of robot time); --record FILE.blog records
+  the session (frames, commands, episode markers: docs/session-log.md)
 
 Options of every command:
   --key FILE          shared key file (default: ~/.config/bipedlab/key, created if missing)
@@ -148,7 +150,7 @@ int main(int argc, char** argv) {
                "method",  "hidden",     "mse",     "max-epochs", "max-seconds", "lr",
                "kp",      "kv",         "policy",  "duration",   "seed",        "hold",
                "hold-at", "hold-for",   "gait",    "horizon",    "runs",        "augment",
-               "noise",   "csv",        "mcap",    "mode",       "estimator"});
+               "noise",   "csv",        "mcap",    "mode",       "estimator",   "record"});
     if (args.flag("help")) {
       std::cout << kUsage << rec_commands_usage();
       return 0;

@@ -13,6 +13,7 @@
 #include "app/experiment_output.h"
 #include "app/ip_jobs.h"
 #include "app/learned_policy.h"
+#include "app/recording_link.h"
 #include "core/config.h"
 #include "net/auth.h"
 #include "ui/plot_png.h"
@@ -60,7 +61,8 @@ std::string load_key_arg(const Args& args) {
   }
 }
 
-RobotSession::RobotSession(const Args& args, std::uint64_t seed, bool truth)
+RobotSession::RobotSession(const Args& args, std::uint64_t seed, bool truth,
+                           const std::string& program)
     : robot(RobotDescription::load(RobotDescription::default_path())),
       gait(Gait::load(args.str("gait", Gait::default_path()), robot)) {
   net::ClientOptions opts;
@@ -79,9 +81,41 @@ RobotSession::RobotSession(const Args& args, std::uint64_t seed, bool truth)
     throw std::runtime_error(std::string("cannot connect to the robot at ") + opts.host + ":" +
                              std::to_string(opts.port) + ": " + e.what());
   }
+  if (args.has("record")) {
+    const std::string path = args.str("record", "");
+    if (path.empty()) throw UsageError("--record: expected a log file name");
+    rec::SessionInfo si = rec::SessionInfo::for_robot(robot, program);
+    si.source = embedded ? "embedded simulated robot" : args.str("connect", "");
+    si.meta = {{"seed", seed}, {"command", program}};
+    try {
+      recorder = std::make_unique<rec::SessionRecorder>(path, si);
+    } catch (const rec::LogError& e) {
+      throw UsageError(std::string("--record: ") + e.what());
+    }
+    recorder->writer().on_error(
+        [](const std::string& e) { std::cerr << "bipedlab: record: " << e << std::endl; });
+    link = std::make_unique<RecordingLink>(std::move(link), *recorder);
+  }
+  if (embedded) {
+    std::string text, why;
+    if (!calibrate_imu(*link, seed, &text, &why))
+      throw std::runtime_error("the embedded robot's IMU calibration failed: " + why);
+    if (!args.flag("quiet")) std::cerr << "bipedlab: " << text << std::endl;
+  }
 }
 
-RobotSession::~RobotSession() = default;
+bool RobotSession::finish_recording() {
+  if (!recorder) return true;
+  if (!recorder->close()) {
+    std::cerr << "bipedlab: record: " << recorder->error() << std::endl;
+    return false;
+  }
+  return true;
+}
+
+RobotSession::~RobotSession() {
+  link.reset();  // the recording link first, then the recorder it writes to
+}
 
 int cmd_fit_ip(const Args& args) {
   const std::string out = args.str("out", "");
@@ -116,7 +150,7 @@ int cmd_fit_ip(const Args& args) {
   }
   make_dir(out);
   if (!args.has("dataset")) {
-    session = std::make_unique<RobotSession>(args, seed, true);
+    session = std::make_unique<RobotSession>(args, seed, true, "bipedlab fit-ip");
     progress_line(args, "recording " + std::to_string(rc.runs) + " run(s) of " +
                             std::to_string(rc.cycles) + " cycles of the initial gait");
     RecordResult rr = record_gait(*session->link, robot, session->gait, rc,
@@ -212,13 +246,14 @@ int cmd_walk(const Args& args) {
   }
   // a policy with a learned actor walks with the actor's mean added (no exploration noise)
   const Residual residual = lp.residual();
-  RobotSession s(args, wc.seed, true);
+  RobotSession s(args, wc.seed, true, "bipedlab walk");
   if (!wc.hold_body.empty() && !s.link->lockstep())
     throw UsageError("--hold: only on a simulated robot in lockstep");
   auto progress = [&](const std::string& l) { progress_line(args, l); };
   WalkResult r = gait_only
                      ? walk_gait(*s.link, s.robot, s.gait, wc, progress)
                      : walk_policy(*s.link, s.robot, s.gait, lp.policy, wc, progress, residual);
+  if (!s.finish_recording()) return 1;
   nlohmann::json report = r.to_json();
   report["command"] = "walk";
   report["controller"] = gait_only ? "initial_gait" : lp.controller_name();
@@ -253,9 +288,22 @@ int cmd_experiment(const Args& args) {
                      " holds a previous run (report.json); use --force to "
                      "overwrite it or choose another --out");
   make_dir(out);
-  RobotSession s(args, cfg.seed, true);
-  auto progress = [&](const std::string& l) { progress_line(args, l); };
-  ExperimentResult r = run_experiment(*s.link, s.robot, s.gait, cfg, progress);
+  RobotSession s(args, cfg.seed, true, "bipedlab experiment");
+  ExperimentHooks hooks;
+  hooks.progress = [&](const std::string& l) { progress_line(args, l); };
+  if (s.recorder)
+    hooks.episode = [&](const EpisodeRecord& e) {
+      rec::EpisodeMarker m;
+      m.episode = e.episode;
+      m.reward = e.reward_sum;
+      m.steps = e.steps;
+      m.fall = e.fell;
+      m.speed_cm_s = e.speed_cm_s;
+      m.extra = {{"reward_mean", e.reward_mean}, {"sim_s", e.sim_s}};
+      s.recorder->episode(m);
+    };
+  ExperimentResult r = run_experiment(*s.link, s.robot, s.gait, cfg, hooks);
+  if (!s.finish_recording()) return 1;
   nlohmann::json report = r.report;
   report["command"] = "experiment";
   report["config"] = args.positional()[1];

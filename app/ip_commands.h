@@ -10,6 +10,7 @@
 #include "core/cli.h"
 #include "core/gait.h"
 #include "core/robot.h"
+#include "rec/session_recorder.h"
 
 namespace bipedlab {
 
@@ -19,12 +20,17 @@ class EmbeddedRobot;
 std::string load_key_arg(const Args& args);
 
 struct RobotSession {
-  // --connect HOST:PORT, else an embedded simulated robot in lockstep with `seed`; --gait FILE
-  RobotSession(const Args& args, std::uint64_t seed, bool truth);
+  // --connect HOST:PORT, else an embedded simulated robot in lockstep with `seed`, whose IMU is
+  // calibrated first (a resident loads its own calibration file); --gait FILE; --record FILE
+  // records the session (docs/session-log.md) as `program`
+  RobotSession(const Args& args, std::uint64_t seed, bool truth, const std::string& program);
   ~RobotSession();
+  // ends the recording; false (and the reason on stderr) if the log could not be written
+  bool finish_recording();
   RobotDescription robot;
   Gait gait;
   std::unique_ptr<EmbeddedRobot> embedded;
+  std::unique_ptr<rec::SessionRecorder> recorder;  // declared before the link that uses it
   std::unique_ptr<ControlLink> link;
 };
 

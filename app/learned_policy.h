@@ -15,6 +15,7 @@ namespace bipedlab {
 struct LearnedPolicy {
   InversePolicy policy;
   std::shared_ptr<const GaussianActor> actor;  // null: the policy alone
+  int action_repeat = 1;  // control steps the actor's output is held (the file's action_repeat)
 
   // the actor's mean over the 47-dim state, expanded to the joints (§5.4.1); empty without one
   Residual residual() const;
