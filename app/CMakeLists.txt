@@ -5,9 +5,14 @@ target_link_libraries(bipedlab-resident PRIVATE bipedlab_hw)  # --backend dynami
 bipedlab_warnings(bipedlab-resident)
 
 # the app's pieces that do not need Qt (embedded robot, headless jobs), shared with tests
-add_library(bipedlab_app STATIC embedded_robot.cc probe.cc control_link.cc ip_jobs.cc experiment.cc
-            experiment_output.cc learned_policy.cc)
-target_link_libraries(bipedlab_app PUBLIC bipedlab_core bipedlab_sim bipedlab_net bipedlab_rec)
+# the embedded robot and the links to a robot: what the server tests need (and build again under
+# the sanitizers), without the learning jobs
+add_library(bipedlab_robot STATIC embedded_robot.cc probe.cc control_link.cc)
+target_link_libraries(bipedlab_robot PUBLIC bipedlab_core bipedlab_sim bipedlab_net)
+bipedlab_warnings(bipedlab_robot)
+add_library(bipedlab_app STATIC ip_jobs.cc experiment.cc experiment_output.cc learned_policy.cc)
+target_link_libraries(bipedlab_app PUBLIC bipedlab_robot bipedlab_core bipedlab_sim bipedlab_net
+                      bipedlab_rec)
 # the session recorder's ControlLink (rec/, docs/session-log.md)
 target_sources(bipedlab_app PRIVATE recording_link.cc)
 bipedlab_warnings(bipedlab_app)

@@ -3,12 +3,12 @@ bipedlab_test(test_net
   LIBS bipedlab_net LABELS unit)
 bipedlab_test(test_server
   SOURCES test_server.cc
-  LIBS bipedlab_app LABELS integration TIMEOUT 120)
+  LIBS bipedlab_robot LABELS integration TIMEOUT 120)
 bipedlab_test(test_server_load
   SOURCES test_server_load.cc
-  LIBS bipedlab_app LABELS integration TIMEOUT 120 SERIAL)
+  LIBS bipedlab_robot LABELS integration TIMEOUT 120 SERIAL)
 # MODE_CALIBRATE end to end: the real resident (a child process) calibrates, saves, reloads
 bipedlab_test(test_calibration_net
   SOURCES test_calibration.cc
-  LIBS bipedlab_app LABELS integration TIMEOUT 120)
+  LIBS bipedlab_robot LABELS integration TIMEOUT 120)
 add_dependencies(test_calibration_net bipedlab-resident)
