@@ -10,6 +10,7 @@
 #include <random>
 #include <string>
 
+#include "bench/bench_timing.h"
 #include "core/acer.h"
 #include "core/replay.h"
 #include "core/rl_learner.h"
@@ -17,27 +18,11 @@
 #include "core/step_size.h"
 
 using namespace bipedlab;
-using Clock = std::chrono::steady_clock;
+using bench::Clock;
+using bench::gemm_gflops;
+using bench::since;
 
 namespace {
-double since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-// the best of a few timed runs of C = A·B (n × n), in GFLOP/s
-double gemm_gflops(int n, double seconds) {
-  Eigen::MatrixXd A = Eigen::MatrixXd::Random(n, n), B = Eigen::MatrixXd::Random(n, n), C(n, n);
-  double best = 0.0;
-  const auto t0 = Clock::now();
-  while (since(t0) < seconds) {
-    const auto t = Clock::now();
-    C.noalias() = A * B;
-    const double s = since(t);
-    best = std::max(best, 2.0 * double(n) * n * n / s * 1e-9);
-  }
-  if (C(0, 0) == 12345.678) std::printf(" ");  // keep C alive
-  return best;
-}
 
 // FLOPs of one forward pass of sizes {in, h, out} on B columns, and of one column's backward
 double forward_flops(int in, int h, int out, double B) {

@@ -26,36 +26,22 @@
 
 #include "app/embedded_robot.h"
 #include "app/ip_jobs.h"
+#include "bench/bench_timing.h"
 #include "core/config.h"
 #include "core/mlp_train.h"
 #include "net/auth.h"
 
 using namespace bipedlab;
-using Clock = std::chrono::steady_clock;
+using bench::Clock;
+using bench::gemm_gflops;
+using bench::since;
 
 namespace {
 
 constexpr double kThresholds[2] = {5.0, 1.0};  // servo units²: the thesis's, ours
 
-double since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 // this process's CPU time (s): less sensitive than the wall clock to a loaded machine
 double cpu_now() { return double(std::clock()) / CLOCKS_PER_SEC; }
-
-// the best of a few timed runs of C = A·B (n × n), in GFLOP/s
-double gemm_gflops(int n, double seconds) {
-  Eigen::MatrixXd A = Eigen::MatrixXd::Random(n, n), B = Eigen::MatrixXd::Random(n, n), C(n, n);
-  double best = 0.0;
-  const auto t0 = Clock::now();
-  while (since(t0) < seconds) {
-    const auto t = Clock::now();
-    C.noalias() = A * B;
-    best = std::max(best, 2.0 * double(n) * n * n / since(t) * 1e-9);
-  }
-  if (C(0, 0) == 12345.678) std::printf(" ");  // keep C alive
-  return best;
-}
 
 // an NPY v1.0 file of float64: a column-major rows × cols matrix is the C-order array
 // (cols, rows), i.e. one sample per row as numpy.load reads it
