@@ -62,7 +62,7 @@ std::string load_key_arg(const Args& args) {
 }
 
 RobotSession::RobotSession(const Args& args, std::uint64_t seed, bool truth,
-                           const std::string& program)
+                           const std::string& program, bool calibrate_embedded)
     : robot(RobotDescription::load(RobotDescription::default_path())),
       gait(Gait::load(args.str("gait", Gait::default_path()), robot)) {
   net::ClientOptions opts;
@@ -96,7 +96,7 @@ RobotSession::RobotSession(const Args& args, std::uint64_t seed, bool truth,
         [](const std::string& e) { std::cerr << "bipedlab: record: " << e << std::endl; });
     link = std::make_unique<RecordingLink>(std::move(link), *recorder);
   }
-  if (embedded) {
+  if (embedded && calibrate_embedded) {
     std::string text, why;
     if (!calibrate_imu(*link, seed, &text, &why))
       throw std::runtime_error("the embedded robot's IMU calibration failed: " + why);
@@ -288,7 +288,8 @@ int cmd_experiment(const Args& args) {
                      " holds a previous run (report.json); use --force to "
                      "overwrite it or choose another --out");
   make_dir(out);
-  RobotSession s(args, cfg.seed, true, "bipedlab experiment");
+  // the experiment's own stage calibrates (once) when its config asks for it
+  RobotSession s(args, cfg.seed, true, "bipedlab experiment", !cfg.calibrate);
   ExperimentHooks hooks;
   hooks.progress = [&](const std::string& l) { progress_line(args, l); };
   if (s.recorder)

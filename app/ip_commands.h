@@ -21,9 +21,10 @@ std::string load_key_arg(const Args& args);
 
 struct RobotSession {
   // --connect HOST:PORT, else an embedded simulated robot in lockstep with `seed`, whose IMU is
-  // calibrated first (a resident loads its own calibration file); --gait FILE; --record FILE
-  // records the session (docs/session-log.md) as `program`
-  RobotSession(const Args& args, std::uint64_t seed, bool truth, const std::string& program);
+  // calibrated first unless the job calibrates it itself (a resident loads its own calibration
+  // file); --gait FILE; --record FILE records the session (docs/session-log.md) as `program`
+  RobotSession(const Args& args, std::uint64_t seed, bool truth, const std::string& program,
+               bool calibrate_embedded = true);
   ~RobotSession();
   // ends the recording; false (and the reason on stderr) if the log could not be written
   bool finish_recording();

@@ -202,14 +202,6 @@ RecordResult record_gait(ControlLink& link, const RobotDescription& robot, const
   RecordResult r;
   wire::StateFrame f;
   std::string why;
-  if (cfg.calibrate) {
-    std::string text;
-    if (!calibrate_imu(link, cfg.seed, &text, &why)) {
-      r.error = "record: calibrate: " + why;
-      return r;
-    }
-    if (progress) progress("record: " + text);
-  }
   const long long steps = std::llround(cfg.cycles * gait.cycle_s() / kControlPeriod);
   std::vector<Eigen::VectorXd> xs, us;
   std::vector<double> ts;

@@ -23,8 +23,7 @@ struct RecordConfig {
   int runs = 3;         // runs, each from standing (seeds seed, seed + 1, ...)
   StateSet state = StateSet::kReduced;
   std::uint64_t seed = 1;
-  double stand_s = 1.0;    // standing in p0 before the gait starts
-  bool calibrate = false;  // calibrate the IMU first (the estimator's forces and phase use it)
+  double stand_s = 1.0;  // standing in p0 before the gait starts
 };
 
 struct RecordResult {
