@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 
@@ -111,6 +112,174 @@ void ReplayBuffer::window(int i, int K, Window& w) const {
 int ReplayBuffer::draw_start(std::mt19937_64& rng) const {
   if (size_ < 1) throw std::logic_error("replay: draw from an empty database");
   return std::uniform_int_distribution<int>(0, size_ - 1)(rng);
+}
+
+}  // namespace bipedlab
+
+// --- serialization (checkpoints) ---
+namespace bipedlab {
+
+namespace {
+constexpr char kMagic[4] = {'B', 'L', 'R', 'B'};
+constexpr std::uint8_t kStoredX = 0x80;  // the sample's x is in the stream (else x = prev x_next)
+
+std::uint64_t fnv1a(const std::string& s, std::size_t n) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (std::size_t i = 0; i < n; ++i) {
+    h ^= std::uint8_t(s[i]);
+    h *= 0x100000001b3ULL;
+  }
+  return h;
+}
+
+void put_u64(std::string& out, std::uint64_t v) {
+  for (int k = 0; k < 8; ++k) out.push_back(char(std::uint8_t(v >> (8 * k))));
+}
+void put_u32(std::string& out, std::uint32_t v) {
+  for (int k = 0; k < 4; ++k) out.push_back(char(std::uint8_t(v >> (8 * k))));
+}
+void put_double(std::string& out, double d) {
+  std::uint64_t v;
+  std::memcpy(&v, &d, sizeof v);
+  put_u64(out, v);
+}
+template <class V>
+void put_vec(std::string& out, const V& v) {
+  for (Eigen::Index i = 0; i < v.size(); ++i) put_double(out, v[i]);
+}
+
+// reads from the serialized bytes, failing with the offset when they end early
+struct Reader {
+  const std::string& s;
+  std::size_t pos = 0, end = 0;
+  [[noreturn]] void fail(const std::string& what) const {
+    throw std::invalid_argument("replay database: " + what + " (at byte " + std::to_string(pos) +
+                                " of " + std::to_string(s.size()) + ")");
+  }
+  void need(std::size_t n) {
+    if (end - pos < n) fail("truncated");
+  }
+  std::uint64_t u64() {
+    need(8);
+    std::uint64_t v = 0;
+    for (int k = 0; k < 8; ++k)
+      v |= std::uint64_t(std::uint8_t(s[pos + std::size_t(k)])) << (8 * k);
+    pos += 8;
+    return v;
+  }
+  std::uint32_t u32() {
+    need(4);
+    std::uint32_t v = 0;
+    for (int k = 0; k < 4; ++k)
+      v |= std::uint32_t(std::uint8_t(s[pos + std::size_t(k)])) << (8 * k);
+    pos += 4;
+    return v;
+  }
+  std::uint8_t u8() {
+    need(1);
+    return std::uint8_t(s[pos++]);
+  }
+  double number() {
+    const std::uint64_t v = u64();
+    double d;
+    std::memcpy(&d, &v, sizeof d);
+    if (!std::isfinite(d)) {
+      pos -= 8;
+      fail("non-finite value");
+    }
+    return d;
+  }
+  template <class V>
+  void vec(V&& v) {
+    for (Eigen::Index i = 0; i < v.size(); ++i) v[i] = number();
+  }
+};
+}  // namespace
+
+std::string ReplayBuffer::serialize() const {
+  std::string out;
+  const std::size_t per = std::size_t(1 + 8 * (2 * state_dim_ + action_dim_ + 2));
+  out.reserve(48 + std::size_t(size_) * per);
+  out.append(kMagic, 4);
+  put_u32(out, kFormatVersion);
+  put_u32(out, std::uint32_t(capacity_));
+  put_u32(out, std::uint32_t(state_dim_));
+  put_u32(out, std::uint32_t(action_dim_));
+  put_u32(out, std::uint32_t(size_));
+  put_u64(out, std::uint64_t(total_));
+  put_u64(out, std::uint64_t(discontinuities_));
+  const std::size_t xbytes = sizeof(double) * std::size_t(state_dim_);
+  for (int i = 0; i < size_; ++i) {
+    const int p = phys(i);
+    const bool same_x =
+        i > 0 && std::memcmp(X_.col(p).data(), Xn_.col(phys(i - 1)).data(), xbytes) == 0;
+    out.push_back(char(flags_[std::size_t(p)] | (same_x ? 0 : kStoredX)));
+    if (!same_x) put_vec(out, X_.col(p));
+    put_vec(out, U_.col(p));
+    put_double(out, logp_[p]);
+    put_double(out, r_[p]);
+    put_vec(out, Xn_.col(p));
+  }
+  put_u64(out, fnv1a(out, out.size()));
+  return out;
+}
+
+void ReplayBuffer::deserialize(const std::string& bytes) {
+  Reader rd{bytes, 0, bytes.size()};
+  if (bytes.size() < 4 + 8 || std::memcmp(bytes.data(), kMagic, 4) != 0)
+    rd.fail("not a serialized replay database (no BLRB magic)");
+  rd.end = bytes.size() - 8;
+  {
+    Reader tail{bytes, rd.end, bytes.size()};
+    if (tail.u64() != fnv1a(bytes, rd.end)) rd.fail("checksum mismatch");
+  }
+  rd.pos = 4;
+  const std::uint32_t version = rd.u32();
+  if (version != kFormatVersion)
+    rd.fail("format version " + std::to_string(version) + ", expected " +
+            std::to_string(kFormatVersion));
+  const std::uint32_t cap = rd.u32(), sd = rd.u32(), ad = rd.u32(), n = rd.u32();
+  if (cap != std::uint32_t(capacity_) || sd != std::uint32_t(state_dim_) ||
+      ad != std::uint32_t(action_dim_))
+    rd.fail("shape capacity " + std::to_string(cap) + ", state " + std::to_string(sd) +
+            ", action " + std::to_string(ad) + "; this database has " + std::to_string(capacity_) +
+            ", " + std::to_string(state_dim_) + ", " + std::to_string(action_dim_));
+  if (n > cap) rd.fail(std::to_string(n) + " samples in a capacity of " + std::to_string(cap));
+  const std::uint64_t total = rd.u64(), disc = rd.u64();
+  if (total < n || total > (1ULL << 62) || disc > total)
+    rd.fail("counters (added " + std::to_string(total) + ", breaks " + std::to_string(disc) +
+            ") do not fit " + std::to_string(n) + " samples");
+  // everything is read into new storage first: a failure leaves this database unchanged
+  Eigen::MatrixXd X(state_dim_, capacity_), Xn(state_dim_, capacity_), U(action_dim_, capacity_);
+  Eigen::VectorXd logp(capacity_), r(capacity_);
+  std::vector<std::uint8_t> flags(std::size_t(capacity_), 0);
+  for (int i = 0; i < int(n); ++i) {
+    const std::uint8_t f = rd.u8();
+    if (f & ~std::uint8_t(kStoredX | kTerminal | kTimeLimit | kBreak))
+      rd.fail("unknown flags " + std::to_string(f) + " of sample " + std::to_string(i));
+    if (f & kStoredX)
+      rd.vec(X.col(i));
+    else if (i == 0)
+      rd.fail("the oldest sample has no state");
+    else
+      X.col(i) = Xn.col(i - 1);
+    rd.vec(U.col(i));
+    logp[i] = rd.number();
+    r[i] = rd.number();
+    rd.vec(Xn.col(i));
+    flags[std::size_t(i)] = std::uint8_t(f & ~kStoredX);
+  }
+  if (rd.pos != rd.end) rd.fail(std::to_string(rd.end - rd.pos) + " bytes after the last sample");
+  X_ = std::move(X);
+  Xn_ = std::move(Xn);
+  U_ = std::move(U);
+  logp_ = std::move(logp);
+  r_ = std::move(r);
+  flags_ = std::move(flags);
+  size_ = int(n);
+  oldest_ = 0;
+  total_ = (long long)total;
+  discontinuities_ = (long long)disc;
 }
 
 }  // namespace bipedlab

@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <random>
+#include <string>
 #include <vector>
 
 namespace bipedlab {
@@ -65,6 +66,18 @@ class ReplayBuffer {
 
   // uniform over the stored samples (Algorithm 1, line 10); size() must be > 0
   int draw_start(std::mt19937_64& rng) const;
+
+  // checkpoints (docs/experiment-db.md): the stored samples oldest first with their episode
+  // flags and the counters, as compact little-endian binary ("BLRB", format version
+  // kFormatVersion, FNV-1a checksum at the end); a sample whose x is bit for bit its
+  // predecessor's x_next stores it once. The logical order is kept, so the replay draws of a
+  // restored database are those of the original.
+  static constexpr std::uint32_t kFormatVersion = 1;
+  std::string serialize() const;
+  // replaces the contents with a serialized database of this capacity and these dimensions;
+  // throws std::invalid_argument naming what is wrong (magic, version, shape, length, flags,
+  // checksum, a non-finite value) and then leaves the database unchanged
+  void deserialize(const std::string& bytes);
 
  private:
   int phys(int i) const { return (oldest_ + i) % capacity_; }

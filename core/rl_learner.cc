@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <sstream>
 #include <stdexcept>
+#include <utility>
 
 namespace bipedlab {
 
@@ -367,5 +369,52 @@ void Learner::load(const ConfigNode& n) {
 }
 
 void Learner::load_file(const std::string& path) { load(ConfigNode::load_file(path)); }
+
+std::string Learner::database_bytes() const {
+  std::lock_guard<std::mutex> lk(db_mu_);
+  return db_.serialize();
+}
+
+nlohmann::json Learner::run_state() const {
+  std::lock_guard<std::mutex> learn(learn_mu_);
+  std::ostringstream opt, control;
+  opt << opt_rng_;
+  control << control_rng_;  // the control thread's: call between control steps
+  std::lock_guard<std::mutex> lk(db_mu_);
+  return {{"pending", pending_},  {"dropped", dropped_},
+          {"last_D", last_D_},    {"mean_abs_D", mean_abs_D_},
+          {"opt_rng", opt.str()}, {"control_rng", control.str()},
+          {"message", message_},  {"diverged", diverged_.load()}};
+}
+
+void Learner::restore(const std::string& database, const ConfigNode& n) {
+  n.expect_keys({"pending", "dropped", "last_D", "mean_abs_D", "opt_rng", "control_rng", "message",
+                 "diverged"});
+  const double pending = n.number("pending", 0.0, 1e15);
+  const double dropped = n.number("dropped", 0.0, 1e18);
+  const double last_D = n.number("last_D", -1e300, 1e300);
+  const double mean_abs_D = n.number("mean_abs_D", 0.0, 1e300);
+  std::mt19937_64 opt, control;
+  for (const auto& [key, rng] :
+       {std::pair<const char*, std::mt19937_64*>{"opt_rng", &opt}, {"control_rng", &control}}) {
+    std::istringstream in(n.string(key));
+    in >> *rng;
+    if (!in) n.at(key).fail("expected a random engine's state");
+  }
+  ReplayBuffer db(cfg_.replay_capacity, cfg_.state_dim, cfg_.action_dim);
+  db.deserialize(database);
+  if (running_) throw std::logic_error("learner: restore while the optimisation thread runs");
+  std::lock_guard<std::mutex> learn(learn_mu_);
+  opt_rng_ = opt;
+  last_D_ = last_D;
+  mean_abs_D_ = mean_abs_D;
+  std::lock_guard<std::mutex> lk(db_mu_);
+  db_ = std::move(db);
+  pending_ = pending;
+  dropped_ = dropped;
+  control_rng_ = control;
+  message_ = n.string("message");
+  diverged_ = n.boolean("diverged");
+}
 
 }  // namespace bipedlab

@@ -121,6 +121,14 @@ class Learner {
   // ConfigError naming the field when a shape or the format does not match this learner
   void load(const ConfigNode& n);
   void load_file(const std::string& path);
+  // checkpoints (docs/experiment-db.md): what to_json leaves out — the replay database
+  // (ReplayBuffer::serialize) and the run state (pending and dropped replay steps, the random
+  // streams, D's averages); restore() after load() continues the run as it would have gone on.
+  // restore throws std::invalid_argument / ConfigError naming what does not fit; not while the
+  // thread runs
+  std::string database_bytes() const;
+  nlohmann::json run_state() const;
+  void restore(const std::string& database, const ConfigNode& run_state);
 
  private:
   bool replay_one();  // one replay step; false if none could be done

@@ -1,0 +1,198 @@
+// SIGKILL + resume (docs/experiment-db.md): a seeded tiny experiment runs as a child
+// `bipedlab --headless experiment`, is killed once its database holds ≥ 2 episodes, and
+// `--resume DIR` finishes it on a fresh embedded robot. The episodes are 1..N without gaps or
+// duplicates, at most the interrupted episode was lost, and report.json's totals are the sums
+// over the database's episodes. Resumes with another config or seed, and of a finished run, are
+// refused with exit 2 naming the difference.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "db/experiment_db.h"
+
+using namespace bipedlab::db;
+
+namespace {
+
+const std::string kBinary = std::string(BIPEDLAB_BINARY_DIR) + "/app/bipedlab";
+
+// lighter than tests/app's light experiment: 5 learning episodes of 4 s, tests every 2
+const char* kConfig = R"({
+  "seed": 5,
+  "record": {"cycles": 2, "runs": 1},
+  "fit": {"augment": 0, "mse": 3},
+  "check_s": 2,
+  "learn": {"minutes": 0.3333333333333333, "episode_s": 4, "test_every": 2, "test_s": 1,
+            "learner": {"cap": 1, "actor_hidden": 20, "critic_hidden": 40,
+                        "replay_capacity": 1500}},
+  "eval": {"short_s": 1, "long_s": 1}
+})";
+
+std::string read_file(const std::string& p) {
+  std::ifstream f(p, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+}
+
+void write_file(const std::string& p, const std::string& s) {
+  std::ofstream f(p, std::ios::binary | std::ios::trunc);
+  f << s;
+}
+
+// the child `bipedlab args...` with stderr to err_file; returns its pid
+pid_t spawn(const std::vector<std::string>& args, const std::string& err_file) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    std::FILE* e = std::freopen(err_file.c_str(), "w", stderr);
+    std::FILE* o = std::freopen("/dev/null", "w", stdout);
+    (void)e;
+    (void)o;
+    std::vector<char*> argv;
+    argv.push_back(const_cast<char*>(kBinary.c_str()));
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    ::execv(kBinary.c_str(), argv.data());
+    std::_Exit(127);
+  }
+  return pid;
+}
+
+int wait_exit(pid_t pid) {
+  int st = 0;
+  ::waitpid(pid, &st, 0);
+  return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+}
+
+int run(const std::vector<std::string>& args, const std::string& err_file) {
+  return wait_exit(spawn(args, err_file));
+}
+
+// the episodes of the newest run (0 while the database is not there yet)
+std::size_t episodes_in(const std::string& path) {
+  if (::access(path.c_str(), F_OK) != 0) return 0;
+  try {
+    auto d = ExperimentDb::open(path, false);
+    const auto r = d->last_run();
+    return r ? d->episodes(r->id).size() : 0;
+  } catch (const DbError&) {
+    return 0;  // being created
+  }
+}
+
+}  // namespace
+
+TEST(ExperimentResume, SigkillThenResumeCountsTheWholeRunOnce) {
+  char tmpl[] = "/tmp/bipedlab-resume-XXXXXX";
+  ASSERT_NE(::mkdtemp(tmpl), nullptr);
+  const std::string dir = tmpl, out = dir + "/run", cfg = dir + "/tiny.json";
+  const std::string db = out + "/experiment.db", err = dir + "/stderr.txt";
+  write_file(cfg, kConfig);
+  const auto t0 = std::chrono::steady_clock::now();
+
+  // the run, killed once two episodes are committed
+  const pid_t pid = spawn({"--headless", "experiment", cfg, "--out", out, "--quiet"}, err);
+  ASSERT_GT(pid, 0);
+  bool killed = false;
+  for (int i = 0; i < 1200 && !killed; ++i) {  // 60 s at most
+    if (episodes_in(db) >= 2) {
+      ASSERT_EQ(::kill(pid, SIGKILL), 0);
+      killed = true;
+    } else {
+      int st = 0;
+      if (::waitpid(pid, &st, WNOHANG) == pid) FAIL() << "the run ended early: " << read_file(err);
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+  }
+  ASSERT_TRUE(killed) << "no 2 episodes in 60 s: " << read_file(err);
+  EXPECT_EQ(wait_exit(pid), 128 + SIGKILL);
+  const double t_kill =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  // what the crash left: its newest checkpoint is its last episode's (one transaction)
+  std::size_t n_before = 0;
+  {
+    auto d = ExperimentDb::open(db, false);
+    const auto r = d->last_run();
+    ASSERT_TRUE(r.has_value());
+    EXPECT_EQ(r->status, "running");
+    n_before = d->episodes(r->id).size();
+    ASSERT_GE(n_before, 2u);
+    const std::vector<int> cks = d->checkpoint_episodes(r->id);
+    ASSERT_FALSE(cks.empty());
+    EXPECT_EQ(cks.front(), int(n_before));
+  }
+  EXPECT_FALSE(::access((out + "/report.json").c_str(), F_OK) == 0);
+
+  // a resume with another config or seed: exit 2, the key named, nothing changed
+  const std::string other = dir + "/other.json";
+  std::string text = kConfig;
+  text.replace(text.find("\"episode_s\": 4"), 14, "\"episode_s\": 5");
+  write_file(other, text);
+  EXPECT_EQ(run({"--headless", "experiment", "--resume", out, other}, err), 2);
+  const std::string why = read_file(err);
+  EXPECT_NE(why.find("learn.episode_s: stored 4"), std::string::npos) << why;
+  EXPECT_NE(why.find("given 5"), std::string::npos) << why;
+  EXPECT_EQ(run({"--headless", "experiment", "--resume", out, "--seed", "6"}, err), 2);
+  EXPECT_NE(read_file(err).find("seed: stored 5, given 6"), std::string::npos) << read_file(err);
+  // a new run into the directory without --force: refused (it holds an interrupted run)
+  EXPECT_EQ(run({"--headless", "experiment", cfg, "--out", out}, err), 2);
+  EXPECT_NE(read_file(err).find("--resume"), std::string::npos) << read_file(err);
+
+  // the resume, with the same config file given again
+  ASSERT_EQ(run({"--headless", "experiment", "--resume", out, cfg, "--quiet"}, err), 0)
+      << read_file(err);
+  const double t_done =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const nlohmann::json rep = nlohmann::json::parse(read_file(out + "/report.json"));
+  auto d = ExperimentDb::open(db, false);
+  const auto r = d->last_run();
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->status, "finished");
+  const std::vector<EpisodeRow> eps = d->episodes(r->id);
+  const std::vector<TestRow> tests = d->tests(r->id);
+  ASSERT_GT(eps.size(), n_before);
+  // 1..N, no gaps, no duplicates; resumed right after the last committed episode
+  for (std::size_t i = 0; i < eps.size(); ++i) EXPECT_EQ(eps[i].episode, int(i) + 1);
+  EXPECT_EQ(rep["resumed"], nlohmann::json::array({int(n_before) + 1}));
+  EXPECT_EQ(d->resumes(r->id), std::vector<int>{int(n_before) + 1});
+  // the report's totals are the database's
+  int falls = 0;
+  double end_s = 0.0;
+  for (const EpisodeRow& e : eps) {
+    falls += e.fell ? 1 : 0;
+    end_s = std::max(end_s, e.sim_s);
+  }
+  for (const TestRow& t : tests) end_s = std::max(end_s, t.sim_s);
+  EXPECT_EQ(rep["episodes"].get<std::size_t>(), eps.size());
+  EXPECT_EQ(rep["falls_learning"].get<int>(), falls);
+  EXPECT_EQ(rep["tests"].size(), tests.size());
+  EXPECT_NEAR(rep["learning_sim_minutes"].get<double>() * 60.0, end_s, 1e-6);
+  EXPECT_NEAR(rep["learning_sim_minutes"].get<double>(), 1.0 / 3.0, 0.01);
+  // consecutive: each episode starts where the previous one (and its test) ended
+  for (std::size_t i = 0; i < eps.size(); ++i)
+    EXPECT_NEAR(eps[i].sim_s - (i ? eps[i - 1].sim_s : 0.0), eps[i].steps * 0.01, 1.0 + 1e-6);
+  // the run's report in the database is report.json's
+  EXPECT_EQ(r->report["episodes"], rep["episodes"]);
+  const std::string csv = read_file(out + "/episodes.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), long(eps.size()) + 1);
+
+  // a finished run: nothing to resume
+  EXPECT_EQ(run({"--headless", "experiment", "--resume", out}, err), 2);
+  EXPECT_NE(read_file(err).find("finished"), std::string::npos) << read_file(err);
+  std::printf(
+      "killed after %.1f s with %zu episodes; resumed and finished at %.1f s, %zu "
+      "episodes\n",
+      t_kill, n_before, t_done, eps.size());
+  d.reset();
+  for (const char* f : {"/run/experiment.db", "/run/experiment.db-wal", "/run/experiment.db-shm"})
+    std::remove((dir + f).c_str());
+  (void)std::system(("rm -rf '" + dir + "'").c_str());
+}
