@@ -15,6 +15,9 @@ target_link_libraries(bipedlab_app PUBLIC bipedlab_robot bipedlab_core bipedlab_
                       bipedlab_rec)
 # the session recorder's ControlLink (rec/, docs/session-log.md)
 target_sources(bipedlab_app PRIVATE recording_link.cc)
+# the experiment database of a run and its resume (db/, docs/experiment-db.md)
+target_sources(bipedlab_app PRIVATE experiment_store.cc)
+target_link_libraries(bipedlab_app PUBLIC bipedlab_db)
 bipedlab_warnings(bipedlab_app)
 
 # bipedlab: the desktop application (ui/, Qt5) and its headless jobs (no display needed)

@@ -55,6 +55,11 @@ Commands:
                       pca.png, policy_initial.json, policy_optimized.json
                       (resources/experiments/*.json);
                       --force overwrites a previous run in DIR, --seed N overrides the config's
+                      and DIR/experiment.db (runs, episodes, a checkpoint after every episode:
+                      docs/experiment-db.md)
+  experiment --resume DIR [FILE]   continue DIR's interrupted run from its last checkpoint on
+                      a fresh robot (at most the interrupted episode is lost); FILE and --seed,
+                      when given, must equal the stored ones
   fit-ip, walk and experiment use an embedded simulated robot in lockstep (--seed N, default 1), or the
   resident at --connect HOST:PORT (real time unless it runs --lockstep); --gait FILE, --quiet;
   the embedded robot's IMU is calibrated first (54 s of robot time); --record FILE.blog records
@@ -150,7 +155,8 @@ int main(int argc, char** argv) {
                "method",  "hidden",     "mse",     "max-epochs", "max-seconds", "lr",
                "kp",      "kv",         "policy",  "duration",   "seed",        "hold",
                "hold-at", "hold-for",   "gait",    "horizon",    "runs",        "augment",
-               "noise",   "csv",        "mcap",    "mode",       "estimator",   "record"});
+               "noise",   "csv",        "mcap",    "mode",       "estimator",   "record",
+               "resume"});
     if (args.flag("help")) {
       std::cout << kUsage << rec_commands_usage();
       return 0;

@@ -26,6 +26,15 @@ struct SpeedFilter {
     started = true;
   }
 };
+
+// a resumed run's fit: the checkpoint's policy (docs/experiment-db.md)
+FitResult resumed_fit(const ExperimentCheckpoint& c) {
+  FitResult f;
+  f.ok = true;
+  f.policy = c.policy;
+  f.train.mse = c.fit_mse;
+  return f;
+}
 }  // namespace
 
 double RewardConfig::reward(const Observation& o) const {
@@ -209,10 +218,16 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
       return fail(stopped() ? kStopped : "calibrate: " + why);
     say("calibrate: " + text);
   }
+  // a resumed run takes the recorded dataset, the fit and the check's figures from its checkpoint
+  const ExperimentCheckpoint* resume = hooks.resume;
+  if (resume)
+    say("resume: after episode " + std::to_string(resume->episode) + ", " +
+        std::to_string(resume->learned_s / 60.0) + " min of learning");
   // stages 1-2: the initial gait, recorded
   stage("record", 0.0);
   say("stage record: initial gait, " + std::to_string(cfg.record.runs) + " run(s)");
-  RecordResult rr = record_gait(link, robot, gait, cfg.record, hooks.progress);
+  RecordResult rr = resume ? RecordResult{true, "", resume->dataset}
+                           : record_gait(link, robot, gait, cfg.record, hooks.progress);
   if (!rr.ok) return fail(rr.error);
   res.dataset = rr.data;
   if (stopped()) return fail(kStopped);
@@ -220,10 +235,11 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   stage("fit", 0.0);
   say("stage fit: inverse-prediction policy on " + std::to_string(rr.data.size()) + " samples");
   const int max_epochs = std::max(1, cfg.fit.train.max_epochs);
-  FitResult fr = fit_inverse_policy(rr.data, robot, cfg.fit, [&](int epoch, double) {
-    stage("fit", std::min(1.0, double(epoch) / max_epochs));
-    return !stopped();
-  });
+  FitResult fr = resume ? resumed_fit(*resume)
+                        : fit_inverse_policy(rr.data, robot, cfg.fit, [&](int epoch, double) {
+                            stage("fit", std::min(1.0, double(epoch) / max_epochs));
+                            return !stopped();
+                          });
   if (stopped()) return fail(kStopped);
   if (!fr.ok) return fail(fr.error);
   res.policy = fr.policy;
@@ -232,7 +248,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   stage("check", 0.0);
   say("stage check: the inverse-prediction policy walks " + std::to_string(cfg.check_s) + " s");
   std::vector<Eigen::VectorXd> states;
-  {
+  if (!resume) {
     WalkConfig wc;
     wc.duration_s = cfg.check_s;
     wc.seed = cfg.seed;
@@ -246,6 +262,8 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
       return fail("check: the inverse-prediction policy fell in " + std::to_string(cfg.check_s) +
                   " s of walking; nothing to learn on");
     res.report["speed_check_cm_s"] = check.speed_cm_s;
+  } else {
+    res.report = resume->report;
   }
   Eigen::MatrixXd S(47, Eigen::Index(states.size()));
   for (std::size_t i = 0; i < states.size(); ++i) S.col(Eigen::Index(i)) = states[i];
@@ -255,7 +273,21 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   lc.a_min = Eigen::VectorXd::Constant(8, -cfg.action_range_deg * kDeg);
   lc.a_max = Eigen::VectorXd::Constant(8, cfg.action_range_deg * kDeg);
   lc.sigma = Eigen::VectorXd::Constant(8, cfg.sigma_deg * kDeg);
-  Learner learner(lc, Standardizer::fit(S, 1e-3));
+  // resumed: the checkpoint's networks (with their scalers), step sizes and replay database
+  Learner learner(lc, resume ? Standardizer::identity(47) : Standardizer::fit(S, 1e-3));
+  GaussianActor resumed_best;
+  if (resume) {
+    try {
+      learner.load(ConfigNode::parse(resume->learner.dump(), "checkpoint: learner"));
+      learner.restore(resume->replay,
+                      ConfigNode::parse(resume->learner_run.dump(), "checkpoint: learner_run"));
+      if (resume->have_best)
+        resumed_best = GaussianActor::from_config(
+            ConfigNode::parse(resume->best_actor.dump(), "checkpoint: best_actor"), 47, 8);
+    } catch (const std::exception& e) {
+      return fail(std::string("resume: ") + e.what());
+    }
+  }
 
   // a test episode: the actor's mean (no noise, nothing registered) walks test_s from standing;
   // scored by the same reward (estimator only) — the checkpoint with the best score is the
@@ -310,6 +342,13 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   GaussianActor best_actor;
   TestRecord best;
   bool have_best = false;
+  if (resume) {
+    res.episodes = resume->episodes;
+    res.tests = resume->tests;
+    have_best = resume->have_best;
+    best = resume->best;
+    best_actor = resumed_best;
+  }
   auto run_test = [&](int episode_no, double& walked_s) {
     TestRecord tr;
     std::string why;
@@ -333,16 +372,45 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   // stage 5: learn (Algorithm 2), lockstep: the pending replay steps run between control steps
   const long long episode_steps = std::max(1LL, std::llround(cfg.episode_s / kControlPeriod));
   const double learn_s = cfg.learn_minutes * 60.0;
-  double learned_s = 0.0;
+  double learned_s = resume ? resume->learned_s : 0.0;
   // the end, half a step early: a sum of 0.01 s steps misses learn_s by rounding, and a
   // comparison with learn_s itself would add a one-step episode
   const double learn_end = learn_s - 0.5 * kControlPeriod;
-  int episode = 0;
+  int episode = resume ? resume->episode : 0;
+  // the run's state after each episode for hooks.checkpoint (docs/experiment-db.md)
+  const double wall_before = resume ? resume->wall_s : 0.0;
+  ExperimentCheckpoint ck;
+  auto checkpoint = [&](int episode_no) {
+    if (!hooks.checkpoint) return std::string();
+    if (ck.dataset.size() == 0) {  // unchanged from here on: copied once
+      ck.policy = ip;
+      ck.dataset = res.dataset;
+      ck.fit_mse = fr.train.mse;
+    }
+    ck.episode = episode_no;
+    ck.learned_s = learned_s;
+    ck.wall_s = wall_before + std::chrono::duration<double>(WallClock::now() - t0).count();
+    ck.learner = learner.to_json();
+    ck.learner_run = learner.run_state();
+    ck.replay = learner.database_bytes();
+    ck.episodes = res.episodes;
+    ck.tests = res.tests;
+    ck.have_best = have_best;
+    ck.best = best;
+    ck.best_actor = have_best ? best_actor.to_json() : nlohmann::json();
+    ck.report = res.report;
+    std::string why;
+    return hooks.checkpoint(ck, &why) ? std::string() : "checkpoint: " + why;
+  };
   stage("learn", 0.0);
   say("stage learn: " + std::to_string(cfg.learn_minutes) + " simulated minutes");
-  if (cfg.test_every > 0) {
+  if (cfg.test_every > 0 && !resume) {
     const std::string e = run_test(0, learned_s);  // the fresh actor: u_θ ≈ 0
     if (!e.empty()) return fail("learn: " + e);
+  }
+  if (!resume) {
+    const std::string e = checkpoint(0);
+    if (!e.empty()) return fail(e);
   }
   while (learned_s < learn_end) {
     if (stopped()) return fail(kStopped);
@@ -426,6 +494,8 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
       const std::string e = run_test(episode, learned_s);
       if (!e.empty()) return fail("learn: " + e);
     }
+    const std::string ce = checkpoint(episode);
+    if (!ce.empty()) return fail(ce);
   }
 
   // stage 6: evaluate the initial and the optimized policy (the actor's mean, no noise)
@@ -499,7 +569,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   j["fit_mse"] = fr.train.mse;
   j["speed_source"] = res.initial_short.speed_source;
   j["seed"] = cfg.seed;
-  j["wall_seconds"] = std::chrono::duration<double>(WallClock::now() - t0).count();
+  j["wall_seconds"] = wall_before + std::chrono::duration<double>(WallClock::now() - t0).count();
   stage("evaluate", 1.0);
   res.ok = true;
   return res;

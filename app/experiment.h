@@ -106,6 +106,27 @@ struct ExperimentResult {
   IpDataset dataset;     // the recorded initial gait (its PCA: thesis Fig 5.3)
 };
 
+// a run's state after `episode` learning episodes and the test that follows (0: after the check
+// stage, the fresh actor's test included): what run_experiment needs to continue the run
+// (ExperimentHooks::resume; stored by app/experiment_store, docs/experiment-db.md)
+struct ExperimentCheckpoint {
+  int episode = 0;
+  double learned_s = 0.0;      // learning time so far, test episodes included
+  double wall_s = 0.0;         // wall time of the run so far, over all its processes
+  nlohmann::json learner;      // Learner::to_json(): networks, scalers, step sizes, counters
+  nlohmann::json learner_run;  // Learner::run_state(): pending steps, random streams
+  std::string replay;          // Learner::database_bytes(): the replay database
+  std::vector<EpisodeRecord> episodes;  // every episode so far
+  std::vector<TestRecord> tests;
+  bool have_best = false;  // the best tested actor so far (the optimized policy's candidate)
+  TestRecord best;
+  nlohmann::json best_actor;  // GaussianActor::to_json()
+  nlohmann::json report;      // the report's keys set before learning (speed_check_cm_s ...)
+  double fit_mse = 0.0;
+  InversePolicy policy;  // the fitted inverse-prediction policy (no actor)
+  IpDataset dataset;     // the recorded initial gait
+};
+
 // what a host (the app's experiment panel, a recorder) sees of a running experiment and how it
 // steers it; every member is optional. The callbacks run on the experiment's thread.
 struct ExperimentHooks {
@@ -117,6 +138,13 @@ struct ExperimentHooks {
   // while pause is set the experiment holds between control steps (lockstep: the robot waits)
   const std::atomic<bool>* stop = nullptr;
   const std::atomic<bool>* pause = nullptr;
+  // after the check stage (episode 0) and after every learning episode and its test: the run's
+  // state; false (with the reason) ends the run with the error "checkpoint: <reason>"
+  std::function<bool(const ExperimentCheckpoint&, std::string* why)> checkpoint;
+  // continue a run from this checkpoint instead of starting one: on a fresh robot the IMU
+  // calibration runs again, record, fit and check are skipped, learning goes on after
+  // resume->episode, and the report counts the whole run
+  const ExperimentCheckpoint* resume = nullptr;
 };
 
 ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot, const Gait& gait,

@@ -11,6 +11,7 @@
 #include "app/embedded_robot.h"
 #include "app/experiment.h"
 #include "app/experiment_output.h"
+#include "app/experiment_store.h"
 #include "app/ip_jobs.h"
 #include "app/learned_policy.h"
 #include "app/recording_link.h"
@@ -275,19 +276,62 @@ int cmd_walk(const Args& args) {
 namespace bipedlab {
 
 int cmd_experiment(const Args& args) {
-  if (args.positional().size() < 2) throw UsageError("experiment: expected a config FILE");
-  const std::string out = args.str("out", "");
-  if (out.empty()) throw UsageError("experiment: --out DIR is required");
-  ExperimentConfig cfg = ExperimentConfig::load(args.positional()[1]);  // ConfigError: exit 2
+  // --resume DIR: the interrupted run in DIR goes on (docs/experiment-db.md)
+  const bool resuming = args.has("resume");
+  const bool have_file = args.positional().size() >= 2;
+  if (!have_file && !resuming)
+    throw UsageError("experiment: expected a config FILE (or --resume DIR)");
+  if (resuming && args.has("out"))
+    throw UsageError("experiment: --resume DIR names the run's directory; no --out with it");
+  if (resuming && args.flag("force")) throw UsageError("experiment: --force: not with --resume");
+  const std::string out = resuming ? args.str("resume", "") : args.str("out", "");
+  if (out.empty())
+    throw UsageError(resuming ? "--resume: expected the run's directory"
+                              : "experiment: --out DIR is required");
+  ExperimentConfig cfg;
+  nlohmann::json config_file;
+  if (have_file) {
+    cfg = ExperimentConfig::load(args.positional()[1]);  // ConfigError: exit 2
+    config_file = ConfigNode::load_file(args.positional()[1]).json();
+  }
   if (args.has("seed")) {
     cfg.seed = std::uint64_t(args.integer("seed", 1, 0, 1LL << 62));
     cfg.record.seed = cfg.fit.train.seed = cfg.learner.seed = cfg.seed;
   }
-  if (holds_previous_run(out) && !args.flag("force"))
-    throw UsageError("experiment: " + out +
-                     " holds a previous run (report.json); use --force to "
-                     "overwrite it or choose another --out");
-  make_dir(out);
+  const RobotDescription robot = RobotDescription::load(RobotDescription::default_path());
+  std::unique_ptr<ExperimentStore> store;
+  ResumePoint rp;
+  if (resuming) {
+    try {
+      store = ExperimentStore::resume(out, have_file ? &cfg : nullptr,
+                                      args.has("seed") ? (long long)cfg.seed : -1, robot, rp);
+    } catch (const ResumeRefused& e) {
+      throw UsageError(e.what());
+    } catch (const db::DbError& e) {
+      throw UsageError(std::string("--resume: ") + e.what());
+    }
+    for (const std::string& n : rp.notes) std::cerr << "bipedlab: resume: " << n << std::endl;
+    cfg = rp.cfg;
+    progress_line(args, rp.from_start ? "resume: no checkpoint yet, the run starts again"
+                                      : "resume: from the checkpoint after episode " +
+                                            std::to_string(rp.checkpoint.episode));
+  } else {
+    if (holds_previous_run(out) && !args.flag("force"))
+      throw UsageError("experiment: " + out +
+                       " holds a previous run (report.json); use --force to "
+                       "overwrite it or choose another --out");
+    if (file_exists(ExperimentStore::db_path(out)) && !args.flag("force"))
+      throw UsageError("experiment: " + out +
+                       " holds an interrupted run (experiment.db): --resume " + out +
+                       " continues it, --force starts over");
+    make_dir(out);
+    ExperimentStore::remove(out);
+    try {
+      store = ExperimentStore::create(out, config_file, cfg, robot);
+    } catch (const db::DbError& e) {
+      throw std::runtime_error(e.what());
+    }
+  }
   // the experiment's own stage calibrates (once) when its config asks for it
   RobotSession s(args, cfg.seed, true, "bipedlab experiment", !cfg.calibrate);
   ExperimentHooks hooks;
@@ -303,14 +347,34 @@ int cmd_experiment(const Args& args) {
       m.extra = {{"reward_mean", e.reward_mean}, {"sim_s", e.sim_s}};
       s.recorder->episode(m);
     };
+  hooks.checkpoint = [&](const ExperimentCheckpoint& c, std::string* why) {
+    return store->checkpoint(c, why);
+  };
+  if (resuming && !rp.from_start) hooks.resume = &rp.checkpoint;
   ExperimentResult r = run_experiment(*s.link, s.robot, s.gait, cfg, hooks);
   if (!s.finish_recording()) return 1;
   nlohmann::json report = r.report;
   report["command"] = "experiment";
-  report["config"] = args.positional()[1];
+  report["config"] = have_file ? args.positional()[1] : ExperimentStore::db_path(out);
   report["out"] = out;
+  report["database"] = ExperimentStore::db_path(out);
+  try {
+    report["resumed"] = store->resumed();  // the first episode of each resumed process
+  } catch (const db::DbError& e) {
+    std::cerr << "bipedlab: " << e.what() << std::endl;
+  }
+  auto finish_db = [&](bool ok) {
+    try {
+      store->finish(ok, report);
+      return true;
+    } catch (const db::DbError& e) {
+      std::cerr << "bipedlab: " << e.what() << std::endl;
+      return false;
+    }
+  };
   if (!r.ok) {
     report["error"] = r.error;
+    finish_db(false);
     emit_report(report, args);
     std::cerr << "bipedlab: " << r.error << std::endl;
     return 1;
@@ -327,6 +391,8 @@ int cmd_experiment(const Args& args) {
                           std::to_string(r.report["speed_optimized_cm_s"].get<double>()) +
                           " cm/s (" + std::to_string(r.report["improvement_pct"].get<double>()) +
                           " %) after " + std::to_string(r.episodes.size()) + " episodes");
+  // the run is finished in the database once its files are written
+  if (!finish_db(true)) return 1;
   emit_report(report, args);
   return 0;
 }
