@@ -20,6 +20,8 @@ const char* kUsage = R"(usage: bipedlab [--connect HOST:PORT] [--key FILE]     t
        bipedlab --screenshot FILE.png [--after S]          a PNG of the window, then exit
        bipedlab --screenshot FILE.png --experiment CONFIG [--out DIR]
                                                            the experiment panel after a run
+       bipedlab --replay FILE.blog [--screenshot F.png [--after S]]
+                                                           replay a session log (S s into it)
        bipedlab --headless COMMAND [options]               jobs without a display
 
 The desktop window operates the robot in a supervised session: connection, modes (F5 relax,
@@ -55,11 +57,6 @@ Commands:
                       pca.png, policy_initial.json, policy_optimized.json
                       (resources/experiments/*.json);
                       --force overwrites a previous run in DIR, --seed N overrides the config's
-                      and DIR/experiment.db (runs, episodes, a checkpoint after every episode:
-                      docs/experiment-db.md)
-  experiment --resume DIR [FILE]   continue DIR's interrupted run from its last checkpoint on
-                      a fresh robot (at most the interrupted episode is lost); FILE and --seed,
-                      when given, must equal the stored ones
   fit-ip, walk and experiment use an embedded simulated robot in lockstep (--seed N, default 1), or the
   resident at --connect HOST:PORT (real time unless it runs --lockstep); --gait FILE, --quiet;
   the embedded robot's IMU is calibrated first (54 s of robot time); --record FILE.blog records
@@ -123,6 +120,12 @@ int gui(const Args& args, int argc, char** argv) {
   } else if (args.has("out")) {
     throw UsageError("--out: an option of --headless commands (or of --experiment)");
   }
+  if (args.has("replay")) {
+    o.replay = args.str("replay", "");
+    if (o.replay.empty()) throw UsageError("--replay: expected a session log file");
+    if (args.has("experiment") || args.has("connect"))
+      throw UsageError("--replay: not with --experiment or --connect (a replay has no robot)");
+  }
   if (args.has("screenshot")) {
     o.screenshot = args.str("screenshot", "");
     if (o.screenshot.empty()) throw UsageError("--screenshot: expected a file name");
@@ -156,14 +159,14 @@ int main(int argc, char** argv) {
                "kp",      "kv",         "policy",  "duration",   "seed",        "hold",
                "hold-at", "hold-for",   "gait",    "horizon",    "runs",        "augment",
                "noise",   "csv",        "mcap",    "mode",       "estimator",   "record",
-               "resume"});
+               "replay"});
     if (args.flag("help")) {
       std::cout << kUsage << rec_commands_usage();
       return 0;
     }
     if (!args.flag("headless")) return gui(args, argc, argv);
     if (args.flag("stats")) throw UsageError("--stats: only with --screenshot");
-    for (const char* o : {"screenshot", "after", "series", "experiment"})
+    for (const char* o : {"screenshot", "after", "series", "experiment", "replay"})
       if (args.has(o)) throw UsageError(std::string("--") + o + ": only for the desktop window");
     if (args.positional().empty()) throw UsageError("--headless needs a command (see --help)");
     const std::string& cmd = args.positional()[0];

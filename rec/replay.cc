@@ -113,7 +113,7 @@ Estimate estimate_from_frame(const wire::StateFrame& f) {
 }
 
 ReplayResult replay_estimator(LogReader& log, const RobotDescription& robot,
-                              const EstimatorConfig& config) {
+                              const EstimatorConfig& config, const ReplayFrameFn& on_frame) {
   ReplayResult res;
   std::unique_ptr<Estimator> est;
   ImuCalibration cal;
@@ -158,6 +158,7 @@ ReplayResult replay_estimator(LogReader& log, const RobotDescription& robot,
     est->update(raw_from_frame(f));
     ++res.frames;
     const Estimate& mine = est->estimate();
+    if (on_frame) on_frame(f, mine);
     const Estimate rec = estimate_from_frame(f);
     if (mine.valid != rec.valid) ++res.validity_mismatches;
     if (mine.valid && rec.valid) {

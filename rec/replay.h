@@ -3,6 +3,7 @@
 // simulator's ground truth when the log has it.
 #pragma once
 
+#include <functional>
 #include <nlohmann/json.hpp>
 
 #include "core/backend.h"
@@ -37,8 +38,11 @@ struct ReplayResult {
   LogStop stop;
 };
 
+// called for every state frame replayed, in log order, with the replayed estimate after it
+using ReplayFrameFn = std::function<void(const wire::StateFrame& frame, const Estimate& replayed)>;
+
 // reads the log to its end (or first bad record). Throws nothing on the log's contents.
 ReplayResult replay_estimator(LogReader& log, const RobotDescription& robot,
-                              const EstimatorConfig& config);
+                              const EstimatorConfig& config, const ReplayFrameFn& on_frame = {});
 
 }  // namespace bipedlab::rec

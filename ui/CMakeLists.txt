@@ -1,5 +1,6 @@
 # bipedlab_ui: the Qt widgets of the desktop app — main window, servo table, plots
-# (QCustomPlot), the 3D view (QOpenGLWidget + MuJoCo's renderer) and the connection session.
+# (QCustomPlot), the 3D view (QOpenGLWidget + MuJoCo's renderer), the connection session, and
+# the session log's recording and replay (bipedlab_rec).
 # Only ui/ and app/ may use Qt (the other layers forbid its headers).
 find_package(Qt5 5.15 REQUIRED COMPONENTS Widgets PrintSupport)
 find_package(QCustomPlot REQUIRED)
@@ -13,6 +14,9 @@ add_library(bipedlab_ui STATIC
   plot_panel.cc
   plot_png.cc
   policy_walker.cc
+  recording.cc
+  replay_log.cc
+  replay_panel.cc
   robot_scene.cc
   robot_view.cc
   servo_table.cc
@@ -20,9 +24,9 @@ add_library(bipedlab_ui STATIC
 )
 set_target_properties(bipedlab_ui PROPERTIES AUTOMOC ON)
 # Qt's and QCustomPlot's headers come in as system headers (imported targets, /usr/include)
-target_link_libraries(bipedlab_ui PUBLIC bipedlab_app bipedlab_net bipedlab_sim Qt5::Widgets
-                      QCustomPlot::QCustomPlot)
+target_link_libraries(bipedlab_ui PUBLIC bipedlab_app bipedlab_net bipedlab_sim bipedlab_rec
+                      Qt5::Widgets QCustomPlot::QCustomPlot)
 bipedlab_warnings(bipedlab_ui)
 bipedlab_layer(bipedlab_ui DIR ${CMAKE_CURRENT_SOURCE_DIR}
   FORBID ${BIPEDLAB_FORBID_DB}
-  ALLOW bipedlab_app bipedlab_net bipedlab_sim Qt5::Widgets QCustomPlot::QCustomPlot)
+  ALLOW bipedlab_app bipedlab_net bipedlab_sim bipedlab_rec Qt5::Widgets QCustomPlot::QCustomPlot)

@@ -438,6 +438,7 @@ bool ExperimentPanel::start(bool overwrite, QString* why) {
         this, [this, shared] { run_done(std::move(*shared)); }, Qt::QueuedConnection);
   });
   update_buttons();
+  emit started(config_path_, static_cast<int>(cfg.seed));
   return true;
 }
 
@@ -493,6 +494,7 @@ void ExperimentPanel::add_episode(const EpisodeRecord& e) {
   curve_graph_->addData(e.episode, e.reward_mean);
   curve_bars_->addData(e.reward_std);
   fit_axes(curve_);
+  emit episode_finished(e);
 }
 
 void ExperimentPanel::run_done(ExperimentResult r) {

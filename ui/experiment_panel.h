@@ -75,6 +75,10 @@ class ExperimentPanel : public QWidget {
   void measure_initial_gait();
 
  signals:
+  // a run started (after start() returned true); an episode of its learning stage ended
+  // (the session recording marks both); the run ended
+  void started(const QString& config_path, int seed);
+  void episode_finished(const bipedlab::EpisodeRecord& e);
   void finished(bool ok, const QString& message);
 
  protected:

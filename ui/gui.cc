@@ -14,6 +14,8 @@
 #include "ui/experiment_panel.h"
 #include "ui/main_window.h"
 #include "ui/plot_panel.h"
+#include "ui/replay_log.h"
+#include "ui/replay_panel.h"
 #include "ui/robot_view.h"
 
 namespace bipedlab::ui {
@@ -82,6 +84,22 @@ int screenshot(QApplication& app, const GuiOptions& o) {
   wo.have_address = o.have_address;
   wo.key_file = o.key_file;
   wo.have_key_file = o.have_key_file;
+  const bool replay = !o.replay.empty();
+  if (replay) {
+    // a log that does not open is bad input here (the window would show a dialog)
+    try {
+      ReplayLog log(o.replay);
+      if (log.frames() == 0) {
+        std::cerr << "bipedlab: --replay: " << o.replay << " holds no state frames" << std::endl;
+        return 2;
+      }
+    } catch (const std::exception& e) {
+      std::cerr << "bipedlab: --replay: " << e.what() << std::endl;
+      return 2;
+    }
+    wo.replay = o.replay;
+    wo.autoconnect = false;
+  }
   MainWindow w(wo);
   if (!o.series.empty())
     w.plots()->set_selected(QString::fromStdString(o.series).split(',', Qt::SkipEmptyParts));
@@ -116,9 +134,35 @@ int screenshot(QApplication& app, const GuiOptions& o) {
                    [&](bool, const QString&) { run_finished = true; });
   Figures start;
   int rc = 0;
+  bool reestimated = false;
+  if (replay) {
+    w.replay_panel()->seek(o.after_s);
+    QString why;
+    // the panel shows how the estimator's re-run compares; the plots overlay it
+    w.replay_panel()->start_reestimate(&why);
+    QObject::connect(w.replay_panel(), &ReplayPanel::reestimate_done,
+                     [&](bool, const QString&) { reestimated = true; });
+  }
   QTimer poll;
   QObject::connect(&poll, &QTimer::timeout, [&] {
     const auto now = clk::now();
+    if (replay) {
+      // the log at its position, once the 3D view has drawn it and the re-run is in
+      const bool ready = reestimated && (!w.view() || w.view()->frames() > 1) &&
+                         now - t0 > std::chrono::milliseconds(800);
+      if (!ready && now - t0 < std::chrono::seconds(60)) return;
+      poll.stop();
+      const QImage img = w.grab().toImage();
+      if (!img.save(QString::fromStdString(o.screenshot), "PNG")) {
+        std::cerr << "bipedlab: screenshot: cannot write " << o.screenshot << std::endl;
+        app.exit(1);
+        return;
+      }
+      std::cerr << "bipedlab: screenshot of the replay written to " << o.screenshot << " ("
+                << img.width() << "x" << img.height() << ")" << std::endl;
+      app.exit(ready ? 0 : 1);
+      return;
+    }
     if (!sent && w.session()->controller()) {
       w.send_mode(wire::MODE_GAIT);
       sent = true;
@@ -186,7 +230,7 @@ int run_gui(int argc, char** argv, const GuiOptions& o) {
   for (int i = 1; i < args.size(); ++i) {
     const QString& a = args[i];
     static const QStringList with_value = {"--screenshot", "--after",      "--connect", "--key",
-                                           "--series",     "--experiment", "--out"};
+                                           "--series",     "--experiment", "--out",     "--replay"};
     if (with_value.contains(a)) {
       ++i;
       continue;
@@ -203,6 +247,7 @@ int run_gui(int argc, char** argv, const GuiOptions& o) {
     wo.have_address = o.have_address;
     wo.key_file = o.key_file;
     wo.have_key_file = o.have_key_file;
+    wo.replay = o.replay;
     MainWindow w(wo);
     w.show();
     return app.exec();

@@ -20,6 +20,9 @@ struct GuiOptions {
   // measured first), then write the window with the panel shown; results in `out` (default: a
   // new directory in /tmp)
   std::string experiment, out;
+  // open this session log in replay mode (no live connection); with --screenshot the window
+  // shows the log `after_s` seconds in
+  std::string replay;
 };
 
 // run the desktop app; returns the exit status (2: bad input, 1: runtime failure)

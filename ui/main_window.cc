@@ -5,6 +5,7 @@
 #include <QCheckBox>
 #include <QCloseEvent>
 #include <QComboBox>
+#include <QDir>
 #include <QDockWidget>
 #include <QFileDialog>
 #include <QFileInfo>
@@ -18,6 +19,7 @@
 #include <QMenuBar>
 #include <QMessageBox>
 #include <QOpenGLContext>
+#include <QPointer>
 #include <QPushButton>
 #include <QScrollArea>
 #include <QSettings>
@@ -32,6 +34,7 @@
 #include "ui/gait_editor.h"
 #include "ui/plot_panel.h"
 #include "ui/policy_walker.h"
+#include "ui/replay_panel.h"
 #include "ui/robot_view.h"
 #include "ui/servo_table.h"
 
@@ -41,6 +44,7 @@ namespace {
 constexpr auto kStaleAfter = std::chrono::milliseconds(300);  // 30 missed frames
 constexpr auto kViewPeriod = std::chrono::milliseconds(33);   // the 3D view at ≤ 30 Hz
 constexpr Qt::Key kLearnKey = Qt::Key_F10;
+const QKeySequence kRecordKey(Qt::CTRL | Qt::Key_R);
 
 struct ModeDef {
   wire::ModeKind mode;
@@ -105,7 +109,15 @@ MainWindow::MainWindow(const WindowOptions& opts, QWidget* parent)
   // the live view and the experiment panel: tabs of the centre
   tabs_ = new QTabWidget();
   tabs_->setDocumentMode(true);
-  tabs_->addTab(split_, "Live");
+  // the replay's scrub bar above the plots and the 3D view (shown while a log is open)
+  replay_ = new ReplayPanel(robot);
+  auto* live = new QWidget();
+  auto* lv = new QVBoxLayout(live);
+  lv->setContentsMargins(0, 0, 0, 0);
+  lv->setSpacing(0);
+  lv->addWidget(replay_->scrub_bar());
+  lv->addWidget(split_, 1);
+  tabs_->addTab(live, "Live");
   experiment_ = new ExperimentPanel(robot);
   // scrolled: the panel's plots never make the window taller than the screen
   auto* escroll = new QScrollArea();
@@ -115,14 +127,44 @@ MainWindow::MainWindow(const WindowOptions& opts, QWidget* parent)
   tabs_->addTab(escroll, "Experiment");
   setCentralWidget(tabs_);
   walker_ = std::make_unique<PolicyWalker>(robot);
+  walker_->set_recording(session_->recording());  // its targets go into a running recording
   connect(walker_.get(), &PolicyWalker::progress, this,
           [this](const QString& l) { statusBar()->showMessage(l, 12000); });
   connect(walker_.get(), &PolicyWalker::finished, this, [this](const QString& summary, bool) {
     statusBar()->showMessage(summary, 20000);
     update_policy_label();
   });
-  connect(experiment_, &ExperimentPanel::finished, this, [this](bool, const QString& msg) {
+  connect(experiment_, &ExperimentPanel::finished, this, [this](bool ok, const QString& msg) {
     statusBar()->showMessage(QString("experiment: %1").arg(msg), 20000);
+    if (recorder_)
+      recorder_->note(QString("experiment panel: the run ended%1: %2")
+                          .arg(ok ? "" : " without a result")
+                          .arg(msg)
+                          .toStdString());
+  });
+  // a recording marks the experiment panel's run and its episodes (its own simulated robot:
+  // the markers' robot time is the session robot's, the episode's own time is sim_s)
+  connect(experiment_, &ExperimentPanel::started, this, [this](const QString& cfg, int seed) {
+    if (recorder_)
+      recorder_->note(QString("experiment panel: run of %1 (seed %2) started on the panel's own "
+                              "simulated robot")
+                          .arg(cfg)
+                          .arg(seed)
+                          .toStdString());
+  });
+  connect(experiment_, &ExperimentPanel::episode_finished, this, [this](const EpisodeRecord& e) {
+    if (!recorder_) return;
+    rec::EpisodeMarker m;
+    m.episode = e.episode;
+    m.reward = e.reward_sum;
+    m.steps = e.steps;
+    m.fall = e.fell;
+    m.speed_cm_s = e.speed_cm_s;
+    m.extra = {{"reward_mean", e.reward_mean},
+               {"sim_s", e.sim_s},
+               {"source", "experiment panel"},
+               {"config", experiment_->config_path().toStdString()}};
+    recorder_->episode(m);
   });
 
   // left: connection and modes; bottom: the servo table
@@ -139,6 +181,7 @@ MainWindow::MainWindow(const WindowOptions& opts, QWidget* parent)
   left->setWidget(scroll);
   left->setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable);
   addDockWidget(Qt::LeftDockWidgetArea, left);
+  robot_dock_ = left;
   // the gait editor: a tab beside the robot panel
   auto* gdock = new QDockWidget("Gait editor", this);
   gdock->setObjectName("dock_gait");
@@ -153,7 +196,32 @@ MainWindow::MainWindow(const WindowOptions& opts, QWidget* parent)
                      QDockWidget::DockWidgetClosable);
   addDockWidget(Qt::LeftDockWidgetArea, gdock);
   tabifyDockWidget(left, gdock);
+  // the replay's info panel: a tab beside them, shown while a log is open
+  replay_dock_ = new QDockWidget("Replay", this);
+  replay_dock_->setObjectName("dock_replay");
+  auto* rscroll = new QScrollArea();
+  rscroll->setWidget(replay_);
+  rscroll->setWidgetResizable(true);
+  rscroll->setFrameShape(QFrame::NoFrame);
+  rscroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
+  replay_dock_->setWidget(rscroll);
+  replay_dock_->setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable);
+  addDockWidget(Qt::LeftDockWidgetArea, replay_dock_);
+  tabifyDockWidget(left, replay_dock_);
+  replay_dock_->hide();
   left->raise();
+  connect(replay_, &ReplayPanel::position_changed, this, &MainWindow::show_replay);
+  connect(replay_, &ReplayPanel::close_requested, this, &MainWindow::close_replay);
+  connect(replay_, &ReplayPanel::reestimate_done, this, [this](bool ok, const QString& text) {
+    statusBar()->showMessage(QString("re-run estimator: %1").arg(text), 15000);
+    if (!ok) return;
+    for (const QString& k : plots_->reestimate_series()) {
+      // the re-estimated series of the estimates the page shows
+      const QString recorded = QString(k).replace("_re/", "/");
+      plots_->set_series_on(k, plots_->series_on(recorded));
+    }
+    show_replay(replay_->index(), true);  // redraw the window with the overlay
+  });
   connect(editor_, &GaitEditor::capture_requested, this, [this] {
     if (!have_frame_ || latest_.servos_size() != kNumJoints) {
       statusBar()->showMessage("capture: no frame from the robot yet", 4000);
@@ -220,6 +288,11 @@ MainWindow::MainWindow(const WindowOptions& opts, QWidget* parent)
 
   sb_link_ = new QLabel();
   sb_fps_ = new QLabel();
+  rec_lbl_ = new QLabel();
+  rec_lbl_->setStyleSheet(
+      "QLabel { background: #d32f2f; color: white; font-weight: bold; padding: 1px 4px; }");
+  rec_lbl_->setVisible(false);
+  statusBar()->addPermanentWidget(rec_lbl_);
   statusBar()->addPermanentWidget(sb_fps_);
   statusBar()->addPermanentWidget(sb_link_);
   make_menus();
@@ -241,15 +314,24 @@ MainWindow::MainWindow(const WindowOptions& opts, QWidget* parent)
   if (opts_.persist) load_settings();
   if (opts_.have_address) address_->setText(QString::fromStdString(opts_.address));
   if (opts_.have_key_file) key_->setText(QString::fromStdString(opts_.key_file));
+  replay_dock_->hide();  // a saved layout may show it: only a replay does
   update_policy_label();
+  update_recording();
   update_link();
-  if (opts_.autoconnect) connect_robot();
+  if (!opts_.replay.empty()) {
+    QString why;
+    if (!open_replay(QString::fromStdString(opts_.replay), &why, true))
+      statusBar()->showMessage(QString("replay: %1").arg(why), 20000);
+  } else if (opts_.autoconnect) {
+    connect_robot();
+  }
 }
 
 MainWindow::~MainWindow() {
   qApp->removeEventFilter(this);
   timer_.stop();
-  walker_.reset();  // its worker ends before the session's client closes
+  stop_recording();  // the log is closed cleanly before anything it records goes away
+  walker_.reset();   // its worker ends before the session's client closes
 }
 
 QWidget* MainWindow::make_robot_panel() {
@@ -293,10 +375,12 @@ QWidget* MainWindow::make_robot_panel() {
   br->addWidget(take_btn_);
   cf->addRow(br);
   connect(connect_btn_, &QPushButton::clicked, this, [this] {
-    if (session_->link() == Link::kOff || session_->link() == Link::kFailed)
+    if (replaying_ || session_->link() == Link::kOff || session_->link() == Link::kFailed) {
       connect_robot();
-    else
+    } else {
+      stop_recording();  // stopping the session closes its log
       session_->close();
+    }
   });
   connect(take_btn_, &QPushButton::clicked, this, [this] {
     role_->setCurrentIndex(0);
@@ -399,6 +483,23 @@ QWidget* MainWindow::make_robot_panel() {
   mv->addLayout(mf);
   v->addWidget(mg);
 
+  // recording the session
+  auto* rg = new QGroupBox("Session log");
+  auto* rv = new QVBoxLayout(rg);
+  rec_btn_ = new QPushButton();
+  rec_btn_->setToolTip(
+      "record the live session into a session log (.blog): every frame received, every command "
+      "sent, mode changes, the experiment panel's episodes (docs/session-log.md)");
+  rec_btn_->setFocusPolicy(Qt::TabFocus);
+  connect(rec_btn_, &QPushButton::clicked, this, &MainWindow::toggle_recording);
+  rv->addWidget(rec_btn_);
+  auto* open_btn = new QPushButton("Open session log…");
+  open_btn->setToolTip("replay a session log: the plots and the 3D view follow a scrub bar");
+  open_btn->setFocusPolicy(Qt::TabFocus);
+  connect(open_btn, &QPushButton::clicked, this, [this] { open_log_act_->trigger(); });
+  rv->addWidget(open_btn);
+  v->addWidget(rg);
+
   // the view's options
   auto* vg = new QGroupBox("3D view");
   auto* vv = new QVBoxLayout(vg);
@@ -416,6 +517,25 @@ QWidget* MainWindow::make_robot_panel() {
 
 void MainWindow::make_menus() {
   QMenu* file = menuBar()->addMenu("&File");
+  open_log_act_ = file->addAction("&Open session log…", this, [this] {
+    QSettings s;
+    const QString dir =
+        opts_.persist ? s.value("replay/dir", QDir::homePath()).toString() : QDir::homePath();
+    const QString f = QFileDialog::getOpenFileName(this, "Open a session log", dir,
+                                                   "Session logs (*.blog);;All files (*)");
+    if (f.isEmpty()) return;
+    if (opts_.persist) s.setValue("replay/dir", QFileInfo(f).absolutePath());
+    open_replay(f, nullptr, true);
+  });
+  open_log_act_->setShortcut(QKeySequence::Open);
+  close_log_act_ =
+      file->addAction("&Close session log (back to live)", this, &MainWindow::close_replay);
+  file->addSeparator();
+  rec_act_ = file->addAction("&Record session", this, &MainWindow::toggle_recording);
+  rec_act_->setCheckable(true);
+  rec_act_->setShortcut(kRecordKey);
+  rec_act_->setShortcutContext(Qt::ApplicationShortcut);
+  file->addSeparator();
   file->addAction("&Quit", this, &QWidget::close, QKeySequence(QKeySequence::Quit));
   QMenu* robot = menuBar()->addMenu("&Robot");
   for (const ModeDef& d : kModes) {
@@ -454,6 +574,7 @@ void MainWindow::make_menus() {
 }
 
 void MainWindow::connect_robot() {
+  if (replaying_) return close_replay();  // it connects
   Endpoint ep;
   ep.address = address_->text().trimmed().toStdString();
   ep.key_file = key_->text().trimmed().toStdString();
@@ -583,9 +704,26 @@ void MainWindow::sim_reset() {
 void MainWindow::tick() {
   const auto t_start = std::chrono::steady_clock::now();
   ++ticks_;
+  const double dt = last_tick_ == std::chrono::steady_clock::time_point{}
+                        ? 0.0
+                        : std::chrono::duration<double>(t_start - last_tick_).count();
+  last_tick_ = t_start;
   session_->poll();
   frames_.clear();
   session_->feed()->drain(frames_, stats_);
+  if (recorder_ && !recorder_->ok()) recording_failed(QString::fromStdString(recorder_->error()));
+  if (ticks_ % 10 == 0) update_recording();
+  if (replaying_) {
+    // the log drives the window; a live link (only an emergency stop opens one) is not shown
+    replay_->poll();
+    replay_->advance(std::min(dt, 0.2));
+    plots_->refresh();
+    if (ticks_ % 10 == 0) update_status();
+    tick_ms_ +=
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start)
+            .count();
+    return;
+  }
   const auto now = std::chrono::steady_clock::now();
   if (!frames_.empty()) {
     latest_ = frames_.back();
@@ -613,7 +751,7 @@ void MainWindow::tick() {
 }
 
 void MainWindow::update_status() {
-  const bool live = session_->link() == Link::kLive;
+  const bool live = session_->link() == Link::kLive && !replaying_;
   if (stats_.any) {
     rate_lbl_->setText(QString("%1 Hz").arg(stats_.rate_hz, 0, 'f', 0));
     lat_lbl_->setText(QString("%1 ms").arg(stats_.latency_ms, 0, 'f', 2));
@@ -661,7 +799,9 @@ void MainWindow::update_status() {
     quality = good ? "good" : "degraded";
     col = good ? QColor(140, 210, 140) : QColor(250, 200, 90);
   }
-  sb_link_->setText(QString(" link: %1 · %2 ").arg(link_name(session_->link()), quality));
+  sb_link_->setText(replaying_
+                        ? QString(" replay: %1 ").arg(QFileInfo(replay_->path()).fileName())
+                        : QString(" link: %1 · %2 ").arg(link_name(session_->link()), quality));
   QPalette pal = sb_link_->palette();
   pal.setColor(QPalette::Window, col);
   sb_link_->setAutoFillBackground(true);
@@ -729,6 +869,20 @@ void MainWindow::update_link() {
     // an emergency stop may have switched the role: the panel says what the session does
     role_->setCurrentIndex(session_->endpoint().controller ? 0 : 1);
   }
+  if (replaying_) {
+    if (l != Link::kLive) {
+      link_lbl_->setText("replay");
+      pal.setColor(QPalette::Window, QColor(144, 202, 249));
+      link_lbl_->setPalette(pal);
+    }
+    msg_lbl_->setText(
+        QString("replaying %1 — the live connection is not used (Connect leaves "
+                "the replay)%2")
+            .arg(replay_->path())
+            .arg(l == Link::kLive ? QString("; %1").arg(session_->message()) : QString()));
+    connect_btn_->setText("Connect");
+  }
+  if (close_log_act_) close_log_act_->setEnabled(replaying_);
   update_status();
 }
 
@@ -773,8 +927,239 @@ void MainWindow::save_settings() {
 }
 
 void MainWindow::closeEvent(QCloseEvent* e) {
+  stop_recording();  // closing the app closes the log cleanly
   if (opts_.persist) save_settings();
   QMainWindow::closeEvent(e);
+}
+
+void MainWindow::error_dialog(const QString& title, const QString& text) {
+  last_dialog_ = text;
+  // not modal: the window (and STOP) keeps working, a test is not held up
+  auto* box = new QMessageBox(QMessageBox::Warning, title, text, QMessageBox::Ok, this);
+  box->setAttribute(Qt::WA_DeleteOnClose);
+  box->open();
+}
+
+// --- recording ---
+
+bool MainWindow::start_recording(const QString& path, QString* why) {
+  auto refuse = [&](const QString& w) {
+    if (why) *why = w;
+    return false;
+  };
+  if (replaying_)
+    return refuse("a session log is open for replay: close it (back to live) to record");
+  if (recorder_) return refuse(QString("already recording to %1").arg(rec_path_));
+  if (path.isEmpty()) return refuse("no file to record to");
+  rec::SessionInfo info = rec::SessionInfo::for_robot(session_->robot(), "bipedlab (desktop app)");
+  const wire::ServerInfo si = session_->server_info();
+  info.source = session_->where().toStdString();
+  if (!si.backend().empty()) info.source += " — " + si.backend() + " " + si.robot_name();
+  info.meta = {{"role", session_->controller() ? "controller" : "observer"},
+               {"link", link_name(session_->link())}};
+  if (walker_->has_policy()) info.meta["policy"] = walker_->path().toStdString();
+  std::shared_ptr<rec::SessionRecorder> r;
+  try {
+    r = std::make_shared<rec::SessionRecorder>(path.toStdString(), info);
+  } catch (const std::exception& e) {
+    return refuse(QString::fromStdString(e.what()));
+  }
+  // the log's own thread reports the first failure (full disk, ...): said at once, on the GUI
+  // thread; the recording is stopped there (what was written stays readable)
+  QPointer<MainWindow> self(this);
+  r->writer().on_error([self](const std::string& e) {
+    const QString msg = QString::fromStdString(e);
+    QMetaObject::invokeMethod(
+        self.data(),
+        [self, msg] {
+          if (self) self->recording_failed(msg);
+        },
+        Qt::QueuedConnection);
+  });
+  rec_error_.clear();
+  recorder_ = r;
+  rec_path_ = path;
+  rec_t0_ = std::chrono::steady_clock::now();
+  r->note("recording started in the desktop app");
+  session_->set_recorder(r);
+  update_recording();
+  statusBar()->showMessage(QString("recording the session to %1").arg(path), 5000);
+  return true;
+}
+
+bool MainWindow::stop_recording() {
+  if (!recorder_) return true;
+  session_->set_recorder(nullptr);  // the client's thread and the walk record no more
+  std::shared_ptr<rec::SessionRecorder> r = std::move(recorder_);
+  recorder_.reset();
+  if (r->ok()) r->note("recording stopped in the desktop app");
+  const bool ok = r->close();
+  const rec::WriterStats st = r->stats();
+  if (ok)
+    statusBar()->showMessage(QString("recorded %1 frames, %2 records (%3) to %4")
+                                 .arg(r->frames())
+                                 .arg(st.records)
+                                 .arg(QString::fromStdString(byte_size_text(st.bytes_written)))
+                                 .arg(rec_path_),
+                             10000);
+  update_recording();
+  return ok;
+}
+
+void MainWindow::recording_failed(const QString& why) {
+  if (!recorder_) return;  // stopped already (the handler and the tick both report it)
+  const rec::WriterStats st = recorder_->stats();
+  rec_error_ = why;
+  stop_recording();
+  const std::uint64_t kept = st.records > st.lost ? st.records - st.lost : 0;
+  error_dialog("Recording stopped",
+               QString("Recording stopped: %1\n\nThe log keeps what was written before: %2 "
+                       "(about %3 records; it reads back to its last whole record).")
+                   .arg(why)
+                   .arg(rec_path_)
+                   .arg(kept));
+  statusBar()->showMessage(QString("recording stopped: %1").arg(why), 30000);
+}
+
+void MainWindow::toggle_recording() {
+  if (recorder_) {
+    stop_recording();
+    return;
+  }
+  update_recording();  // the menu item's check follows the recording, not the click
+  if (replaying_) {
+    statusBar()->showMessage("recording: close the replayed log first (back to live)", 5000);
+    return;
+  }
+  QSettings s;
+  QString dir = QDir::home().filePath("bipedlab-sessions");
+  if (opts_.persist) dir = s.value("recording/dir", dir).toString();
+  QDir().mkpath(dir);
+  QString f = QFileDialog::getSaveFileName(
+      this, "Record the session to",
+      QDir(dir).filePath(QString::fromStdString(default_recording_name())),
+      "Session logs (*.blog)");
+  if (f.isEmpty()) return;
+  if (!f.endsWith(".blog")) f += ".blog";
+  if (opts_.persist) s.setValue("recording/dir", QFileInfo(f).absolutePath());
+  QString why;
+  if (!start_recording(f, &why)) error_dialog("Cannot record the session", why);
+}
+
+void MainWindow::update_recording() {
+  const bool on = recorder_ != nullptr;
+  if (on) {
+    const rec::WriterStats st = recorder_->stats();
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - rec_t0_).count();
+    rec_lbl_->setText(QString(" ● %1 ").arg(
+        QString::fromStdString(recording_indicator(secs, st.records, st.bytes_written))));
+    rec_lbl_->setToolTip(rec_path_);
+  }
+  rec_lbl_->setVisible(on);
+  rec_btn_->setText(QString("%1   [%2]")
+                        .arg(on ? "■ Stop recording" : "● Record…")
+                        .arg(kRecordKey.toString(QKeySequence::NativeText)));
+  rec_btn_->setStyleSheet(on ? "QPushButton { background: #d32f2f; color: white; }" : "");
+  rec_btn_->setEnabled(!replaying_);
+  rec_act_->setEnabled(!replaying_);
+  if (rec_act_->isChecked() != on) rec_act_->setChecked(on);
+}
+
+// --- replay ---
+
+bool MainWindow::open_replay(const QString& path, QString* why, bool dialog) {
+  QString err;
+  // the panel keeps a previous log when this one does not open
+  const bool was = replaying_;
+  replaying_ = true;  // the first position is shown as a replay
+  if (!replay_->open(path, &err)) {
+    replaying_ = was;
+    if (why) *why = err;
+    if (dialog) error_dialog("Cannot open the session log", err);
+    statusBar()->showMessage(QString("cannot open the session log: %1").arg(err), 15000);
+    return false;
+  }
+  // a new log: no re-estimated series until its own re-run
+  for (const QString& k : plots_->reestimate_series()) plots_->set_series_on(k, false);
+  if (!was) {
+    stop_recording();
+    walker_->stop(wire::MODE_STOP);
+    session_->close();  // the live connection is not used while replaying
+  }
+  stale_ = false;
+  table_->set_stale(false);
+  plots_->set_stale(false);
+  if (view_) view_->set_stale(false);
+  replay_->scrub_bar()->show();
+  replay_dock_->show();
+  replay_dock_->raise();
+  tabs_->setTabText(0, "Replay");
+  tabs_->setCurrentIndex(0);
+  setWindowTitle(QString("BipedLab — replay of %1").arg(QFileInfo(path).fileName()));
+  const QString stop = replay_->stop_message();
+  if (!stop.isEmpty()) {
+    statusBar()->showMessage(stop, 30000);
+    if (dialog) error_dialog("The session log is cut short", stop);
+  } else {
+    statusBar()->showMessage(QString("replaying %1").arg(path), 5000);
+  }
+  update_recording();
+  update_link();
+  return true;
+}
+
+void MainWindow::close_replay() {
+  if (!replaying_) return;
+  replay_->close();
+  replaying_ = false;
+  shown_any_ = false;
+  have_frame_ = false;
+  plots_->clear();
+  for (const QString& k : plots_->reestimate_series()) plots_->set_series_on(k, false);
+  replay_->scrub_bar()->hide();
+  replay_dock_->hide();
+  robot_dock_->raise();
+  tabs_->setTabText(0, "Live");
+  setWindowTitle("BipedLab");
+  update_recording();
+  connect_robot();
+}
+
+void MainWindow::show_replay(std::size_t index, bool jump) {
+  ReplayLog* log = replay_->log();
+  if (!log || index >= log->frames()) return;
+  if (!jump && shown_any_ && index == shown_index_) return;
+  // the next frames in order are appended; anything else redraws the plots' window up to here
+  std::size_t first = shown_index_ + 1;
+  if (jump || !shown_any_ || index < first) {
+    plots_->clear();
+    first = log->from(log->index(index).t - plots_->window());
+  }
+  const Reestimate* re = replay_->reestimated();
+  std::vector<wire::StateFrame> frames;
+  std::vector<Estimate> est;
+  frames.reserve(index + 1 - first);
+  std::string why;
+  for (std::size_t i = first; i <= index; ++i) {
+    wire::StateFrame f;
+    if (!log->frame(i, f, &why)) {
+      statusBar()->showMessage(QString::fromStdString(why), 10000);
+      break;
+    }
+    frames.push_back(std::move(f));
+    if (re) est.push_back(re->estimates[i]);
+  }
+  if (frames.empty()) return;
+  plots_->append(frames, re ? &est : nullptr);
+  latest_ = frames.back();
+  have_frame_ = true;
+  shown_index_ = first + frames.size() - 1;
+  shown_any_ = true;
+  table_->show_frame(latest_);
+  if (view_ && !editor_->preview()) view_->show_frame(latest_);
+  replay_->show_frame(latest_);
+  update_status();
 }
 
 }  // namespace bipedlab::ui

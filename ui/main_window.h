@@ -13,10 +13,13 @@
 #include <vector>
 
 #include "ui/feed.h"
+#include "ui/recording.h"
 #include "ui/session.h"
 
+class QAction;
 class QCheckBox;
 class QComboBox;
+class QDockWidget;
 class QLabel;
 class QLineEdit;
 class QPushButton;
@@ -29,6 +32,7 @@ class ExperimentPanel;
 class GaitEditor;
 class PlotPanel;
 class PolicyWalker;
+class ReplayPanel;
 class RobotView;
 class ServoTable;
 
@@ -39,6 +43,7 @@ struct WindowOptions {
   std::string address;      // overrides the saved address ("" = keep the saved one)
   std::string key_file;     // overrides the saved key file
   bool have_address = false, have_key_file = false;
+  std::string replay;  // open this session log in replay mode at start (no live connection)
 };
 
 class MainWindow : public QMainWindow {
@@ -78,6 +83,34 @@ class MainWindow : public QMainWindow {
   void walk_learned();
   // "Learn": show the experiment panel and start its run
   void learn();
+
+  // recording (File → Record session, Ctrl+R): the live session into a session log — every
+  // frame the client receives, every command sent (modes, the learned walk's targets, posture,
+  // gait uploads, servo writes, sim controls), mode changes and the experiment panel's
+  // episodes. false with the reason (the log cannot be created, a replay is open, ...)
+  bool start_recording(const QString& path, QString* why);
+  // close the log cleanly (flush, sync); false if the log had failed
+  bool stop_recording();
+  // the Record toggle: a file dialog (default name with the date and time), then record
+  void toggle_recording();
+  bool recording() const { return recorder_ != nullptr; }
+  QString recording_path() const { return rec_path_; }
+  // the last recording's failure ("" if none): shown at once in a dialog and the status bar
+  QString recording_error() const { return rec_error_; }
+  QLabel* recording_label() { return rec_lbl_; }
+  QPushButton* record_button() { return rec_btn_; }
+  QAction* record_action() { return rec_act_; }
+
+  // replay (File → Open session log…, --replay FILE): the live connection is closed and the
+  // log's frames drive the plots, the 3D view and the servo table at the scrub bar's position.
+  // false with the reason (not a log, no frames); a dialog says so when `dialog`
+  bool open_replay(const QString& path, QString* why, bool dialog = false);
+  // back to live (connects as the connection panel says)
+  void close_replay();
+  bool replaying() const { return replaying_; }
+  ReplayPanel* replay_panel() { return replay_; }
+  // the text of the last error dialog the window opened (tests)
+  QString last_dialog() const { return last_dialog_; }
   bool stale() const { return stale_; }
   const LinkStats& stats() const { return stats_; }
   bool have_frame() const { return have_frame_; }
@@ -103,6 +136,10 @@ class MainWindow : public QMainWindow {
   void sim_fault(int joint, int kind, unsigned bits);
   void sim_push(double fx, double fy);
   void sim_reset();
+  void recording_failed(const QString& why);
+  void update_recording();
+  void show_replay(std::size_t index, bool jump);
+  void error_dialog(const QString& title, const QString& text);
 
   WindowOptions opts_;
   Session* session_ = nullptr;
@@ -127,6 +164,18 @@ class MainWindow : public QMainWindow {
   QLabel *sb_link_ = nullptr, *sb_fps_ = nullptr;
   std::map<wire::ModeKind, QPushButton*> mode_btn_;
   std::vector<QAction*> sim_actions_;
+  QDockWidget *robot_dock_ = nullptr, *replay_dock_ = nullptr;
+  ReplayPanel* replay_ = nullptr;
+  bool replaying_ = false;
+  std::size_t shown_index_ = 0;
+  bool shown_any_ = false;
+  std::chrono::steady_clock::time_point last_tick_{};
+  std::shared_ptr<rec::SessionRecorder> recorder_;
+  std::chrono::steady_clock::time_point rec_t0_{};
+  QString rec_path_, rec_error_, last_dialog_;
+  QLabel* rec_lbl_ = nullptr;
+  QPushButton* rec_btn_ = nullptr;
+  QAction *rec_act_ = nullptr, *open_log_act_ = nullptr, *close_log_act_ = nullptr;
   QTimer timer_;
   std::vector<wire::StateFrame> frames_;
   wire::StateFrame latest_;

@@ -167,6 +167,21 @@ PlotPanel::PlotPanel(const RobotDescription& robot, QWidget* parent) : QWidget(p
             },
             true);
       }
+      // the estimator re-run over a replayed log, over the recorded ones (off until a re-run)
+      for (int e = 0; e < 3; ++e) {
+        add_series(what + suffix[e] + "_re/" + kXyz[a],
+                   QString("re-est. ") + label[e] + " " + kXyz[a], pg, a,
+                   col[e].lighter(e == 2 ? 300 : 140), nullptr, false, Qt::DotLine);
+        series_.back().re_value = [kind, e, a](const Estimate& x, double& v) {
+          if (!x.valid) return false;
+          const NavEstimate& c = e == 0 ? x.imu : e == 1 ? x.model : x.fused;
+          v = (kind == 0 ? c.gravity : c.lin_vel)[a];
+          return true;
+        };
+        QPen pen = series_.back().graph->pen();
+        pen.setWidthF(2.2);
+        series_.back().graph->setPen(pen);
+      }
       add_series(
           what + "_truth/" + kXyz[a], QString("truth (sim) ") + kXyz[a], pg, a, kTruth,
           [kind, a](const wire::StateFrame& f, double& v) {
@@ -278,15 +293,20 @@ void PlotPanel::fill_menu() {
   }
 }
 
-void PlotPanel::append(const std::vector<wire::StateFrame>& frames) {
-  for (const auto& f : frames) {
+void PlotPanel::append(const std::vector<wire::StateFrame>& frames,
+                       const std::vector<Estimate>* reestimated) {
+  if (reestimated && reestimated->size() != frames.size()) reestimated = nullptr;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const wire::StateFrame& f = frames[i];
     const double t = f.time();
     if (t < t_last_ - 1.0) clear();  // the robot restarted: a new time line
     t_last_ = t;
     if (f.estimate().valid()) t_valid_ = t;
     double v;
-    for (auto& s : series_)
-      if (s.value(f, v)) s.graph->addData(t, v);
+    for (auto& s : series_) {
+      if (s.value ? s.value(f, v) : reestimated && s.re_value((*reestimated)[i], v))
+        s.graph->addData(t, v);
+    }
   }
   if (frames.empty()) return;
   for (auto& p : pages_) p.dirty = true;
@@ -397,6 +417,25 @@ int PlotPanel::points(const QString& key) const {
   for (const auto& s : series_)
     if (s.key == key) return s.graph->dataCount();
   return -1;
+}
+
+bool PlotPanel::last_point(const QString& key, double* t, double* v) const {
+  for (const auto& s : series_) {
+    if (s.key != key) continue;
+    if (s.graph->data()->isEmpty()) return false;
+    const auto last = s.graph->data()->constEnd() - 1;
+    if (t) *t = last->key;
+    if (v) *v = last->value;
+    return true;
+  }
+  return false;
+}
+
+QStringList PlotPanel::reestimate_series() const {
+  QStringList out;
+  for (const auto& s : series_)
+    if (s.re_value) out << s.key;
+  return out;
 }
 
 int PlotPanel::visible_series() const {

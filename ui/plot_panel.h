@@ -11,6 +11,7 @@
 #include <functional>
 #include <vector>
 
+#include "core/estimator.h"
 #include "core/robot.h"
 #include "net/bipedlab.pb.h"
 
@@ -33,8 +34,11 @@ class PlotPanel : public QWidget {
  public:
   explicit PlotPanel(const RobotDescription& robot, QWidget* parent = nullptr);
 
-  // GUI thread: frames in arrival order
-  void append(const std::vector<wire::StateFrame>& frames);
+  // GUI thread: frames in arrival order; in a replay, `reestimated` (one per frame) fills the
+  // re-estimated series (keys "gravity_re/x", "velocity_imu_re/x", ...) drawn over the
+  // recorded ones
+  void append(const std::vector<wire::StateFrame>& frames,
+              const std::vector<Estimate>* reestimated = nullptr);
   // replot the visible page if it has new data and the plots are not paused
   void refresh();
   void clear();
@@ -54,6 +58,10 @@ class PlotPanel : public QWidget {
   bool series_on(const QString& key) const;
   // points held for a series (-1: unknown key)
   int points(const QString& key) const;
+  // the newest point of a series; false if it has none
+  bool last_point(const QString& key, double* t, double* v) const;
+  // the series of the re-estimated estimates (a replay's "Re-run estimator")
+  QStringList reestimate_series() const;
   int pages() const;
   // series drawn on the visible page
   int visible_series() const;
@@ -71,6 +79,7 @@ class PlotPanel : public QWidget {
     QString key, label;
     int page = 0, rect = 0;
     std::function<bool(const wire::StateFrame&, double&)> value;
+    std::function<bool(const Estimate&, double&)> re_value;  // re-estimated series instead
     QCPGraph* graph = nullptr;
     QCPLegend* legend = nullptr;
     bool on = true;

@@ -88,6 +88,7 @@ bool PolicyWalker::start(std::shared_ptr<net::Client> client, QString* why) {
   try {
     // the session's client: STOP from the window and the walk's targets go the same way
     inner_ = realtime_link(std::move(client), true);
+    if (recording_) inner_ = std::make_unique<CommandRecordingLink>(std::move(inner_), recording_);
   } catch (const std::exception& e) {
     if (why) *why = QString("cannot walk: %1").arg(e.what());
     return false;

@@ -15,6 +15,7 @@
 #include "app/control_link.h"
 #include "app/learned_policy.h"
 #include "core/gait.h"
+#include "ui/recording.h"
 
 namespace bipedlab::ui {
 
@@ -68,6 +69,9 @@ class PolicyWalker : public QObject {
   void stop(wire::ModeKind then = wire::MODE_STOP);
   bool running() const { return running_.load(); }
   long long steps() const;  // control steps of the current (or last) walk
+  // the session's recording: the walk's commands (its external targets, modes) go into it
+  // (CommandRecordingLink) while one runs
+  void set_recording(std::shared_ptr<RecorderSlot> slot) { recording_ = std::move(slot); }
 
  signals:
   void progress(const QString& line);
@@ -85,6 +89,7 @@ class PolicyWalker : public QObject {
   std::thread worker_;
   std::atomic<bool> running_{false}, stop_{false};
   std::atomic<int> then_{wire::MODE_STOP};
+  std::shared_ptr<RecorderSlot> recording_;
   // the worker's links, made by start() and kept until the next start (the worker joined)
   std::unique_ptr<ControlLink> inner_;
   std::unique_ptr<StoppableLink> link_;

@@ -42,7 +42,8 @@ const char* link_name(Link l) {
 Session::Session(QObject* parent)
     : QObject(parent),
       robot_(RobotDescription::load(RobotDescription::default_path())),
-      feed_(std::make_shared<StateFeed>()) {}
+      feed_(std::make_shared<StateFeed>()),
+      recording_(std::make_shared<RecorderSlot>()) {}
 
 Session::~Session() {
   // wait for an opening in flight (bounded by the connect timeout), then close everything
@@ -119,7 +120,8 @@ bool Session::open(const Endpoint& ep) {
   last_attempt_ = std::chrono::steady_clock::now();
   info_.Clear();
   auto feed = feed_;
-  pending_ = std::async(std::launch::async, [opts, start_robot, feed]() mutable {
+  auto recording = recording_;
+  pending_ = std::async(std::launch::async, [opts, start_robot, feed, recording]() mutable {
     Opened r;
     if (start_robot) {
       try {
@@ -132,8 +134,11 @@ bool Session::open(const Endpoint& ep) {
       }
     }
     r.client = std::make_shared<net::Client>(opts);
-    r.client->on_state(
-        [feed](const wire::StateFrame& f, net::Clock::time_point t) { feed->push(f, t); });
+    // the I/O thread: into the recording (every frame), then to the GUI
+    r.client->on_state([feed, recording](const wire::StateFrame& f, net::Clock::time_point t) {
+      if (auto rec = recording->get()) rec->state(f);
+      feed->push(f, t);
+    });
     const auto t0 = std::chrono::steady_clock::now();
     r.ok = r.client->connect(kConnectTimeoutS);
     if (!r.ok) {
@@ -182,7 +187,10 @@ void Session::poll() {
   }
   if (!client_) return;
   if (client_->connected()) {
-    if (!was_live_) info_ = client_->server_info();
+    if (!was_live_) {
+      info_ = client_->server_info();
+      if (auto rec = recording_->get()) rec->server_info(info_);
+    }
     was_live_ = true;
     controller_ = client_->is_controller();
     QString msg = QString("live: %1 of %2").arg(controller_ ? "controller" : "observer", where());
@@ -196,7 +204,9 @@ void Session::poll() {
     set_state(Link::kLive, msg);
     if (stop_when_live_ && controller_) {
       stop_when_live_ = false;
-      client_->send_mode(wire::MODE_STOP);
+      if (client_->send_mode(wire::MODE_STOP) != 0) {
+        if (auto rec = recording_->get()) rec->mode_command(wire::MODE_STOP);
+      }
     }
     return;
   }
@@ -221,34 +231,44 @@ void Session::poll() {
   }
 }
 
+void Session::set_recorder(std::shared_ptr<rec::SessionRecorder> r) {
+  if (r && link_ == Link::kLive) r->server_info(info_);
+  recording_->set(std::move(r));
+}
+
 bool Session::send_mode(wire::ModeKind m) {
-  if (!controller()) return false;
-  return client_->send_mode(m) != 0;
+  if (!controller() || client_->send_mode(m) == 0) return false;
+  if (auto rec = recording_->get()) rec->mode_command(m);
+  return true;
 }
 
 bool Session::send_servo_write(const wire::ServoWrite& w) {
-  if (!controller()) return false;
-  return client_->send_servo_write(w) != 0;
+  if (!controller() || client_->send_servo_write(w) == 0) return false;
+  if (auto rec = recording_->get()) rec->servo_write(w);
+  return true;
 }
 
 bool Session::send_sim_control(const wire::SimControl& c) {
-  if (!controller()) return false;
-  return client_->send_sim_control(c) != 0;
+  if (!controller() || client_->send_sim_control(c) == 0) return false;
+  if (auto rec = recording_->get()) rec->sim_control(c);
+  return true;
 }
 
 bool Session::send_posture(const JointVector& q) {
-  if (!controller()) return false;
-  return client_->send_posture(q) != 0;
+  if (!controller() || client_->send_posture(q) == 0) return false;
+  if (auto rec = recording_->get()) rec->posture(q);
+  return true;
 }
 
 bool Session::send_gait(const std::string& json) {
-  if (!controller()) return false;
-  return client_->send_gait(json) != 0;
+  if (!controller() || client_->send_gait(json) == 0) return false;
+  if (auto rec = recording_->get()) rec->gait_upload(json);
+  return true;
 }
 
 void Session::emergency_stop() {
   if (controller()) {
-    client_->send_mode(wire::MODE_STOP);
+    send_mode(wire::MODE_STOP);
     return;
   }
   // not the controller: take the lease and stop once live (also while reconnecting)

@@ -19,6 +19,7 @@
 #include "core/robot.h"
 #include "net/client.h"
 #include "ui/feed.h"
+#include "ui/recording.h"
 
 namespace bipedlab::ui {
 
@@ -72,6 +73,12 @@ class Session : public QObject {
   EmbeddedRobot* embedded() { return embedded_.get(); }
   const RobotDescription& robot() const { return robot_; }
   std::shared_ptr<StateFeed> feed() const { return feed_; }
+  // the session's recording (ui/recording.h): while a recorder is set, the client's I/O thread
+  // records every frame it receives, the commands below are recorded as they are sent, and
+  // each new link records the robot's ServerInfo
+  std::shared_ptr<RecorderSlot> recording() const { return recording_; }
+  // set (or clear: nullptr) the recorder; the robot's ServerInfo goes in at once when live
+  void set_recorder(std::shared_ptr<rec::SessionRecorder> r);
 
   // commands (the controller only); false with the reason in message() otherwise
   bool send_mode(wire::ModeKind m);
@@ -100,6 +107,7 @@ class Session : public QObject {
   RobotDescription robot_;
   Endpoint ep_;
   std::shared_ptr<StateFeed> feed_;
+  std::shared_ptr<RecorderSlot> recording_;
   std::unique_ptr<EmbeddedRobot> embedded_;
   std::shared_ptr<net::Client> client_;
   std::future<Opened> pending_;

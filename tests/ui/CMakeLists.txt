@@ -5,9 +5,10 @@ find_package(Qt5 5.15 REQUIRED COMPONENTS Test)
 find_program(XVFB_RUN xvfb-run REQUIRED)
 set(XVFB_ARGS -a -s "-screen 0 1920x1200x24")
 
-# bipedlab_qtest(name [GL] CASES ...): a QTest executable, one ctest test per test function
+# bipedlab_qtest(name [GL] CASES ... [GL_CASES ...]): a QTest executable, one ctest test per
+# test function; GL_CASES run under xvfb-run whatever GL says
 function(bipedlab_qtest name)
-  cmake_parse_arguments(T "GL" "" "CASES" ${ARGN})
+  cmake_parse_arguments(T "GL" "" "CASES;GL_CASES" ${ARGN})
   add_executable(${name} ${name}.cc util.h)
   set_target_properties(${name} PROPERTIES AUTOMOC ON)
   target_link_libraries(${name} PRIVATE bipedlab_ui Qt5::Test)
@@ -25,6 +26,12 @@ function(bipedlab_qtest name)
                            ENVIRONMENT "QT_QPA_PLATFORM=offscreen;${env}")
     endif()
   endforeach()
+  foreach(c IN LISTS T_GL_CASES)
+    set(home ${CMAKE_CURRENT_BINARY_DIR}/home/${name}.${c})
+    add_test(NAME ui.gl.${c} COMMAND ${XVFB_RUN} ${XVFB_ARGS} $<TARGET_FILE:${name}> ${c})
+    set_tests_properties(ui.gl.${c} PROPERTIES LABELS gui TIMEOUT 300 RESOURCE_LOCK xvfb
+      ENVIRONMENT "BIPEDLAB_RESOURCES=${BIPEDLAB_RESOURCES};XDG_CONFIG_HOME=${home}/config")
+  endforeach()
 endfunction()
 
 bipedlab_qtest(test_ui_widgets CASES
@@ -33,6 +40,8 @@ bipedlab_qtest(test_ui_widgets CASES
   gaitEditor preferencesPersist calibrateButton)
 bipedlab_qtest(test_ui_experiment CASES
   learnedPolicyWalk badPolicyFile experimentRuns experimentStopAndPause badExperimentConfig busHealth)
+bipedlab_qtest(test_ui_replay CASES recordFromApp recordUnwritable truncatedLog notALog
+  GL_CASES replayScrub)
 bipedlab_qtest(test_ui_gl GL CASES viewRendersPose contactsGhostCamera windowWalking)
 
 add_test(NAME ui.gl.screenshot
