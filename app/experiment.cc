@@ -27,6 +27,35 @@ struct SpeedFilter {
   }
 };
 
+// the critic against an episode's Monte-Carlo discounted returns (EpisodeRecord::critic_*):
+// G_t = r_t + γ G_{t+1} (eq. 2.12's discounting), G_T = V(x_T) after a time limit, 0 after a fall
+void critic_check(const Critic& critic, double gamma, const std::vector<Eigen::VectorXd>& xs,
+                  const std::vector<double>& rs, const Eigen::VectorXd& x_last, bool terminal,
+                  EpisodeRecord& er) {
+  const std::size_t n = rs.size();
+  if (n < 2) return;
+  std::vector<double> G(n), V(n);
+  double g = terminal ? 0.0 : critic.value(x_last);
+  for (std::size_t t = n; t-- > 0;) {
+    g = rs[t] + gamma * g;
+    G[t] = g;
+    V[t] = critic.value(xs[t]);
+  }
+  double mg = 0, mv = 0;
+  for (std::size_t t = 0; t < n; ++t) mg += G[t] / double(n), mv += V[t] / double(n);
+  double sgg = 0, svv = 0, sgv = 0, see = 0, me = 0;
+  for (std::size_t t = 0; t < n; ++t) {
+    sgg += (G[t] - mg) * (G[t] - mg);
+    svv += (V[t] - mv) * (V[t] - mv);
+    sgv += (G[t] - mg) * (V[t] - mv);
+    me += (V[t] - G[t]) / double(n);
+  }
+  for (std::size_t t = 0; t < n; ++t) see += (V[t] - G[t] - me) * (V[t] - G[t] - me);
+  er.critic_corr = sgg > 0 && svv > 0 ? sgv / std::sqrt(sgg * svv) : 0.0;
+  er.critic_bias = me;
+  er.critic_ev = sgg > 0 ? 1.0 - see / sgg : 0.0;
+}
+
 // a resumed run's fit: the checkpoint's policy (docs/experiment-db.md)
 FitResult resumed_fit(const ExperimentCheckpoint& c) {
   FitResult f;
@@ -51,6 +80,11 @@ double RewardConfig::reward(const Observation& o, double v_forward_cm_s) const {
          - a3 * gxy                         // eq. 5.7
          - a4 * std::abs(o.ang_vel.z())     // eq. 5.8
          + a5 * (single ? 1.0 : 0.0);       // eq. 5.9
+}
+
+bool better_test(const TestRecord& candidate, const TestRecord& best) {
+  if (candidate.fell != best.fell) return !candidate.fell;
+  return candidate.score > best.score;
 }
 
 JointVector expand_action(const Eigen::VectorXd& u8) {
@@ -355,7 +389,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     const GaussianActor a = learner.actor();
     if (!test_actor(a, episode_no, walked_s, tr, &why)) return why;
     res.tests.push_back(tr);
-    if (!have_best || tr.score > best.score) {
+    if (!have_best || better_test(tr, best)) {
       best = tr;
       best_actor = a;
       have_best = true;
@@ -430,6 +464,9 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     double sum = 0, sum2 = 0;
     const int repeat = std::max(1, cfg.action_repeat);
     SpeedFilter v_f{cfg.reward.speed_filter_s};
+    learner.reset_noise();              // correlated exploration starts afresh
+    std::vector<Eigen::VectorXd> ep_x;  // the episode's learner steps, for critic_check
+    std::vector<double> ep_r;
     for (long long k = 0; k < episode_steps && learned_s < learn_end && !er.fell;) {
       if (stopped()) return fail(kStopped);
       const Learner::Action a = learner.act(x);  // Alg. 2 line 7
@@ -462,6 +499,9 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
       const Eigen::VectorXd xn = state_vector(StateSet::kFull, o);
       const bool last = k >= episode_steps || learned_s >= learn_end;
       learner.register_sample({x, a.u, a.log_density, r_step, xn, er.fell, last && !er.fell});
+      ep_x.push_back(x);
+      ep_r.push_back(r_step);
+      er.actor_mean_deg += a.mean.squaredNorm() / double(a.mean.size());
       learner.run_pending();  // line 10
       if (learner.diverged())
         return fail("learn: learning diverged: " + learner.stats().message +
@@ -478,6 +518,9 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     er.actor_rate = ls.actor_rate;
     er.critic_rate = ls.critic_rate;
     er.mean_abs_D = ls.mean_abs_D;
+    critic_check(learner.critic(), lc.acer.gamma, ep_x, ep_r, x, er.fell, er);
+    er.actor_mean_deg =
+        std::sqrt(er.actor_mean_deg / double(std::max<std::size_t>(ep_x.size(), 1))) / kDeg;
     res.episodes.push_back(er);
     if (hooks.episode) hooks.episode(er);
     stage("learn", std::min(1.0, learned_s / learn_s));

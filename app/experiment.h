@@ -82,6 +82,11 @@ struct EpisodeRecord {
   bool fell = false;
   double speed_cm_s = 0.0;  // evaluation only (ground truth in the sim)
   double actor_rate = 0.0, critic_rate = 0.0, mean_abs_D = 0.0;  // the learner at its end
+  // the critic against the episode's Monte-Carlo returns G_t = Σ_k γ^k r_{t+k} (+ γ^n V(x_T)
+  // at a time limit), per learner step, with the critic at the episode's end: the correlation of
+  // V(x_t) with G_t, the mean of V − G, and the explained variance 1 − var(G − V)/var(G)
+  double critic_corr = 0.0, critic_bias = 0.0, critic_ev = 0.0;
+  double actor_mean_deg = 0.0;  // RMS of the actor's mean μ over the episode's steps (degrees)
 };
 
 // a test episode of the learning stage (the actor's mean from standing, no noise)
@@ -94,6 +99,11 @@ struct TestRecord {
   double speed_est_cm_s = 0.0;  // fused estimate (what the selection may use)
   double speed_cm_s = 0.0;      // ground truth in the sim: reported, never used
 };
+
+// the selection of the optimized policy among the tested actors: a test that did not fall beats
+// one that fell; between two that both fell or both did not, the higher score wins (a tie keeps
+// the earlier, so the fresh actor stays unless a later one scores better)
+bool better_test(const TestRecord& candidate, const TestRecord& best);
 
 struct ExperimentResult {
   bool ok = false;

@@ -105,11 +105,13 @@ std::vector<std::string> write_experiment_outputs(const ExperimentResult& r,
     const std::string path = dir + "/episodes.csv";
     std::ofstream f(path);
     f << "episode,sim_s,steps,reward_mean,reward_std,reward_sum,fell,speed_cm_s,actor_rate,"
-         "critic_rate,mean_abs_D\n";
+         "critic_rate,mean_abs_D,critic_corr,critic_bias,critic_ev,actor_mean_deg\n";
     for (const auto& e : r.episodes)
       f << e.episode << "," << e.sim_s << "," << e.steps << "," << e.reward_mean << ","
         << e.reward_std << "," << e.reward_sum << "," << (e.fell ? 1 : 0) << "," << e.speed_cm_s
-        << "," << e.actor_rate << "," << e.critic_rate << "," << e.mean_abs_D << "\n";
+        << "," << e.actor_rate << "," << e.critic_rate << "," << e.mean_abs_D << ","
+        << e.critic_corr << "," << e.critic_bias << "," << e.critic_ev << "," << e.actor_mean_deg
+        << "\n";
     if (f.flush())
       written.push_back(path);
     else

@@ -36,7 +36,10 @@ LearnerConfig LearnerConfig::from_config(const ConfigNode& n) {
 LearnerConfig LearnerConfig::from_config(const ConfigNode& n, LearnerConfig d) {
   n.expect_keys({"actor_hidden", "critic_hidden", "actor_output_gain", "replay_capacity", "gamma",
                  "lambda", "b", "ramp", "cap", "min_replay_size", "max_backlog", "publish_every",
-                 "backup_every", "actor_step", "critic_step", "seed", "actor_warmup"});
+                 "backup_every", "actor_step", "critic_step", "seed", "actor_warmup",
+                 "noise_correlation"});
+  d.noise_correlation = n.number_or("noise_correlation", 0.0, 1.0, d.noise_correlation);
+  if (d.noise_correlation >= 1.0) n.at("noise_correlation").fail("expected c in [0, 1)");
   d.actor_warmup = n.integer_or("actor_warmup", 0, 1LL << 50, d.actor_warmup);
   d.actor_hidden = int(n.integer_or("actor_hidden", 1, 100000, d.actor_hidden));
   d.critic_hidden = int(n.integer_or("critic_hidden", 1, 100000, d.critic_hidden));
@@ -80,6 +83,7 @@ nlohmann::json LearnerConfig::to_json() const {
           {"cap", cap},
           {"min_replay_size", min_replay_size},
           {"actor_warmup", actor_warmup},
+          {"noise_correlation", noise_correlation},
           {"max_backlog", max_backlog},
           {"publish_every", publish_every},
           {"backup_every", backup_every},
@@ -125,8 +129,21 @@ Learner::Action Learner::act(const Eigen::VectorXd& x) {
     }
   }
   GaussianActor::Sample s = control_actor_.sample(x, control_rng_);  // Algorithm 1, line 2
+  const double c = cfg_.noise_correlation;
+  if (c > 0.0) {
+    const Eigen::VectorXd& sigma = control_actor_.sigma();
+    const Eigen::VectorXd xi = (s.u - s.mean).cwiseQuotient(sigma);  // the fresh N(0, I) draw
+    const Eigen::VectorXd z = noise_z_.size() == xi.size()
+                                  ? Eigen::VectorXd(c * noise_z_ + std::sqrt(1 - c * c) * xi)
+                                  : xi;
+    s.log_density += 0.5 * xi.squaredNorm() - 0.5 * z.squaredNorm();  // ln N(u; μ, diag σ²)
+    s.u = s.mean + sigma.cwiseProduct(z);                             // eq. 2.4, η = σ ⊙ z
+    noise_z_ = z;
+  }
   return {std::move(s.u), std::move(s.mean), s.log_density};
 }
+
+void Learner::reset_noise() { noise_z_.resize(0); }
 
 Eigen::VectorXd Learner::mean_action(const Eigen::VectorXd& x) {
   std::lock_guard<std::mutex> lk(snap_mu_);

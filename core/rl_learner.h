@@ -46,6 +46,11 @@ struct LearnerConfig {
   // replay steps in which only the critic learns, before the actor's first update (a fresh
   // critic's D is mostly its own error: the actor would follow noise)
   long long actor_warmup = 0;
+  // temporally correlated exploration: the standardised noise z of act() follows
+  // z_t = c·z_{t−1} + √(1 − c²)·ξ_t (an Ornstein-Uhlenbeck process sampled per act, ξ ~ N(0, I)),
+  // so u = μ + σ ⊙ z keeps its marginal N(μ, σ²) (eq. 2.4), whose density is the one stored;
+  // 0: independent noise (the thesis). reset_noise() restarts it (an episode's start)
+  double noise_correlation = 0.0;
   double max_backlog = 0.0;  // real-time mode: pending steps beyond are dropped (0: 100·cap)
   int publish_every = 10;    // real-time mode: the acting snapshot is refreshed this often
   int backup_every = 100;    // last-good copies for divergence, every this many replay steps
@@ -78,6 +83,9 @@ class Learner {
   };
   // control thread only (it owns the noise stream)
   Action act(const Eigen::VectorXd& x);
+  // control thread: the correlated noise starts again from a fresh draw (LearnerConfig::
+  // noise_correlation); call at an episode's start
+  void reset_noise();
   // μ(x) of the latest snapshot (evaluation walks)
   Eigen::VectorXd mean_action(const Eigen::VectorXd& x);
   // control thread: Algorithm 1 lines 3-4. A non-finite sample stops learning (diverged).
@@ -164,6 +172,7 @@ class Learner {
   GaussianActor control_actor_;  // the control thread's copy
   long long control_version_ = -1;
   std::mt19937_64 control_rng_;
+  Eigen::VectorXd noise_z_;  // the correlated noise's state (empty: a fresh draw next)
 
   std::atomic<bool> diverged_{false};
   std::atomic<bool> running_{false};

@@ -6,3 +6,8 @@ bipedlab_test(test_ip_sim
 bipedlab_test(test_ip_fit_arrays
   SOURCES test_ip_fit_arrays.cc
   LIBS bipedlab_app LABELS unit)
+# the experiment's pure choices (the selection of the optimized policy); the small seeded
+# experiment on the simulated robot
+bipedlab_test(test_experiment
+  SOURCES test_experiment.cc
+  LIBS bipedlab_app LABELS unit)

@@ -535,8 +535,9 @@ TEST(Learner, SaveLoadRoundTripAndShapeChecks) {
 }
 
 TEST(Learner, ConfigRefusesImpossibleValuesNamingTheKey) {
-  for (const char* text : {R"({"gamma": 1.0})", R"({"lambda": 1})", R"({"b": 1.0})",
-                           R"({"replay_capacity": 0})", R"({"gama": 0.9})"}) {
+  for (const char* text :
+       {R"({"gamma": 1.0})", R"({"lambda": 1})", R"({"b": 1.0})", R"({"replay_capacity": 0})",
+        R"({"gama": 0.9})", R"({"noise_correlation": 1.0})", R"({"noise_correlation": "x"})"}) {
     try {
       LearnerConfig::from_config(ConfigNode::parse(text, "exp.json"));
       FAIL() << text;
@@ -550,4 +551,37 @@ TEST(Learner, ConfigRefusesImpossibleValuesNamingTheKey) {
   EXPECT_EQ(c.ramp, 0.5);
   EXPECT_EQ(c.cap, 4.0);
   EXPECT_EQ(c.actor_step.method, "adam");
+}
+
+TEST(Learner, CorrelatedNoiseKeepsItsMarginalAndTheStoredDensity) {
+  LearnerConfig cfg = toy_config(7);
+  cfg.noise_correlation = 0.8;
+  Learner l(cfg, toy_scaler());
+  const GaussianActor actor = l.actor();
+  const Eigen::VectorXd x = Eigen::VectorXd::Constant(1, 0.3);
+  const double mu = actor.mean(x)[0], sigma = cfg.sigma[0];
+  // chains of 50 acts, restarted by reset_noise: lag-1 correlation ≈ c inside a chain, none
+  // across a restart; the marginal stays N(μ, σ²); the density returned is ln π(u|x) (eq. 2.4)
+  double s1 = 0, s2 = 0, lag = 0, across = 0;
+  int n = 0, nl = 0, na = 0;
+  double prev = 0, last_of_chain = 0;
+  for (int chain = 0; chain < 400; ++chain) {
+    l.reset_noise();
+    for (int t = 0; t < 50; ++t) {
+      const Learner::Action a = l.act(x);
+      const double z = (a.u[0] - mu) / sigma;
+      ASSERT_NEAR(a.log_density, actor.log_density(x, a.u), 1e-9);
+      s1 += z;
+      s2 += z * z;
+      ++n;
+      if (t > 0) lag += z * prev, ++nl;
+      if (t == 0 && chain > 0) across += z * last_of_chain, ++na;
+      prev = z;
+    }
+    last_of_chain = prev;
+  }
+  EXPECT_NEAR(s1 / n, 0.0, 0.1);
+  EXPECT_NEAR(s2 / n, 1.0, 0.08);
+  EXPECT_NEAR(lag / nl, 0.8, 0.05);
+  EXPECT_NEAR(across / na, 0.0, 0.15);
 }
