@@ -11,8 +11,8 @@ add_library(bipedlab_robot STATIC embedded_robot.cc probe.cc control_link.cc)
 target_link_libraries(bipedlab_robot PUBLIC bipedlab_core bipedlab_sim bipedlab_net)
 bipedlab_warnings(bipedlab_robot)
 add_library(bipedlab_app STATIC ip_jobs.cc experiment.cc experiment_output.cc learned_policy.cc)
-target_link_libraries(bipedlab_app PUBLIC bipedlab_robot bipedlab_core bipedlab_sim bipedlab_net
-                      bipedlab_rec)
+target_link_libraries(bipedlab_app PUBLIC bipedlab_robot bipedlab_learning bipedlab_core bipedlab_sim
+                      bipedlab_net bipedlab_rec)
 # the session recorder's ControlLink (rec/, docs/session-log.md)
 target_sources(bipedlab_app PRIVATE recording_link.cc)
 # the experiment database of a run and its resume (db/, docs/experiment-db.md)

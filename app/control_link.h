@@ -8,7 +8,7 @@
 #include <memory>
 #include <string>
 
-#include "core/ip_policy.h"
+#include "core/observation.h"
 #include "core/robot.h"
 #include "net/bipedlab.pb.h"
 #include "net/client.h"

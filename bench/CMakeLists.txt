@@ -6,7 +6,7 @@ add_executable(bench_net bench_net.cc)
 target_link_libraries(bench_net PRIVATE bipedlab_app)
 bipedlab_warnings(bench_net)
 add_executable(bench_acer bench_acer.cc)
-target_link_libraries(bench_acer PRIVATE bipedlab_core)
+target_link_libraries(bench_acer PRIVATE bipedlab_learning)
 bipedlab_warnings(bench_acer)
 add_executable(bench_bus bench_bus.cc)  # the Dynamixel cycle against the emulator
 target_link_libraries(bench_bus PRIVATE bipedlab_hw_emulator)

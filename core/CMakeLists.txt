@@ -1,6 +1,9 @@
-# bipedlab_core: plain C++17 + Eigen + header-only nlohmann-json. No Qt, no sockets, no MuJoCo.
+# core: plain C++17 + Eigen + header-only nlohmann-json. No Qt, no sockets, no MuJoCo.
+# Two libraries of one layer: bipedlab_core, what the robot's side needs (description, servos,
+# kinematics, estimator, supervisor, resident loop), and bipedlab_learning, the learning code on
+# top of it (networks, inverse-prediction policy, actor-critic, replay, step sizes). The
+# sanitizer and fuzz builds of ./lab test compile only the first.
 add_library(bipedlab_core STATIC
-  acer.cc
   ax12.cc
   backend.cc
   calibration.cc
@@ -9,16 +12,10 @@ add_library(bipedlab_core STATIC
   gait.cc
   cli.cc
   config.cc
-  ip_policy.cc
   kinematics.cc
-  mlp.cc
-  mlp_train.cc
-  replay.cc
+  observation.cc
   resident_loop.cc
-  rl_learner.cc
-  rl_policy.cc
   robot.cc
-  step_size.cc
   supervisor.cc
 )
 target_include_directories(bipedlab_core PUBLIC ${CMAKE_SOURCE_DIR})
@@ -29,3 +26,20 @@ bipedlab_warnings(bipedlab_core)
 bipedlab_layer(bipedlab_core DIR ${CMAKE_CURRENT_SOURCE_DIR}
   FORBID ${BIPEDLAB_FORBID_QT} ${BIPEDLAB_FORBID_NET} ${BIPEDLAB_FORBID_MUJOCO} ${BIPEDLAB_FORBID_DB}
   ALLOW Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)
+
+add_library(bipedlab_learning STATIC
+  acer.cc
+  ip_policy.cc
+  mlp.cc
+  mlp_train.cc
+  replay.cc
+  rl_learner.cc
+  rl_policy.cc
+  step_size.cc
+)
+target_link_libraries(bipedlab_learning PUBLIC bipedlab_core)
+bipedlab_warnings(bipedlab_learning)
+# the same folder and rules as bipedlab_core (its include check covers these sources); the link
+# check: nothing but core
+set_property(GLOBAL APPEND PROPERTY BIPEDLAB_LAYERS bipedlab_learning)
+set_property(TARGET bipedlab_learning PROPERTY BIPEDLAB_ALLOWED_LINKS bipedlab_core)

@@ -15,46 +15,10 @@
 #include "core/config.h"
 #include "core/estimator.h"
 #include "core/mlp.h"
+#include "core/observation.h"
 #include "core/robot.h"
 
 namespace bipedlab {
-
-// what a controller sees of the robot at one control step: raw sensors and the estimator's
-// outputs only (never the simulator's ground truth)
-struct Observation {
-  double time = 0.0;
-  JointVector q = JointVector::Zero();                // present positions (rad)
-  JointVector qdot = JointVector::Zero();             // present speeds (rad/s)
-  JointVector targets = JointVector::Zero();          // the supervisor's joint targets of this step
-  Eigen::Vector3d gravity = Eigen::Vector3d::Zero();  // fused estimates, IMU frame
-  Eigen::Vector3d lin_vel = Eigen::Vector3d::Zero();
-  Eigen::Vector3d ang_vel = Eigen::Vector3d::Zero();
-  std::array<double, 2> force{};  // reaction force of each leg [left, right] (N), eq. 4.23
-  double phase = 0.0;             // walking-phase feature, eq. 4.24
-  std::array<bool, 2> touch{};
-  bool estimate_valid = false;
-  bool fallen = false;    // the estimator's fall flag
-  bool servos_ok = true;  // every servo responding
-};
-
-// the forward speed (m/s) of the fused velocity estimate: its component along the head frame's
-// x axis made horizontal by the estimated gravity
-double forward_speed(const Observation& o);
-
-// the observation of a resident loop's step (in-process)
-Observation observe(const RobotDescription& robot, const RawState& raw, const Estimate& est,
-                    const JointVector& targets);
-
-// which state the network reads
-enum class StateSet {
-  kReduced,  // x_r (eq. 5.4): 18 joint positions, 2 reaction forces, 1 phase feature = 21
-  kFull,     // x: gravity 3, linear velocity 3, angular velocity 3, q 18, q̇ 18, touch 2 = 47
-};
-const char* state_set_name(StateSet s);
-bool parse_state_set(const std::string& name, StateSet& out);
-int state_dim(StateSet s);
-std::vector<std::string> state_names(StateSet s, const RobotDescription& robot);
-Eigen::VectorXd state_vector(StateSet s, const Observation& o);
 
 // eq. 5.10: ü = k_v (dū/dt − q̇) + k_p (ū − q), integrated for the command u each control step
 // from the policy's action ū and the measured q, q̇. Stable with a servo of time constant τ as

@@ -199,20 +199,18 @@ void SimBackend::physics_step() {
   for (const Push& p : pushes_)
     if (time_ < p.until)
       for (int k = 0; k < 3; ++k) d->xfrc_applied[6 * p.body + k] += p.force[k];
-  for (const Hold& h : holds_) {
-    if (time_ >= h.until || h.body == rm_->torso_body()) continue;
-    const double mass = m->body_subtreemass[h.body], wn = 60.0;
-    for (int k = 0; k < 3; ++k) {
-      double x = d->xipos[3 * h.body + k], v = d->cvel[6 * h.body + 3 + k];
-      d->xfrc_applied[6 * h.body + k] += mass * (wn * wn * (h.pos[k] - x) - 2 * wn * v);
-    }
-  }
   mj_step(m, d);
-  // the torso hold freezes the floating base
+  // holds: the torso hold freezes the floating base; a limb hold keeps its joints' angles
   for (const Hold& h : holds_) {
-    if (time_ >= h.until || h.body != rm_->torso_body()) continue;
-    for (int k = 0; k < 7; ++k) d->qpos[k] = h.qpos[static_cast<std::size_t>(k)];
-    for (int k = 0; k < 6; ++k) d->qvel[k] = 0.0;
+    if (time_ >= h.until) continue;
+    if (h.body == rm_->torso_body()) {
+      for (int k = 0; k < 7; ++k) d->qpos[k] = h.qpos[static_cast<std::size_t>(k)];
+      for (int k = 0; k < 6; ++k) d->qvel[k] = 0.0;
+    }
+    for (std::size_t j = 0; j < h.joints.size(); ++j) {
+      d->qpos[h.joints[j][0]] = h.angles[j];
+      d->qvel[h.joints[j][1]] = 0.0;
+    }
   }
   time_ += dt;
   if (check_divergence()) diverged_ = true;
@@ -408,9 +406,16 @@ void SimBackend::hold_body(const std::string& body, double duration_s) {
   Hold h;
   h.body = body_id(body);
   h.until = time_ + duration_s;
+  const mjModel* m = model_.get();
   const mjData* d = data_.get();
-  h.pos = Eigen::Vector3d(d->xipos[3 * h.body], d->xipos[3 * h.body + 1], d->xipos[3 * h.body + 2]);
   for (int k = 0; k < 7; ++k) h.qpos[static_cast<std::size_t>(k)] = d->qpos[k];
+  // a limb: every hinge between the body and the torso
+  for (int b = h.body; b > 0 && b != rm_->torso_body(); b = m->body_parentid[b])
+    for (int j = m->body_jntadr[b]; j >= 0 && j < m->body_jntadr[b] + m->body_jntnum[b]; ++j) {
+      if (m->jnt_type[j] != mjJNT_HINGE) continue;
+      h.joints.push_back({m->jnt_qposadr[j], m->jnt_dofadr[j]});
+      h.angles.push_back(d->qpos[m->jnt_qposadr[j]]);
+    }
   holds_.push_back(h);
 }
 

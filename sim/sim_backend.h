@@ -55,7 +55,9 @@ class SimBackend final : public RobotBackend, public SimControls {
   // apply a force (world frame, at the body's centre of mass) for a duration of sim time
   void apply_force(const std::string& body, const Eigen::Vector3d& force,
                    double duration_s) override;
-  // hold a body in place (the torso: frozen; others: a stiff spring) for a duration
+  // hold a body for a duration: the torso is frozen in the world; any other body is blocked as a
+  // limb against an obstacle — the joints between the torso and it keep their angles (the
+  // servos push against the block, the rest of the robot moves on)
   void hold_body(const std::string& body, double duration_s) override;
   void inject_fault(int joint, const ServoFault& fault) override;
   void set_imu_bias(const Eigen::Vector3d& gyro_rad_s, const Eigen::Vector3d& accel_m_s2) override;
@@ -98,8 +100,9 @@ class SimBackend final : public RobotBackend, public SimControls {
   struct Hold {
     int body;
     double until;
-    Eigen::Vector3d pos = Eigen::Vector3d::Zero();
-    std::array<double, 7> qpos{};
+    std::array<double, 7> qpos{};            // the torso: the free joint's pose
+    std::vector<std::array<int, 2>> joints;  // a limb: the blocked joints' qpos and dof addresses
+    std::vector<double> angles;              // and their angles at the start of the hold
   };
 
   void physics_step();

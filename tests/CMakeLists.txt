@@ -31,7 +31,7 @@ bipedlab_test(test_core
 # the learning code of core: networks, trainer, policies, actor-critic
 bipedlab_test(test_learning
   SOURCES core/test_mlp.cc core/test_ip_policy.cc core/test_rl.cc core/test_step_size.cc
-  LIBS bipedlab_core LABELS unit)
+  LIBS bipedlab_learning LABELS unit)
 
 # the layering check must reject a forbidden include (a check that cannot fail is no check)
 add_test(NAME layering.rejects_forbidden_include

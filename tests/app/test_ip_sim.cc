@@ -122,7 +122,8 @@ void IpSim::check_held_feet() {
   // inverse-prediction command stays near the robot's actual posture
   WalkConfig wc;
   wc.duration_s = 14;
-  wc.hold_body = "l_foot,r_foot";  // both feet held: the legs cannot step
+  wc.hold_body =
+      "l_foot";  // the left leg blocked, as by an obstacle (its joints keep their angles)
   wc.hold_at_s = 10.0;
   wc.hold_s = 1.0;
   Sim s(3);
@@ -132,10 +133,11 @@ void IpSim::check_held_feet() {
   std::cout << "held foot: command-to-posture gap gait " << g.hold_gap_deg << "° (walking "
             << g.gap_deg << "°), policy " << p.hold_gap_deg << "° (walking " << p.gap_deg << "°)"
             << std::endl;
-  // the measurement sees the clock run ahead of the held robot; the policy's gap is reported
-  // (the thesis's claim that it stays smaller is not reproduced yet: see docs/learning.md)
-  EXPECT_GT(g.hold_gap_deg, g.gap_deg + 0.1);
-  EXPECT_GE(p.hold_gap_deg, 0.0);
+  // the clock runs the gait's command ahead of the blocked leg (measured 1.8° → 4.5°); the
+  // policy's command follows the posture it sees (2.1° → 2.8°): the thesis's claim, §3.2
+  EXPECT_GT(g.hold_gap_deg, g.gap_deg + 1.0);
+  EXPECT_LT(p.hold_gap_deg, g.hold_gap_deg - 0.5);
+  EXPECT_LT(p.hold_gap_deg - p.gap_deg, 0.5 * (g.hold_gap_deg - g.gap_deg));
 }
 
 TEST_F(IpSim, RecordFitWalk5SeedsWithoutFallingAndMeasureHeldFeet) {

@@ -1,0 +1,76 @@
+#include "core/observation.h"
+
+#include <cmath>
+
+namespace bipedlab {
+
+Observation observe(const RobotDescription& robot, const RawState& raw, const Estimate& est,
+                    const JointVector& targets) {
+  Observation o;
+  o.time = raw.time;
+  o.q = joint_angles(robot, raw);
+  o.qdot = joint_velocities(robot, raw);
+  o.targets = targets;
+  o.gravity = est.fused.gravity;
+  o.lin_vel = est.fused.lin_vel;
+  o.ang_vel = est.fused.ang_vel;
+  o.force = est.force;
+  o.phase = est.phase;
+  o.touch = raw.touch;
+  o.estimate_valid = est.valid;
+  o.fallen = est.fallen;
+  for (const auto& s : raw.servos) o.servos_ok = o.servos_ok && s.responding;
+  return o;
+}
+
+double forward_speed(const Observation& o) {
+  if (o.gravity.norm() < 1e-6) return o.lin_vel.x();
+  const Eigen::Vector3d down = o.gravity.normalized();
+  Eigen::Vector3d x = Eigen::Vector3d::UnitX() - down * down.x();
+  if (x.norm() < 1e-6) return o.lin_vel.x();
+  return o.lin_vel.dot(x.normalized());
+}
+
+const char* state_set_name(StateSet s) { return s == StateSet::kReduced ? "reduced" : "full"; }
+
+bool parse_state_set(const std::string& name, StateSet& out) {
+  if (name == "reduced")
+    out = StateSet::kReduced;
+  else if (name == "full")
+    out = StateSet::kFull;
+  else
+    return false;
+  return true;
+}
+
+int state_dim(StateSet s) { return s == StateSet::kReduced ? 21 : 47; }
+
+std::vector<std::string> state_names(StateSet s, const RobotDescription& robot) {
+  std::vector<std::string> n;
+  auto joints = [&](const std::string& prefix) {
+    for (const Joint& j : robot.joints()) n.push_back(prefix + j.name);
+  };
+  if (s == StateSet::kReduced) {
+    joints("q/");  // eq. 5.4: x_r = [q, F_r, t_s]
+    n.insert(n.end(), {"force/left", "force/right", "phase"});
+    return n;
+  }
+  for (const char* v : {"gravity", "lin_vel", "ang_vel"})
+    for (const char* a : {"/x", "/y", "/z"}) n.push_back(std::string(v) + a);
+  joints("q/");
+  joints("qdot/");
+  n.insert(n.end(), {"touch/left", "touch/right"});
+  return n;
+}
+
+Eigen::VectorXd state_vector(StateSet s, const Observation& o) {
+  Eigen::VectorXd x(state_dim(s));
+  if (s == StateSet::kReduced) {
+    x << o.q, o.force[0], o.force[1], o.phase;  // eq. 5.4
+    return x;
+  }
+  x << o.gravity, o.lin_vel, o.ang_vel, o.q, o.qdot, double(o.touch[0]), double(o.touch[1]);
+  return x;
+}
+
+}  // namespace bipedlab
