@@ -122,8 +122,8 @@ void IpSim::check_held_feet() {
   // inverse-prediction command stays near the robot's actual posture
   WalkConfig wc;
   wc.duration_s = 14;
-  wc.hold_body =
-      "l_foot";  // the left leg blocked, as by an obstacle (its joints keep their angles)
+  // the left leg blocked, as by an obstacle (its joints keep their angles)
+  wc.hold_body = "l_foot";
   wc.hold_at_s = 10.0;
   wc.hold_s = 1.0;
   Sim s(3);
