@@ -467,6 +467,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     learner.reset_noise();              // correlated exploration starts afresh
     std::vector<Eigen::VectorXd> ep_x;  // the episode's learner steps, for critic_check
     std::vector<double> ep_r;
+    Eigen::VectorXd mu_sum = Eigen::VectorXd::Zero(8);
     for (long long k = 0; k < episode_steps && learned_s < learn_end && !er.fell;) {
       if (stopped()) return fail(kStopped);
       const Learner::Action a = learner.act(x);  // Alg. 2 line 7
@@ -502,6 +503,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
       ep_x.push_back(x);
       ep_r.push_back(r_step);
       er.actor_mean_deg += a.mean.squaredNorm() / double(a.mean.size());
+      mu_sum += a.mean;
       learner.run_pending();  // line 10
       if (learner.diverged())
         return fail("learn: learning diverged: " + learner.stats().message +
@@ -519,6 +521,9 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     er.critic_rate = ls.critic_rate;
     er.mean_abs_D = ls.mean_abs_D;
     critic_check(learner.critic(), lc.acer.gamma, ep_x, ep_r, x, er.fell, er);
+    for (Eigen::Index j = 0; j < mu_sum.size(); ++j)
+      er.actor_offset_deg.push_back(mu_sum[j] / double(std::max<std::size_t>(ep_x.size(), 1)) /
+                                    kDeg);
     er.actor_mean_deg =
         std::sqrt(er.actor_mean_deg / double(std::max<std::size_t>(ep_x.size(), 1))) / kDeg;
     res.episodes.push_back(er);

@@ -87,6 +87,8 @@ struct EpisodeRecord {
   // V(x_t) with G_t, the mean of V − G, and the explained variance 1 − var(G − V)/var(G)
   double critic_corr = 0.0, critic_bias = 0.0, critic_ev = 0.0;
   double actor_mean_deg = 0.0;  // RMS of the actor's mean μ over the episode's steps (degrees)
+  // the episode's average of μ per output (degrees): the state-independent part of u_θ
+  std::vector<double> actor_offset_deg;
 };
 
 // a test episode of the learning stage (the actor's mean from standing, no noise)
