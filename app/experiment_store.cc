@@ -304,7 +304,10 @@ std::unique_ptr<ExperimentStore> ExperimentStore::resume(const std::string& dir,
       found = true;
       break;
     } catch (const std::exception& e) {
-      out.notes.push_back(std::string(e.what()) + "; an older checkpoint is tried");
+      std::string m = e.what();
+      if (m.find(path) == std::string::npos)
+        m = path + ": the checkpoint after episode " + std::to_string(k) + ": " + m;
+      out.notes.push_back(m + "; an older checkpoint is tried");
     }
   }
   out.from_start = !found;

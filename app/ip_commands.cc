@@ -3,6 +3,7 @@
 
 #include <sys/stat.h>
 
+#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <iostream>
@@ -347,8 +348,14 @@ int cmd_experiment(const Args& args) {
       m.extra = {{"reward_mean", e.reward_mean}, {"sim_s", e.sim_s}};
       s.recorder->episode(m);
     };
+  int checkpoints = 0;
+  double checkpoint_s = 0.0;  // wall time of the database writes
   hooks.checkpoint = [&](const ExperimentCheckpoint& c, std::string* why) {
-    return store->checkpoint(c, why);
+    const auto t = std::chrono::steady_clock::now();
+    const bool ok = store->checkpoint(c, why);
+    checkpoint_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+    ++checkpoints;
+    return ok;
   };
   if (resuming && !rp.from_start) hooks.resume = &rp.checkpoint;
   ExperimentResult r = run_experiment(*s.link, s.robot, s.gait, cfg, hooks);
@@ -358,6 +365,8 @@ int cmd_experiment(const Args& args) {
   report["config"] = have_file ? args.positional()[1] : ExperimentStore::db_path(out);
   report["out"] = out;
   report["database"] = ExperimentStore::db_path(out);
+  report["checkpoints"] = checkpoints;  // of this process
+  report["checkpoint_wall_seconds"] = checkpoint_s;
   try {
     report["resumed"] = store->resumed();  // the first episode of each resumed process
   } catch (const db::DbError& e) {

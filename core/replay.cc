@@ -231,7 +231,9 @@ void ReplayBuffer::deserialize(const std::string& bytes) {
   rd.end = bytes.size() - 8;
   {
     Reader tail{bytes, rd.end, bytes.size()};
-    if (tail.u64() != fnv1a(bytes, rd.end)) rd.fail("checksum mismatch");
+    if (tail.u64() != fnv1a(bytes, rd.end))
+      throw std::invalid_argument("replay database: checksum mismatch (" +
+                                  std::to_string(bytes.size()) + " bytes)");
   }
   rd.pos = 4;
   const std::uint32_t version = rd.u32();
