@@ -30,6 +30,10 @@ db::EpisodeRow to_row(const EpisodeRecord& e) {
   r.actor_rate = e.actor_rate;
   r.critic_rate = e.critic_rate;
   r.mean_abs_D = e.mean_abs_D;
+  r.critic_corr = e.critic_corr;
+  r.critic_bias = e.critic_bias;
+  r.critic_ev = e.critic_ev;
+  r.actor_mean_deg = e.actor_mean_deg;
   return r;
 }
 
@@ -46,6 +50,10 @@ EpisodeRecord from_row(const db::EpisodeRow& r) {
   e.actor_rate = r.actor_rate;
   e.critic_rate = r.critic_rate;
   e.mean_abs_D = r.mean_abs_D;
+  e.critic_corr = r.critic_corr;
+  e.critic_bias = r.critic_bias;
+  e.critic_ev = r.critic_ev;
+  e.actor_mean_deg = r.actor_mean_deg;
   return e;
 }
 

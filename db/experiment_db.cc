@@ -45,6 +45,11 @@ CREATE TABLE episodes (
   actor_rate REAL NOT NULL,
   critic_rate REAL NOT NULL,
   mean_abs_d REAL NOT NULL,
+  critic_corr REAL NOT NULL,
+  critic_bias REAL NOT NULL,
+  critic_ev REAL NOT NULL,
+  actor_mean_deg REAL NOT NULL,
+  extra TEXT,
   PRIMARY KEY (run, episode)
 );
 CREATE TABLE tests (
@@ -323,8 +328,9 @@ void ExperimentDb::commit_episode(long long run, const EpisodeRow* e,
   if (e) {
     Stmt q(*this,
            "INSERT INTO episodes (run, episode, sim_s, steps, reward_mean, reward_std, reward_sum, "
-           "fell, speed_cm_s, actor_rate, critic_rate, mean_abs_d) "
-           "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+           "fell, speed_cm_s, actor_rate, critic_rate, mean_abs_d, critic_corr, critic_bias, "
+           "critic_ev, actor_mean_deg, extra) "
+           "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
     q.bind(1, run)
         .bind(2, e->episode)
         .bind(3, e->sim_s)
@@ -336,7 +342,15 @@ void ExperimentDb::commit_episode(long long run, const EpisodeRow* e,
         .bind(9, e->speed_cm_s)
         .bind(10, e->actor_rate)
         .bind(11, e->critic_rate)
-        .bind(12, e->mean_abs_D);
+        .bind(12, e->mean_abs_D)
+        .bind(13, e->critic_corr)
+        .bind(14, e->critic_bias)
+        .bind(15, e->critic_ev)
+        .bind(16, e->actor_mean_deg);
+    if (e->extra.is_null())
+      q.null(17);
+    else
+      q.bind(17, e->extra.dump());
     q.run("adding the episode");
   }
   for (const TestRow& x : tests) {
@@ -450,7 +464,8 @@ std::vector<EpisodeRow> ExperimentDb::episodes(long long run, ReadStatus* status
   if (status) *status = {};
   Stmt q(*this,
          "SELECT episode, sim_s, steps, reward_mean, reward_std, reward_sum, fell, speed_cm_s, "
-         "actor_rate, critic_rate, mean_abs_d FROM episodes WHERE run = ? ORDER BY episode");
+         "actor_rate, critic_rate, mean_abs_d, critic_corr, critic_bias, critic_ev, "
+         "actor_mean_deg, coalesce(extra, '') FROM episodes WHERE run = ? ORDER BY episode");
   q.bind(1, run);
   return read_rows<EpisodeRow>(*this, q, "episodes", status, [](const Stmt& s) {
     EpisodeRow e;
@@ -465,6 +480,13 @@ std::vector<EpisodeRow> ExperimentDb::episodes(long long run, ReadStatus* status
     e.actor_rate = s.num(8);
     e.critic_rate = s.num(9);
     e.mean_abs_D = s.num(10);
+    e.critic_corr = s.num(11);
+    e.critic_bias = s.num(12);
+    e.critic_ev = s.num(13);
+    e.actor_mean_deg = s.num(14);
+    const std::string extra = s.text(15);
+    if (!extra.empty()) e.extra = nlohmann::json::parse(extra, nullptr, false);  // bad: discarded
+    if (e.extra.is_discarded()) e.extra = nullptr;
     return e;
   });
 }

@@ -49,6 +49,9 @@ struct EpisodeRow {
   bool fell = false;
   double speed_cm_s = 0.0;
   double actor_rate = 0.0, critic_rate = 0.0, mean_abs_D = 0.0;
+  // the critic against the episode's Monte-Carlo returns, the actor mean's RMS (degrees)
+  double critic_corr = 0.0, critic_bias = 0.0, critic_ev = 0.0, actor_mean_deg = 0.0;
+  nlohmann::json extra;  // any further figures of the episode (an object, or null)
 };
 
 struct TestRow {

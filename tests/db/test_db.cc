@@ -54,6 +54,11 @@ EpisodeRow episode_row(int k) {
   e.actor_rate = 1e-5 * k;
   e.critic_rate = 1e-4;
   e.mean_abs_D = 0.25 + k;
+  e.critic_corr = 0.5 - 0.01 * k;
+  e.critic_bias = -2.0 * k;
+  e.critic_ev = 0.125;
+  e.actor_mean_deg = 0.75 * k;
+  if (k % 2) e.extra = {{"actor_offset_deg", {0.5 * k, -1.0}}};
   return e;
 }
 
@@ -157,6 +162,11 @@ TEST(ExperimentDb, RunsEpisodesTestsAndCheckpointsRoundTrip) {
     EXPECT_EQ(e.speed_cm_s, x.speed_cm_s);
     EXPECT_EQ(e.actor_rate, x.actor_rate);
     EXPECT_EQ(e.mean_abs_D, x.mean_abs_D);
+    EXPECT_EQ(e.critic_corr, x.critic_corr);
+    EXPECT_EQ(e.critic_bias, x.critic_bias);
+    EXPECT_EQ(e.critic_ev, x.critic_ev);
+    EXPECT_EQ(e.actor_mean_deg, x.actor_mean_deg);
+    EXPECT_EQ(e.extra, x.extra);
   }
   const std::vector<TestRow> tests = d->tests(id);
   ASSERT_EQ(tests.size(), 4u);
