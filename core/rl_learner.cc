@@ -37,7 +37,8 @@ LearnerConfig LearnerConfig::from_config(const ConfigNode& n, LearnerConfig d) {
   n.expect_keys({"actor_hidden", "critic_hidden", "actor_output_gain", "replay_capacity", "gamma",
                  "lambda", "b", "ramp", "cap", "min_replay_size", "max_backlog", "publish_every",
                  "backup_every", "actor_step", "critic_step", "seed", "actor_warmup",
-                 "noise_correlation"});
+                 "noise_correlation", "critic_output_gain"});
+  d.critic_output_gain = n.number_or("critic_output_gain", 0.0, 10.0, d.critic_output_gain);
   d.noise_correlation = n.number_or("noise_correlation", 0.0, 1.0, d.noise_correlation);
   if (d.noise_correlation >= 1.0) n.at("noise_correlation").fail("expected c in [0, 1)");
   d.actor_warmup = n.integer_or("actor_warmup", 0, 1LL << 50, d.actor_warmup);
@@ -84,6 +85,7 @@ nlohmann::json LearnerConfig::to_json() const {
           {"min_replay_size", min_replay_size},
           {"actor_warmup", actor_warmup},
           {"noise_correlation", noise_correlation},
+          {"critic_output_gain", critic_output_gain},
           {"max_backlog", max_backlog},
           {"publish_every", publish_every},
           {"backup_every", backup_every},
@@ -110,7 +112,7 @@ Learner::Learner(LearnerConfig cfg, const Standardizer& state_scaler)
       !(cfg_.acer.lambda >= 0.0 && cfg_.acer.lambda < 1.0) || !(cfg_.acer.b > 1.0))
     throw std::invalid_argument("learner: expected γ ∈ (0,1), λ ∈ [0,1), b > 1");
   actor_.init(stream_seed(cfg_.seed, kActorInit), cfg_.actor_output_gain);
-  critic_.init(stream_seed(cfg_.seed, kCriticInit));
+  critic_.init(stream_seed(cfg_.seed, kCriticInit), cfg_.critic_output_gain);
   good_actor_ = actor_.params();
   good_critic_ = critic_.params();
   if (cfg_.max_backlog <= 0.0) cfg_.max_backlog = 100.0 * std::max(cfg_.cap, 1.0);

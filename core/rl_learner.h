@@ -34,6 +34,9 @@ struct LearnerConfig {
   int actor_hidden = 240;           // N_A
   int critic_hidden = 480;          // N_C
   double actor_output_gain = 0.01;  // fresh actor: μ ≈ 0
+  // fresh critic: its output weights × this (1: uniform ±1/√fan_in; small: V ≈ 0 and flat, so
+  // the actor does not climb the slopes of a random critic through V(x_{t+1}) in D)
+  double critic_output_gain = 1.0;
   // the actor's output interval and noise, in the action's units (radians in the robot);
   // empty: a_min = −1, a_max = 1, σ = 0.1 per output
   Eigen::VectorXd a_min, a_max, sigma;

@@ -537,7 +537,8 @@ TEST(Learner, SaveLoadRoundTripAndShapeChecks) {
 TEST(Learner, ConfigRefusesImpossibleValuesNamingTheKey) {
   for (const char* text :
        {R"({"gamma": 1.0})", R"({"lambda": 1})", R"({"b": 1.0})", R"({"replay_capacity": 0})",
-        R"({"gama": 0.9})", R"({"noise_correlation": 1.0})", R"({"noise_correlation": "x"})"}) {
+        R"({"gama": 0.9})", R"({"noise_correlation": 1.0})", R"({"noise_correlation": "x"})",
+        R"({"critic_output_gain": -1})"}) {
     try {
       LearnerConfig::from_config(ConfigNode::parse(text, "exp.json"));
       FAIL() << text;
@@ -584,4 +585,19 @@ TEST(Learner, CorrelatedNoiseKeepsItsMarginalAndTheStoredDensity) {
   EXPECT_NEAR(s2 / n, 1.0, 0.08);
   EXPECT_NEAR(lag / nl, 0.8, 0.05);
   EXPECT_NEAR(across / na, 0.0, 0.15);
+}
+
+TEST(Learner, AFlatFreshCriticHasNoValueAndNoSlope) {
+  LearnerConfig cfg = toy_config(2);
+  cfg.critic_output_gain = 0.0;
+  Learner flat(cfg, toy_scaler());
+  cfg.critic_output_gain = 1.0;
+  Learner random(cfg, toy_scaler());
+  double spread = 0.0;
+  for (double x : {-1.0, 0.0, 0.5, 2.0}) {
+    const Eigen::VectorXd v = Eigen::VectorXd::Constant(1, x);
+    EXPECT_EQ(flat.critic().value(v), 0.0);
+    spread += std::abs(random.critic().value(v) - random.critic().value(-v));
+  }
+  EXPECT_GT(spread, 1e-3);  // the default critic starts with a slope
 }
