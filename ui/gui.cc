@@ -135,13 +135,23 @@ int screenshot(QApplication& app, const GuiOptions& o) {
   Figures start;
   int rc = 0;
   bool reestimated = false;
+  clk::time_point re_t0 = clk::now();
   if (replay) {
     w.replay_panel()->seek(o.after_s);
+    std::cerr << "bipedlab: replay: " << w.replay_panel()->log()->frames() << " frames indexed in "
+              << w.replay_open_ms() << " ms; the window at " << o.after_s << " s drawn in "
+              << w.replay_show_ms() << " ms" << std::endl;
     QString why;
     // the panel shows how the estimator's re-run compares; the plots overlay it
     w.replay_panel()->start_reestimate(&why);
+    re_t0 = clk::now();
     QObject::connect(w.replay_panel(), &ReplayPanel::reestimate_done,
-                     [&](bool, const QString&) { reestimated = true; });
+                     [&](bool, const QString& text) {
+                       reestimated = true;
+                       std::cerr << "bipedlab: replay: estimator re-run in "
+                                 << std::chrono::duration<double>(clk::now() - re_t0).count()
+                                 << " s: " << text.toStdString() << std::endl;
+                     });
   }
   QTimer poll;
   QObject::connect(&poll, &QTimer::timeout, [&] {

@@ -196,7 +196,7 @@ MainWindow::MainWindow(const WindowOptions& opts, QWidget* parent)
                      QDockWidget::DockWidgetClosable);
   addDockWidget(Qt::LeftDockWidgetArea, gdock);
   tabifyDockWidget(left, gdock);
-  // the replay's info panel: a tab beside them, shown while a log is open
+  // the replay's info panel: a tab beside them, in front while a log is open
   replay_dock_ = new QDockWidget("Replay", this);
   replay_dock_->setObjectName("dock_replay");
   auto* rscroll = new QScrollArea();
@@ -208,7 +208,6 @@ MainWindow::MainWindow(const WindowOptions& opts, QWidget* parent)
   replay_dock_->setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable);
   addDockWidget(Qt::LeftDockWidgetArea, replay_dock_);
   tabifyDockWidget(left, replay_dock_);
-  replay_dock_->hide();
   left->raise();
   connect(replay_, &ReplayPanel::position_changed, this, &MainWindow::show_replay);
   connect(replay_, &ReplayPanel::close_requested, this, &MainWindow::close_replay);
@@ -314,7 +313,7 @@ MainWindow::MainWindow(const WindowOptions& opts, QWidget* parent)
   if (opts_.persist) load_settings();
   if (opts_.have_address) address_->setText(QString::fromStdString(opts_.address));
   if (opts_.have_key_file) key_->setText(QString::fromStdString(opts_.key_file));
-  replay_dock_->hide();  // a saved layout may show it: only a replay does
+  if (replay_dock_->isHidden()) replay_dock_->show();  // a saved layout may have hidden it
   update_policy_label();
   update_recording();
   update_link();
@@ -1073,7 +1072,11 @@ bool MainWindow::open_replay(const QString& path, QString* why, bool dialog) {
   // the panel keeps a previous log when this one does not open
   const bool was = replaying_;
   replaying_ = true;  // the first position is shown as a replay
-  if (!replay_->open(path, &err)) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const bool opened = replay_->open(path, &err);
+  replay_open_ms_ =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  if (!opened) {
     replaying_ = was;
     if (why) *why = err;
     if (dialog) error_dialog("Cannot open the session log", err);
@@ -1092,8 +1095,19 @@ bool MainWindow::open_replay(const QString& path, QString* why, bool dialog) {
   plots_->set_stale(false);
   if (view_) view_->set_stale(false);
   replay_->scrub_bar()->show();
-  replay_dock_->show();
   replay_dock_->raise();
+  // a tabified dock raised before the window is shown stays behind: once more when it is
+  QTimer::singleShot(0, replay_dock_, [this] {
+    if (replaying_) replay_dock_->raise();
+  });
+  {
+    const ReplayLog* log = replay_->log();
+    const QString robot = QString::fromStdString(log->header().robot_name());
+    robot_lbl_->setText(log->has_server_info()
+                            ? QString("%1 — %2 (the log's)")
+                                  .arg(QString::fromStdString(log->server_info().backend()), robot)
+                            : QString("%1 (the log's)").arg(robot));
+  }
   tabs_->setTabText(0, "Replay");
   tabs_->setCurrentIndex(0);
   setWindowTitle(QString("BipedLab — replay of %1").arg(QFileInfo(path).fileName()));
@@ -1102,7 +1116,11 @@ bool MainWindow::open_replay(const QString& path, QString* why, bool dialog) {
     statusBar()->showMessage(stop, 30000);
     if (dialog) error_dialog("The session log is cut short", stop);
   } else {
-    statusBar()->showMessage(QString("replaying %1").arg(path), 5000);
+    statusBar()->showMessage(QString("replaying %1: %2 frames, indexed in %3 ms")
+                                 .arg(path)
+                                 .arg(replay_->log()->frames())
+                                 .arg(replay_open_ms_, 0, 'f', 0),
+                             8000);
   }
   update_recording();
   update_link();
@@ -1118,7 +1136,6 @@ void MainWindow::close_replay() {
   plots_->clear();
   for (const QString& k : plots_->reestimate_series()) plots_->set_series_on(k, false);
   replay_->scrub_bar()->hide();
-  replay_dock_->hide();
   robot_dock_->raise();
   tabs_->setTabText(0, "Live");
   setWindowTitle("BipedLab");
@@ -1130,6 +1147,7 @@ void MainWindow::show_replay(std::size_t index, bool jump) {
   ReplayLog* log = replay_->log();
   if (!log || index >= log->frames()) return;
   if (!jump && shown_any_ && index == shown_index_) return;
+  const auto t0 = std::chrono::steady_clock::now();
   // the next frames in order are appended; anything else redraws the plots' window up to here
   std::size_t first = shown_index_ + 1;
   if (jump || !shown_any_ || index < first) {
@@ -1160,6 +1178,8 @@ void MainWindow::show_replay(std::size_t index, bool jump) {
   if (view_ && !editor_->preview()) view_->show_frame(latest_);
   replay_->show_frame(latest_);
   update_status();
+  replay_show_ms_ =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
 }  // namespace bipedlab::ui

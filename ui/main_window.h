@@ -109,6 +109,10 @@ class MainWindow : public QMainWindow {
   void close_replay();
   bool replaying() const { return replaying_; }
   ReplayPanel* replay_panel() { return replay_; }
+  // wall time of the last log opened (reading its index) and of the last replayed position
+  // shown (reading its frames, filling the plots, posing the view), ms
+  double replay_open_ms() const { return replay_open_ms_; }
+  double replay_show_ms() const { return replay_show_ms_; }
   // the text of the last error dialog the window opened (tests)
   QString last_dialog() const { return last_dialog_; }
   bool stale() const { return stale_; }
@@ -169,6 +173,7 @@ class MainWindow : public QMainWindow {
   bool replaying_ = false;
   std::size_t shown_index_ = 0;
   bool shown_any_ = false;
+  double replay_open_ms_ = 0.0, replay_show_ms_ = 0.0;
   std::chrono::steady_clock::time_point last_tick_{};
   std::shared_ptr<rec::SessionRecorder> recorder_;
   std::chrono::steady_clock::time_point rec_t0_{};

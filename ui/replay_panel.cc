@@ -95,12 +95,16 @@ ReplayPanel::ReplayPanel(const RobotDescription& robot, QWidget* parent)
   auto* mv = new QVBoxLayout(mg);
   markers_ = new QListWidget();
   markers_->setMinimumHeight(70);
+  markers_->setWordWrap(true);
+  markers_->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
   mv->addWidget(markers_);
   v->addWidget(mg, 1);
   auto* eg = new QGroupBox("Mode changes, commands, notes");
   auto* ev = new QVBoxLayout(eg);
   events_ = new QListWidget();
   events_->setMinimumHeight(70);
+  events_->setWordWrap(true);
+  events_->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
   ev->addWidget(events_);
   v->addWidget(eg, 1);
   auto* rg = new QGroupBox("Estimator");
@@ -180,6 +184,7 @@ void ReplayPanel::fill() {
   events_->clear();
   re_lbl_->clear();
   re_btn_->setEnabled(log_ != nullptr);
+  live_btn_->setEnabled(log_ != nullptr);
   bar_->setEnabled(log_ != nullptr);
   if (!log_) {
     header_lbl_->setText("no log open (File → Open session log…)");
@@ -208,8 +213,8 @@ void ReplayPanel::fill() {
             .arg(html(log_->server_info().backend()), html(log_->server_info().server_version()));
   header_lbl_->setText(
       QString("<b>%1</b><br><b>robot</b> %2<br><b>source</b> %3<br><b>program</b> %4<br>"
-              "<b>started</b> %5%6<br><b>meta</b> <tt>%7</tt><br>%8 frames, %9 s of robot "
-              "time, %10 records, %11")
+              "<b>started</b> %5%6<br><b>meta</b> <tt>%7</tt><br>%8 frames over %9 s, %10 records, "
+              "%11")
           .arg(html(QFileInfo(QString::fromStdString(log_->path())).fileName().toStdString()))
           .arg(robot)
           .arg(html(str("source")))

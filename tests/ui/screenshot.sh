@@ -30,5 +30,9 @@ expect after_alone "--after: only with --screenshot" 2 --after 2
 expect bad_connect "--connect: expected HOST:PORT, got 'nohost'" 2 --connect nohost
 expect gui_only "--screenshot: only for the desktop window" 2 --headless probe --screenshot x.png
 expect stray_word "unexpected argument 'dance'" 2 dance
+echo "not a log" > "$TMP/notes.txt"
+expect replay_not_a_log "--replay: $TMP/notes.txt: not a BipedLab session log" 2 --screenshot "$TMP/r.png" --replay "$TMP/notes.txt"
+expect replay_headless "--replay: only for the desktop window" 2 --headless probe --replay "$TMP/notes.txt"
+expect replay_connect "--replay: not with --experiment or --connect" 2 --replay "$TMP/notes.txt" --connect 127.0.0.1:1
 DISPLAY= expect no_display "no display" 1
 exit $fails
