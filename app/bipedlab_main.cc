@@ -43,7 +43,7 @@ Commands:
       --cycles N      walking cycles recorded per run (default 3)  --runs N (3)   --state reduced|full (default
       reduced: x_r of eq. 5.4, 21 features; full: the 47-dim state)
       --dataset FILE  fit on a recorded dataset instead of recording
-      --horizon K     fit u_{t+K} = g(x_t) (τ of thesis §3.2; default 3; 1: eq. 5.4)
+      --horizon K     fit u_{t+K} = g(x_t) (τ of thesis §3.2; default 2; 1: eq. 5.4)
       --augment N --noise S  N noisy copies of each state, noise S × the feature's std (4, 0.1)
       --method rprop|adam  --hidden N (100)  --mse X (1 servo unit²)  --max-epochs N
       --max-seconds S --lr X (adam)  --kp X --kv X (PD attractor of eq. 5.10; 0: off)
@@ -54,9 +54,13 @@ Commands:
   experiment FILE --out DIR   the whole pipeline (thesis §5.2-5.5): record, fit, check, learn
                       (actor-critic with experience replay), evaluate 10 s and 60 s walks; writes
                       DIR/report.json, episodes.csv, learning_curve.png, before_after.png,
-                      pca.png, policy_initial.json, policy_optimized.json
-                      (resources/experiments/*.json);
-                      --force overwrites a previous run in DIR, --seed N overrides the config's
+                      pca.png, policy_initial.json, policy_optimized.json and DIR/experiment.db
+                      (runs, episodes, a checkpoint after every episode: docs/experiment-db.md);
+                      configs: resources/experiments/*.json; --force overwrites a previous run
+                      in DIR, --seed N overrides the config's
+  experiment --resume DIR [FILE]   continue DIR's interrupted run from its last checkpoint on
+                      a fresh robot (at most the interrupted episode is lost); FILE and --seed,
+                      when given, must equal the stored ones
   fit-ip, walk and experiment use an embedded simulated robot in lockstep (--seed N, default 1), or the
   resident at --connect HOST:PORT (real time unless it runs --lockstep); --gait FILE, --quiet;
   the embedded robot's IMU is calibrated first (54 s of robot time); --record FILE.blog records
@@ -159,7 +163,7 @@ int main(int argc, char** argv) {
                "kp",      "kv",         "policy",  "duration",   "seed",        "hold",
                "hold-at", "hold-for",   "gait",    "horizon",    "runs",        "augment",
                "noise",   "csv",        "mcap",    "mode",       "estimator",   "record",
-               "replay"});
+               "resume",  "replay"});
     if (args.flag("help")) {
       std::cout << kUsage << rec_commands_usage();
       return 0;

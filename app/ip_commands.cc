@@ -130,7 +130,7 @@ int cmd_fit_ip(const Args& args) {
   rc.seed = seed;
   FitConfig fc;
   fc.hidden = int(args.integer("hidden", 100, 1, 10000));
-  fc.horizon = int(args.integer("horizon", 3, 1, 100));
+  fc.horizon = int(args.integer("horizon", 2, 1, 100));
   fc.augment = int(args.integer("augment", 4, 0, 100));
   fc.noise = args.number("noise", 0.1, 0.0, 10.0);
   fc.train.method = args.choice("method", "rprop", {"rprop", "adam"});

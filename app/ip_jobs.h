@@ -41,7 +41,7 @@ struct FitConfig {
   int hidden = 100;  // N_w (thesis)
   // τ of §3.2 (u_{t+τ} = g(x_t)), in control steps: 1 is eq. 5.4's next command; a longer
   // horizon makes the command lead the posture by the servos' lag
-  int horizon = 3;
+  int horizon = 2;
   // input-noise augmentation: each sample repeated `augment` times with Gaussian noise of
   // `noise` (in units of each feature's std) on the standardised state, so the policy also
   // knows what to do a little off the recorded cycle (0 copies: off)

@@ -111,10 +111,8 @@ void IpSim::check_walks() {
   }
   std::cout << within << " of 5 seeds within 30 % of the gait's speed; mean policy "
             << policy_sum / 5 << " cm/s vs gait " << gait_sum / 5 << " cm/s" << std::endl;
-  // the goal is every seed within 30 % (not met yet: see docs/learning.md); what this
-  // asserts is that the policy walks without the clock on every seed and keeps, on average, a
-  // good part of the gait's speed
-  EXPECT_GT(policy_sum, 0.4 * gait_sum);
+  // the policy walks without the clock on every seed at a speed within 30 % of the gait's
+  EXPECT_EQ(within, 5);
 }
 
 void IpSim::check_held_feet() {
