@@ -5,7 +5,7 @@
 namespace bipedlab {
 
 AcerConfig AcerConfig::from_config(const ConfigNode& n) {
-  n.expect_keys({"gamma", "lambda", "b"});
+  n.expect_keys({"gamma", "lambda", "b", "k_min"});
   AcerConfig c;
   c.gamma = n.number_or("gamma", 0.0, 1.0, c.gamma);
   if (c.gamma <= 0.0 || c.gamma >= 1.0) n.at("gamma").fail("expected γ in (0, 1)");
@@ -13,18 +13,19 @@ AcerConfig AcerConfig::from_config(const ConfigNode& n) {
   if (c.lambda >= 1.0) n.at("lambda").fail("expected λ in [0, 1)");
   c.b = n.number_or("b", 1.0, 1e12, c.b);
   if (c.b <= 1.0) n.at("b").fail("expected b > 1");
+  c.k_min = int(n.integer_or("k_min", 0, 100000, c.k_min));
   return c;
 }
 
 nlohmann::json AcerConfig::to_json() const {
-  return {{"gamma", gamma}, {"lambda", lambda}, {"b", b}};
+  return {{"gamma", gamma}, {"lambda", lambda}, {"b", b}, {"k_min", k_min}};
 }
 
 Acer::Acer(AcerConfig cfg) : cfg_(cfg) {}
 
 int Acer::draw_K(std::mt19937_64& rng) const {
   // std::geometric_distribution(p): P(m) = p(1 − p)^m; p = 1 − λ gives (1 − λ)λ^m
-  return std::geometric_distribution<int>(1.0 - cfg_.lambda)(rng);
+  return cfg_.k_min + std::geometric_distribution<int>(1.0 - cfg_.lambda)(rng);
 }
 
 void Acer::weights(const Eigen::VectorXd& logp, const Eigen::VectorXd& stored,

@@ -26,6 +26,10 @@ struct AcerConfig {
   double gamma = 0.98;  // discount γ ∈ (0, 1)
   double lambda = 0.8;  // window length parameter λ ∈ [0, 1)
   double b = 3.0;       // importance weight cap b > 1
+  // ours: K = k_min + the geometric draw (0: the thesis), so D sums at least k_min + 1 rewards
+  // before it bootstraps from V — the actor then follows less of the critic's slope along the
+  // states its action leads to (docs/learning.md)
+  int k_min = 0;
 
   // {"gamma":..,"lambda":..,"b":..} (all optional); impossible values throw ConfigError naming
   // the key
@@ -46,7 +50,7 @@ class Acer {
   explicit Acer(AcerConfig cfg = {});
   const AcerConfig& config() const { return cfg_; }
 
-  // P(K = m) = (1 − λ)λ^m, m = 0, 1, ...
+  // P(K = k_min + m) = (1 − λ)λ^m, m = 0, 1, ...
   int draw_K(std::mt19937_64& rng) const;
 
   // D of a window at the given actor and critic (nothing changes)

@@ -34,10 +34,27 @@ LearnerConfig LearnerConfig::from_config(const ConfigNode& n) {
 }
 
 LearnerConfig LearnerConfig::from_config(const ConfigNode& n, LearnerConfig d) {
-  n.expect_keys({"actor_hidden", "critic_hidden", "actor_output_gain", "replay_capacity", "gamma",
-                 "lambda", "b", "ramp", "cap", "min_replay_size", "max_backlog", "publish_every",
-                 "backup_every", "actor_step", "critic_step", "seed", "actor_warmup",
-                 "noise_correlation", "critic_output_gain"});
+  n.expect_keys({"actor_hidden",
+                 "critic_hidden",
+                 "actor_output_gain",
+                 "replay_capacity",
+                 "gamma",
+                 "lambda",
+                 "b",
+                 "ramp",
+                 "cap",
+                 "min_replay_size",
+                 "max_backlog",
+                 "publish_every",
+                 "backup_every",
+                 "actor_step",
+                 "critic_step",
+                 "seed",
+                 "actor_warmup",
+                 "noise_correlation",
+                 "critic_output_gain",
+                 "k_min"});
+  d.acer.k_min = int(n.integer_or("k_min", 0, 100000, d.acer.k_min));
   d.critic_output_gain = n.number_or("critic_output_gain", 0.0, 10.0, d.critic_output_gain);
   d.noise_correlation = n.number_or("noise_correlation", 0.0, 1.0, d.noise_correlation);
   if (d.noise_correlation >= 1.0) n.at("noise_correlation").fail("expected c in [0, 1)");
@@ -80,6 +97,7 @@ nlohmann::json LearnerConfig::to_json() const {
           {"gamma", acer.gamma},
           {"lambda", acer.lambda},
           {"b", acer.b},
+          {"k_min", acer.k_min},
           {"ramp", ramp},
           {"cap", cap},
           {"min_replay_size", min_replay_size},

@@ -538,7 +538,7 @@ TEST(Learner, ConfigRefusesImpossibleValuesNamingTheKey) {
   for (const char* text :
        {R"({"gamma": 1.0})", R"({"lambda": 1})", R"({"b": 1.0})", R"({"replay_capacity": 0})",
         R"({"gama": 0.9})", R"({"noise_correlation": 1.0})", R"({"noise_correlation": "x"})",
-        R"({"critic_output_gain": -1})"}) {
+        R"({"critic_output_gain": -1})", R"({"k_min": -1})"}) {
     try {
       LearnerConfig::from_config(ConfigNode::parse(text, "exp.json"));
       FAIL() << text;
@@ -600,4 +600,22 @@ TEST(Learner, AFlatFreshCriticHasNoValueAndNoSlope) {
     spread += std::abs(random.critic().value(v) - random.critic().value(-v));
   }
   EXPECT_GT(spread, 1e-3);  // the default critic starts with a slope
+}
+
+TEST(Acer, KMinShiftsTheWindowLength) {
+  AcerConfig c;
+  c.lambda = 0.8;
+  c.k_min = 7;
+  const Acer acer(c);
+  std::mt19937_64 rng(3);
+  double sum = 0.0;
+  int least = 1 << 30;
+  for (int i = 0; i < 20000; ++i) {
+    const int K = acer.draw_K(rng);
+    least = std::min(least, K);
+    sum += K;
+  }
+  EXPECT_EQ(least, 7);
+  EXPECT_NEAR(sum / 20000, 7 + 0.8 / 0.2, 0.1);  // k_min + E[geometric] = k_min + λ/(1 − λ)
+  EXPECT_EQ(AcerConfig::from_config(ConfigNode::parse(R"({"k_min": 3})", "a.json")).k_min, 3);
 }
