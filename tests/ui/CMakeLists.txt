@@ -40,7 +40,7 @@ bipedlab_qtest(test_ui_widgets CASES
   gaitEditor preferencesPersist calibrateButton)
 bipedlab_qtest(test_ui_experiment CASES
   learnedPolicyWalk badPolicyFile experimentRuns experimentStopAndPause badExperimentConfig busHealth)
-bipedlab_qtest(test_ui_replay CASES recordFromApp recordUnwritable truncatedLog notALog
+bipedlab_qtest(test_ui_replay CASES recordFromApp commandRecordingLink recordUnwritable truncatedLog notALog
   GL_CASES replayScrub)
 bipedlab_qtest(test_ui_gl GL CASES viewRendersPose contactsGhostCamera windowWalking)
 

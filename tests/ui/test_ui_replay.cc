@@ -25,6 +25,7 @@
 #include "rec/session_recorder.h"
 #include "tests/ui/util.h"
 #include "ui/plot_panel.h"
+#include "ui/recording.h"
 #include "ui/replay_log.h"
 #include "ui/replay_panel.h"
 #include "ui/robot_view.h"
@@ -226,6 +227,62 @@ class ReplayTests : public QObject {
     QVERIFY2(closed.stop.clean, closed.stop.why.c_str());
     QVERIFY(!closed.frames.empty());
     QCOMPARE(closed.notes, 2);
+  }
+
+  // the learned walk's link (CommandRecordingLink, on the embedded lockstep robot here): the
+  // modes and external targets it sends go into the running recording, with the links' expiry
+  // (the last frame's time + 0.1 s); none while no recording runs; frames are left to the client
+  void commandRecordingLink() {
+    QTemporaryDir dir;
+    const std::string path = dir.filePath("targets.blog").toStdString();
+    const std::string key = test::test_key();
+    EmbeddedRobot robot(key, true, 2);
+    net::ClientOptions o;
+    o.key = key;
+    o.port = robot.port();
+    auto slot = std::make_shared<ui::RecorderSlot>();
+    ui::CommandRecordingLink link(connect_link(o, true), slot);
+    std::string why;
+    wire::StateFrame f;
+    JointVector q = JointVector::Zero();
+    QVERIFY2(link.send_mode(wire::MODE_EXTERNAL, &why), why.c_str());  // not recorded: no log
+    QVERIFY2(link.step(&q, f, &why), why.c_str());
+    auto rec = std::make_shared<rec::SessionRecorder>(
+        path, rec::SessionInfo::for_robot(robot.robot(), "test"));
+    slot->set(rec);
+    double last = 0.0;
+    for (int k = 0; k < 5; ++k) {
+      q[kLShoulderPitch] = 0.01 * (k + 1);
+      last = f.time();
+      QVERIFY2(link.step(&q, f, &why), why.c_str());
+    }
+    QVERIFY2(link.send_mode(wire::MODE_STOP, &why), why.c_str());
+    slot->set(nullptr);
+    QVERIFY2(link.step(&q, f, &why), why.c_str());  // not recorded any more
+    QVERIFY(rec->close());
+    rec::LogReader r(path);
+    rec::LogRecord x;
+    int targets = 0, modes = 0, frames = 0;
+    wire::JointTargets t;
+    while (r.next(x)) {
+      if (x.kind() == rec::RecordType::kJointTargets) {
+        QVERIFY(t.ParseFromString(x.payload));
+        ++targets;
+        QCOMPARE(t.q_rad_size(), kNumJoints);
+        QCOMPARE(t.q_rad(kLShoulderPitch), 0.01 * targets);
+      }
+      if (x.kind() == rec::RecordType::kModeCommand) {
+        wire::ModeCommand m;
+        QVERIFY(m.ParseFromString(x.payload));
+        QCOMPARE(m.mode(), wire::MODE_STOP);
+        ++modes;
+      }
+      frames += x.kind() == rec::RecordType::kState;
+    }
+    QCOMPARE(targets, 5);
+    QCOMPARE(modes, 1);
+    QCOMPARE(frames, 0);
+    QVERIFY(std::fabs(t.expiry() - (last + 0.1)) < 1e-9);
   }
 
   // a log that cannot be created: refused at once, naming the file
