@@ -20,7 +20,19 @@ target_sources(bipedlab_app PRIVATE experiment_store.cc)
 target_link_libraries(bipedlab_app PUBLIC bipedlab_db)
 bipedlab_warnings(bipedlab_app)
 
+# the sweep command on Open MPI (docs/sweep.md): the only code that includes <mpi.h> (its
+# headers are private to this library; the include check below keeps them out of app/'s others)
+enable_language(C)  # FindMPI checks the C compiler wrapper
+find_package(MPI REQUIRED COMPONENTS C)
+add_library(bipedlab_sweep STATIC sweep.cc)
+target_link_libraries(bipedlab_sweep PUBLIC bipedlab_app PRIVATE bipedlab_ui MPI::MPI_C)
+# the C API from C++: without these mpi.h pulls in the deprecated C++ bindings
+target_compile_definitions(bipedlab_sweep PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+bipedlab_warnings(bipedlab_sweep)
+bipedlab_include_check(bipedlab_app DIR ${CMAKE_CURRENT_SOURCE_DIR} FORBID ${BIPEDLAB_FORBID_MPI}
+  EXCLUDE "/app/sweep\\.(h|cc)$")
+
 # bipedlab: the desktop application (ui/, Qt5) and its headless jobs (no display needed)
 add_executable(bipedlab bipedlab_main.cc ip_commands.cc rec_commands.cc)
-target_link_libraries(bipedlab PRIVATE bipedlab_app bipedlab_ui)
+target_link_libraries(bipedlab PRIVATE bipedlab_app bipedlab_ui bipedlab_sweep)
 bipedlab_warnings(bipedlab)

@@ -7,6 +7,7 @@
 #include "app/ip_commands.h"
 #include "app/probe.h"
 #include "app/rec_commands.h"
+#include "app/sweep.h"
 #include "core/cli.h"
 #include "core/config.h"
 #include "net/auth.h"
@@ -165,7 +166,7 @@ int main(int argc, char** argv) {
                "noise",   "csv",        "mcap",    "mode",       "estimator",   "record",
                "resume",  "replay"});
     if (args.flag("help")) {
-      std::cout << kUsage << rec_commands_usage();
+      std::cout << kUsage << rec_commands_usage() << sweep_usage();
       return 0;
     }
     if (!args.flag("headless")) return gui(args, argc, argv);
@@ -182,6 +183,7 @@ int main(int argc, char** argv) {
     if (cmd == "export") return cmd_export(args);
     if (cmd == "replay-estimator") return cmd_replay_estimator(args);
     if (cmd == "log-info") return cmd_log_info(args);
+    if (cmd == "sweep") return cmd_sweep(args);
     throw UsageError("unknown command '" + cmd + "' (see --help)");
   } catch (const UsageError& e) {
     std::cerr << "bipedlab: " << e.what() << std::endl;

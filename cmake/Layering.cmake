@@ -11,18 +11,28 @@ set(BIPEDLAB_FORBID_NET "<boost/asio|<asio|<sys/socket|<netinet/|<arpa/inet|<goo
 set(BIPEDLAB_FORBID_SOCKETS "<boost/asio|<asio|<sys/socket|<netinet/|<arpa/inet|<openssl/")
 set(BIPEDLAB_FORBID_MUJOCO "<mujoco/")
 set(BIPEDLAB_FORBID_DB "<sqlite3")
+# Open MPI: only the sweep library (app/sweep.*, bipedlab_sweep) may include it; every layer
+# forbids it, and bipedlab_include_check forbids it in app/'s other sources
+set(BIPEDLAB_FORBID_MPI "<mpi\\.h>|<mpi/|<openmpi/|<mpi_")
 
 # bipedlab_layer(target DIR dir FORBID regex ALLOW lib...): declare target as a layer
 function(bipedlab_layer target)
   cmake_parse_arguments(L "" "DIR" "FORBID;ALLOW" ${ARGN})
   set_property(GLOBAL APPEND PROPERTY BIPEDLAB_LAYERS ${target})
   set_property(TARGET ${target} PROPERTY BIPEDLAB_ALLOWED_LINKS "${L_ALLOW}")
+  bipedlab_include_check(${target} DIR "${L_DIR}" FORBID ${L_FORBID} ${BIPEDLAB_FORBID_MPI})
+endfunction()
+
+# bipedlab_include_check(target DIR dir FORBID regex... [EXCLUDE regex]): building target first
+# checks that no source of dir (but those whose path matches EXCLUDE) includes a forbidden header
+function(bipedlab_include_check target)
+  cmake_parse_arguments(L "" "DIR;EXCLUDE" "FORBID" ${ARGN})
   list(JOIN L_FORBID "|" forbid)
   file(GLOB_RECURSE srcs CONFIGURE_DEPENDS "${L_DIR}/*.h" "${L_DIR}/*.cc")
   set(stamp "${CMAKE_CURRENT_BINARY_DIR}/${target}.layering.stamp")
   add_custom_command(OUTPUT "${stamp}"
     COMMAND ${CMAKE_COMMAND} "-DDIR=${L_DIR}" "-DFORBID=${forbid}" "-DLAYER=${target}"
-            -P "${BIPEDLAB_LAYERING_SCRIPT}"
+            "-DEXCLUDE=${L_EXCLUDE}" -P "${BIPEDLAB_LAYERING_SCRIPT}"
     COMMAND ${CMAKE_COMMAND} -E touch "${stamp}"
     DEPENDS ${srcs} "${BIPEDLAB_LAYERING_SCRIPT}"
     COMMENT "layering: checking includes of ${target}" VERBATIM)

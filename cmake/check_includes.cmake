@@ -1,6 +1,10 @@
-# cmake -DDIR=... -DFORBID=regex -DLAYER=name -P check_includes.cmake
-# fails (non-zero) naming the file and line of the first forbidden #include
+# cmake -DDIR=... -DFORBID=regex -DLAYER=name [-DEXCLUDE=regex] -P check_includes.cmake
+# fails (non-zero) naming the file and line of the first forbidden #include; files whose path
+# matches EXCLUDE are not checked
 file(GLOB_RECURSE files "${DIR}/*.h" "${DIR}/*.cc")
+if(EXCLUDE)
+  list(FILTER files EXCLUDE REGEX "${EXCLUDE}")
+endif()
 set(bad "")
 foreach(f IN LISTS files)
   file(STRINGS "${f}" lines REGEX "^[ \t]*#[ \t]*include")

@@ -1,0 +1,241 @@
+// the sweep command on Open MPI (app/sweep.h, docs/sweep.md), run as a user runs it: a 2-rank
+// sweep gives the union of the single experiments' results (the same jobs, each job's report
+// equal to `bipedlab --headless experiment` alone with its config and seed), and a bad sweep
+// file is refused before any rank starts work, with exit 2 (also under mpirun)
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <string>
+
+#include "db/experiment_db.h"
+
+namespace {
+
+using json = nlohmann::json;
+
+// run a shell command line; its exit status, its stderr in *err
+int run(const std::string& cmd, std::string* err = nullptr) {
+  const std::string log = std::string(::testing::TempDir()) + "/sweep-test-stderr.txt";
+  const int rc = std::system((cmd + " 2>" + log + " >/dev/null").c_str());
+  if (err) {
+    std::ifstream f(log);
+    std::stringstream s;
+    s << f.rdbuf();
+    *err = s.str();
+  }
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+std::string read(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+json read_json(const std::string& path) {
+  const std::string t = read(path);
+  if (t.empty()) ADD_FAILURE() << path << ": missing or empty";
+  return t.empty() ? json() : json::parse(t);
+}
+
+bool exists(const std::string& p) {
+  struct stat st {};
+  return ::stat(p.c_str(), &st) == 0;
+}
+
+void write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
+
+const std::string kBin = BIPEDLAB_BIN;
+// as root Open MPI wants --allow-run-as-root; --oversubscribe: more ranks than free cores is fine
+const std::string kMpirun = std::string(MPIEXEC) + " --allow-run-as-root --oversubscribe";
+
+// a tiny experiment (about a second of CPU): one short recording, a loose fit, 3 s of learning,
+// 1 s walks
+const char* kTinyBase = R"({"record": {"cycles": 1, "runs": 1},
+  "fit": {"augment": 0, "mse": 5, "hidden": 30}, "check_s": 1,
+  "learn": {"minutes": 0.05, "episode_s": 1.5,
+            "learner": {"cap": 1, "actor_hidden": 10, "critic_hidden": 20}},
+  "eval": {"short_s": 1, "long_s": 1}})";
+
+class Sweep : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::string(::testing::TempDir()) + "/bipedlab-sweep-" +
+           ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    ASSERT_EQ(std::system(("rm -rf " + dir_ + " && mkdir -p " + dir_).c_str()), 0);
+    // a fresh user with a key file (made here: two commands started at once that both create
+    // it race in load_or_create_key, one of them failing with ENOENT)
+    ::setenv("XDG_CONFIG_HOME", (dir_ + "/config").c_str(), 1);
+    ASSERT_EQ(
+        std::system(("mkdir -p -m 700 " + dir_ + "/config/bipedlab && printf '%064x\\n' 7 > " +
+                     dir_ + "/config/bipedlab/key && chmod 600 " + dir_ + "/config/bipedlab/key")
+                        .c_str()),
+        0);
+  }
+  std::string dir_;
+};
+
+TEST_F(Sweep, TwoRanksGiveTheUnionOfTheSingleRuns) {
+  const json base = json::parse(kTinyBase);
+  const json patches = {{"plain", json::object()},
+                        {"wide", {{"learn", {{"sigma_deg", 2.0}, {"action_range_deg", 3}}}}}};
+  const std::vector<int> seeds = {3};
+  write(dir_ + "/sweep.json",
+        json({{"base", base}, {"configs", patches}, {"seeds", seeds}}).dump(2));
+  // the sweep, and meanwhile each job alone, as `bipedlab --headless experiment CONFIG --seed K`
+  // (the single runs in the background: the worker and they share the two cores)
+  std::string line;
+  for (const auto& [name, patch] : patches.items()) {
+    json cfg = base;
+    cfg.merge_patch(patch);
+    write(dir_ + "/" + name + ".json", cfg.dump(2));
+    line += kBin + " --headless experiment " + dir_ + "/" + name + ".json --seed " +
+            std::to_string(seeds[0]) + " --out " + dir_ + "/single-" + name + " --quiet 2>" + dir_ +
+            "/single-" + name + ".err & pids=\"$pids $!\"; ";
+  }
+  line += kMpirun + " -np 2 " + kBin + " --headless sweep " + dir_ + "/sweep.json --out " + dir_ +
+          "/out; rc=$?; for p in $pids; do wait $p || rc=10; done; exit $rc";
+  std::string err;
+  ASSERT_EQ(run("bash -c '" + line + "'", &err), 0)
+      << err << read(dir_ + "/single-plain.err") << read(dir_ + "/single-wide.err");
+  const json summary = read_json(dir_ + "/out/sweep.json");
+  EXPECT_EQ(summary["jobs"], 2);
+  EXPECT_EQ(summary["jobs_ok"], 2);
+  EXPECT_EQ(summary["complete"], true);
+  EXPECT_EQ(summary["ranks"], 2);
+  EXPECT_TRUE(exists(dir_ + "/out/sweep.png"));
+  // the jobs: configs × seeds, each once, run by the worker (rank 1)
+  std::set<std::pair<std::string, int>> jobs;
+  for (const json& r : summary["runs"]) {
+    EXPECT_TRUE(jobs.insert({r["config"].get<std::string>(), r["seed"].get<int>()}).second);
+    EXPECT_EQ(r["rank"], 1);
+  }
+  EXPECT_EQ(jobs, (std::set<std::pair<std::string, int>>{{"plain", 3}, {"wide", 3}}));
+  for (const auto& [name, seed] : jobs) {
+    const std::string single = dir_ + "/single-" + name;
+    const std::string run_dir = dir_ + "/out/runs/" + name + "/seed-" + std::to_string(seed);
+    const json a = read_json(single + "/report.json");
+    const json b = read_json(run_dir + "/report.json");
+    ASSERT_TRUE(a.is_object() && b.is_object());
+    // every figure of the run equals the single run's; only the wall time and the fields that
+    // name where and how it ran differ (the single run's own database: its checkpoints, resumes)
+    static const std::set<std::string> kWhereItRan = {
+        "wall_seconds", "command", "config",      "out",
+        "database",     "resumed", "checkpoints", "checkpoint_wall_seconds"};
+    int compared = 0;
+    for (const auto& [key, value] : a.items()) {
+      if (kWhereItRan.count(key)) continue;
+      ASSERT_TRUE(b.contains(key)) << name << ": " << key;
+      EXPECT_EQ(b[key], value) << name << ": " << key;
+      ++compared;
+    }
+    EXPECT_GE(compared, 18);
+    for (const char* key : {"speed_initial_cm_s", "speed_optimized_cm_s", "improvement_pct", "eval",
+                            "episodes", "tests", "replay_steps", "fit_mse"})
+      EXPECT_TRUE(a.contains(key)) << key;
+    EXPECT_EQ(read(run_dir + "/episodes.csv"), read(single + "/episodes.csv")) << name;
+    EXPECT_EQ(read(run_dir + "/policy_optimized.json"), read(single + "/policy_optimized.json"))
+        << name;
+    for (const char* f : {"learning_curve.png", "before_after.png", "pca.png"})
+      EXPECT_TRUE(exists(run_dir + "/" + f)) << name << ": " << f;
+    // the comparison report: one seed, so the mean is the run's figure and the std 0
+    const json& st = summary["configs"][name]["speed_optimized_cm_s"];
+    EXPECT_EQ(st["n"], 1);
+    EXPECT_EQ(st["mean"], a["speed_optimized_cm_s"]) << name;
+    EXPECT_EQ(st["std"], 0.0);
+    EXPECT_EQ(summary["configs"][name]["improvement_pct"]["mean"], a["improvement_pct"]) << name;
+  }
+  // rank 0 wrote each job into the experiment database (the last one here: job 2)
+  {
+    auto db = bipedlab::db::ExperimentDb::open(dir_ + "/out/experiment.db", false);
+    const auto last = db->last_run();
+    ASSERT_TRUE(last.has_value());
+    EXPECT_EQ(last->id, 2);
+    EXPECT_EQ(last->status, "finished");
+    EXPECT_EQ(last->seed, 3u);
+    EXPECT_FALSE(last->machine.empty());
+    EXPECT_EQ(last->report["config"], "wide");
+    EXPECT_EQ(last->report["speed_optimized_cm_s"],
+              read_json(dir_ + "/single-wide/report.json")["speed_optimized_cm_s"]);
+    EXPECT_TRUE(db->artifact(last->id, "policy").has_value());
+  }
+  // a second sweep into the same directory is refused without --force, before any work
+  EXPECT_EQ(run(kBin + " --headless sweep " + dir_ + "/sweep.json --out " + dir_ + "/out", &err),
+            2);
+  EXPECT_TRUE(exists(dir_ + "/out/experiment.db"));
+  EXPECT_NE(err.find("holds a previous sweep"), std::string::npos) << err;
+}
+
+TEST_F(Sweep, ABadSweepFileIsRefusedBeforeAnyWork) {
+  const std::string base = kTinyBase;
+  struct Case {
+    const char* name;
+    std::string text;
+    const char* says;
+  };
+  const std::vector<Case> cases = {
+      {"unknown_key",
+       R"({"base": )" + base + R"(, "configs": {"a": {}}, "seeds": [1], "sedes": 2})", "sedes"},
+      {"bad_override",
+       R"({"base": )" + base + R"(, "configs": {"a": {"learn": {"minutes": "long"}}},
+        "seeds": [1]})",
+       "configs.a: learn.minutes"},
+      {"unknown_override",
+       R"({"base": )" + base + R"(, "configs": {"a": {"lern": {}}}, "seeds": [1]})", "lern"},
+      {"no_seeds", R"({"base": )" + base + R"(, "configs": {"a": {}}, "seeds": []})",
+       "expected at least one seed"},
+      {"repeated_seed", R"({"base": )" + base + R"(, "configs": {"a": {}}, "seeds": [1, 1]})",
+       "appears twice"},
+      {"repeated_name", R"({"base": )" + base + R"(, "configs": {"a": {}, "a": {"check_s": 1}},
+        "seeds": [1]})",
+       "configs: the key \"a\" appears twice"},
+      {"missing_base", R"({"base": "nowhere.json", "configs": {"a": {}}, "seeds": [1]})",
+       "nowhere.json"},
+      {"bad_name", R"({"base": )" + base + R"(, "configs": {"../x": {}}, "seeds": [1]})",
+       "configuration name"},
+      {"not_json", R"({"base": )", "bad.json"},
+  };
+  std::string err;
+  for (const Case& c : cases) {
+    const std::string file = dir_ + "/" + c.name + ".json";
+    write(file, c.text);
+    if (std::string(c.name) == "not_json") write(dir_ + "/bad.json", c.text);
+    const std::string f = std::string(c.name) == "not_json" ? dir_ + "/bad.json" : file;
+    const std::string out = dir_ + "/out-" + c.name;
+    EXPECT_EQ(run(kBin + " --headless sweep " + f + " --out " + out, &err), 2) << c.name;
+    EXPECT_NE(err.find(c.says), std::string::npos) << c.name << ": " << err;
+    EXPECT_FALSE(exists(out)) << c.name << ": the output directory was made";
+  }
+  // under mpirun: every rank exits 2, rank 0 alone says why, in one line
+  const std::string out = dir_ + "/out-mpi";
+  EXPECT_EQ(run(kMpirun + " -np 2 " + kBin + " --headless sweep " + dir_ + "/bad_override.json" +
+                    " --out " + out,
+                &err),
+            2);
+  EXPECT_NE(err.find("configs.a: learn.minutes"), std::string::npos) << err;
+  std::size_t lines = 0;
+  for (std::size_t p = err.find("bipedlab:"); p != std::string::npos;
+       p = err.find("bipedlab:", p + 1))
+    ++lines;
+  EXPECT_EQ(lines, 1u) << err;
+  EXPECT_FALSE(exists(out));
+  // the command line
+  EXPECT_EQ(run(kBin + " --headless sweep " + dir_ + "/no_seeds.json", &err), 2);
+  EXPECT_NE(err.find("--out DIR is required"), std::string::npos) << err;
+  EXPECT_EQ(run(kBin + " --headless sweep --out " + out, &err), 2);
+  EXPECT_NE(err.find("expected one sweep FILE"), std::string::npos) << err;
+  EXPECT_EQ(
+      run(kBin + " --headless sweep " + dir_ + "/no_seeds.json" + " --out " + out + " --seed 4",
+          &err),
+      2);
+  EXPECT_NE(err.find("--seed is not an option of sweep"), std::string::npos) << err;
+}
+
+}  // namespace
