@@ -100,8 +100,14 @@ TEST_F(Sweep, TwoRanksGiveTheUnionOfTheSingleRuns) {
             std::to_string(seeds[0]) + " --out " + dir_ + "/single-" + name + " --quiet 2>" + dir_ +
             "/single-" + name + ".err & pids=\"$pids $!\"; ";
   }
-  line += kMpirun + " -np 2 " + kBin + " --headless sweep " + dir_ + "/sweep.json --out " + dir_ +
-          "/out; rc=$?; for p in $pids; do wait $p || rc=10; done; exit $rc";
+  // rank 0 and the worker in different directories, the sweep file and the output given
+  // relative to rank 0's: the worker sees neither (as on another host without a shared file
+  // system) and must not need them
+  line += "mkdir -p " + dir_ + "/worker && cd " + dir_ + " && " + kMpirun + " -np 1 --wdir " +
+          dir_ + " " + kBin + " --headless sweep sweep.json --out out : -np 1 --wdir " + dir_ +
+          "/worker " + kBin +
+          " --headless sweep sweep.json --out out; rc=$?; for p in $pids; do wait $p || rc=10; "
+          "done; exit $rc";
   std::string err;
   ASSERT_EQ(run("bash -c '" + line + "'", &err), 0)
       << err << read(dir_ + "/single-plain.err") << read(dir_ + "/single-wide.err");
@@ -111,6 +117,7 @@ TEST_F(Sweep, TwoRanksGiveTheUnionOfTheSingleRuns) {
   EXPECT_EQ(summary["complete"], true);
   EXPECT_EQ(summary["ranks"], 2);
   EXPECT_TRUE(exists(dir_ + "/out/sweep.png"));
+  EXPECT_FALSE(exists(dir_ + "/worker/out")) << "a worker wrote output";
   // the jobs: configs × seeds, each once, run by the worker (rank 1)
   std::set<std::pair<std::string, int>> jobs;
   for (const json& r : summary["runs"]) {
