@@ -94,24 +94,25 @@ std::string load_or_create_key(const std::string& path, bool* created) {
   if (stat(path.c_str(), &st) != 0) {
     auto slash = path.rfind('/');
     if (slash != std::string::npos && slash > 0) make_dirs(path.substr(0, slash));
-    std::string tmp = path + ".new";
+    // a temporary file of this process's own (processes starting together each write theirs),
+    // then link(): atomic, and exactly one of them creates the key file
+    const std::string tmp =
+        path + ".new." + std::to_string(getpid()) + "." + to_hex(random_bytes(4));
     FILE* f = std::fopen(tmp.c_str(), "wx");
-    if (!f) {
-      // another process may be creating it at the same moment
-      if (stat(path.c_str(), &st) == 0) return load_key(path);
+    if (!f)
       throw std::runtime_error(path + ": cannot create the key file: " + std::strerror(errno));
-    }
     chmod(tmp.c_str(), 0600);
     std::string hex = to_hex(random_bytes(32)) + "\n";
     bool ok = std::fwrite(hex.data(), 1, hex.size(), f) == hex.size();
     ok = (std::fclose(f) == 0) && ok;
-    // link() fails if another process created the key meanwhile: then use theirs
-    if (!ok || (link(tmp.c_str(), path.c_str()) != 0 && errno != EEXIST)) {
-      std::remove(tmp.c_str());
-      throw std::runtime_error(path + ": cannot write the key file");
-    }
+    const bool linked = ok && link(tmp.c_str(), path.c_str()) == 0;
+    const int link_errno = errno;
     std::remove(tmp.c_str());
-    if (created) *created = true;
+    // EEXIST: another process created the key meanwhile; use theirs
+    if (!ok || (!linked && link_errno != EEXIST))
+      throw std::runtime_error(path + ": cannot write the key file" +
+                               (ok ? std::string(": ") + std::strerror(link_errno) : ""));
+    if (created) *created = linked;
   }
   return load_key(path);
 }

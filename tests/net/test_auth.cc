@@ -2,7 +2,10 @@
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 
+#include <atomic>
 #include <fstream>
+#include <thread>
+#include <vector>
 
 #include "net/auth.h"
 
@@ -48,6 +51,41 @@ TEST(Auth, KeyFileIsCreatedPrivateAndReloads) {
   EXPECT_FALSE(created);
   EXPECT_EQ(k1, k2);
   EXPECT_EQ(load_key(path), k1);
+}
+
+TEST(Auth, ProgramsStartingTogetherAgreeOnOneNewKey) {
+  // a sweep's ranks, or a resident and an app started at once, may all create the key file:
+  // exactly one creates it, every one gets the same key, no temporary file is left
+  const std::string dir = testing::TempDir() + "keyrace_" + std::to_string(::getpid());
+  for (int round = 0; round < 20; ++round) {
+    const std::string path = dir + "/r" + std::to_string(round) + "/key";
+    constexpr int kThreads = 8;
+    std::vector<std::string> keys(kThreads), errors(kThreads);
+    std::atomic<int> created_count{0};
+    std::atomic<bool> go{false};
+    std::vector<std::thread> threads;
+    for (int i = 0; i < kThreads; ++i)
+      threads.emplace_back([&, i] {
+        while (!go.load()) std::this_thread::yield();
+        try {
+          bool created = false;
+          keys[std::size_t(i)] = load_or_create_key(path, &created);
+          if (created) ++created_count;
+        } catch (const std::exception& e) {
+          errors[std::size_t(i)] = e.what();
+        }
+      });
+    go = true;
+    for (auto& t : threads) t.join();
+    for (int i = 0; i < kThreads; ++i) {
+      EXPECT_EQ(errors[std::size_t(i)], "") << "round " << round;
+      EXPECT_EQ(keys[std::size_t(i)], keys[0]) << "round " << round;
+    }
+    EXPECT_EQ(created_count.load(), 1) << "round " << round;
+    EXPECT_EQ(load_key(path), keys[0]);
+    std::ifstream dirlist(dir + "/r" + std::to_string(round) + "/key.new");
+    EXPECT_FALSE(dirlist.good());
+  }
 }
 
 TEST(Auth, BadKeyFilesAreRefusedNamingTheProblem) {
