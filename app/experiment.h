@@ -89,6 +89,10 @@ struct EpisodeRecord {
   double actor_mean_deg = 0.0;  // RMS of the actor's mean μ over the episode's steps (degrees)
   // the episode's average of μ per output (degrees): the state-independent part of u_θ
   std::vector<double> actor_offset_deg;
+  // every field as JSON (checkpoints, a sweep's messages) and back; from_config refuses a
+  // missing or unknown key and a wrong type, naming it
+  nlohmann::json to_json() const;
+  static EpisodeRecord from_config(const ConfigNode& n);
 };
 
 // a test episode of the learning stage (the actor's mean from standing, no noise)
@@ -98,8 +102,10 @@ struct TestRecord {
   int steps = 0;
   bool fell = false;
   double reward_mean = 0.0, score = 0.0;
-  double speed_est_cm_s = 0.0;  // fused estimate (what the selection may use)
-  double speed_cm_s = 0.0;      // ground truth in the sim: reported, never used
+  double speed_est_cm_s = 0.0;     // fused estimate (what the selection may use)
+  double speed_cm_s = 0.0;         // ground truth in the sim: reported, never used
+  nlohmann::json to_json() const;  // and back, as EpisodeRecord's
+  static TestRecord from_config(const ConfigNode& n);
 };
 
 // the selection of the optimized policy among the tested actors: a test that did not fall beats

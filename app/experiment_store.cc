@@ -17,26 +17,6 @@ namespace {
 constexpr const char* kStateFormat = "bipedlab-experiment-checkpoint";
 constexpr int kStateVersion = 1;
 
-db::EpisodeRow to_row(const EpisodeRecord& e) {
-  db::EpisodeRow r;
-  r.episode = e.episode;
-  r.sim_s = e.sim_s;
-  r.steps = e.steps;
-  r.reward_mean = e.reward_mean;
-  r.reward_std = e.reward_std;
-  r.reward_sum = e.reward_sum;
-  r.fell = e.fell;
-  r.speed_cm_s = e.speed_cm_s;
-  r.actor_rate = e.actor_rate;
-  r.critic_rate = e.critic_rate;
-  r.mean_abs_D = e.mean_abs_D;
-  r.critic_corr = e.critic_corr;
-  r.critic_bias = e.critic_bias;
-  r.critic_ev = e.critic_ev;
-  r.actor_mean_deg = e.actor_mean_deg;
-  return r;
-}
-
 EpisodeRecord from_row(const db::EpisodeRow& r) {
   EpisodeRecord e;
   e.episode = r.episode;
@@ -57,19 +37,6 @@ EpisodeRecord from_row(const db::EpisodeRow& r) {
   return e;
 }
 
-db::TestRow to_row(const TestRecord& t) {
-  db::TestRow r;
-  r.episode = t.episode;
-  r.sim_s = t.sim_s;
-  r.steps = t.steps;
-  r.fell = t.fell;
-  r.reward_mean = t.reward_mean;
-  r.score = t.score;
-  r.speed_est_cm_s = t.speed_est_cm_s;
-  r.speed_cm_s = t.speed_cm_s;
-  return r;
-}
-
 TestRecord from_row(const db::TestRow& r) {
   TestRecord t;
   t.episode = r.episode;
@@ -80,32 +47,6 @@ TestRecord from_row(const db::TestRow& r) {
   t.score = r.score;
   t.speed_est_cm_s = r.speed_est_cm_s;
   t.speed_cm_s = r.speed_cm_s;
-  return t;
-}
-
-nlohmann::json test_json(const TestRecord& t) {
-  return {{"episode", t.episode},
-          {"sim_s", t.sim_s},
-          {"steps", t.steps},
-          {"fell", t.fell},
-          {"reward_mean", t.reward_mean},
-          {"score", t.score},
-          {"speed_est_cm_s", t.speed_est_cm_s},
-          {"speed_cm_s", t.speed_cm_s}};
-}
-
-TestRecord test_from(const ConfigNode& n) {
-  n.expect_keys({"episode", "sim_s", "steps", "fell", "reward_mean", "score", "speed_est_cm_s",
-                 "speed_cm_s"});
-  TestRecord t;
-  t.episode = int(n.integer("episode", 0, 1 << 30));
-  t.sim_s = n.number("sim_s", 0, 1e12);
-  t.steps = int(n.integer("steps", 0, 1 << 30));
-  t.fell = n.boolean("fell");
-  t.reward_mean = n.number("reward_mean", -1e300, 1e300);
-  t.score = n.number("score", -1e300, 1e300);
-  t.speed_est_cm_s = n.number("speed_est_cm_s", -1e300, 1e300);
-  t.speed_cm_s = n.number("speed_cm_s", -1e300, 1e300);
   return t;
 }
 
@@ -159,6 +100,39 @@ ExperimentConfig config_from(const nlohmann::json& file, std::uint64_t seed,
 std::string scalar(const nlohmann::json& j) { return j.is_null() ? "(absent)" : j.dump(); }
 
 }  // namespace
+
+db::EpisodeRow episode_row(const EpisodeRecord& e) {
+  db::EpisodeRow r;
+  r.episode = e.episode;
+  r.sim_s = e.sim_s;
+  r.steps = e.steps;
+  r.reward_mean = e.reward_mean;
+  r.reward_std = e.reward_std;
+  r.reward_sum = e.reward_sum;
+  r.fell = e.fell;
+  r.speed_cm_s = e.speed_cm_s;
+  r.actor_rate = e.actor_rate;
+  r.critic_rate = e.critic_rate;
+  r.mean_abs_D = e.mean_abs_D;
+  r.critic_corr = e.critic_corr;
+  r.critic_bias = e.critic_bias;
+  r.critic_ev = e.critic_ev;
+  r.actor_mean_deg = e.actor_mean_deg;
+  return r;
+}
+
+db::TestRow test_row(const TestRecord& t) {
+  db::TestRow r;
+  r.episode = t.episode;
+  r.sim_s = t.sim_s;
+  r.steps = t.steps;
+  r.fell = t.fell;
+  r.reward_mean = t.reward_mean;
+  r.score = t.score;
+  r.speed_est_cm_s = t.speed_est_cm_s;
+  r.speed_cm_s = t.speed_cm_s;
+  return r;
+}
 
 std::string json_difference(const nlohmann::json& a, const nlohmann::json& b,
                             const std::string& path) {
@@ -293,7 +267,7 @@ std::unique_ptr<ExperimentStore> ExperimentStore::resume(const std::string& dir,
       c.wall_s = n.number("wall_s", 0, 1e12);
       c.learner_run = n.at("learner_run").json();
       c.have_best = n.boolean("have_best");
-      if (c.have_best) c.best = test_from(n.at("best"));
+      if (c.have_best) c.best = TestRecord::from_config(n.at("best"));
       c.best_actor = n.at("best_actor").json();
       c.report = n.at("report").json();
       c.fit_mse = n.number("fit_mse", 0, 1e300);
@@ -338,10 +312,10 @@ bool ExperimentStore::checkpoint(const ExperimentCheckpoint& c, std::string* why
     }
     std::vector<db::TestRow> tests;
     for (std::size_t i = tests_stored_; i < c.tests.size(); ++i)
-      tests.push_back(to_row(c.tests[i]));
+      tests.push_back(test_row(c.tests[i]));
     db::EpisodeRow row;
     const bool new_episode = c.episodes.size() > episodes_stored_;
-    if (new_episode) row = to_row(c.episodes.back());
+    if (new_episode) row = episode_row(c.episodes.back());
     db::CheckpointRow ck;
     ck.episode = c.episode;
     ck.learner = c.learner.dump();
@@ -353,7 +327,7 @@ bool ExperimentStore::checkpoint(const ExperimentCheckpoint& c, std::string* why
                                {"wall_s", c.wall_s},
                                {"learner_run", c.learner_run},
                                {"have_best", c.have_best},
-                               {"best", test_json(c.best)},
+                               {"best", c.best.to_json()},
                                {"best_actor", c.best_actor},
                                {"report", c.report},
                                {"fit_mse", c.fit_mse}})

@@ -24,6 +24,10 @@ class ResumeRefused : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// an episode and a test episode as rows of the experiment database
+db::EpisodeRow episode_row(const EpisodeRecord& e);
+db::TestRow test_row(const TestRecord& t);
+
 // the first difference between two JSON documents as "key.path: stored A, given B" ("" when
 // equal); objects by key (sorted), arrays by index
 std::string json_difference(const nlohmann::json& stored, const nlohmann::json& given,

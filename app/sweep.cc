@@ -143,70 +143,6 @@ WalkResult walk_from_json(const json& j) {
   return w;
 }
 
-// the learning and test episodes, field by field (a field added to EpisodeRecord or TestRecord
-// must be added here: the sweep test compares the runs' episodes.csv with a single run's)
-json episode_to_json(const EpisodeRecord& e) {
-  return {{"episode", e.episode},
-          {"sim_s", e.sim_s},
-          {"steps", e.steps},
-          {"reward_mean", e.reward_mean},
-          {"reward_std", e.reward_std},
-          {"reward_sum", e.reward_sum},
-          {"fell", e.fell},
-          {"speed_cm_s", e.speed_cm_s},
-          {"actor_rate", e.actor_rate},
-          {"critic_rate", e.critic_rate},
-          {"mean_abs_D", e.mean_abs_D},
-          {"critic_corr", e.critic_corr},
-          {"critic_bias", e.critic_bias},
-          {"critic_ev", e.critic_ev},
-          {"actor_mean_deg", e.actor_mean_deg}};
-}
-
-EpisodeRecord episode_from_json(const json& j) {
-  EpisodeRecord e;
-  e.episode = j.at("episode").get<int>();
-  e.sim_s = j.at("sim_s").get<double>();
-  e.steps = j.at("steps").get<int>();
-  e.reward_mean = j.at("reward_mean").get<double>();
-  e.reward_std = j.at("reward_std").get<double>();
-  e.reward_sum = j.at("reward_sum").get<double>();
-  e.fell = j.at("fell").get<bool>();
-  e.speed_cm_s = j.at("speed_cm_s").get<double>();
-  e.actor_rate = j.at("actor_rate").get<double>();
-  e.critic_rate = j.at("critic_rate").get<double>();
-  e.mean_abs_D = j.at("mean_abs_D").get<double>();
-  e.critic_corr = j.at("critic_corr").get<double>();
-  e.critic_bias = j.at("critic_bias").get<double>();
-  e.critic_ev = j.at("critic_ev").get<double>();
-  e.actor_mean_deg = j.at("actor_mean_deg").get<double>();
-  return e;
-}
-
-json test_to_json(const TestRecord& t) {
-  return {{"episode", t.episode},
-          {"sim_s", t.sim_s},
-          {"steps", t.steps},
-          {"fell", t.fell},
-          {"reward_mean", t.reward_mean},
-          {"score", t.score},
-          {"speed_est_cm_s", t.speed_est_cm_s},
-          {"speed_cm_s", t.speed_cm_s}};
-}
-
-TestRecord test_from_json(const json& j) {
-  TestRecord t;
-  t.episode = j.at("episode").get<int>();
-  t.sim_s = j.at("sim_s").get<double>();
-  t.steps = j.at("steps").get<int>();
-  t.fell = j.at("fell").get<bool>();
-  t.reward_mean = j.at("reward_mean").get<double>();
-  t.score = j.at("score").get<double>();
-  t.speed_est_cm_s = j.at("speed_est_cm_s").get<double>();
-  t.speed_cm_s = j.at("speed_cm_s").get<double>();
-  return t;
-}
-
 json matrix_to_json(const Eigen::MatrixXd& m) {
   return {{"rows", m.rows()},
           {"cols", m.cols()},
@@ -398,8 +334,8 @@ std::vector<std::uint8_t> encode_outcome(const SweepOutcome& o) {
     const ExperimentResult& r = o.result;
     j["report"] = r.report;
     json eps = json::array(), tests = json::array();
-    for (const EpisodeRecord& e : r.episodes) eps.push_back(episode_to_json(e));
-    for (const TestRecord& t : r.tests) tests.push_back(test_to_json(t));
+    for (const EpisodeRecord& e : r.episodes) eps.push_back(e.to_json());
+    for (const TestRecord& t : r.tests) tests.push_back(t.to_json());
     j["episodes"] = eps;
     j["tests"] = tests;
     j["walks"] = {walk_to_json(r.initial_short), walk_to_json(r.optimized_short),
@@ -438,8 +374,10 @@ SweepOutcome decode_outcome(const std::vector<std::uint8_t>& bytes) {
     ExperimentResult& r = o.result;
     r.ok = true;
     r.report = j.at("report");
-    for (const json& e : j.at("episodes")) r.episodes.push_back(episode_from_json(e));
-    for (const json& t : j.at("tests")) r.tests.push_back(test_from_json(t));
+    for (const json& e : j.at("episodes"))
+      r.episodes.push_back(EpisodeRecord::from_config(ConfigNode::parse(e.dump(), "episode")));
+    for (const json& t : j.at("tests"))
+      r.tests.push_back(TestRecord::from_config(ConfigNode::parse(t.dump(), "test episode")));
     const json& w = j.at("walks");
     r.initial_short = walk_from_json(w.at(0));
     r.optimized_short = walk_from_json(w.at(1));
@@ -728,7 +666,14 @@ class SweepStore {
       r.machine = o.machine;
       r.started = o.started;
       const long long id = db_->begin_run(r);
-      if (o.ok) db_->put_artifact(id, "policy", policy_text(o.result.policy));
+      if (o.ok) {
+        db_->put_artifact(id, "policy", policy_text(o.result.policy));
+        std::vector<db::EpisodeRow> episodes;
+        std::vector<db::TestRow> tests;
+        for (const EpisodeRecord& e : o.result.episodes) episodes.push_back(episode_row(e));
+        for (const TestRecord& t : o.result.tests) tests.push_back(test_row(t));
+        db_->add_episodes(id, episodes, tests);
+      }
       db_->finish_run(id, o.ok ? "finished" : "failed", report);
       return id;
     } catch (const std::exception& e) {

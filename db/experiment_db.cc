@@ -321,38 +321,36 @@ void ExperimentDb::set_status(long long run, const std::string& status) {
   q.run("setting the run's status");
 }
 
-void ExperimentDb::commit_episode(long long run, const EpisodeRow* e,
-                                  const std::vector<TestRow>& tests, const CheckpointRow& c,
-                                  int keep) {
-  Transaction t(h_, [&](const char* s) { exec(s); });
-  if (e) {
-    Stmt q(*this,
-           "INSERT INTO episodes (run, episode, sim_s, steps, reward_mean, reward_std, reward_sum, "
-           "fell, speed_cm_s, actor_rate, critic_rate, mean_abs_d, critic_corr, critic_bias, "
-           "critic_ev, actor_mean_deg, extra) "
-           "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
-    q.bind(1, run)
-        .bind(2, e->episode)
-        .bind(3, e->sim_s)
-        .bind(4, e->steps)
-        .bind(5, e->reward_mean)
-        .bind(6, e->reward_std)
-        .bind(7, e->reward_sum)
-        .bind(8, e->fell ? 1 : 0)
-        .bind(9, e->speed_cm_s)
-        .bind(10, e->actor_rate)
-        .bind(11, e->critic_rate)
-        .bind(12, e->mean_abs_D)
-        .bind(13, e->critic_corr)
-        .bind(14, e->critic_bias)
-        .bind(15, e->critic_ev)
-        .bind(16, e->actor_mean_deg);
-    if (e->extra.is_null())
-      q.null(17);
-    else
-      q.bind(17, e->extra.dump());
-    q.run("adding the episode");
-  }
+void ExperimentDb::insert_episode(long long run, const EpisodeRow& e) {
+  Stmt q(*this,
+         "INSERT INTO episodes (run, episode, sim_s, steps, reward_mean, reward_std, reward_sum, "
+         "fell, speed_cm_s, actor_rate, critic_rate, mean_abs_d, critic_corr, critic_bias, "
+         "critic_ev, actor_mean_deg, extra) "
+         "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+  q.bind(1, run)
+      .bind(2, e.episode)
+      .bind(3, e.sim_s)
+      .bind(4, e.steps)
+      .bind(5, e.reward_mean)
+      .bind(6, e.reward_std)
+      .bind(7, e.reward_sum)
+      .bind(8, e.fell ? 1 : 0)
+      .bind(9, e.speed_cm_s)
+      .bind(10, e.actor_rate)
+      .bind(11, e.critic_rate)
+      .bind(12, e.mean_abs_D)
+      .bind(13, e.critic_corr)
+      .bind(14, e.critic_bias)
+      .bind(15, e.critic_ev)
+      .bind(16, e.actor_mean_deg);
+  if (e.extra.is_null())
+    q.null(17);
+  else
+    q.bind(17, e.extra.dump());
+  q.run("adding the episode");
+}
+
+void ExperimentDb::insert_tests(long long run, const std::vector<TestRow>& tests) {
   for (const TestRow& x : tests) {
     Stmt q(*this,
            "INSERT INTO tests (run, episode, sim_s, steps, fell, reward_mean, score, "
@@ -368,6 +366,22 @@ void ExperimentDb::commit_episode(long long run, const EpisodeRow* e,
         .bind(9, x.speed_cm_s);
     q.run("adding the test episode");
   }
+}
+
+void ExperimentDb::add_episodes(long long run, const std::vector<EpisodeRow>& episodes,
+                                const std::vector<TestRow>& tests) {
+  Transaction t(h_, [&](const char* s) { exec(s); });
+  for (const EpisodeRow& e : episodes) insert_episode(run, e);
+  insert_tests(run, tests);
+  t.commit();
+}
+
+void ExperimentDb::commit_episode(long long run, const EpisodeRow* e,
+                                  const std::vector<TestRow>& tests, const CheckpointRow& c,
+                                  int keep) {
+  Transaction t(h_, [&](const char* s) { exec(s); });
+  if (e) insert_episode(run, *e);
+  insert_tests(run, tests);
   {
     Stmt q(*this,
            "INSERT OR REPLACE INTO checkpoints (run, episode, created, learner, replay, state) "

@@ -97,6 +97,9 @@ class ExperimentDb {
   // checkpoint, and the checkpoint; checkpoints older than the newest `keep` are deleted in it
   void commit_episode(long long run, const EpisodeRow* episode, const std::vector<TestRow>& tests,
                       const CheckpointRow& checkpoint, int keep = 2);
+  // one transaction: a finished run's episodes and tests without checkpoints (a sweep's jobs)
+  void add_episodes(long long run, const std::vector<EpisodeRow>& episodes,
+                    const std::vector<TestRow>& tests);
   // a named blob of a run stored once (the fitted policy, the recorded dataset)
   void put_artifact(long long run, const std::string& name, const std::string& blob);
   std::optional<std::string> artifact(long long run, const std::string& name);
@@ -120,6 +123,8 @@ class ExperimentDb {
  private:
   ExperimentDb(std::string path, sqlite3* h) : path_(std::move(path)), h_(h) {}
   void exec(const char* sql);
+  void insert_episode(long long run, const EpisodeRow& e);
+  void insert_tests(long long run, const std::vector<TestRow>& tests);
   [[noreturn]] void fail(const std::string& doing) const;
   friend class Stmt;
   std::string path_;

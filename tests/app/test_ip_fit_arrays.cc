@@ -34,7 +34,8 @@ IpDataset two_runs() {
 
 TEST(FitArrays, PairsTheHorizonWithinRunsStandardisesAndAugments) {
   const IpDataset d = two_runs();
-  FitConfig fc;  // horizon 3: x_t with u_{t+3}, the dataset's u_{t+1} two samples later
+  FitConfig fc;
+  fc.horizon = 3;  // x_t with u_{t+3}, the dataset's u_{t+1} two samples later
   fc.augment = 2;
   fc.noise = 0.1;
   const FitArrays a = prepare_fit_arrays(d, fc);

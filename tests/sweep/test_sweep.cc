@@ -21,7 +21,9 @@ using json = nlohmann::json;
 
 // run a shell command line; its exit status, its stderr in *err
 int run(const std::string& cmd, std::string* err = nullptr) {
-  const std::string log = std::string(::testing::TempDir()) + "/sweep-test-stderr.txt";
+  // this process's own file: ctest runs the sweep tests side by side
+  const std::string log = std::string(::testing::TempDir()) + "/sweep-test-stderr-" +
+                          std::to_string(::getpid()) + ".txt";
   const int rc = std::system((cmd + " 2>" + log + " >/dev/null").c_str());
   if (err) {
     std::ifstream f(log);
@@ -172,6 +174,19 @@ TEST_F(Sweep, TwoRanksGiveTheUnionOfTheSingleRuns) {
     EXPECT_EQ(last->report["speed_optimized_cm_s"],
               read_json(dir_ + "/single-wide/report.json")["speed_optimized_cm_s"]);
     EXPECT_TRUE(db->artifact(last->id, "policy").has_value());
+    // its episodes and test episodes are rows, the same as the single run's own database has
+    auto single = bipedlab::db::ExperimentDb::open(dir_ + "/single-wide/experiment.db", false);
+    const auto single_run = single->last_run();
+    ASSERT_TRUE(single_run.has_value());
+    const auto eps = db->episodes(last->id), single_eps = single->episodes(single_run->id);
+    ASSERT_FALSE(eps.empty());
+    ASSERT_EQ(eps.size(), single_eps.size());
+    for (std::size_t i = 0; i < eps.size(); ++i) {
+      EXPECT_EQ(eps[i].episode, single_eps[i].episode);
+      EXPECT_EQ(eps[i].reward_sum, single_eps[i].reward_sum) << "episode " << eps[i].episode;
+      EXPECT_EQ(eps[i].fell, single_eps[i].fell);
+    }
+    EXPECT_EQ(db->tests(last->id).size(), single->tests(single_run->id).size());
   }
   // a second sweep into the same directory is refused without --force, before any work
   EXPECT_EQ(run(kBin + " --headless sweep " + dir_ + "/sweep.json --out " + dir_ + "/out", &err),
