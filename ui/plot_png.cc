@@ -3,7 +3,10 @@
 #include <qcustomplot.h>
 
 #include <QApplication>
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <memory>
 
 namespace bipedlab::ui {
@@ -38,6 +41,8 @@ bool save_plot_png(const PlotSpec& spec, const std::string& path, std::string* w
     plot.yAxis->setTicker(QSharedPointer<QCPAxisTickerLog>(new QCPAxisTickerLog));
   }
   int i = 0;
+  // the values' range with their error bars (rescaleAxes() sees the graphs' values only)
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (const PlotSeries& s : spec.series) {
     const QColor c = kColors[i++ % 6];
     QCPGraph* g = plot.addGraph();
@@ -54,18 +59,35 @@ bool save_plot_png(const PlotSpec& spec, const std::string& path, std::string* w
       auto* bars = new QCPErrorBars(plot.xAxis, plot.yAxis);
       bars->setDataPlottable(g);
       QVector<double> e(int(s.err.size()));
-      for (int k = 0; k < e.size(); ++k) e[k] = s.err[size_t(k)];
+      for (int k = 0; k < e.size(); ++k) {
+        e[k] = s.err[size_t(k)];
+        if (std::isfinite(y[k]) && std::isfinite(e[k])) {
+          lo = std::min(lo, y[k] - std::abs(e[k]));
+          hi = std::max(hi, y[k] + std::abs(e[k]));
+        }
+      }
       bars->setData(e);
       bars->setPen(QPen(c.lighter(130)));
       bars->removeFromLegend();
     }
   }
   plot.legend->setVisible(spec.series.size() > 1);
+  if (plot.legend->visible()) {
+    // the legend in a row of its own under the plot: inside, it hid points and error bars
+    plot.plotLayout()->addElement(2, 0, plot.legend);
+    plot.legend->setFillOrder(QCPLegend::foColumnsFirst);
+    plot.legend->setBorderPen(Qt::NoPen);
+    plot.plotLayout()->setRowStretchFactor(2, 0.001);
+  }
   plot.rescaleAxes();
+  if (!spec.log_y && lo <= hi) {
+    const QCPRange r = plot.yAxis->range();
+    plot.yAxis->setRange(std::min(r.lower, lo), std::max(r.upper, hi));
+  }
   for (QCPAxis* a : {plot.xAxis, plot.yAxis}) {
     const QCPRange r = a->range();
     if (!spec.log_y || a == plot.xAxis)
-      a->setRange(r.lower - 0.03 * r.size(), r.upper + 0.03 * r.size());
+      a->setRange(r.lower - 0.05 * r.size(), r.upper + 0.05 * r.size());
   }
   if (!plot.savePng(QString::fromStdString(path), width, height)) {
     if (why) *why = path + ": cannot write the PNG";
