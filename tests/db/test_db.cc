@@ -14,28 +14,15 @@
 #include "core/replay.h"
 #include "core/rl_learner.h"
 #include "db/experiment_db.h"
+#include "tests/db/support.h"
 
 using namespace bipedlab;
 using namespace bipedlab::db;
+using bipedlab::db::test::read_file;
+using bipedlab::db::test::temp_dir;
+using bipedlab::db::test::write_file;
 
 namespace {
-
-std::string temp_dir() {
-  char tmpl[] = "/tmp/bipedlab-db-XXXXXX";
-  const char* d = ::mkdtemp(tmpl);
-  EXPECT_NE(d, nullptr);
-  return d ? d : "/tmp";
-}
-
-std::string read_file(const std::string& p) {
-  std::ifstream f(p, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-}
-
-void write_file(const std::string& p, const std::string& s) {
-  std::ofstream f(p, std::ios::binary | std::ios::trunc);
-  f << s;
-}
 
 void remove_db(const std::string& p) {
   for (const char* s : {"", "-wal", "-shm"}) std::remove((p + s).c_str());
@@ -129,7 +116,7 @@ long long fill_run(ExperimentDb& d, int n = 6) {
 }  // namespace
 
 TEST(ExperimentDb, RunsEpisodesTestsAndCheckpointsRoundTrip) {
-  const std::string dir = temp_dir(), path = dir + "/experiment.db";
+  const std::string dir = temp_dir("bipedlab-db"), path = dir + "/experiment.db";
   long long id = 0;
   {
     auto d = ExperimentDb::open(path, true);
@@ -203,7 +190,7 @@ TEST(ExperimentDb, RunsEpisodesTestsAndCheckpointsRoundTrip) {
 }
 
 TEST(ExperimentDb, WalModeSchemaVersionAndForeignFilesAreRefusedNamingTheFile) {
-  const std::string dir = temp_dir(), path = dir + "/experiment.db";
+  const std::string dir = temp_dir("bipedlab-db"), path = dir + "/experiment.db";
   { auto d = ExperimentDb::open(path, true); }
   EXPECT_NE(read_file(path).find("SQLite format 3"), std::string::npos);
   // WAL: the header's read/write versions are 2
@@ -243,7 +230,7 @@ TEST(ExperimentDb, WalModeSchemaVersionAndForeignFilesAreRefusedNamingTheFile) {
 // either it works (maybe with fewer rows and a ReadStatus naming the file) or DbError names the
 // file in one line. Never a crash, never another exception.
 TEST(ExperimentDb, TruncatedOrOverwrittenFilesReadWhatIsValidOrFailWithOneLine) {
-  const std::string dir = temp_dir(), path = dir + "/experiment.db";
+  const std::string dir = temp_dir("bipedlab-db"), path = dir + "/experiment.db";
   {
     auto d = ExperimentDb::open(path, true);
     fill_run(*d, 150);  // the episodes span many pages: a cut can fall inside the table

@@ -18,8 +18,12 @@
 #include <vector>
 
 #include "db/experiment_db.h"
+#include "tests/db/support.h"
 
 using namespace bipedlab::db;
+using bipedlab::db::test::read_file;
+using bipedlab::db::test::temp_dir;
+using bipedlab::db::test::write_file;
 
 namespace {
 
@@ -36,16 +40,6 @@ const char* kConfig = R"({
                         "replay_capacity": 1500}},
   "eval": {"short_s": 1, "long_s": 1}
 })";
-
-std::string read_file(const std::string& p) {
-  std::ifstream f(p, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-}
-
-void write_file(const std::string& p, const std::string& s) {
-  std::ofstream f(p, std::ios::binary | std::ios::trunc);
-  f << s;
-}
 
 // the child `bipedlab args...` with stderr to err_file; returns its pid
 pid_t spawn(const std::vector<std::string>& args, const std::string& err_file) {
@@ -90,9 +84,7 @@ std::size_t episodes_in(const std::string& path) {
 }  // namespace
 
 TEST(ExperimentResume, SigkillThenResumeCountsTheWholeRunOnce) {
-  char tmpl[] = "/tmp/bipedlab-resume-XXXXXX";
-  ASSERT_NE(::mkdtemp(tmpl), nullptr);
-  const std::string dir = tmpl, out = dir + "/run", cfg = dir + "/tiny.json";
+  const std::string dir = temp_dir("bipedlab-resume"), out = dir + "/run", cfg = dir + "/tiny.json";
   const std::string db = out + "/experiment.db", err = dir + "/stderr.txt";
   write_file(cfg, kConfig);
   const auto t0 = std::chrono::steady_clock::now();
