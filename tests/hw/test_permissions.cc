@@ -168,6 +168,15 @@ TEST(Permissions, SerialDeviceWithoutAccessIsNamed) {
       ::_exit(102);
     });
   };
+  // the unprivileged child must reach the binary: a build tree under a private directory (e.g.
+  // a clone in `mktemp -d`, mode 0700) is closed to nobody, and execv would fail for that reason
+  if (root) {
+    const Child probe =
+        in_child(true, [&](int) { ::_exit(::access(resident.c_str(), X_OK) == 0 ? 0 : 103); });
+    if (WIFEXITED(probe.status) && WEXITSTATUS(probe.status) == 103)
+      GTEST_SKIP() << "user nobody cannot reach " << resident
+                   << " (a parent directory is private): the resident's part is not run";
+  }
   for (const auto& args : {std::vector<std::string>{"--backend", "dynamixel", "--hw-config", cfg,
                                                     "--key", key, "--port", "0"},
                            std::vector<std::string>{"--backend", "dynamixel", "--hw-config", cfg,
