@@ -199,7 +199,23 @@ ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::str
   if (n.has("learn")) {
     const ConfigNode l = n.at("learn");
     l.expect_keys({"minutes", "episode_s", "sigma_deg", "action_range_deg", "action_repeat",
-                   "test_every", "test_s", "reward", "learner"});
+                   "test_every", "test_s", "reward", "learner", "actor_inputs"});
+    if (l.has("actor_inputs")) {
+      const ConfigNode a = l.at("actor_inputs");
+      a.expect_array();
+      if (a.size() == 0) a.fail("expected at least one state group");
+      c.actor_inputs.clear();
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        const std::string g = a.at(i).as_string();
+        const auto& all = full_state_groups();
+        if (std::find(all.begin(), all.end(), g) == all.end())
+          a.at(i).fail("unknown state group '" + g +
+                       "' (expected gravity, lin_vel, ang_vel, q, qdot or touch)");
+        if (std::find(c.actor_inputs.begin(), c.actor_inputs.end(), g) != c.actor_inputs.end())
+          a.at(i).fail("'" + g + "' is given twice");
+        c.actor_inputs.push_back(g);
+      }
+    }
     c.test_every = int(l.integer_or("test_every", 0, 100000, c.test_every));
     c.test_s = l.number_or("test_s", 0.5, 3600, c.test_s);
     c.action_repeat = int(l.integer_or("action_repeat", 1, 1000, c.action_repeat));
@@ -263,6 +279,7 @@ nlohmann::json ExperimentConfig::to_json() const {
             {"episode_s", episode_s},
             {"sigma_deg", sigma_deg},
             {"action_range_deg", action_range_deg},
+            {"actor_inputs", actor_inputs},
             {"action_repeat", action_repeat},
             {"test_every", test_every},
             {"test_s", test_s},
@@ -378,6 +395,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   lc.a_min = Eigen::VectorXd::Constant(8, -cfg.action_range_deg * kDeg);
   lc.a_max = Eigen::VectorXd::Constant(8, cfg.action_range_deg * kDeg);
   lc.sigma = Eigen::VectorXd::Constant(8, cfg.sigma_deg * kDeg);
+  lc.actor_input_mask = full_state_mask(cfg.actor_inputs);
   // resumed: the checkpoint's networks (with their scalers), step sizes and replay database
   Learner learner(lc, resume ? Standardizer::identity(47) : Standardizer::fit(S, 1e-3));
   GaussianActor resumed_best;

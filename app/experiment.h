@@ -13,6 +13,7 @@
 
 #include "app/ip_jobs.h"
 #include "core/config.h"
+#include "core/observation.h"
 #include "core/rl_learner.h"
 
 namespace bipedlab {
@@ -50,6 +51,9 @@ struct ExperimentConfig {
   double episode_s = 20.0;
   double sigma_deg = 1.0;         // exploration noise of u_θ (per output, degrees)
   double action_range_deg = 5.0;  // u_θ ∈ [−range, range] per output
+  // the groups of the 47-dim state the actor sees (full_state_groups(); the critic sees all);
+  // the default, all of them, is the thesis's
+  std::vector<std::string> actor_inputs = full_state_groups();
   // control steps per learner step: u_θ is drawn, then held this long (its sample's reward is
   // the steps' mean); γ and λ then count learner steps (docs/learning.md)
   int action_repeat = 1;

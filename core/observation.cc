@@ -1,6 +1,7 @@
 #include "core/observation.h"
 
 #include <cmath>
+#include <stdexcept>
 
 namespace bipedlab {
 
@@ -71,6 +72,27 @@ Eigen::VectorXd state_vector(StateSet s, const Observation& o) {
   }
   x << o.gravity, o.lin_vel, o.ang_vel, o.q, o.qdot, double(o.touch[0]), double(o.touch[1]);
   return x;
+}
+
+const std::vector<std::string>& full_state_groups() {
+  static const std::vector<std::string> g = {"gravity", "lin_vel", "ang_vel", "q", "qdot", "touch"};
+  return g;
+}
+
+Eigen::VectorXd full_state_mask(const std::vector<std::string>& groups) {
+  static const int kSize[] = {3, 3, 3, kNumJoints, kNumJoints, 2};
+  Eigen::VectorXd m = Eigen::VectorXd::Zero(state_dim(StateSet::kFull));
+  for (const std::string& name : groups) {
+    int start = 0;
+    std::size_t k = 0;
+    for (; k < full_state_groups().size() && full_state_groups()[k] != name; ++k)
+      start += kSize[k];
+    if (k == full_state_groups().size())
+      throw std::invalid_argument("unknown state group '" + name +
+                                  "' (expected gravity, lin_vel, ang_vel, q, qdot or touch)");
+    m.segment(start, kSize[k]).setOnes();
+  }
+  return m;
 }
 
 }  // namespace bipedlab

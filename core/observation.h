@@ -50,5 +50,10 @@ bool parse_state_set(const std::string& name, StateSet& out);
 int state_dim(StateSet s);
 std::vector<std::string> state_names(StateSet s, const RobotDescription& robot);
 Eigen::VectorXd state_vector(StateSet s, const Observation& o);
+// the full state's feature groups in their order (gravity 3, lin_vel 3, ang_vel 3, q 18, qdot 18,
+// touch 2) and a 0/1 mask of the 47 features keeping the named groups; throws
+// std::invalid_argument naming an unknown group
+const std::vector<std::string>& full_state_groups();
+Eigen::VectorXd full_state_mask(const std::vector<std::string>& groups);
 
 }  // namespace bipedlab

@@ -59,7 +59,7 @@ LearnerConfig LearnerConfig::from_config(const ConfigNode& n, LearnerConfig d) {
   d.noise_correlation = n.number_or("noise_correlation", 0.0, 1.0, d.noise_correlation);
   if (d.noise_correlation >= 1.0) n.at("noise_correlation").fail("expected c in [0, 1)");
   d.actor_warmup = n.integer_or("actor_warmup", 0, 1LL << 50, d.actor_warmup);
-  d.actor_hidden = int(n.integer_or("actor_hidden", 1, 100000, d.actor_hidden));
+  d.actor_hidden = int(n.integer_or("actor_hidden", 0, 100000, d.actor_hidden));
   d.critic_hidden = int(n.integer_or("critic_hidden", 1, 100000, d.critic_hidden));
   d.actor_output_gain = n.number_or("actor_output_gain", 0.0, 10.0, d.actor_output_gain);
   d.replay_capacity = int(n.integer_or("replay_capacity", 1, 100000000, d.replay_capacity));
@@ -93,6 +93,7 @@ nlohmann::json LearnerConfig::to_json() const {
           {"a_min", vec(a_min)},
           {"a_max", vec(a_max)},
           {"sigma", vec(sigma)},
+          {"actor_input_mask", vec(actor_input_mask)},
           {"replay_capacity", replay_capacity},
           {"gamma", acer.gamma},
           {"lambda", acer.lambda},
@@ -129,6 +130,7 @@ Learner::Learner(LearnerConfig cfg, const Standardizer& state_scaler)
   if (!(cfg_.acer.gamma > 0.0 && cfg_.acer.gamma < 1.0) ||
       !(cfg_.acer.lambda >= 0.0 && cfg_.acer.lambda < 1.0) || !(cfg_.acer.b > 1.0))
     throw std::invalid_argument("learner: expected γ ∈ (0,1), λ ∈ [0,1), b > 1");
+  actor_.set_input_mask(cfg_.actor_input_mask);
   actor_.init(stream_seed(cfg_.seed, kActorInit), cfg_.actor_output_gain);
   critic_.init(stream_seed(cfg_.seed, kCriticInit), cfg_.critic_output_gain);
   good_actor_ = actor_.params();

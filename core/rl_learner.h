@@ -40,6 +40,9 @@ struct LearnerConfig {
   // the actor's output interval and noise, in the action's units (radians in the robot);
   // empty: a_min = −1, a_max = 1, σ = 0.1 per output
   Eigen::VectorXd a_min, a_max, sigma;
+  // the state features the actor sees (1) or holds at their mean (0); empty: all (the thesis).
+  // The critic always sees the whole state.
+  Eigen::VectorXd actor_input_mask;
   int replay_capacity = 10000;  // N
   AcerConfig acer;              // γ, λ, b
   // v(t) = min(ramp·t, cap) replay steps per control step, t counted in control steps

@@ -31,7 +31,9 @@ void backward_column(const Mlp& net, const Mlp::Workspace& ws, Eigen::Index col,
 
 GaussianActor::GaussianActor(int state_dim, int hidden, Eigen::VectorXd a_min,
                              Eigen::VectorXd a_max, Eigen::VectorXd sigma, Standardizer scaler)
-    : net_({state_dim, hidden, int(a_min.size())}, Activation::kSigmoid),
+    : net_(hidden > 0 ? std::vector<int>{state_dim, hidden, int(a_min.size())}
+                      : std::vector<int>{state_dim, int(a_min.size())},  // 0: a linear actor
+           Activation::kSigmoid),
       scaler_(std::move(scaler)),
       a_min_(std::move(a_min)),
       a_max_(std::move(a_max)),
@@ -45,6 +47,26 @@ GaussianActor::GaussianActor(int state_dim, int hidden, Eigen::VectorXd a_min,
   if (scaler_.size() != state_dim)
     throw std::invalid_argument("actor: the scaler must have the state's size");
   derive();
+}
+
+Eigen::VectorXd GaussianActor::inputs(const Eigen::VectorXd& x) const {
+  Eigen::VectorXd s = scaler_.apply(x);
+  if (mask_.size() > 0) s.array() *= mask_.array();
+  return s;
+}
+
+Eigen::MatrixXd GaussianActor::inputs(const Eigen::MatrixXd& X) const {
+  Eigen::MatrixXd s = scaler_.apply(X);
+  if (mask_.size() > 0) s.array().colwise() *= mask_.array();
+  return s;
+}
+
+void GaussianActor::set_input_mask(const Eigen::VectorXd& mask) {
+  if (mask.size() != 0 && mask.size() != state_dim())
+    throw std::invalid_argument("actor: the input mask must have the state's size");
+  if (mask.size() > 0 && !((mask.array() == 0.0) || (mask.array() == 1.0)).all())
+    throw std::invalid_argument("actor: the input mask must hold 0 or 1");
+  mask_ = mask.size() > 0 && (mask.array() == 1.0).all() ? Eigen::VectorXd() : mask;
 }
 
 void GaussianActor::derive() {
@@ -72,7 +94,7 @@ void GaussianActor::init(std::uint64_t seed, double output_gain,
 }
 
 Eigen::VectorXd GaussianActor::mean(const Eigen::VectorXd& x) const {
-  return center_ + half_.cwiseProduct(net_.forward(scaler_.apply(x)));
+  return center_ + half_.cwiseProduct(net_.forward(inputs(x)));
 }
 
 GaussianActor::Sample GaussianActor::sample(const Eigen::VectorXd& x, std::mt19937_64& rng) const {
@@ -101,7 +123,7 @@ Eigen::VectorXd GaussianActor::grad_log_density(const Eigen::VectorXd& x,
 
 Eigen::VectorXd GaussianActor::log_density_batch(const Eigen::MatrixXd& X, const Eigen::MatrixXd& U,
                                                  Mlp::Workspace& ws) const {
-  const Eigen::MatrixXd& Y = net_.forward(scaler_.apply(X), ws);
+  const Eigen::MatrixXd& Y = net_.forward(inputs(X), ws);
   Eigen::VectorXd out(X.cols());
   for (Eigen::Index c = 0; c < X.cols(); ++c)
     out[c] = -0.5 * ((U.col(c) - center_ - half_.cwiseProduct(Y.col(c))).array() / sigma_.array())
@@ -123,19 +145,24 @@ void GaussianActor::add_grad_log_density(const Mlp::Workspace& ws, Eigen::Index 
 }
 
 nlohmann::json GaussianActor::to_json() const {
-  return {{"net", net_.to_json()},
-          {"scaler", scaler_.to_json()},
-          {"a_min", to_vec(a_min_)},
-          {"a_max", to_vec(a_max_)},
-          {"sigma", to_vec(sigma_)}};
+  nlohmann::json j = {{"net", net_.to_json()},
+                      {"scaler", scaler_.to_json()},
+                      {"a_min", to_vec(a_min_)},
+                      {"a_max", to_vec(a_max_)},
+                      {"sigma", to_vec(sigma_)}};
+  if (mask_.size() > 0) j["input_mask"] = to_vec(mask_);  // absent: every input
+  return j;
 }
 
 GaussianActor GaussianActor::from_config(const ConfigNode& n, int state_dim, int action_dim) {
-  n.expect_keys({"net", "scaler", "a_min", "a_max", "sigma"});
+  n.expect_keys({"net", "scaler", "a_min", "a_max", "sigma", "input_mask"});
   Mlp net = Mlp::from_config(n.at("net"));
-  if (net.layers() != 2 || net.inputs() != state_dim || net.outputs() != action_dim)
+  if (net.layers() < 1 || net.layers() > 2 || net.inputs() != state_dim ||
+      net.outputs() != action_dim)
     n.at("net").at("sizes").fail("expected [" + std::to_string(state_dim) + ", hidden, " +
-                                 std::to_string(action_dim) + "]");
+                                 std::to_string(action_dim) + "] or [" +
+                                 std::to_string(state_dim) + ", " + std::to_string(action_dim) +
+                                 "]");
   if (net.hidden_activation() != Activation::kSigmoid)
     n.at("net").at("hidden").fail("expected sigmoid");
   Standardizer sc = Standardizer::from_config(n.at("scaler"), state_dim);
@@ -143,8 +170,14 @@ GaussianActor GaussianActor::from_config(const ConfigNode& n, int state_dim, int
   Eigen::VectorXd hi = read_vec(n.at("a_max"), action_dim, -1e6, 1e6);
   if ((hi.array() <= lo.array()).any()) n.at("a_max").fail("expected a_max > a_min");
   Eigen::VectorXd sigma = read_vec(n.at("sigma"), action_dim, 1e-12, 1e6);
-  GaussianActor a(state_dim, net.sizes()[1], lo, hi, sigma, sc);
+  GaussianActor a(state_dim, net.layers() == 2 ? net.sizes()[1] : 0, lo, hi, sigma, sc);
   a.net_ = std::move(net);
+  if (n.has("input_mask")) {
+    const Eigen::VectorXd m = read_vec(n.at("input_mask"), state_dim, 0.0, 1.0);
+    if (!((m.array() == 0.0) || (m.array() == 1.0)).all())
+      n.at("input_mask").fail("expected 0 or 1 per input");
+    a.set_input_mask(m);
+  }
   return a;
 }
 

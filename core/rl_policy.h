@@ -46,6 +46,10 @@ class GaussianActor {
   const Eigen::VectorXd& a_min() const { return a_min_; }
   const Eigen::VectorXd& a_max() const { return a_max_; }
   const Standardizer& scaler() const { return scaler_; }
+  // inputs the actor sees: 1 keeps a standardised feature, 0 holds it at 0 (its mean); empty:
+  // every input. Throws std::invalid_argument on a wrong size or a value other than 0 or 1.
+  void set_input_mask(const Eigen::VectorXd& mask);
+  const Eigen::VectorXd& input_mask() const { return mask_; }
   Mlp& net() { return net_; }
   const Mlp& net() const { return net_; }
   Eigen::VectorXd& params() { return net_.params(); }
@@ -82,7 +86,10 @@ class GaussianActor {
   Mlp net_;
   Standardizer scaler_;
   Eigen::VectorXd a_min_, a_max_, sigma_;
+  Eigen::VectorXd mask_;           // empty: every input
   Eigen::VectorXd center_, half_;  // μ = center + half ⊙ y
+  Eigen::VectorXd inputs(const Eigen::VectorXd& x) const;  // standardised, masked
+  Eigen::MatrixXd inputs(const Eigen::MatrixXd& X) const;
   double log_norm_ = 0.0;          // Σ ln σ + (m/2) ln 2π
   void derive();
 };

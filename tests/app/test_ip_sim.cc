@@ -282,6 +282,20 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   refused(R"({"learn": {"learner": {"replay_capacity": 0}}})", "replay_capacity");
   refused(R"({"learn": {"minutes": "long"}})", "minutes");
   refused(R"({"fit": {"hidden": -3}})", "hidden");
+  refused(R"({"learn": {"actor_inputs": ["qdot", "elbows"]}})", "actor_inputs[1]");
+  refused(R"({"learn": {"actor_inputs": ["qdot", "qdot"]}})", "actor_inputs[1]");
+  refused(R"({"learn": {"actor_inputs": []}})", "actor_inputs");
+  refused(R"({"learn": {"actor_inputs": "qdot"}})", "actor_inputs");
+  refused(R"({"learn": {"learner": {"actor_hidden": -1}}})", "actor_hidden");
+  {
+    const ExperimentConfig c =
+        ExperimentConfig::parse(R"({"learn": {"actor_inputs": ["qdot", "touch"]}})", "exp.json");
+    const Eigen::VectorXd m = full_state_mask(c.actor_inputs);
+    EXPECT_EQ(m.sum(), 18 + 2);
+    EXPECT_EQ(m.segment(27, 18).sum(), 18);  // q̇ follows gravity, velocities and q
+    EXPECT_EQ(m.tail(2).sum(), 2);
+    EXPECT_EQ(full_state_mask(ExperimentConfig().actor_inputs).sum(), 47);  // default: all
+  }
   EXPECT_NO_THROW(
       ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/quick.json"));
   EXPECT_NO_THROW(

@@ -150,6 +150,58 @@ TEST(RlPolicy, JsonRoundTripAndShapeErrorsNameTheField) {
   EXPECT_EQ((c.params() - d.params()).norm(), 0.0);
 }
 
+TEST(RlPolicy, ALinearMaskedActorHasExactGradientsIgnoresMaskedInputsAndRoundTrips) {
+  // actor_hidden 0: μ = c + h ⊙ (W x̃ + b), the inputs held at their mean where the mask is 0
+  std::mt19937_64 rng(21);
+  Standardizer sc{Eigen::VectorXd::LinSpaced(6, -0.5, 0.5), Eigen::VectorXd::LinSpaced(6, 0.5, 2)};
+  GaussianActor a(6, 0, Eigen::VectorXd::Constant(2, -1.0), Eigen::VectorXd::Constant(2, 1.0),
+                  Eigen::VectorXd::Constant(2, 0.3), sc);
+  Eigen::VectorXd mask(6);
+  mask << 1, 0, 1, 0, 0, 1;
+  a.set_input_mask(mask);
+  a.init(3, 1.0);
+  ASSERT_EQ(a.num_params(), 2 * 6 + 2);
+  ASSERT_EQ(a.net().layers(), 1);
+  const Eigen::VectorXd x = randn(6, rng), u = a.mean(x) + randn(2, rng, 0.3);
+  // a masked feature does not change μ
+  Eigen::VectorXd x2 = x;
+  x2[1] += 5.0;
+  x2[4] -= 3.0;
+  EXPECT_LT((a.mean(x2) - a.mean(x)).norm(), 1e-14);
+  x2[2] += 1.0;
+  EXPECT_GT((a.mean(x2) - a.mean(x)).norm(), 1e-6);
+  // the gradient against central differences; the masked inputs' weights get none
+  const Eigen::VectorXd g = a.grad_log_density(x, u);
+  const double h = 1e-6;
+  for (Eigen::Index i = 0; i < a.num_params(); ++i) {
+    GaussianActor p = a, m = a;
+    p.params()[i] += h;
+    m.params()[i] -= h;
+    const double fd = (p.log_density(x, u) - m.log_density(x, u)) / (2 * h);
+    ASSERT_NEAR(g[i], fd, 1e-6 * std::max(1.0, std::abs(fd))) << "param " << i;
+  }
+  const auto W = a.net().weights(0);  // 2 × 6, the gradient's first 12 entries column-major
+  for (int j = 0; j < 6; ++j)
+    if (mask[j] == 0) {
+      EXPECT_EQ(g.segment(2 * j, 2).norm(), 0.0) << "input " << j;
+    }
+  EXPECT_EQ(W.rows(), 2);
+  // round trip keeps the mask and the shape; a mask of another value is refused naming it
+  const nlohmann::json j = a.to_json();
+  GaussianActor b = GaussianActor::from_config(ConfigNode::parse(j.dump(), "a.json"), 6, 2);
+  EXPECT_EQ((b.input_mask() - mask).norm(), 0.0);
+  EXPECT_LT((b.mean(x2) - a.mean(x2)).norm(), 1e-15);
+  nlohmann::json bad = j;
+  bad["input_mask"][0] = 0.5;
+  try {
+    GaussianActor::from_config(ConfigNode::parse(bad.dump(), "a.json"), 6, 2);
+    FAIL() << "a mask of 0.5 was taken";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("input_mask"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(a.set_input_mask(Eigen::VectorXd::Ones(5)), std::invalid_argument);
+}
+
 // ---- replay database ----
 
 TEST(Replay, RingWrapsKeepingTheMostRecentSamples) {
