@@ -85,8 +85,7 @@ Eigen::VectorXd full_state_mask(const std::vector<std::string>& groups) {
   for (const std::string& name : groups) {
     int start = 0;
     std::size_t k = 0;
-    for (; k < full_state_groups().size() && full_state_groups()[k] != name; ++k)
-      start += kSize[k];
+    for (; k < full_state_groups().size() && full_state_groups()[k] != name; ++k) start += kSize[k];
     if (k == full_state_groups().size())
       throw std::invalid_argument("unknown state group '" + name +
                                   "' (expected gravity, lin_vel, ang_vel, q, qdot or touch)");

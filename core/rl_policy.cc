@@ -160,9 +160,8 @@ GaussianActor GaussianActor::from_config(const ConfigNode& n, int state_dim, int
   if (net.layers() < 1 || net.layers() > 2 || net.inputs() != state_dim ||
       net.outputs() != action_dim)
     n.at("net").at("sizes").fail("expected [" + std::to_string(state_dim) + ", hidden, " +
-                                 std::to_string(action_dim) + "] or [" +
-                                 std::to_string(state_dim) + ", " + std::to_string(action_dim) +
-                                 "]");
+                                 std::to_string(action_dim) + "] or [" + std::to_string(state_dim) +
+                                 ", " + std::to_string(action_dim) + "]");
   if (net.hidden_activation() != Activation::kSigmoid)
     n.at("net").at("hidden").fail("expected sigmoid");
   Standardizer sc = Standardizer::from_config(n.at("scaler"), state_dim);

@@ -86,11 +86,11 @@ class GaussianActor {
   Mlp net_;
   Standardizer scaler_;
   Eigen::VectorXd a_min_, a_max_, sigma_;
-  Eigen::VectorXd mask_;           // empty: every input
-  Eigen::VectorXd center_, half_;  // μ = center + half ⊙ y
+  Eigen::VectorXd mask_;                                   // empty: every input
+  Eigen::VectorXd center_, half_;                          // μ = center + half ⊙ y
   Eigen::VectorXd inputs(const Eigen::VectorXd& x) const;  // standardised, masked
   Eigen::MatrixXd inputs(const Eigen::MatrixXd& X) const;
-  double log_norm_ = 0.0;          // Σ ln σ + (m/2) ln 2π
+  double log_norm_ = 0.0;  // Σ ln σ + (m/2) ln 2π
   void derive();
 };
 
