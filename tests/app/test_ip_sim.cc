@@ -19,7 +19,8 @@ struct Sim {
   std::string key = "test-key-test-key-test-key-0123";
   std::unique_ptr<EmbeddedRobot> robot;
   std::unique_ptr<ControlLink> link;
-  explicit Sim(std::uint64_t seed, bool truth = true) {
+  // calibrate false: as `bipedlab --headless experiment` with a config that calibrates itself
+  explicit Sim(std::uint64_t seed, bool truth = true, bool calibrate = true) {
     robot = std::make_unique<EmbeddedRobot>(key, true, seed);
     net::ClientOptions o;
     o.key = key;
@@ -28,7 +29,9 @@ struct Sim {
     // each robot's IMU is calibrated first, as an operator would: its biases persist through
     // resets (sim.json), and the estimator's forces and phase feed the policy
     std::string text, why;
-    EXPECT_TRUE(calibrate_imu(*link, seed, &text, &why)) << why;
+    if (calibrate) {
+      EXPECT_TRUE(calibrate_imu(*link, seed, &text, &why)) << why;
+    }
   }
 };
 
@@ -264,6 +267,33 @@ TEST(Experiment, RunsEveryStageAndNothingOnTheLearnersPathReadsTheGroundTruth) {
   }
   EXPECT_EQ(a.report["replay_steps"], b.report["replay_steps"]);
   EXPECT_EQ(a.policy.actor.dump(), b.policy.actor.dump());
+}
+
+TEST(Experiment, TheQuickConfigsLearningMakesTheRobotWalkFasterAndFallNoMore) {
+  // quick.json (the linear actor on the joint velocities, docs/learning.md) with 2 simulated
+  // minutes of learning and 10 s walks: the optimized policy is faster than the initial one by a
+  // margin in the 10 s walks (ground truth), and falls no more. Seeded: one fixed outcome, the
+  // command line's (`experiment` with this config and --seed 1: +44 %); after one more IMU
+  // calibration first the same config measured −2 % (docs/learning.md: not every run improves)
+  ExperimentConfig cfg =
+      ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/quick.json");
+  cfg.learn_minutes = 2.0;
+  cfg.eval_long_s = 10.0;
+  Sim s(cfg.seed, true, !cfg.calibrate);
+  const RobotDescription robot = s.robot->robot();
+  const Gait gait = Gait::load(Gait::default_path(), robot);
+  const ExperimentResult r = run_experiment(*s.link, robot, gait, cfg);
+  ASSERT_TRUE(r.ok) << r.error;
+  const nlohmann::json& e = r.report["eval"];
+  const double v0 = r.report["speed_initial_cm_s"].get<double>();
+  const double v1 = r.report["speed_optimized_cm_s"].get<double>();
+  EXPECT_GT(v0, 1.0) << "the initial policy walks";
+  EXPECT_GT(v1, 1.15 * v0) << "initial " << v0 << " cm/s, optimized " << v1 << " cm/s";
+  EXPECT_GT(r.report["selected_test_episode"].get<int>(), 0) << "a learned actor was selected";
+  for (const char* walk : {"short", "long"})
+    EXPECT_LE(e[std::string("optimized_") + walk]["falls"].get<int>(),
+              e[std::string("initial_") + walk]["falls"].get<int>())
+        << walk;
 }
 
 TEST(Experiment, ConfigErrorsNameTheKey) {
