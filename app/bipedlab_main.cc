@@ -62,8 +62,10 @@ Commands:
   experiment --resume DIR [FILE]   continue DIR's interrupted run from its last checkpoint on
                       a fresh robot (at most the interrupted episode is lost); FILE and --seed,
                       when given, must equal the stored ones
-  fit-ip, walk and experiment use an embedded simulated robot in lockstep (--seed N, default 1), or the
-  resident at --connect HOST:PORT (real time unless it runs --lockstep); --gait FILE, --quiet;
+  fit-ip, walk and experiment use an embedded simulated robot in lockstep (--seed N, default 1;
+  --realtime: in real time at 100 Hz, where the experiment's learner optimises in its own
+  thread beside the control loop), or the resident at --connect HOST:PORT (real time unless it
+  runs --lockstep); --gait FILE, --quiet;
   the embedded robot's IMU is calibrated first (54 s of robot time); --record FILE.blog records
   the session (frames, commands, episode markers: docs/session-log.md)
 

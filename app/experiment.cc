@@ -492,7 +492,10 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     return std::string();
   };
 
-  // stage 5: learn (Algorithm 2), lockstep: the pending replay steps run between control steps
+  // stage 5: learn (Algorithm 2). Lockstep: the pending replay steps run between control steps;
+  // real time (a link that does not step the robot): Algorithm 1's optimisation thread performs
+  // them beside the control loop, which only registers samples
+  const bool realtime = !link.lockstep();
   const long long episode_steps = std::max(1LL, std::llround(cfg.episode_s / kControlPeriod));
   const double learn_s = cfg.learn_minutes * 60.0;
   double learned_s = resume ? resume->learned_s : 0.0;
@@ -526,7 +529,11 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     return hooks.checkpoint(ck, &why) ? std::string() : "checkpoint: " + why;
   };
   stage("learn", 0.0);
-  say("stage learn: " + std::to_string(cfg.learn_minutes) + " simulated minutes");
+  say("stage learn: " + std::to_string(cfg.learn_minutes) +
+      (realtime ? " minutes in real time, the optimisation thread beside the control loop"
+                : " simulated minutes"));
+  res.report["learner_mode"] = realtime ? "real_time" : "lockstep";
+  if (realtime) learner.start();
   if (cfg.test_every > 0 && !resume) {
     const std::string e = run_test(0, learned_s);  // the fresh actor: u_θ ≈ 0
     if (!e.empty()) return fail("learn: " + e);
@@ -593,7 +600,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
       ep_r.push_back(r_step);
       er.actor_mean_deg += a.mean.squaredNorm() / double(a.mean.size());
       mu_sum += a.mean;
-      learner.run_pending();  // line 10
+      if (!realtime) learner.run_pending();  // line 10 (real time: the thread's)
       if (learner.diverged())
         return fail("learn: learning diverged: " + learner.stats().message +
                     " (the last good policy is kept)");
@@ -635,6 +642,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     if (!ce.empty()) return fail(ce);
   }
 
+  learner.stop();  // real time: the thread's last step is done (lockstep: nothing runs)
   // stage 6: evaluate the initial and the optimized policy (the actor's mean, no noise)
   stage("evaluate", 0.0);
   say("stage evaluate");
@@ -702,7 +710,11 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   j["learning_sim_minutes"] = learned_s / 60.0;
   const Learner::Stats st = learner.stats();
   j["replay_steps"] = st.replay_steps;
+  // per learner step (a sample registered: action_repeat control steps); real time: what the
+  // optimisation thread achieved beside the control loop, against v(t)'s target
   j["replay_steps_per_control_step"] = st.steps_per_control_step;
+  j["replay_steps_target_per_control_step"] = st.target_steps_per_control_step;
+  j["replay_steps_dropped"] = st.dropped;
   j["fit_mse"] = fr.train.mse;
   j["speed_source"] = res.initial_short.speed_source;
   j["seed"] = cfg.seed;

@@ -70,11 +70,15 @@ RobotSession::RobotSession(const Args& args, std::uint64_t seed, bool truth,
   net::ClientOptions opts;
   opts.key = load_key_arg(args);
   opts.name = "bipedlab-learner";
+  if (args.has("connect") && args.flag("realtime"))
+    throw UsageError("--realtime: only for the embedded robot (a resident keeps its own time)");
   if (args.has("connect")) {
     if (!net::parse_host_port(args.str("connect", ""), opts.host, opts.port))
       throw UsageError("--connect: expected HOST:PORT, got '" + args.str("connect", "") + "'");
   } else {
-    embedded = std::make_unique<EmbeddedRobot>(opts.key, true, seed);
+    // --realtime: the embedded robot keeps its own 100 Hz clock (the experiment's learner then
+    // runs its optimisation thread beside the control loop)
+    embedded = std::make_unique<EmbeddedRobot>(opts.key, !args.flag("realtime"), seed);
     opts.port = embedded->port();
   }
   try {

@@ -296,6 +296,40 @@ TEST(Experiment, TheQuickConfigsLearningMakesTheRobotWalkFasterAndFallNoMore) {
         << walk;
 }
 
+TEST(Experiment, RealTimeModeOptimisesInItsOwnThreadBesideTheControlLoop) {
+  // a real-time embedded robot (100 Hz on its own clock): the learner's optimisation thread
+  // performs the replay steps while the control loop only registers samples (Algorithm 1); the
+  // report gives the steps achieved per learner step. Wall-clock bound by nature: it asserts
+  // what holds at any load (steps done, none dropped at this size, the learning's robot time)
+  const ExperimentConfig cfg = ExperimentConfig::parse(R"({
+    "seed": 2, "calibrate": false,
+    "record": {"cycles": 2, "runs": 1},
+    "fit": {"augment": 0, "mse": 5, "hidden": 30},
+    "check_s": 2,
+    "learn": {"minutes": 0.2, "episode_s": 6, "action_repeat": 10, "actor_inputs": ["qdot"],
+              "learner": {"actor_hidden": 0, "critic_hidden": 60, "cap": 5}},
+    "eval": {"short_s": 2, "long_s": 2}})",
+                                                       "realtime.json");
+  const std::string key = "test-key-test-key-test-key-0123";
+  EmbeddedRobot robot(key, /*lockstep=*/false, cfg.seed);
+  net::ClientOptions o;
+  o.key = key;
+  o.port = robot.port();
+  std::unique_ptr<ControlLink> link = connect_link(o, true);
+  ASSERT_FALSE(link->lockstep());
+  const RobotDescription desc = robot.robot();
+  const Gait gait = Gait::load(Gait::default_path(), desc);
+  const ExperimentResult r = run_experiment(*link, desc, gait, cfg);
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(r.report["learner_mode"], "real_time");
+  EXPECT_NEAR(r.report["learning_sim_minutes"].get<double>(), 0.2, 0.01);
+  EXPECT_GT(r.report["replay_steps"].get<long long>(), 0);
+  EXPECT_GT(r.report["replay_steps_per_control_step"].get<double>(), 0.0);
+  EXPECT_LE(r.report["replay_steps_per_control_step"].get<double>(),
+            r.report["replay_steps_target_per_control_step"].get<double>() + 1e-9);
+  EXPECT_EQ(r.report["replay_steps_dropped"].get<double>(), 0.0);
+}
+
 TEST(Experiment, ConfigErrorsNameTheKey) {
   auto refused = [](const std::string& text, const std::string& key) {
     try {
