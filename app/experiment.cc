@@ -209,8 +209,8 @@ ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::str
         const std::string g = a.at(i).as_string();
         const auto& all = full_state_groups();
         if (std::find(all.begin(), all.end(), g) == all.end())
-          a.at(i).fail("unknown state group '" + g +
-                       "' (expected gravity, lin_vel, ang_vel, q, qdot or touch)");
+          a.at(i).fail("unknown state group '" + g + "' (expected " + full_state_group_list() +
+                       ")");
         if (std::find(c.actor_inputs.begin(), c.actor_inputs.end(), g) != c.actor_inputs.end())
           a.at(i).fail("'" + g + "' is given twice");
         c.actor_inputs.push_back(g);

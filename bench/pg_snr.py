@@ -9,10 +9,12 @@ baseline (the mean, or least squares on the standardised state: an idealised lin
 and prints t-statistics of the score-function estimate E[(G - b) z_k x_j] of the gradient of a
 linear actor's weight (output k, state feature j), and of the velocity-lead direction
 (u_k = T * qdot of output k's joints, docs/learning.md). |t| > 3 is a gradient the data shows;
-|t| ~ 1 is noise. Samples within 3 / (1 - gamma) steps of an episode's end are left out (their
+|t| ~ 1 is noise. Samples within 5 / (1 - gamma) steps of an episode's end are left out (their
 returns are cut).
 
 usage: bench/pg_snr.py DIR [--gamma G ...] [--matrix]
+(numpy from Debian's python3-numpy, which ./lab deps installs: run it with /usr/bin/python3 where
+another python3 comes first on PATH)
 """
 import argparse
 import json
@@ -120,7 +122,7 @@ def main():
         keep = np.zeros(len(R), bool)
         start = 0
         for e in ends:
-            keep[start:max(start, e - int(3 / (1 - gamma)))] = True
+            keep[start:max(start, e - int(5 / (1 - gamma)))] = True
             start = e + 1
         if keep.sum() < 100:
             print(f"gamma {gamma}: fewer than 100 samples far enough from an episode's end")

@@ -79,6 +79,14 @@ const std::vector<std::string>& full_state_groups() {
   return g;
 }
 
+std::string full_state_group_list() {
+  const std::vector<std::string>& g = full_state_groups();
+  std::string s;
+  for (std::size_t k = 0; k < g.size(); ++k)
+    s += (k == 0 ? "" : k + 1 == g.size() ? " or " : ", ") + g[k];
+  return s;
+}
+
 Eigen::VectorXd full_state_mask(const std::vector<std::string>& groups) {
   static const int kSize[] = {3, 3, 3, kNumJoints, kNumJoints, 2};
   Eigen::VectorXd m = Eigen::VectorXd::Zero(state_dim(StateSet::kFull));
@@ -87,8 +95,8 @@ Eigen::VectorXd full_state_mask(const std::vector<std::string>& groups) {
     std::size_t k = 0;
     for (; k < full_state_groups().size() && full_state_groups()[k] != name; ++k) start += kSize[k];
     if (k == full_state_groups().size())
-      throw std::invalid_argument("unknown state group '" + name +
-                                  "' (expected gravity, lin_vel, ang_vel, q, qdot or touch)");
+      throw std::invalid_argument("unknown state group '" + name + "' (expected " +
+                                  full_state_group_list() + ")");
     m.segment(start, kSize[k]).setOnes();
   }
   return m;

@@ -54,6 +54,8 @@ Eigen::VectorXd state_vector(StateSet s, const Observation& o);
 // touch 2) and a 0/1 mask of the 47 features keeping the named groups; throws
 // std::invalid_argument naming an unknown group
 const std::vector<std::string>& full_state_groups();
+// "gravity, lin_vel, ang_vel, q, qdot or touch", for messages
+std::string full_state_group_list();
 Eigen::VectorXd full_state_mask(const std::vector<std::string>& groups);
 
 }  // namespace bipedlab

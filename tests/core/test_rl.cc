@@ -57,6 +57,19 @@ ReplayBuffer chain(const GaussianActor& actor, int n, std::mt19937_64& rng, int 
   return db;
 }
 
+// ∇_θ ln π(u | x; θ) of the actor against central differences of step h, parameter by parameter
+void expect_log_density_gradient_matches_fd(const GaussianActor& a, const Eigen::VectorXd& x,
+                                            const Eigen::VectorXd& u, double h) {
+  const Eigen::VectorXd g = a.grad_log_density(x, u);
+  for (Eigen::Index i = 0; i < a.num_params(); ++i) {
+    GaussianActor p = a, m = a;
+    p.params()[i] += h;
+    m.params()[i] -= h;
+    const double fd = (p.log_density(x, u) - m.log_density(x, u)) / (2 * h);
+    ASSERT_NEAR(g[i], fd, 1e-6 * std::max(1.0, std::abs(fd))) << "param " << i;
+  }
+}
+
 // V of every stored state and x_next of the newest
 Eigen::VectorXd values_of(const Critic& c, const ReplayBuffer& db, int i, int L) {
   Eigen::VectorXd V(L + 1);
@@ -73,15 +86,7 @@ TEST(RlPolicy, LogDensityGradientEqualsFiniteDifferences) {
   GaussianActor a = small_actor(5);
   for (int trial = 0; trial < 3; ++trial) {
     const Eigen::VectorXd x = randn(5, rng), u = a.mean(x) + randn(3, rng, 0.3);
-    const Eigen::VectorXd g = a.grad_log_density(x, u);
-    const double h = 1e-5;
-    for (Eigen::Index i = 0; i < a.num_params(); ++i) {
-      GaussianActor p = a, m = a;
-      p.params()[i] += h;
-      m.params()[i] -= h;
-      const double fd = (p.log_density(x, u) - m.log_density(x, u)) / (2 * h);
-      ASSERT_NEAR(g[i], fd, 1e-6 * std::max(1.0, std::abs(fd))) << "param " << i;
-    }
+    ASSERT_NO_FATAL_FAILURE(expect_log_density_gradient_matches_fd(a, x, u, 1e-5));
   }
 }
 
@@ -171,15 +176,8 @@ TEST(RlPolicy, ALinearMaskedActorHasExactGradientsIgnoresMaskedInputsAndRoundTri
   x2[2] += 1.0;
   EXPECT_GT((a.mean(x2) - a.mean(x)).norm(), 1e-6);
   // the gradient against central differences; the masked inputs' weights get none
+  ASSERT_NO_FATAL_FAILURE(expect_log_density_gradient_matches_fd(a, x, u, 1e-6));
   const Eigen::VectorXd g = a.grad_log_density(x, u);
-  const double h = 1e-6;
-  for (Eigen::Index i = 0; i < a.num_params(); ++i) {
-    GaussianActor p = a, m = a;
-    p.params()[i] += h;
-    m.params()[i] -= h;
-    const double fd = (p.log_density(x, u) - m.log_density(x, u)) / (2 * h);
-    ASSERT_NEAR(g[i], fd, 1e-6 * std::max(1.0, std::abs(fd))) << "param " << i;
-  }
   const auto W = a.net().weights(0);  // 2 × 6, the gradient's first 12 entries column-major
   for (int j = 0; j < 6; ++j)
     if (mask[j] == 0) {
