@@ -158,6 +158,18 @@ TestRecord TestRecord::from_config(const ConfigNode& n) {
   return t;
 }
 
+const std::vector<std::vector<int>>& output_joints() {
+  static const std::vector<std::vector<int>> j = {{kPitchJoints[0]},
+                                                  {kPitchJoints[1]},
+                                                  {kPitchJoints[2]},
+                                                  {kPitchJoints[3]},
+                                                  {kPitchJoints[4]},
+                                                  {kPitchJoints[5]},
+                                                  {8, 9},
+                                                  {16, 17}};
+  return j;
+}
+
 JointVector expand_action(const Eigen::VectorXd& u8) {
   JointVector d = JointVector::Zero();
   for (int k = 0; k < 6; ++k) d[kPitchJoints[k]] = u8[k];
@@ -199,23 +211,28 @@ ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::str
   if (n.has("learn")) {
     const ConfigNode l = n.at("learn");
     l.expect_keys({"minutes", "episode_s", "sigma_deg", "action_range_deg", "action_repeat",
-                   "test_every", "test_s", "reward", "learner", "actor_inputs"});
-    if (l.has("actor_inputs")) {
-      const ConfigNode a = l.at("actor_inputs");
+                   "test_every", "test_s", "reward", "learner", "actor_inputs", "actor_structure",
+                   "critic_inputs"});
+    // a list of the full state's groups (actor_inputs, critic_inputs)
+    auto groups = [&l](const char* key, std::vector<std::string>& out) {
+      if (!l.has(key)) return;
+      const ConfigNode a = l.at(key);
       a.expect_array();
       if (a.size() == 0) a.fail("expected at least one state group");
-      c.actor_inputs.clear();
+      out.clear();
       for (std::size_t i = 0; i < a.size(); ++i) {
         const std::string g = a.at(i).as_string();
         const auto& all = full_state_groups();
         if (std::find(all.begin(), all.end(), g) == all.end())
           a.at(i).fail("unknown state group '" + g + "' (expected " + full_state_group_list() +
                        ")");
-        if (std::find(c.actor_inputs.begin(), c.actor_inputs.end(), g) != c.actor_inputs.end())
+        if (std::find(out.begin(), out.end(), g) != out.end())
           a.at(i).fail("'" + g + "' is given twice");
-        c.actor_inputs.push_back(g);
+        out.push_back(g);
       }
-    }
+    };
+    groups("actor_inputs", c.actor_inputs);
+    groups("critic_inputs", c.critic_inputs);
     c.test_every = int(l.integer_or("test_every", 0, 100000, c.test_every));
     c.test_s = l.number_or("test_s", 0.5, 3600, c.test_s);
     c.action_repeat = int(l.integer_or("action_repeat", 1, 1000, c.action_repeat));
@@ -243,6 +260,14 @@ ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::str
       LearnerConfig d = c.learner;
       c.learner = LearnerConfig::from_config(l.at("learner"), d);
       c.learner.seed = c.seed;
+    }
+    if (l.has("actor_structure")) {
+      c.actor_structure = l.choice("actor_structure", {"full", "own_joints"});
+      if (c.actor_structure != "full" && c.learner.actor_hidden != 0)
+        l.at("actor_structure")
+            .fail("'" + c.actor_structure +
+                  "' needs a linear actor (learn.learner.actor_hidden 0), not " +
+                  std::to_string(c.learner.actor_hidden) + " hidden units");
     }
   }
   if (n.has("eval")) {
@@ -280,6 +305,8 @@ nlohmann::json ExperimentConfig::to_json() const {
             {"sigma_deg", sigma_deg},
             {"action_range_deg", action_range_deg},
             {"actor_inputs", actor_inputs},
+            {"actor_structure", actor_structure},
+            {"critic_inputs", critic_inputs},
             {"action_repeat", action_repeat},
             {"test_every", test_every},
             {"test_s", test_s},
@@ -396,6 +423,9 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   lc.a_max = Eigen::VectorXd::Constant(8, cfg.action_range_deg * kDeg);
   lc.sigma = Eigen::VectorXd::Constant(8, cfg.sigma_deg * kDeg);
   lc.actor_input_mask = full_state_mask(cfg.actor_inputs);
+  lc.critic_input_mask = full_state_mask(cfg.critic_inputs);
+  if (cfg.actor_structure == "own_joints")
+    lc.actor_weight_mask = own_joint_weight_mask(output_joints());
   // resumed: the checkpoint's networks (with their scalers), step sizes and replay database
   Learner learner(lc, resume ? Standardizer::identity(47) : Standardizer::fit(S, 1e-3));
   GaussianActor resumed_best;

@@ -54,6 +54,12 @@ struct ExperimentConfig {
   // the groups of the 47-dim state the actor sees (full_state_groups(); the critic sees all);
   // the default, all of them, is the thesis's
   std::vector<std::string> actor_inputs = full_state_groups();
+  // "full": every actor output sees every input it is given; "own_joints" (a linear actor only):
+  // output k sees the joint features of its own joints only (expand_action's joints) and the
+  // rest of its inputs — the per-output velocity feedback of docs/learning.md's yardstick
+  std::string actor_structure = "full";
+  // the groups the critic sees; the default, all of them, is the thesis's
+  std::vector<std::string> critic_inputs = full_state_groups();
   // control steps per learner step: u_θ is drawn, then held this long (its sample's reward is
   // the steps' mean); γ and λ then count learner steps (docs/learning.md)
   int action_repeat = 1;
@@ -74,6 +80,8 @@ struct ExperimentConfig {
 
 // the 8-dim optimization space (§5.4.1): pitch hip ×2, knee ×2, pitch ankle ×2, the coupled
 // hip roll (both hips get the same roll) and the coupled ankle roll; arms and hip yaw excluded
+// the joints of each of the 8 outputs (expand_action's map)
+const std::vector<std::vector<int>>& output_joints();
 JointVector expand_action(const Eigen::VectorXd& u8);
 
 struct EpisodeRecord {

@@ -87,8 +87,30 @@ std::string full_state_group_list() {
   return s;
 }
 
+namespace {
+constexpr int kGroupSize[] = {3, 3, 3, kNumJoints, kNumJoints, 2};  // full_state_groups()
+constexpr int kQStart = 9, kQdotStart = 9 + kNumJoints;
+}  // namespace
+
+Eigen::MatrixXd own_joint_weight_mask(const std::vector<std::vector<int>>& output_joints) {
+  Eigen::MatrixXd m =
+      Eigen::MatrixXd::Ones(Eigen::Index(output_joints.size()), state_dim(StateSet::kFull));
+  for (std::size_t k = 0; k < output_joints.size(); ++k) {
+    const Eigen::Index r = Eigen::Index(k);
+    m.row(r).segment(kQStart, 2 * kNumJoints).setZero();
+    for (int j : output_joints[k]) {
+      if (j < 0 || j >= kNumJoints)
+        throw std::invalid_argument("output " + std::to_string(k) + ": joint index " +
+                                    std::to_string(j) + " outside 0.." +
+                                    std::to_string(kNumJoints - 1));
+      m(r, kQStart + j) = m(r, kQdotStart + j) = 1.0;
+    }
+  }
+  return m;
+}
+
 Eigen::VectorXd full_state_mask(const std::vector<std::string>& groups) {
-  static const int kSize[] = {3, 3, 3, kNumJoints, kNumJoints, 2};
+  const int* kSize = kGroupSize;
   Eigen::VectorXd m = Eigen::VectorXd::Zero(state_dim(StateSet::kFull));
   for (const std::string& name : groups) {
     int start = 0;

@@ -57,5 +57,9 @@ const std::vector<std::string>& full_state_groups();
 // "gravity, lin_vel, ang_vel, q, qdot or touch", for messages
 std::string full_state_group_list();
 Eigen::VectorXd full_state_mask(const std::vector<std::string>& groups);
+// a linear actor's structure on the full state (GaussianActor::set_weight_mask): output k sees
+// the joint features (q, qdot) of its own joints output_joints[k] only, and every other feature;
+// throws std::invalid_argument on a joint index outside 0..17
+Eigen::MatrixXd own_joint_weight_mask(const std::vector<std::vector<int>>& output_joints);
 
 }  // namespace bipedlab

@@ -85,6 +85,11 @@ nlohmann::json LearnerConfig::to_json() const {
   auto vec = [](const Eigen::VectorXd& v) {
     return std::vector<double>(v.data(), v.data() + v.size());
   };
+  auto rows = [&](const Eigen::MatrixXd& m) {
+    std::vector<std::vector<double>> r;
+    for (Eigen::Index k = 0; k < m.rows(); ++k) r.push_back(vec(m.row(k).transpose()));
+    return r;
+  };
   return {{"state_dim", state_dim},
           {"action_dim", action_dim},
           {"actor_hidden", actor_hidden},
@@ -94,6 +99,8 @@ nlohmann::json LearnerConfig::to_json() const {
           {"a_max", vec(a_max)},
           {"sigma", vec(sigma)},
           {"actor_input_mask", vec(actor_input_mask)},
+          {"actor_weight_mask", rows(actor_weight_mask)},
+          {"critic_input_mask", vec(critic_input_mask)},
           {"replay_capacity", replay_capacity},
           {"gamma", acer.gamma},
           {"lambda", acer.lambda},
@@ -131,6 +138,8 @@ Learner::Learner(LearnerConfig cfg, const Standardizer& state_scaler)
       !(cfg_.acer.lambda >= 0.0 && cfg_.acer.lambda < 1.0) || !(cfg_.acer.b > 1.0))
     throw std::invalid_argument("learner: expected γ ∈ (0,1), λ ∈ [0,1), b > 1");
   actor_.set_input_mask(cfg_.actor_input_mask);
+  actor_.set_weight_mask(cfg_.actor_weight_mask);
+  critic_.set_input_mask(cfg_.critic_input_mask);
   actor_.init(stream_seed(cfg_.seed, kActorInit), cfg_.actor_output_gain);
   critic_.init(stream_seed(cfg_.seed, kCriticInit), cfg_.critic_output_gain);
   good_actor_ = actor_.params();

@@ -41,8 +41,12 @@ struct LearnerConfig {
   // empty: a_min = −1, a_max = 1, σ = 0.1 per output
   Eigen::VectorXd a_min, a_max, sigma;
   // the state features the actor sees (1) or holds at their mean (0); empty: all (the thesis).
-  // The critic always sees the whole state.
   Eigen::VectorXd actor_input_mask;
+  // the same for the critic; empty: all (the thesis)
+  Eigen::VectorXd critic_input_mask;
+  // a linear actor's structure (action_dim × state_dim, 0/1; GaussianActor::set_weight_mask):
+  // empty: every weight
+  Eigen::MatrixXd actor_weight_mask;
   int replay_capacity = 10000;  // N
   AcerConfig acer;              // γ, λ, b
   // v(t) = min(ramp·t, cap) replay steps per control step, t counted in control steps

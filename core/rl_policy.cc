@@ -17,6 +17,35 @@ Eigen::VectorXd read_vec(const ConfigNode& n, int size, double lo, double hi) {
   const std::vector<double> v = n.as_numbers(std::size_t(size), lo, hi);
   return Eigen::Map<const Eigen::VectorXd>(v.data(), size);
 }
+
+// an input mask (1 keeps a standardised feature, 0 holds it at its mean), checked; all ones
+// becomes empty (every input)
+Eigen::VectorXd checked_input_mask(const Eigen::VectorXd& mask, int state_dim, const char* who) {
+  if (mask.size() != 0 && mask.size() != state_dim)
+    throw std::invalid_argument(std::string(who) + ": the input mask must have the state's size");
+  if (mask.size() > 0 && !((mask.array() == 0.0) || (mask.array() == 1.0)).all())
+    throw std::invalid_argument(std::string(who) + ": the input mask must hold 0 or 1");
+  return mask.size() > 0 && (mask.array() == 1.0).all() ? Eigen::VectorXd() : mask;
+}
+Eigen::VectorXd masked(Eigen::VectorXd s, const Eigen::VectorXd& mask) {
+  if (mask.size() > 0) s.array() *= mask.array();
+  return s;
+}
+Eigen::MatrixXd masked(Eigen::MatrixXd s, const Eigen::VectorXd& mask) {
+  if (mask.size() > 0) s.array().colwise() *= mask.array();
+  return s;
+}
+// "input_mask" of a saved actor or critic: absent = every input
+void input_mask_to_json(const Eigen::VectorXd& mask, nlohmann::json& j) {
+  if (mask.size() > 0) j["input_mask"] = to_vec(mask);
+}
+Eigen::VectorXd input_mask_from_config(const ConfigNode& n, int state_dim) {
+  if (!n.has("input_mask")) return {};
+  const Eigen::VectorXd m = read_vec(n.at("input_mask"), state_dim, 0.0, 1.0);
+  if (!((m.array() == 0.0) || (m.array() == 1.0)).all())
+    n.at("input_mask").fail("expected 0 or 1 per input");
+  return m;
+}
 }  // namespace
 
 void backward_column(const Mlp& net, const Mlp::Workspace& ws, Eigen::Index col,
@@ -50,23 +79,37 @@ GaussianActor::GaussianActor(int state_dim, int hidden, Eigen::VectorXd a_min,
 }
 
 Eigen::VectorXd GaussianActor::inputs(const Eigen::VectorXd& x) const {
-  Eigen::VectorXd s = scaler_.apply(x);
-  if (mask_.size() > 0) s.array() *= mask_.array();
-  return s;
+  return masked(scaler_.apply(x), mask_);
 }
 
 Eigen::MatrixXd GaussianActor::inputs(const Eigen::MatrixXd& X) const {
-  Eigen::MatrixXd s = scaler_.apply(X);
-  if (mask_.size() > 0) s.array().colwise() *= mask_.array();
-  return s;
+  return masked(scaler_.apply(X), mask_);
 }
 
 void GaussianActor::set_input_mask(const Eigen::VectorXd& mask) {
-  if (mask.size() != 0 && mask.size() != state_dim())
-    throw std::invalid_argument("actor: the input mask must have the state's size");
-  if (mask.size() > 0 && !((mask.array() == 0.0) || (mask.array() == 1.0)).all())
-    throw std::invalid_argument("actor: the input mask must hold 0 or 1");
-  mask_ = mask.size() > 0 && (mask.array() == 1.0).all() ? Eigen::VectorXd() : mask;
+  mask_ = checked_input_mask(mask, state_dim(), "actor");
+}
+
+void GaussianActor::set_weight_mask(const Eigen::MatrixXd& mask) {
+  if (mask.size() == 0) {
+    weight_mask_.resize(0, 0);
+    return;
+  }
+  if (net_.layers() != 1)
+    throw std::invalid_argument("actor: a weight mask needs a linear actor (no hidden layer)");
+  if (mask.rows() != action_dim() || mask.cols() != state_dim())
+    throw std::invalid_argument("actor: the weight mask must be action_dim × state_dim");
+  if (!((mask.array() == 0.0) || (mask.array() == 1.0)).all())
+    throw std::invalid_argument("actor: the weight mask must hold 0 or 1");
+  weight_mask_ = (mask.array() == 1.0).all() ? Eigen::MatrixXd() : mask;
+  apply_weight_mask(net_.params());
+}
+
+// the linear layer's weights lead the parameter vector, column-major (Mlp's layout)
+void GaussianActor::apply_weight_mask(Eigen::Ref<Eigen::VectorXd> params) const {
+  if (weight_mask_.size() == 0) return;
+  Eigen::Map<Eigen::MatrixXd>(params.data(), action_dim(), state_dim()).array() *=
+      weight_mask_.array();
 }
 
 void GaussianActor::derive() {
@@ -89,6 +132,7 @@ void GaussianActor::init(std::uint64_t seed, double output_gain) {
 void GaussianActor::init(std::uint64_t seed, double output_gain,
                          const Eigen::VectorXd& initial_mean) {
   net_.init(seed, output_gain);
+  apply_weight_mask(net_.params());
   // the output biases are the last entries of the parameter vector: μ = c + h ⊙ b = initial_mean
   net_.params().tail(action_dim()) = (initial_mean - center_).cwiseQuotient(half_);
 }
@@ -142,6 +186,7 @@ void GaussianActor::add_grad_log_density(const Mlp::Workspace& ws, Eigen::Index 
   const Eigen::VectorXd dy =
       weight * half_.cwiseProduct((u - mu).cwiseQuotient(sigma_.cwiseAbs2()));
   backward_column(net_, ws, col, dy, grad, scratch);
+  apply_weight_mask(grad);  // every term added to grad is masked, so masking the sum is exact
 }
 
 nlohmann::json GaussianActor::to_json() const {
@@ -150,12 +195,18 @@ nlohmann::json GaussianActor::to_json() const {
                       {"a_min", to_vec(a_min_)},
                       {"a_max", to_vec(a_max_)},
                       {"sigma", to_vec(sigma_)}};
-  if (mask_.size() > 0) j["input_mask"] = to_vec(mask_);  // absent: every input
+  input_mask_to_json(mask_, j);
+  if (weight_mask_.size() > 0) {  // absent: every weight
+    nlohmann::json rows = nlohmann::json::array();
+    for (Eigen::Index k = 0; k < weight_mask_.rows(); ++k)
+      rows.push_back(to_vec(weight_mask_.row(k).transpose()));
+    j["weight_mask"] = rows;
+  }
   return j;
 }
 
 GaussianActor GaussianActor::from_config(const ConfigNode& n, int state_dim, int action_dim) {
-  n.expect_keys({"net", "scaler", "a_min", "a_max", "sigma", "input_mask"});
+  n.expect_keys({"net", "scaler", "a_min", "a_max", "sigma", "input_mask", "weight_mask"});
   Mlp net = Mlp::from_config(n.at("net"));
   if (net.layers() < 1 || net.layers() > 2 || net.inputs() != state_dim ||
       net.outputs() != action_dim)
@@ -171,11 +222,24 @@ GaussianActor GaussianActor::from_config(const ConfigNode& n, int state_dim, int
   Eigen::VectorXd sigma = read_vec(n.at("sigma"), action_dim, 1e-12, 1e6);
   GaussianActor a(state_dim, net.layers() == 2 ? net.sizes()[1] : 0, lo, hi, sigma, sc);
   a.net_ = std::move(net);
-  if (n.has("input_mask")) {
-    const Eigen::VectorXd m = read_vec(n.at("input_mask"), state_dim, 0.0, 1.0);
-    if (!((m.array() == 0.0) || (m.array() == 1.0)).all())
-      n.at("input_mask").fail("expected 0 or 1 per input");
-    a.set_input_mask(m);
+  a.set_input_mask(input_mask_from_config(n, state_dim));
+  if (n.has("weight_mask")) {
+    const ConfigNode w = n.at("weight_mask");
+    if (a.net_.layers() != 1)
+      w.fail("a weight mask needs a linear actor (net sizes [inputs, outputs])");
+    w.expect_array();
+    if (w.size() != std::size_t(action_dim))
+      w.fail("expected " + std::to_string(action_dim) + " rows (one per output)");
+    Eigen::MatrixXd m(action_dim, state_dim);
+    for (int k = 0; k < action_dim; ++k) {
+      const ConfigNode row = w.at(std::size_t(k));
+      m.row(k) = read_vec(row, state_dim, 0.0, 1.0).transpose();
+      if (!((m.row(k).array() == 0.0) || (m.row(k).array() == 1.0)).all())
+        row.fail("expected 0 or 1 per input");
+    }
+    if (((m.array() == 0.0) && (a.net_.weights(0).array() != 0.0)).any())
+      w.fail("the net has a non-zero weight where the mask holds it at 0");
+    a.set_weight_mask(m);
   }
   return a;
 }
@@ -190,7 +254,13 @@ Critic::Critic(int state_dim, int hidden, Standardizer scaler)
 
 void Critic::init(std::uint64_t seed, double output_gain) { net_.init(seed, output_gain); }
 
-double Critic::value(const Eigen::VectorXd& x) const { return net_.forward(scaler_.apply(x))[0]; }
+void Critic::set_input_mask(const Eigen::VectorXd& mask) {
+  mask_ = checked_input_mask(mask, state_dim(), "critic");
+}
+
+double Critic::value(const Eigen::VectorXd& x) const {
+  return net_.forward(masked(scaler_.apply(x), mask_))[0];
+}
 
 Eigen::VectorXd Critic::grad_value(const Eigen::VectorXd& x) const {
   Mlp::Workspace ws, scratch;
@@ -201,7 +271,7 @@ Eigen::VectorXd Critic::grad_value(const Eigen::VectorXd& x) const {
 }
 
 Eigen::VectorXd Critic::values(const Eigen::MatrixXd& X, Mlp::Workspace& ws) const {
-  return net_.forward(scaler_.apply(X), ws).row(0).transpose();
+  return net_.forward(masked(scaler_.apply(X), mask_), ws).row(0).transpose();
 }
 
 void Critic::add_grad_value(const Mlp::Workspace& ws, Eigen::Index col, double weight,
@@ -210,11 +280,13 @@ void Critic::add_grad_value(const Mlp::Workspace& ws, Eigen::Index col, double w
 }
 
 nlohmann::json Critic::to_json() const {
-  return {{"net", net_.to_json()}, {"scaler", scaler_.to_json()}};
+  nlohmann::json j = {{"net", net_.to_json()}, {"scaler", scaler_.to_json()}};
+  input_mask_to_json(mask_, j);
+  return j;
 }
 
 Critic Critic::from_config(const ConfigNode& n, int state_dim) {
-  n.expect_keys({"net", "scaler"});
+  n.expect_keys({"net", "scaler", "input_mask"});
   Mlp net = Mlp::from_config(n.at("net"));
   if (net.layers() != 2 || net.inputs() != state_dim || net.outputs() != 1)
     n.at("net").at("sizes").fail("expected [" + std::to_string(state_dim) + ", hidden, 1]");
@@ -222,6 +294,7 @@ Critic Critic::from_config(const ConfigNode& n, int state_dim) {
     n.at("net").at("hidden").fail("expected sigmoid");
   Critic c(state_dim, net.sizes()[1], Standardizer::from_config(n.at("scaler"), state_dim));
   c.net_ = std::move(net);
+  c.set_input_mask(input_mask_from_config(n, state_dim));
   return c;
 }
 

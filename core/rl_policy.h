@@ -50,6 +50,12 @@ class GaussianActor {
   // every input. Throws std::invalid_argument on a wrong size or a value other than 0 or 1.
   void set_input_mask(const Eigen::VectorXd& mask);
   const Eigen::VectorXd& input_mask() const { return mask_; }
+  // a linear actor's structure: M (action_dim × state_dim, 0/1) keeps weight W(k, j) where
+  // M(k, j) = 1 and holds it at 0 where M(k, j) = 0 (no gradient reaches it); empty: every
+  // weight. Setting it zeroes the held weights. Throws std::invalid_argument on a wrong size, a
+  // value other than 0 or 1, or an actor with a hidden layer.
+  void set_weight_mask(const Eigen::MatrixXd& mask);
+  const Eigen::MatrixXd& weight_mask() const { return weight_mask_; }
   Mlp& net() { return net_; }
   const Mlp& net() const { return net_; }
   Eigen::VectorXd& params() { return net_.params(); }
@@ -77,7 +83,8 @@ class GaussianActor {
                             double weight, Eigen::Ref<Eigen::VectorXd> grad,
                             Mlp::Workspace& scratch) const;
 
-  // {"net":..., "scaler":..., "a_min":[..], "a_max":[..], "sigma":[..]}
+  // {"net":..., "scaler":..., "a_min":[..], "a_max":[..], "sigma":[..]} (+ "input_mask": [..],
+  // "weight_mask": [[..] per output] when set)
   nlohmann::json to_json() const;
   // throws ConfigError naming the field on a wrong shape (state_dim, action_dim as expected)
   static GaussianActor from_config(const ConfigNode& n, int state_dim, int action_dim);
@@ -86,7 +93,9 @@ class GaussianActor {
   Mlp net_;
   Standardizer scaler_;
   Eigen::VectorXd a_min_, a_max_, sigma_;
-  Eigen::VectorXd mask_;                                   // empty: every input
+  Eigen::VectorXd mask_;         // empty: every input
+  Eigen::MatrixXd weight_mask_;  // empty: every weight
+  void apply_weight_mask(Eigen::Ref<Eigen::VectorXd> params) const;
   Eigen::VectorXd center_, half_;                          // μ = center + half ⊙ y
   Eigen::VectorXd inputs(const Eigen::VectorXd& x) const;  // standardised, masked
   Eigen::MatrixXd inputs(const Eigen::MatrixXd& X) const;
@@ -103,6 +112,9 @@ class Critic {
 
   int state_dim() const { return net_.inputs(); }
   const Standardizer& scaler() const { return scaler_; }
+  // as the actor's: 1 keeps a standardised feature, 0 holds it at its mean; empty: every input
+  void set_input_mask(const Eigen::VectorXd& mask);
+  const Eigen::VectorXd& input_mask() const { return mask_; }
   Mlp& net() { return net_; }
   const Mlp& net() const { return net_; }
   Eigen::VectorXd& params() { return net_.params(); }
@@ -124,6 +136,7 @@ class Critic {
  private:
   Mlp net_;
   Standardizer scaler_;
+  Eigen::VectorXd mask_;  // empty: every input
 };
 
 }  // namespace bipedlab

@@ -350,7 +350,12 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   refused(R"({"learn": {"actor_inputs": ["qdot", "qdot"]}})", "actor_inputs[1]");
   refused(R"({"learn": {"actor_inputs": []}})", "actor_inputs");
   refused(R"({"learn": {"actor_inputs": "qdot"}})", "actor_inputs");
+  refused(R"({"learn": {"critic_inputs": ["gravity", "phase"]}})", "critic_inputs[1]");
+  refused(R"({"learn": {"critic_inputs": []}})", "critic_inputs");
   refused(R"({"learn": {"learner": {"actor_hidden": -1}}})", "actor_hidden");
+  refused(R"({"learn": {"actor_structure": "own_joints"}})", "actor_structure");  // an MLP actor
+  refused(R"({"learn": {"actor_structure": "diagonal", "learner": {"actor_hidden": 0}}})",
+          "actor_structure");
   {
     const ExperimentConfig c =
         ExperimentConfig::parse(R"({"learn": {"actor_inputs": ["qdot", "touch"]}})", "exp.json");

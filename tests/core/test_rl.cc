@@ -10,6 +10,7 @@
 
 #include "core/acer.h"
 #include "core/config.h"
+#include "core/observation.h"
 #include "core/replay.h"
 #include "core/rl_learner.h"
 #include "core/rl_policy.h"
@@ -105,6 +106,41 @@ TEST(RlPolicy, CriticGradientEqualsFiniteDifferences) {
   }
 }
 
+TEST(RlPolicy, AMaskedCriticIgnoresItsMaskedInputsAndRoundTrips) {
+  std::mt19937_64 rng(14);
+  Critic c = small_critic(7);
+  Eigen::VectorXd mask(5);
+  mask << 1, 0, 0, 1, 1;
+  c.set_input_mask(mask);
+  const Eigen::VectorXd x = randn(5, rng);
+  Eigen::VectorXd x2 = x;
+  x2[1] += 3.0;
+  x2[2] -= 2.0;
+  EXPECT_EQ(c.value(x2), c.value(x));
+  x2[3] += 1.0;
+  EXPECT_NE(c.value(x2), c.value(x));
+  // the batch agrees with the single value; the gradient still matches finite differences
+  Mlp::Workspace ws;
+  Eigen::MatrixXd X(5, 2);
+  X << x, x2;
+  const Eigen::VectorXd V = c.values(X, ws);
+  EXPECT_NEAR(V[1], c.value(x2), 1e-14);
+  const Eigen::VectorXd g = c.grad_value(x2);
+  for (Eigen::Index i = 0; i < c.num_params(); i += 7) {
+    Critic p = c, m = c;
+    p.params()[i] += 1e-5;
+    m.params()[i] -= 1e-5;
+    EXPECT_NEAR(g[i], (p.value(x2) - m.value(x2)) / 2e-5, 1e-7) << "param " << i;
+  }
+  const Critic b = Critic::from_config(ConfigNode::parse(c.to_json().dump(), "c.json"), 5);
+  EXPECT_EQ((b.input_mask() - mask).norm(), 0.0);
+  EXPECT_EQ(b.value(x2), c.value(x2));
+  nlohmann::json bad = c.to_json();
+  bad["input_mask"][1] = 2;
+  EXPECT_THROW(Critic::from_config(ConfigNode::parse(bad.dump(), "c.json"), 5), ConfigError);
+  EXPECT_THROW(c.set_input_mask(Eigen::VectorXd::Ones(4)), std::invalid_argument);
+}
+
 TEST(RlPolicy, FreshActorAddsZeroSamplesHaveTheirDensityAndBatchMatches) {
   std::mt19937_64 rng(13);
   GaussianActor a = small_actor(1);
@@ -198,6 +234,95 @@ TEST(RlPolicy, ALinearMaskedActorHasExactGradientsIgnoresMaskedInputsAndRoundTri
     EXPECT_NE(std::string(e.what()).find("input_mask"), std::string::npos) << e.what();
   }
   EXPECT_THROW(a.set_input_mask(Eigen::VectorXd::Ones(5)), std::invalid_argument);
+}
+
+TEST(RlPolicy, AWeightMaskedLinearActorHoldsItsMaskedWeightsAtZeroAndRoundTrips) {
+  std::mt19937_64 rng(23);
+  Standardizer sc{Eigen::VectorXd::LinSpaced(4, -0.5, 0.5), Eigen::VectorXd::LinSpaced(4, 0.5, 2)};
+  GaussianActor a(4, 0, Eigen::VectorXd::Constant(2, -1.0), Eigen::VectorXd::Constant(2, 1.0),
+                  Eigen::VectorXd::Constant(2, 0.3), sc);
+  Eigen::MatrixXd m(2, 4);
+  m << 1, 0, 1, 0,  //
+      0, 1, 1, 0;
+  a.init(4, 1.0);
+  a.set_weight_mask(m);
+  const auto W = a.net().weights(0);
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < 4; ++j) {
+      if (m(k, j) == 0) {
+        EXPECT_EQ(W(k, j), 0.0) << k << "," << j;
+      } else {
+        EXPECT_NE(W(k, j), 0.0) << k << "," << j;
+      }
+    }
+  a.init(5, 1.0);  // a fresh init keeps the structure
+  EXPECT_EQ((W.array() * (1.0 - m.array())).abs().sum(), 0.0);
+  // input 3 reaches no output; input 0 reaches output 0 only
+  const Eigen::VectorXd x = randn(4, rng), u = a.mean(x) + randn(2, rng, 0.3);
+  Eigen::VectorXd x2 = x;
+  x2[3] += 4.0;
+  EXPECT_LT((a.mean(x2) - a.mean(x)).norm(), 1e-14);
+  x2[0] += 1.0;
+  EXPECT_NE(a.mean(x2)[0], a.mean(x)[0]);
+  EXPECT_EQ(a.mean(x2)[1], a.mean(x)[1]);
+  // the held weights get no gradient; the free ones get the finite differences'
+  const Eigen::VectorXd g = a.grad_log_density(x, u);
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < 4; ++j)
+      if (m(k, j) == 0) {
+        EXPECT_EQ(g[j * 2 + k], 0.0) << k << "," << j;
+      }
+  const double h = 1e-6;
+  for (Eigen::Index p = 0; p < a.num_params(); ++p) {
+    if (g[p] == 0.0) continue;
+    GaussianActor ap = a, am = a;
+    ap.params()[p] += h;
+    am.params()[p] -= h;
+    EXPECT_NEAR(g[p], (ap.log_density(x, u) - am.log_density(x, u)) / (2 * h),
+                1e-6 * (1 + std::abs(g[p])))
+        << "parameter " << p;
+  }
+  // round trip; a non-zero held weight, a mask value other than 0/1 or an MLP is refused
+  const nlohmann::json j = a.to_json();
+  GaussianActor b = GaussianActor::from_config(ConfigNode::parse(j.dump(), "a.json"), 4, 2);
+  EXPECT_EQ((b.weight_mask() - m).norm(), 0.0);
+  EXPECT_EQ((b.mean(x2) - a.mean(x2)).norm(), 0.0);
+  auto refused = [](const nlohmann::json& bad, const std::string& what) {
+    try {
+      GaussianActor::from_config(ConfigNode::parse(bad.dump(), "a.json"), 4, 2);
+      ADD_FAILURE() << "taken: " << what;
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("weight_mask"), std::string::npos) << e.what();
+    }
+  };
+  nlohmann::json bad = j;
+  bad["weight_mask"][0][1] = 0.5;
+  refused(bad, "a mask of 0.5");
+  bad = j;
+  bad["weight_mask"][0][2] = 0;  // W(0, 2) is not 0
+  refused(bad, "a non-zero held weight");
+  bad = j;
+  bad["weight_mask"].erase(1);
+  refused(bad, "one row");
+  EXPECT_THROW(a.set_weight_mask(Eigen::MatrixXd::Ones(4, 2)), std::invalid_argument);
+  GaussianActor mlp(4, 3, Eigen::VectorXd::Constant(2, -1.0), Eigen::VectorXd::Constant(2, 1.0),
+                    Eigen::VectorXd::Constant(2, 0.3), sc);
+  EXPECT_THROW(mlp.set_weight_mask(m), std::invalid_argument);
+}
+
+TEST(RlPolicy, TheOwnJointStructureConnectsEachOutputToItsJointsAndTheBodyFeatures) {
+  const Eigen::MatrixXd m = own_joint_weight_mask({{10}, {8, 9}});
+  ASSERT_EQ(m.rows(), 2);
+  ASSERT_EQ(m.cols(), 47);
+  // gravity, lin_vel, ang_vel (0..8) and touch (45, 46) reach every output
+  for (int j : {0, 4, 8, 45, 46}) EXPECT_EQ(m.col(j).sum(), 2.0) << j;
+  // q (9..26) and qdot (27..44): own joints only
+  EXPECT_EQ(m.row(0).segment(9, 36).sum(), 2.0);
+  EXPECT_EQ(m(0, 9 + 10), 1.0);
+  EXPECT_EQ(m(0, 27 + 10), 1.0);
+  EXPECT_EQ(m.row(1).segment(9, 36).sum(), 4.0);
+  EXPECT_EQ(m(1, 27 + 8) + m(1, 27 + 9) + m(1, 9 + 8) + m(1, 9 + 9), 4.0);
+  EXPECT_THROW(own_joint_weight_mask({{18}}), std::invalid_argument);
 }
 
 // ---- replay database ----
@@ -464,6 +589,66 @@ TEST(Learner, ActorCriticWithReplayImprovesAToyControlTask) {
     EXPECT_LT(before, -6.0);
     EXPECT_GT(after, before + 0.6 * (0.0 - before)) << method;
   }
+}
+
+TEST(Learner, AStructuredLinearActorLearnsWithItsHeldWeightsAtZero) {
+  // two independent point masses; output k sees only mass k (a diagonal weight mask)
+  LearnerConfig cfg = toy_config(5);
+  cfg.state_dim = cfg.action_dim = 2;
+  cfg.actor_hidden = 0;
+  cfg.a_min = Eigen::VectorXd::Constant(2, -3.0);
+  cfg.a_max = Eigen::VectorXd::Constant(2, 3.0);
+  cfg.sigma = Eigen::VectorXd::Constant(2, 0.4);
+  cfg.actor_weight_mask = Eigen::MatrixXd::Identity(2, 2);
+  cfg.actor_step.method = cfg.critic_step.method = "adam";
+  const Standardizer sc{Eigen::VectorXd::Zero(2), Eigen::VectorXd::Constant(2, 0.9)};
+  Learner l(cfg, sc);
+  auto evaluate2 = [&] {
+    double total = 0.0;
+    for (int s = 0; s < 11; ++s) {
+      PointMass a, b;
+      a.p = -1.5 + 0.3 * s;
+      b.p = 1.5 - 0.3 * s;
+      for (int t = 0; t < PointMass::kSteps; ++t) {
+        const Eigen::VectorXd mu = l.mean_action(Eigen::Vector2d(a.p, b.p));
+        total += a.step(mu[0]) + b.step(mu[1]);
+      }
+    }
+    return total / 11;
+  };
+  const double before = evaluate2();
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> start(-1.5, 1.5);
+  for (int e = 0; e < 300; ++e) {
+    PointMass a, b;
+    a.p = start(rng);
+    b.p = start(rng);
+    for (int t = 0; t < PointMass::kSteps; ++t) {
+      const Eigen::VectorXd x = Eigen::Vector2d(a.p, b.p);
+      const Learner::Action act = l.act(x);
+      Transition tr;
+      tr.x = x;
+      tr.u = act.u;
+      tr.log_density = act.log_density;
+      tr.r = a.step(act.u[0]) + b.step(act.u[1]);
+      tr.x_next = Eigen::Vector2d(a.p, b.p);
+      tr.time_limit = t + 1 == PointMass::kSteps;
+      l.register_sample(tr);
+      l.run_pending();
+    }
+  }
+  const double after = evaluate2();
+  std::printf("structured toy task: return %.3f -> %.3f\n", before, after);
+  EXPECT_FALSE(l.stats().diverged) << l.stats().message;
+  const GaussianActor actor = l.actor();
+  const Eigen::MatrixXd W = actor.net().weights(0);
+  EXPECT_EQ(W(0, 1), 0.0);  // held through every replay step
+  EXPECT_EQ(W(1, 0), 0.0);
+  EXPECT_LT(W(0, 0), 0.0);  // each output drives its own mass to the origin
+  EXPECT_LT(W(1, 1), 0.0);
+  EXPECT_GT(after, before + 0.6 * (0.0 - before));
+  cfg.actor_hidden = 4;  // a weight mask on an MLP actor is refused
+  EXPECT_THROW(Learner(cfg, sc), std::invalid_argument);
 }
 
 TEST(Learner, LockstepIsDeterministicForASeed) {
