@@ -13,6 +13,9 @@ namespace {
 constexpr double kDeg = M_PI / 180.0;
 // the 8 outputs: l/r hip pitch, l/r knee, l/r ankle pitch, hip roll (8, 9), ankle roll (16, 17)
 constexpr int kPitchJoints[6] = {10, 11, 12, 13, 14, 15};
+// the re-tests' standing starts: test_actor's episode numbers from here on (a run's episodes
+// stay far below)
+constexpr int kRetestStart = 1 << 24;
 
 // the forward speed of the reward, low-passed with time constant tau (0: the raw estimate)
 struct SpeedFilter {
@@ -212,7 +215,7 @@ ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::str
     const ConfigNode l = n.at("learn");
     l.expect_keys({"minutes", "episode_s", "sigma_deg", "action_range_deg", "action_repeat",
                    "test_every", "test_s", "reward", "learner", "actor_inputs", "actor_structure",
-                   "critic_inputs"});
+                   "retest", "critic_inputs"});
     // a list of the full state's groups (actor_inputs, critic_inputs)
     auto groups = [&l](const char* key, std::vector<std::string>& out) {
       if (!l.has(key)) return;
@@ -235,6 +238,12 @@ ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::str
     groups("critic_inputs", c.critic_inputs);
     c.test_every = int(l.integer_or("test_every", 0, 100000, c.test_every));
     c.test_s = l.number_or("test_s", 0.5, 3600, c.test_s);
+    if (l.has("retest")) {
+      const ConfigNode r = l.at("retest");
+      r.expect_keys({"finalists", "runs"});
+      c.finalists = int(r.integer_or("finalists", 0, 100, c.finalists));
+      c.retest_runs = int(r.integer_or("runs", 1, 100, c.retest_runs));
+    }
     c.action_repeat = int(l.integer_or("action_repeat", 1, 1000, c.action_repeat));
     c.learn_minutes = l.number_or("minutes", 0, 1e4, c.learn_minutes);
     c.episode_s = l.number_or("episode_s", 0.5, 3600, c.episode_s);
@@ -268,6 +277,15 @@ ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::str
             .fail("'" + c.actor_structure +
                   "' needs a linear actor (learn.learner.actor_hidden 0), not " +
                   std::to_string(c.learner.actor_hidden) + " hidden units");
+    }
+    if (c.finalists > 0) {
+      const ConfigNode r = l.at("retest");
+      if (c.test_every == 0)
+        r.at("finalists").fail("a re-test needs tests to choose from (learn.test_every > 0)");
+      if (c.retest_reserve_s() >= 60.0 * c.learn_minutes)
+        r.fail("the re-tests' " + std::to_string(c.retest_reserve_s()) +
+               " s of walking (finalists × runs × test_s) leave no time of the learning's " +
+               std::to_string(60.0 * c.learn_minutes) + " s");
     }
   }
   if (n.has("eval")) {
@@ -310,6 +328,7 @@ nlohmann::json ExperimentConfig::to_json() const {
             {"action_repeat", action_repeat},
             {"test_every", test_every},
             {"test_s", test_s},
+            {"retest", {{"finalists", finalists}, {"runs", retest_runs}}},
             {"reward",
              {{"a0", reward.a0},
               {"a1", reward.a1},
@@ -429,6 +448,11 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   // resumed: the checkpoint's networks (with their scalers), step sizes and replay database
   Learner learner(lc, resume ? Standardizer::identity(47) : Standardizer::fit(S, 1e-3));
   GaussianActor resumed_best;
+  struct Finalist {
+    TestRecord test;
+    GaussianActor actor;
+  };
+  std::vector<Finalist> finalists;  // the best tests so far, best first (cfg.finalists)
   if (resume) {
     try {
       learner.load(ConfigNode::parse(resume->learner.dump(), "checkpoint: learner"));
@@ -437,6 +461,9 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
       if (resume->have_best)
         resumed_best = GaussianActor::from_config(
             ConfigNode::parse(resume->best_actor.dump(), "checkpoint: best_actor"), 47, 8);
+      for (const auto& [t, a] : resume->finalists)
+        finalists.push_back({t, GaussianActor::from_config(
+                                    ConfigNode::parse(a.dump(), "checkpoint: finalist"), 47, 8)});
     } catch (const std::exception& e) {
       return fail(std::string("resume: ") + e.what());
     }
@@ -513,6 +540,12 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
       best_actor = a;
       have_best = true;
     }
+    if (cfg.finalists > 0) {  // ties keep the earlier, as the selection's
+      auto at = std::find_if(finalists.begin(), finalists.end(),
+                             [&](const Finalist& f) { return better_test(tr, f.test); });
+      finalists.insert(at, {tr, a});
+      if (finalists.size() > std::size_t(cfg.finalists)) finalists.pop_back();
+    }
     std::ostringstream s;
     s.precision(3);
     s << "test after episode " << episode_no << ": reward " << tr.reward_mean << ", speed (est.) "
@@ -531,7 +564,8 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   double learned_s = resume ? resume->learned_s : 0.0;
   // the end, half a step early: a sum of 0.01 s steps misses learn_s by rounding, and a
   // comparison with learn_s itself would add a one-step episode
-  const double learn_end = learn_s - 0.5 * kControlPeriod;
+  // the re-tests' walking is reserved from it
+  const double learn_end = learn_s - cfg.retest_reserve_s() - 0.5 * kControlPeriod;
   int episode = resume ? resume->episode : 0;
   // the run's state after each episode for hooks.checkpoint (docs/experiment-db.md)
   const double wall_before = resume ? resume->wall_s : 0.0;
@@ -554,6 +588,8 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     ck.have_best = have_best;
     ck.best = best;
     ck.best_actor = have_best ? best_actor.to_json() : nlohmann::json();
+    ck.finalists.clear();
+    for (const Finalist& f : finalists) ck.finalists.emplace_back(f.test, f.actor.to_json());
     ck.report = res.report;
     std::string why;
     return hooks.checkpoint(ck, &why) ? std::string() : "checkpoint: " + why;
@@ -673,6 +709,55 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   }
 
   learner.stop();  // real time: the thread's last step is done (lockstep: nothing runs)
+  // the re-test of the finalists: each walks the same retest_runs standing starts (other than
+  // the learning's and the tests'); the best mean score, without a fall, is selected
+  res.report["selected_by"] = have_best ? "test" : "last";
+  if (!finalists.empty()) {
+    // part of the learning stage: its walking is reserved from the learning time
+    say("learn: re-testing " + std::to_string(finalists.size()) + " finalists, " +
+        std::to_string(cfg.retest_runs) + " tests each");
+    nlohmann::json rj = nlohmann::json::array();
+    std::size_t chosen = 0;
+    TestRecord chosen_mean;
+    for (std::size_t i = 0; i < finalists.size(); ++i) {
+      TestRecord mean = finalists[i].test;
+      mean.fell = false;
+      mean.score = 0.0;
+      nlohmann::json scores = nlohmann::json::array(), est = scores, truth = scores;
+      for (int r = 0; r < cfg.retest_runs; ++r) {
+        TestRecord tr;
+        std::string why;
+        if (stopped()) return fail(kStopped);
+        if (!test_actor(finalists[i].actor, kRetestStart + r, learned_s, tr, &why))
+          return fail("retest: " + why);
+        mean.fell = mean.fell || tr.fell;
+        mean.score += tr.score / cfg.retest_runs;
+        scores.push_back(tr.score);
+        est.push_back(tr.speed_est_cm_s);
+        if (link.has_truth()) truth.push_back(tr.speed_cm_s);
+      }
+      rj.push_back({{"episode", finalists[i].test.episode},
+                    {"test_score", finalists[i].test.score},
+                    {"scores", scores},
+                    {"mean_score", mean.score},
+                    {"fell", mean.fell},
+                    {"speeds_estimate_cm_s", est},
+                    {"speeds_cm_s", truth},
+                    {"sim_s", learned_s}});
+      std::ostringstream m;
+      m.precision(3);
+      m << "retest: the actor tested after episode " << mean.episode << ": score "
+        << finalists[i].test.score << " in its test, " << mean.score << " re-tested"
+        << (mean.fell ? " (fell)" : "");
+      say(m.str());
+      if (i == 0 || better_test(mean, chosen_mean)) chosen = i, chosen_mean = mean;
+      stage("learn", std::min(1.0, learned_s / learn_s));
+    }
+    best = finalists[chosen].test;
+    best_actor = finalists[chosen].actor;
+    res.report["retest"] = rj;
+    res.report["selected_by"] = "retest";
+  }
   // stage 6: evaluate the initial and the optimized policy (the actor's mean, no noise)
   stage("evaluate", 0.0);
   say("stage evaluate");

@@ -67,6 +67,13 @@ struct ExperimentConfig {
   // the actor's mean; the best-scoring tested actor is the optimized policy (docs/learning.md)
   int test_every = 0;
   double test_s = 10.0;
+  // the selection's re-test: the `finalists` best-scoring tested actors each walk `retest_runs`
+  // more tests (the same standing starts for each) after learning, and the best mean of those
+  // re-tests is the optimized policy — the best of many noisy tests is the luckiest as often as
+  // the best (docs/learning.md). Their walking is reserved from the learning time. 0: off.
+  int finalists = 0;
+  int retest_runs = 2;
+  double retest_reserve_s() const { return double(finalists) * retest_runs * test_s; }
   RewardConfig reward;
   LearnerConfig learner;
   // evaluation
@@ -151,7 +158,9 @@ struct ExperimentCheckpoint {
   bool have_best = false;  // the best tested actor so far (the optimized policy's candidate)
   TestRecord best;
   nlohmann::json best_actor;  // GaussianActor::to_json()
-  nlohmann::json report;      // the report's keys set before learning (speed_check_cm_s ...)
+  // the best tests so far with their actors, best first (ExperimentConfig::finalists)
+  std::vector<std::pair<TestRecord, nlohmann::json>> finalists;
+  nlohmann::json report;  // the report's keys set before learning (speed_check_cm_s ...)
   double fit_mse = 0.0;
   InversePolicy policy;  // the fitted inverse-prediction policy (no actor)
   IpDataset dataset;     // the recorded initial gait

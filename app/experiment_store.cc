@@ -256,7 +256,7 @@ std::unique_ptr<ExperimentStore> ExperimentStore::resume(const std::string& dir,
       const std::string origin = path + " (checkpoint after episode " + std::to_string(k) + ")";
       const ConfigNode n = ConfigNode::parse(row->state, origin);
       n.expect_keys({"format", "version", "episode", "learned_s", "wall_s", "learner_run",
-                     "have_best", "best", "best_actor", "report", "fit_mse"});
+                     "have_best", "best", "best_actor", "report", "fit_mse", "finalists"});
       if (n.string("format") != kStateFormat)
         n.at("format").fail("expected " + std::string(kStateFormat));
       n.integer("version", kStateVersion, kStateVersion);
@@ -269,6 +269,16 @@ std::unique_ptr<ExperimentStore> ExperimentStore::resume(const std::string& dir,
       c.have_best = n.boolean("have_best");
       if (c.have_best) c.best = TestRecord::from_config(n.at("best"));
       c.best_actor = n.at("best_actor").json();
+      c.finalists.clear();
+      if (n.has("finalists")) {  // absent: none (a run without a re-test)
+        const ConfigNode fs = n.at("finalists");
+        fs.expect_array();
+        for (std::size_t i = 0; i < fs.size(); ++i) {
+          fs.at(i).expect_keys({"test", "actor"});
+          c.finalists.emplace_back(TestRecord::from_config(fs.at(i).at("test")),
+                                   fs.at(i).at("actor").json());
+        }
+      }
       c.report = n.at("report").json();
       c.fit_mse = n.number("fit_mse", 0, 1e300);
       c.learner = ConfigNode::parse(row->learner, origin + " learner").json();
@@ -320,18 +330,23 @@ bool ExperimentStore::checkpoint(const ExperimentCheckpoint& c, std::string* why
     ck.episode = c.episode;
     ck.learner = c.learner.dump();
     ck.replay = c.replay;
-    ck.state = nlohmann::json({{"format", kStateFormat},
-                               {"version", kStateVersion},
-                               {"episode", c.episode},
-                               {"learned_s", c.learned_s},
-                               {"wall_s", c.wall_s},
-                               {"learner_run", c.learner_run},
-                               {"have_best", c.have_best},
-                               {"best", c.best.to_json()},
-                               {"best_actor", c.best_actor},
-                               {"report", c.report},
-                               {"fit_mse", c.fit_mse}})
-                   .dump();
+    nlohmann::json state = nlohmann::json({{"format", kStateFormat},
+                                           {"version", kStateVersion},
+                                           {"episode", c.episode},
+                                           {"learned_s", c.learned_s},
+                                           {"wall_s", c.wall_s},
+                                           {"learner_run", c.learner_run},
+                                           {"have_best", c.have_best},
+                                           {"best", c.best.to_json()},
+                                           {"best_actor", c.best_actor},
+                                           {"report", c.report},
+                                           {"fit_mse", c.fit_mse}});
+    if (!c.finalists.empty()) {
+      nlohmann::json fs = nlohmann::json::array();
+      for (const auto& [t, a] : c.finalists) fs.push_back({{"test", t.to_json()}, {"actor", a}});
+      state["finalists"] = fs;
+    }
+    ck.state = state.dump();
     db_->commit_episode(run_, new_episode ? &row : nullptr, tests, ck);
     episodes_stored_ = c.episodes.size();
     tests_stored_ = c.tests.size();

@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -29,13 +30,15 @@ namespace {
 
 const std::string kBinary = std::string(BIPEDLAB_BINARY_DIR) + "/app/bipedlab";
 
-// lighter than tests/app's light experiment: 5 learning episodes of 4 s, tests every 2
+// lighter than tests/app's light experiment: 5 learning episodes of 4 s, tests every 2, the
+// two best tested actors re-tested once at the end
 const char* kConfig = R"({
   "seed": 5,
   "record": {"cycles": 2, "runs": 1},
   "fit": {"augment": 0, "mse": 3},
   "check_s": 2,
   "learn": {"minutes": 0.3333333333333333, "episode_s": 4, "test_every": 2, "test_s": 1,
+            "retest": {"finalists": 2, "runs": 1},
             "learner": {"cap": 1, "actor_hidden": 20, "critic_hidden": 40,
                         "replay_capacity": 1500}},
   "eval": {"short_s": 1, "long_s": 1}
@@ -163,6 +166,8 @@ TEST(ExperimentResume, SigkillThenResumeCountsTheWholeRunOnce) {
     end_s = std::max(end_s, e.sim_s);
   }
   for (const TestRow& t : tests) end_s = std::max(end_s, t.sim_s);
+  ASSERT_EQ(rep["retest"].size(), 2u);
+  for (const auto& f : rep["retest"]) end_s = std::max(end_s, f["sim_s"].get<double>());
   EXPECT_EQ(rep["episodes"].get<std::size_t>(), eps.size());
   EXPECT_EQ(rep["falls_learning"].get<int>(), falls);
   EXPECT_EQ(rep["tests"].size(), tests.size());
@@ -171,6 +176,23 @@ TEST(ExperimentResume, SigkillThenResumeCountsTheWholeRunOnce) {
   // consecutive: each episode starts where the previous one (and its test) ended
   for (std::size_t i = 0; i < eps.size(); ++i)
     EXPECT_NEAR(eps[i].sim_s - (i ? eps[i - 1].sim_s : 0.0), eps[i].steps * 0.01, 1.0 + 1e-6);
+  // the finalists survived the kill: the re-tested actors are the two best tests of the whole
+  // run (a test that fell ranks below; a tie keeps the earlier), the selection the better re-test
+  std::vector<std::size_t> order(tests.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    if (tests[a].fell != tests[b].fell) return !tests[a].fell;
+    return tests[a].score > tests[b].score;
+  });
+  ASSERT_GE(order.size(), 2u);
+  EXPECT_EQ(rep["retest"][0]["episode"].get<int>(), tests[order[0]].episode);
+  EXPECT_EQ(rep["retest"][1]["episode"].get<int>(), tests[order[1]].episode);
+  const auto& f0 = rep["retest"][0];
+  const auto& f1 = rep["retest"][1];
+  const bool second =
+      f0["fell"] != f1["fell"] ? f0["fell"].get<bool>() : f1["mean_score"] > f0["mean_score"];
+  EXPECT_EQ(rep["selected_by"], "retest");
+  EXPECT_EQ(rep["selected_test_episode"], (second ? f1 : f0)["episode"]);
   // the run's report in the database is report.json's
   EXPECT_EQ(r->report["episodes"], rep["episodes"]);
   const std::string csv = read_file(out + "/episodes.csv");
