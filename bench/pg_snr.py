@@ -79,9 +79,32 @@ def actor_mean(actor, X):
     return 0.5 * (hi + lo) + 0.5 * (hi - lo) * Y
 
 
+def noise_std(actor, X):
+    """s(x) per sample and output: sigma, or with "noise": "state_dependent" (gSDE,
+    core/rl_policy.h) sigma * sqrt(sum_j C_kj xs_j^2 / n_k + 0.2^2) over the inputs output k sees"""
+    sigma = np.array(actor["sigma"])
+    if actor.get("noise") != "state_dependent":
+        return np.tile(sigma, (len(X), 1))
+    sc = actor["scaler"]
+    Xs = (X - np.array(sc["mean"])) / np.array(sc["scale"])
+    C = np.array(actor["weight_mask"]) if "weight_mask" in actor else np.ones((len(sigma), X.shape[1]))
+    if "input_mask" in actor:
+        C = C * np.array(actor["input_mask"])
+    n = np.maximum(C.sum(axis=1), 1.0)
+    return sigma * np.sqrt((Xs ** 2) @ C.T / n + 0.2 ** 2)
+
+
+BLOCK = 1
+
+
 def tstat(v):
+    """t of the mean of v; with --block N over the sums of N consecutive samples (samples whose
+    noise is held together, state-dependent exploration's, are not independent)"""
+    if BLOCK > 1:
+        n = len(v) // BLOCK
+        v = v[:n * BLOCK].reshape(n, BLOCK).sum(axis=1)
     s = v.std()
-    return 0.0 if s == 0 else v.mean() / (s / math.sqrt(len(v)))
+    return 0.0 if s == 0 or len(v) < 2 else v.mean() / (s / math.sqrt(len(v)))
 
 
 def main():
@@ -89,7 +112,11 @@ def main():
     ap.add_argument("dir")
     ap.add_argument("--gamma", type=float, nargs="+", default=[0.8, 0.9, 0.95, 0.98])
     ap.add_argument("--matrix", action="store_true", help="print t of every (output, feature)")
+    ap.add_argument("--block", type=int, default=1,
+                    help="t over sums of this many consecutive samples (e.g. learner.sde_period)")
     a = ap.parse_args()
+    global BLOCK
+    BLOCK = max(1, a.block)
     try:
         db = sqlite3.connect(f"file:{a.dir}/experiment.db?mode=ro", uri=True)
         row = db.execute("select episode, learner, replay from checkpoints "
@@ -102,7 +129,8 @@ def main():
     actor = json.loads(learner)["actor"]
     X, U, R, F = read_replay(replay)
     sigma = np.array(actor["sigma"])
-    Z = (U - actor_mean(actor, X)) / sigma
+    S = noise_std(actor, X)
+    Z = (U - actor_mean(actor, X)) * sigma / S ** 2  # the score's scale: (u - mu) / sigma at s = sigma
     sc = actor["scaler"]
     Xs = (X - np.array(sc["mean"])) / np.array(sc["scale"])
     lead = np.zeros(len(R))

@@ -53,11 +53,15 @@ LearnerConfig LearnerConfig::from_config(const ConfigNode& n, LearnerConfig d) {
                  "actor_warmup",
                  "noise_correlation",
                  "critic_output_gain",
-                 "k_min"});
+                 "k_min",
+                 "sde_period"});
+  d.sde_period = int(n.integer_or("sde_period", 0, 1000000, d.sde_period));
   d.acer.k_min = int(n.integer_or("k_min", 0, 100000, d.acer.k_min));
   d.critic_output_gain = n.number_or("critic_output_gain", 0.0, 10.0, d.critic_output_gain);
   d.noise_correlation = n.number_or("noise_correlation", 0.0, 1.0, d.noise_correlation);
   if (d.noise_correlation >= 1.0) n.at("noise_correlation").fail("expected c in [0, 1)");
+  if (d.sde_period > 0 && d.noise_correlation > 0.0)
+    n.at("sde_period").fail("state-dependent noise does not combine with noise_correlation");
   d.actor_warmup = n.integer_or("actor_warmup", 0, 1LL << 50, d.actor_warmup);
   d.actor_hidden = int(n.integer_or("actor_hidden", 0, 100000, d.actor_hidden));
   d.critic_hidden = int(n.integer_or("critic_hidden", 1, 100000, d.critic_hidden));
@@ -111,6 +115,7 @@ nlohmann::json LearnerConfig::to_json() const {
           {"min_replay_size", min_replay_size},
           {"actor_warmup", actor_warmup},
           {"noise_correlation", noise_correlation},
+          {"sde_period", sde_period},
           {"critic_output_gain", critic_output_gain},
           {"max_backlog", max_backlog},
           {"publish_every", publish_every},
@@ -140,6 +145,10 @@ Learner::Learner(LearnerConfig cfg, const Standardizer& state_scaler)
   actor_.set_input_mask(cfg_.actor_input_mask);
   actor_.set_weight_mask(cfg_.actor_weight_mask);
   critic_.set_input_mask(cfg_.critic_input_mask);
+  if (cfg_.sde_period > 0 && cfg_.noise_correlation > 0.0)
+    throw std::invalid_argument(
+        "learner: state-dependent noise does not combine with noise_correlation");
+  actor_.set_state_dependent_noise(cfg_.sde_period > 0);
   actor_.init(stream_seed(cfg_.seed, kActorInit), cfg_.actor_output_gain);
   critic_.init(stream_seed(cfg_.seed, kCriticInit), cfg_.critic_output_gain);
   good_actor_ = actor_.params();
@@ -159,6 +168,17 @@ Learner::Action Learner::act(const Eigen::VectorXd& x) {
       control_version_ = snapshot_version_;
     }
   }
+  if (cfg_.sde_period > 0) {  // Algorithm 1, line 2, with state-dependent noise
+    if (sde_eps_.size() == 0 || sde_acts_ >= cfg_.sde_period) {
+      std::normal_distribution<double> n01;
+      sde_eps_.resize(control_actor_.action_dim(), control_actor_.state_dim());
+      for (Eigen::Index i = 0; i < sde_eps_.size(); ++i) sde_eps_.data()[i] = n01(control_rng_);
+      sde_acts_ = 0;
+    }
+    ++sde_acts_;
+    GaussianActor::Sample s = control_actor_.sample(x, sde_eps_, control_rng_);
+    return {std::move(s.u), std::move(s.mean), s.log_density};
+  }
   GaussianActor::Sample s = control_actor_.sample(x, control_rng_);  // Algorithm 1, line 2
   const double c = cfg_.noise_correlation;
   if (c > 0.0) {
@@ -174,7 +194,10 @@ Learner::Action Learner::act(const Eigen::VectorXd& x) {
   return {std::move(s.u), std::move(s.mean), s.log_density};
 }
 
-void Learner::reset_noise() { noise_z_.resize(0); }
+void Learner::reset_noise() {
+  noise_z_.resize(0);
+  sde_eps_.resize(0, 0);
+}
 
 Eigen::VectorXd Learner::mean_action(const Eigen::VectorXd& x) {
   std::lock_guard<std::mutex> lk(snap_mu_);
@@ -389,6 +412,7 @@ void Learner::load(const ConfigNode& n) {
   // everything is parsed before anything changes
   GaussianActor a = GaussianActor::from_config(n.at("actor"), cfg_.state_dim, cfg_.action_dim);
   Critic c = Critic::from_config(n.at("critic"), cfg_.state_dim);
+  a.set_state_dependent_noise(cfg_.sde_period > 0);  // the config's exploration
   std::unique_ptr<StepSize> as = make_step_size(cfg_.actor_step);
   std::unique_ptr<StepSize> cst = make_step_size(cfg_.critic_step);
   as->load_state(n.at("actor_step"), a.num_params());

@@ -61,6 +61,10 @@ struct LearnerConfig {
   // so u = μ + σ ⊙ z keeps its marginal N(μ, σ²) (eq. 2.4), whose density is the one stored;
   // 0: independent noise (the thesis). reset_noise() restarts it (an episode's start)
   double noise_correlation = 0.0;
+  // state-dependent exploration (GaussianActor::set_state_dependent_noise): ε is drawn afresh
+  // every sde_period acts and at reset_noise(), so each stretch explores one change of the
+  // weights; 0: off (the thesis). Not with noise_correlation.
+  int sde_period = 0;
   double max_backlog = 0.0;  // real-time mode: pending steps beyond are dropped (0: 100·cap)
   int publish_every = 10;    // real-time mode: the acting snapshot is refreshed this often
   int backup_every = 100;    // last-good copies for divergence, every this many replay steps
@@ -183,6 +187,8 @@ class Learner {
   long long control_version_ = -1;
   std::mt19937_64 control_rng_;
   Eigen::VectorXd noise_z_;  // the correlated noise's state (empty: a fresh draw next)
+  Eigen::MatrixXd sde_eps_;  // the held ε of state-dependent noise (empty: a fresh draw next)
+  long long sde_acts_ = 0;   // acts since sde_eps_ was drawn
 
   std::atomic<bool> diverged_{false};
   std::atomic<bool> running_{false};

@@ -76,6 +76,7 @@ GaussianActor::GaussianActor(int state_dim, int hidden, Eigen::VectorXd a_min,
   if (scaler_.size() != state_dim)
     throw std::invalid_argument("actor: the scaler must have the state's size");
   derive();
+  derive_connections();
 }
 
 Eigen::VectorXd GaussianActor::inputs(const Eigen::VectorXd& x) const {
@@ -88,11 +89,43 @@ Eigen::MatrixXd GaussianActor::inputs(const Eigen::MatrixXd& X) const {
 
 void GaussianActor::set_input_mask(const Eigen::VectorXd& mask) {
   mask_ = checked_input_mask(mask, state_dim(), "actor");
+  derive_connections();
+}
+
+void GaussianActor::set_state_dependent_noise(bool on) {
+  sde_ = on;
+  derive_connections();
+}
+
+void GaussianActor::derive_connections() {
+  connect_ =
+      weight_mask_.size() > 0 ? weight_mask_ : Eigen::MatrixXd::Ones(action_dim(), state_dim());
+  if (mask_.size() > 0) connect_.array().rowwise() *= mask_.transpose().array();
+  connect_n_ = connect_.rowwise().sum().cwiseMax(1.0);
+}
+
+Eigen::VectorXd GaussianActor::noise_std_of_inputs(
+    const Eigen::Ref<const Eigen::VectorXd>& z) const {
+  if (!sde_) return sigma_;
+  const Eigen::VectorXd v = (connect_ * z.cwiseAbs2()).cwiseQuotient(connect_n_);
+  return sigma_.cwiseProduct((v.array() + kSdeFloor * kSdeFloor).sqrt().matrix());
+}
+
+Eigen::VectorXd GaussianActor::noise_std(const Eigen::VectorXd& x) const {
+  return noise_std_of_inputs(inputs(x));
+}
+
+double GaussianActor::log_density_of(const Eigen::VectorXd& u, const Eigen::VectorXd& mu,
+                                     const Eigen::VectorXd& s) const {
+  // ln N(u; μ, diag s²)
+  return -0.5 * (u - mu).cwiseQuotient(s).squaredNorm() - s.array().log().sum() -
+         0.5 * double(s.size()) * kLog2Pi;
 }
 
 void GaussianActor::set_weight_mask(const Eigen::MatrixXd& mask) {
   if (mask.size() == 0) {
     weight_mask_.resize(0, 0);
+    derive_connections();
     return;
   }
   if (net_.layers() != 1)
@@ -103,6 +136,7 @@ void GaussianActor::set_weight_mask(const Eigen::MatrixXd& mask) {
     throw std::invalid_argument("actor: the weight mask must hold 0 or 1");
   weight_mask_ = (mask.array() == 1.0).all() ? Eigen::MatrixXd() : mask;
   apply_weight_mask(net_.params());
+  derive_connections();
 }
 
 // the linear layer's weights lead the parameter vector, column-major (Mlp's layout)
@@ -142,6 +176,12 @@ Eigen::VectorXd GaussianActor::mean(const Eigen::VectorXd& x) const {
 }
 
 GaussianActor::Sample GaussianActor::sample(const Eigen::VectorXd& x, std::mt19937_64& rng) const {
+  if (sde_) {  // a fresh ε for this draw alone
+    std::normal_distribution<double> n01;
+    Eigen::MatrixXd eps(action_dim(), state_dim());
+    for (Eigen::Index i = 0; i < eps.size(); ++i) eps.data()[i] = n01(rng);
+    return sample(x, eps, rng);
+  }
   Sample s;
   s.mean = mean(x);
   std::normal_distribution<double> n01;
@@ -152,7 +192,26 @@ GaussianActor::Sample GaussianActor::sample(const Eigen::VectorXd& x, std::mt199
   return s;
 }
 
+GaussianActor::Sample GaussianActor::sample(const Eigen::VectorXd& x, const Eigen::MatrixXd& eps,
+                                            std::mt19937_64& rng) const {
+  if (!sde_) throw std::logic_error("actor: a held ε needs state-dependent noise");
+  if (eps.rows() != action_dim() || eps.cols() != state_dim())
+    throw std::invalid_argument("actor: ε must be action_dim × state_dim");
+  const Eigen::VectorXd z = inputs(x);
+  Sample s;
+  s.mean = center_ + half_.cwiseProduct(net_.forward(z));
+  std::normal_distribution<double> n01;
+  Eigen::VectorXd xi(action_dim());
+  for (Eigen::Index k = 0; k < xi.size(); ++k) xi[k] = n01(rng);
+  const Eigen::VectorXd e =
+      (connect_.cwiseProduct(eps) * z).cwiseQuotient(connect_n_.cwiseSqrt()) + kSdeFloor * xi;
+  s.u = s.mean + sigma_.cwiseProduct(e);  // eq. 2.4 with η = σ ⊙ (ε x̃ / √n + f ξ)
+  s.log_density = log_density_of(s.u, s.mean, noise_std_of_inputs(z));
+  return s;
+}
+
 double GaussianActor::log_density(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const {
+  if (sde_) return log_density_of(u, mean(x), noise_std(x));
   return -0.5 * (u - mean(x)).cwiseQuotient(sigma_).squaredNorm() - log_norm_;
 }
 
@@ -169,6 +228,12 @@ Eigen::VectorXd GaussianActor::log_density_batch(const Eigen::MatrixXd& X, const
                                                  Mlp::Workspace& ws) const {
   const Eigen::MatrixXd& Y = net_.forward(inputs(X), ws);
   Eigen::VectorXd out(X.cols());
+  if (sde_) {  // ws.act[0]: the standardised, masked inputs
+    for (Eigen::Index c = 0; c < X.cols(); ++c)
+      out[c] = log_density_of(U.col(c), center_ + half_.cwiseProduct(Y.col(c)),
+                              noise_std_of_inputs(ws.act.front().col(c)));
+    return out;
+  }
   for (Eigen::Index c = 0; c < X.cols(); ++c)
     out[c] = -0.5 * ((U.col(c) - center_ - half_.cwiseProduct(Y.col(c))).array() / sigma_.array())
                         .square()
@@ -181,10 +246,10 @@ void GaussianActor::add_grad_log_density(const Mlp::Workspace& ws, Eigen::Index 
                                          const Eigen::VectorXd& u, double weight,
                                          Eigen::Ref<Eigen::VectorXd> grad,
                                          Mlp::Workspace& scratch) const {
-  // ∂ln π/∂y = h ⊙ (u − μ)/σ²
+  // ∂ln π/∂y = h ⊙ (u − μ)/s² (s does not depend on θ)
   const Eigen::VectorXd mu = center_ + half_.cwiseProduct(ws.act.back().col(col));
-  const Eigen::VectorXd dy =
-      weight * half_.cwiseProduct((u - mu).cwiseQuotient(sigma_.cwiseAbs2()));
+  const Eigen::VectorXd s = noise_std_of_inputs(ws.act.front().col(col));
+  const Eigen::VectorXd dy = weight * half_.cwiseProduct((u - mu).cwiseQuotient(s.cwiseAbs2()));
   backward_column(net_, ws, col, dy, grad, scratch);
   apply_weight_mask(grad);  // every term added to grad is masked, so masking the sum is exact
 }
@@ -196,7 +261,8 @@ nlohmann::json GaussianActor::to_json() const {
                       {"a_max", to_vec(a_max_)},
                       {"sigma", to_vec(sigma_)}};
   input_mask_to_json(mask_, j);
-  if (weight_mask_.size() > 0) {  // absent: every weight
+  if (sde_) j["noise"] = "state_dependent";  // absent: independent
+  if (weight_mask_.size() > 0) {             // absent: every weight
     nlohmann::json rows = nlohmann::json::array();
     for (Eigen::Index k = 0; k < weight_mask_.rows(); ++k)
       rows.push_back(to_vec(weight_mask_.row(k).transpose()));
@@ -206,7 +272,7 @@ nlohmann::json GaussianActor::to_json() const {
 }
 
 GaussianActor GaussianActor::from_config(const ConfigNode& n, int state_dim, int action_dim) {
-  n.expect_keys({"net", "scaler", "a_min", "a_max", "sigma", "input_mask", "weight_mask"});
+  n.expect_keys({"net", "scaler", "a_min", "a_max", "sigma", "input_mask", "weight_mask", "noise"});
   Mlp net = Mlp::from_config(n.at("net"));
   if (net.layers() < 1 || net.layers() > 2 || net.inputs() != state_dim ||
       net.outputs() != action_dim)
@@ -223,6 +289,9 @@ GaussianActor GaussianActor::from_config(const ConfigNode& n, int state_dim, int
   GaussianActor a(state_dim, net.layers() == 2 ? net.sizes()[1] : 0, lo, hi, sigma, sc);
   a.net_ = std::move(net);
   a.set_input_mask(input_mask_from_config(n, state_dim));
+  if (n.has("noise"))
+    a.set_state_dependent_noise(n.choice("noise", {"independent", "state_dependent"}) ==
+                                "state_dependent");
   if (n.has("weight_mask")) {
     const ConfigNode w = n.at("weight_mask");
     if (a.net_.layers() != 1)

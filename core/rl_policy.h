@@ -56,6 +56,16 @@ class GaussianActor {
   // value other than 0 or 1, or an actor with a hidden layer.
   void set_weight_mask(const Eigen::MatrixXd& mask);
   const Eigen::MatrixXd& weight_mask() const { return weight_mask_; }
+  // state-dependent exploration (gSDE, Raffin et al. 2021): η_k = σ_k (Σ_j ε_kj x̃_j / √n_k +
+  // f ξ_k), the sum over the n_k inputs output k sees, ε ~ N(0, I) drawn by the caller and held
+  // (sample(x, eps, rng)), ξ ~ N(0, 1) per draw, f = kSdeFloor. Given x, η is Gaussian with
+  // s_k(x)² = σ_k² (Σ_j x̃_j² / n_k + f²): that marginal is the density of every method below.
+  // A held ε explores a change of the weights, not of the action alone.
+  static constexpr double kSdeFloor = 0.2;
+  void set_state_dependent_noise(bool on);
+  bool state_dependent_noise() const { return sde_; }
+  // s(x): σ, or the state-dependent one
+  Eigen::VectorXd noise_std(const Eigen::VectorXd& x) const;
   Mlp& net() { return net_; }
   const Mlp& net() const { return net_; }
   Eigen::VectorXd& params() { return net_.params(); }
@@ -69,8 +79,12 @@ class GaussianActor {
     Eigen::VectorXd mean;      // μ
     double log_density = 0.0;  // ln π(u | x; θ)
   };
+  // (state-dependent noise: ε drawn afresh)
   Sample sample(const Eigen::VectorXd& x, std::mt19937_64& rng) const;
-  // ln π(u | x; θ) = −½ Σ ((u − μ)/σ)² − Σ ln σ − (m/2) ln 2π
+  // state-dependent noise with a held ε (action_dim × state_dim); throws std::logic_error
+  // without state-dependent noise, std::invalid_argument on a wrong size
+  Sample sample(const Eigen::VectorXd& x, const Eigen::MatrixXd& eps, std::mt19937_64& rng) const;
+  // ln π(u | x; θ) = −½ Σ ((u − μ)/s)² − Σ ln s − (m/2) ln 2π, s = noise_std(x)
   double log_density(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const;
   // ∇_θ ln π(u | x; θ) by backpropagation
   Eigen::VectorXd grad_log_density(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const;
@@ -95,6 +109,13 @@ class GaussianActor {
   Eigen::VectorXd a_min_, a_max_, sigma_;
   Eigen::VectorXd mask_;         // empty: every input
   Eigen::MatrixXd weight_mask_;  // empty: every weight
+  bool sde_ = false;
+  Eigen::MatrixXd connect_;  // which inputs each output sees (the masks), for the noise
+  Eigen::VectorXd connect_n_;
+  void derive_connections();
+  Eigen::VectorXd noise_std_of_inputs(const Eigen::Ref<const Eigen::VectorXd>& z) const;
+  double log_density_of(const Eigen::VectorXd& u, const Eigen::VectorXd& mu,
+                        const Eigen::VectorXd& s) const;
   void apply_weight_mask(Eigen::Ref<Eigen::VectorXd> params) const;
   Eigen::VectorXd center_, half_;                          // μ = center + half ⊙ y
   Eigen::VectorXd inputs(const Eigen::VectorXd& x) const;  // standardised, masked

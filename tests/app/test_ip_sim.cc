@@ -352,6 +352,11 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   refused(R"({"learn": {"actor_inputs": "qdot"}})", "actor_inputs");
   refused(R"({"learn": {"critic_inputs": ["gravity", "phase"]}})", "critic_inputs[1]");
   refused(R"({"learn": {"critic_inputs": []}})", "critic_inputs");
+  refused(R"({"learn": {"learner": {"sde_period": 5, "noise_correlation": 0.5}}})", "sde_period");
+  refused(R"({"learn": {"learner": {"sde_period": -1}}})", "sde_period");
+  refused(R"({"learn": {"retest": {"finalists": 2}}})", "finalists");  // no tests to choose from
+  refused(R"({"learn": {"minutes": 0.5, "test_every": 1, "retest": {"finalists": 3, "runs": 1}}})",
+          "retest");  // 30 s of re-tests leave nothing of 30 s
   refused(R"({"learn": {"learner": {"actor_hidden": -1}}})", "actor_hidden");
   refused(R"({"learn": {"actor_structure": "own_joints"}})", "actor_structure");  // an MLP actor
   refused(R"({"learn": {"actor_structure": "diagonal", "learner": {"actor_hidden": 0}}})",

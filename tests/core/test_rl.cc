@@ -310,6 +310,66 @@ TEST(RlPolicy, AWeightMaskedLinearActorHoldsItsMaskedWeightsAtZeroAndRoundTrips)
   EXPECT_THROW(mlp.set_weight_mask(m), std::invalid_argument);
 }
 
+TEST(RlPolicy, StateDependentNoiseHasTheMarginalItsDensityStatesAndExactGradients) {
+  // gSDE: η_k = σ_k (Σ_j ε_kj x̃_j / √n_k + f ξ_k); given x, N(0, s_k(x)²) with
+  // s_k² = σ_k² (Σ_j x̃_j² / n_k + f²) over the inputs output k sees
+  std::mt19937_64 rng(31);
+  GaussianActor a = small_actor(8);
+  Eigen::VectorXd mask(5);
+  mask << 1, 1, 0, 1, 1;
+  a.set_input_mask(mask);
+  a.set_state_dependent_noise(true);
+  const Eigen::VectorXd x = randn(5, rng);
+  const Eigen::VectorXd xs = a.scaler().apply(x).cwiseProduct(mask);
+  const Eigen::VectorXd s = a.noise_std(x);
+  for (int k = 0; k < 3; ++k)
+    EXPECT_NEAR(s[k],
+                a.sigma()[k] * std::sqrt(xs.squaredNorm() / 4 +
+                                         GaussianActor::kSdeFloor * GaussianActor::kSdeFloor),
+                1e-12);
+  // fresh ε per draw: the empirical spread is s(x), each draw's density the marginal's
+  const Eigen::VectorXd mu = a.mean(x);
+  Eigen::VectorXd m2 = Eigen::VectorXd::Zero(3);
+  const int n = 20000;
+  for (int i = 0; i < n; ++i) {
+    const GaussianActor::Sample d = a.sample(x, rng);
+    m2 += (d.u - mu).cwiseAbs2() / n;
+    if (i < 5) {
+      EXPECT_NEAR(d.log_density, a.log_density(x, d.u), 1e-10);
+    }
+  }
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(std::sqrt(m2[k]) / s[k], 1.0, 0.03) << k;
+  // a held ε: two states along one direction get noises along that direction (up to ξ)
+  Eigen::MatrixXd eps(3, 5);
+  for (Eigen::Index i = 0; i < eps.size(); ++i) eps.data()[i] = std::normal_distribution<>()(rng);
+  const GaussianActor::Sample d1 = a.sample(x, eps, rng), d2 = a.sample(x, eps, rng);
+  EXPECT_LT((d1.u - d2.u).cwiseQuotient(a.sigma()).cwiseAbs().maxCoeff(),
+            8 * GaussianActor::kSdeFloor);
+  EXPECT_NEAR(d1.log_density, a.log_density(x, d1.u), 1e-10);
+  // ∇ ln π against finite differences (s does not depend on θ); the round trip keeps the noise
+  const Eigen::VectorXd u = mu + randn(3, rng, 0.3);
+  ASSERT_NO_FATAL_FAILURE(expect_log_density_gradient_matches_fd(a, x, u, 1e-5));
+  Mlp::Workspace ws;
+  Eigen::MatrixXd X(5, 2), U(3, 2);
+  X << x, randn(5, rng);
+  U << u, d1.u;
+  const Eigen::VectorXd lp = a.log_density_batch(X, U, ws);
+  EXPECT_NEAR(lp[0], a.log_density(x, u), 1e-10);
+  EXPECT_NEAR(lp[1], a.log_density(X.col(1), d1.u), 1e-10);
+  const nlohmann::json j = a.to_json();
+  EXPECT_EQ(j["noise"], "state_dependent");
+  const GaussianActor b = GaussianActor::from_config(ConfigNode::parse(j.dump(), "a.json"), 5, 3);
+  EXPECT_TRUE(b.state_dependent_noise());
+  EXPECT_EQ(b.log_density(x, u), a.log_density(x, u));
+  nlohmann::json bad = j;
+  bad["noise"] = "pink";
+  EXPECT_THROW(GaussianActor::from_config(ConfigNode::parse(bad.dump(), "a.json"), 5, 3),
+               ConfigError);
+  GaussianActor plain = small_actor(8);
+  EXPECT_THROW(plain.sample(x, eps, rng), std::logic_error);
+  EXPECT_THROW(a.sample(x, Eigen::MatrixXd::Zero(3, 4), rng), std::invalid_argument);
+}
+
 TEST(RlPolicy, TheOwnJointStructureConnectsEachOutputToItsJointsAndTheBodyFeatures) {
   const Eigen::MatrixXd m = own_joint_weight_mask({{10}, {8, 9}});
   ASSERT_EQ(m.rows(), 2);
@@ -592,63 +652,96 @@ TEST(Learner, ActorCriticWithReplayImprovesAToyControlTask) {
 }
 
 TEST(Learner, AStructuredLinearActorLearnsWithItsHeldWeightsAtZero) {
-  // two independent point masses; output k sees only mass k (a diagonal weight mask)
-  LearnerConfig cfg = toy_config(5);
-  cfg.state_dim = cfg.action_dim = 2;
-  cfg.actor_hidden = 0;
-  cfg.a_min = Eigen::VectorXd::Constant(2, -3.0);
-  cfg.a_max = Eigen::VectorXd::Constant(2, 3.0);
-  cfg.sigma = Eigen::VectorXd::Constant(2, 0.4);
-  cfg.actor_weight_mask = Eigen::MatrixXd::Identity(2, 2);
-  cfg.actor_step.method = cfg.critic_step.method = "adam";
-  const Standardizer sc{Eigen::VectorXd::Zero(2), Eigen::VectorXd::Constant(2, 0.9)};
-  Learner l(cfg, sc);
-  auto evaluate2 = [&] {
-    double total = 0.0;
-    for (int s = 0; s < 11; ++s) {
+  // two independent point masses; output k sees only mass k (a diagonal weight mask); with
+  // independent and with state-dependent noise (held 5 acts)
+  for (const int sde : {0, 5}) {
+    LearnerConfig cfg = toy_config(5);
+    cfg.sde_period = sde;
+    cfg.state_dim = cfg.action_dim = 2;
+    cfg.actor_hidden = 0;
+    cfg.a_min = Eigen::VectorXd::Constant(2, -3.0);
+    cfg.a_max = Eigen::VectorXd::Constant(2, 3.0);
+    cfg.sigma = Eigen::VectorXd::Constant(2, 0.4);
+    cfg.actor_weight_mask = Eigen::MatrixXd::Identity(2, 2);
+    cfg.actor_step.method = cfg.critic_step.method = "adam";
+    const Standardizer sc{Eigen::VectorXd::Zero(2), Eigen::VectorXd::Constant(2, 0.9)};
+    Learner l(cfg, sc);
+    auto evaluate2 = [&] {
+      double total = 0.0;
+      for (int s = 0; s < 11; ++s) {
+        PointMass a, b;
+        a.p = -1.5 + 0.3 * s;
+        b.p = 1.5 - 0.3 * s;
+        for (int t = 0; t < PointMass::kSteps; ++t) {
+          const Eigen::VectorXd mu = l.mean_action(Eigen::Vector2d(a.p, b.p));
+          total += a.step(mu[0]) + b.step(mu[1]);
+        }
+      }
+      return total / 11;
+    };
+    const double before = evaluate2();
+    std::mt19937_64 rng(9);
+    std::uniform_real_distribution<double> start(-1.5, 1.5);
+    for (int e = 0; e < 300; ++e) {
       PointMass a, b;
-      a.p = -1.5 + 0.3 * s;
-      b.p = 1.5 - 0.3 * s;
+      a.p = start(rng);
+      b.p = start(rng);
       for (int t = 0; t < PointMass::kSteps; ++t) {
-        const Eigen::VectorXd mu = l.mean_action(Eigen::Vector2d(a.p, b.p));
-        total += a.step(mu[0]) + b.step(mu[1]);
+        const Eigen::VectorXd x = Eigen::Vector2d(a.p, b.p);
+        const Learner::Action act = l.act(x);
+        Transition tr;
+        tr.x = x;
+        tr.u = act.u;
+        tr.log_density = act.log_density;
+        tr.r = a.step(act.u[0]) + b.step(act.u[1]);
+        tr.x_next = Eigen::Vector2d(a.p, b.p);
+        tr.time_limit = t + 1 == PointMass::kSteps;
+        l.register_sample(tr);
+        l.run_pending();
       }
     }
-    return total / 11;
-  };
-  const double before = evaluate2();
-  std::mt19937_64 rng(9);
-  std::uniform_real_distribution<double> start(-1.5, 1.5);
-  for (int e = 0; e < 300; ++e) {
-    PointMass a, b;
-    a.p = start(rng);
-    b.p = start(rng);
-    for (int t = 0; t < PointMass::kSteps; ++t) {
-      const Eigen::VectorXd x = Eigen::Vector2d(a.p, b.p);
-      const Learner::Action act = l.act(x);
-      Transition tr;
-      tr.x = x;
-      tr.u = act.u;
-      tr.log_density = act.log_density;
-      tr.r = a.step(act.u[0]) + b.step(act.u[1]);
-      tr.x_next = Eigen::Vector2d(a.p, b.p);
-      tr.time_limit = t + 1 == PointMass::kSteps;
-      l.register_sample(tr);
-      l.run_pending();
-    }
+    const double after = evaluate2();
+    std::printf("structured toy task (sde_period %d): return %.3f -> %.3f\n", sde, before, after);
+    EXPECT_FALSE(l.stats().diverged) << l.stats().message;
+    const GaussianActor actor = l.actor();
+    const Eigen::MatrixXd W = actor.net().weights(0);
+    EXPECT_EQ(W(0, 1), 0.0);  // held through every replay step
+    EXPECT_EQ(W(1, 0), 0.0);
+    EXPECT_LT(W(0, 0), 0.0);  // each output drives its own mass to the origin
+    EXPECT_LT(W(1, 1), 0.0);
+    EXPECT_GT(after, before + 0.6 * (0.0 - before)) << "sde_period " << sde;
+    cfg.actor_hidden = 4;  // a weight mask on an MLP actor is refused
+    EXPECT_THROW(Learner(cfg, sc), std::invalid_argument);
   }
-  const double after = evaluate2();
-  std::printf("structured toy task: return %.3f -> %.3f\n", before, after);
-  EXPECT_FALSE(l.stats().diverged) << l.stats().message;
-  const GaussianActor actor = l.actor();
-  const Eigen::MatrixXd W = actor.net().weights(0);
-  EXPECT_EQ(W(0, 1), 0.0);  // held through every replay step
-  EXPECT_EQ(W(1, 0), 0.0);
-  EXPECT_LT(W(0, 0), 0.0);  // each output drives its own mass to the origin
-  EXPECT_LT(W(1, 1), 0.0);
-  EXPECT_GT(after, before + 0.6 * (0.0 - before));
-  cfg.actor_hidden = 4;  // a weight mask on an MLP actor is refused
-  EXPECT_THROW(Learner(cfg, sc), std::invalid_argument);
+}
+
+TEST(Learner, StateDependentNoiseHoldsItsDrawForSdePeriodActs) {
+  // at a fixed state, two acts within one held ε differ by the floor's fresh ξ only; across a
+  // new draw by the whole noise
+  LearnerConfig cfg = toy_config(4);
+  cfg.sde_period = 4;
+  Learner l(cfg, toy_scaler());
+  const Eigen::VectorXd x = Eigen::VectorXd::Constant(1, 1.8);  // x̃ = 2: s ≈ 2σ
+  double within = 0, across = 0;
+  int nw = 0, na = 0;
+  Eigen::VectorXd prev;
+  for (int t = 0; t < 4000; ++t) {
+    const Learner::Action a = l.act(x);
+    if (t > 0) {
+      const double d2 = (a.u - prev).squaredNorm();
+      if (t % 4 == 0) {
+        across += d2, ++na;
+      } else {
+        within += d2, ++nw;
+      }
+    }
+    prev = a.u;
+  }
+  const double f = GaussianActor::kSdeFloor, sigma = 0.4;
+  EXPECT_NEAR(within / nw, 2 * sigma * sigma * f * f, 0.1 * 2 * sigma * sigma * f * f);
+  EXPECT_NEAR(across / na, 2 * sigma * sigma * (4 + f * f), 0.1 * 2 * sigma * sigma * (4 + f * f));
+  cfg.noise_correlation = 0.5;  // the two do not combine
+  EXPECT_THROW(Learner(cfg, toy_scaler()), std::invalid_argument);
 }
 
 TEST(Learner, LockstepIsDeterministicForASeed) {
