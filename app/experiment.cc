@@ -17,13 +17,16 @@ constexpr int kPitchJoints[6] = {10, 11, 12, 13, 14, 15};
 // stay far below)
 constexpr int kRetestStart = 1 << 24;
 
-// the forward speed of the reward, low-passed with time constant tau (0: the raw estimate)
+// the forward speed of the reward, low-passed with time constant tau (0: the raw estimate);
+// along the start heading when along_start (RewardConfig::heading "start")
 struct SpeedFilter {
   double tau = 0.0;
+  bool along_start = false;
   double cm_s = 0.0;
   bool started = false;
+  HeadingTracker heading{};
   void add(const Observation& o) {
-    const double v = 100.0 * forward_speed(o);
+    const double v = 100.0 * (along_start ? heading.add(o, kControlPeriod) : forward_speed(o));
     const double a = tau > 0 ? kControlPeriod / (tau + kControlPeriod) : 1.0;
     cm_s = started ? cm_s + a * (v - cm_s) : v;
     started = true;
@@ -252,9 +255,10 @@ ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::str
     if (l.has("reward")) {
       const ConfigNode r = l.at("reward");
       r.expect_keys({"a0", "a1", "a2", "a3", "a4", "a5", "g_max", "fall_penalty", "v_clip_cm_s",
-                     "speed_filter_s"});
+                     "speed_filter_s", "heading"});
       RewardConfig& w = c.reward;
       w.speed_filter_s = r.number_or("speed_filter_s", 0, 60, w.speed_filter_s);
+      if (r.has("heading")) w.heading = r.choice("heading", {"body", "start"});
       w.a0 = r.number_or("a0", -1e6, 1e6, w.a0);
       w.a1 = r.number_or("a1", -1e6, 1e6, w.a1);
       w.a2 = r.number_or("a2", -1e6, 1e6, w.a2);
@@ -339,7 +343,8 @@ nlohmann::json ExperimentConfig::to_json() const {
               {"g_max", reward.g_max},
               {"fall_penalty", reward.fall_penalty},
               {"v_clip_cm_s", reward.v_clip_cm_s},
-              {"speed_filter_s", reward.speed_filter_s}}},
+              {"speed_filter_s", reward.speed_filter_s},
+              {"heading", reward.heading}}},
             {"learner", learner.to_json()}}},
           {"eval", {{"short_s", eval_short_s}, {"long_s", eval_long_s}}}};
 }
@@ -485,7 +490,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     const long long steps = std::max(1LL, std::llround(cfg.test_s / kControlPeriod));
     JointVector du = JointVector::Zero();
     double sum = 0.0, v_sum = 0.0;
-    SpeedFilter v_f{cfg.reward.speed_filter_s};
+    SpeedFilter v_f{cfg.reward.speed_filter_s, cfg.reward.heading == "start"};
     long long k = 0;
     for (; k < steps; ++k) {
       if (stopped()) {
@@ -625,7 +630,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     er.episode = episode;
     double sum = 0, sum2 = 0;
     const int repeat = std::max(1, cfg.action_repeat);
-    SpeedFilter v_f{cfg.reward.speed_filter_s};
+    SpeedFilter v_f{cfg.reward.speed_filter_s, cfg.reward.heading == "start"};
     learner.reset_noise();              // correlated exploration starts afresh
     std::vector<Eigen::VectorXd> ep_x;  // the episode's learner steps, for critic_check
     std::vector<double> ep_r;

@@ -35,6 +35,10 @@ struct RewardConfig {
   // clip: the per-step estimate swings through each step, and a clip of a swinging signal
   // biases its mean towards 0
   double speed_filter_s = 0.0;
+  // v_x of eq. 5.5: "body", the estimated velocity along the head's forward axis (the thesis),
+  // or "start", along the heading the episode started with (the yaw rate integrated:
+  // HeadingTracker), so a gait that turns away is not paid for walking in a circle
+  std::string heading = "body";
   double reward(const Observation& o) const;
   double reward(const Observation& o, double v_forward_cm_s) const;
 };

@@ -39,6 +39,7 @@ struct WalkMeter {
   double yaw0 = 0.0, est_dist = 0.0, est_total = 0.0;
   double gap_sum = 0.0, hold_sum = 0.0;
   long long gap_n = 0, hold_n = 0;
+  HeadingTracker heading{};
 
   void begin(const wire::StateFrame& f) {
     if (link.has_truth()) {
@@ -46,6 +47,7 @@ struct WalkMeter {
       yaw0 = yaw_of_quat(f.truth());
     }
     est_dist = 0.0;
+    heading.reset();
   }
   double moved(const wire::StateFrame& f) const {
     return link.has_truth() ? (net::from_vec(f.truth().base_pos()) - start).x() : est_dist;
@@ -57,7 +59,10 @@ struct WalkMeter {
     Observation o;
     o.gravity = net::from_vec(f.estimate().gravity());
     o.lin_vel = net::from_vec(f.estimate().velocity());
+    o.ang_vel = net::from_vec(f.estimate().angular_velocity());
     est_dist += forward_speed(o) * kControlPeriod;
+    heading.add(o, kControlPeriod);
+    r.heading_change_estimate_deg = heading.heading * 180.0 / M_PI;
     const bool holding = cfg.hold_at_s >= 0 && t >= cfg.hold_at_s && t < cfg.hold_at_s + cfg.hold_s;
     const double gap = leg_gap_deg(cmd, q);
     if (holding) {
@@ -388,6 +393,7 @@ nlohmann::json WalkResult::to_json() const {
                       {"speed_estimate_cm_s", speed_estimate_cm_s},
                       {"falls", falls},
                       {"heading_change_deg", heading_change_deg},
+                      {"heading_change_estimate_deg", heading_change_estimate_deg},
                       {"command_gap_deg", gap_deg}};
   if (hold_gap_deg >= 0) j["hold_command_gap_deg"] = hold_gap_deg;
   nlohmann::json falls_j = nlohmann::json::array();

@@ -98,7 +98,8 @@ struct WalkResult {
   // ground truth measures; in the sim its difference to speed_cm_s is the estimate's bias)
   double speed_estimate_cm_s = 0.0;
   int falls = 0;
-  double heading_change_deg = 0.0;
+  double heading_change_deg = 0.0;           // the ground truth's (sim)
+  double heading_change_estimate_deg = 0.0;  // the fused yaw rate integrated (HeadingTracker)
   // while holding: RMS over the leg joints of (command − measured), mean over the hold (deg)
   double hold_gap_deg = -1.0;
   double gap_deg = 0.0;                  // the same over the whole walk outside the hold

@@ -32,6 +32,37 @@ double forward_speed(const Observation& o) {
   return o.lin_vel.dot(x.normalized());
 }
 
+namespace {
+// the head frame's axis `a` made horizontal by the estimated gravity (empty when vertical)
+bool horizontal_axis(const Observation& o, const Eigen::Vector3d& a, Eigen::Vector3d& out) {
+  if (o.gravity.norm() < 1e-6) {
+    out = a;
+    return true;
+  }
+  const Eigen::Vector3d down = o.gravity.normalized();
+  out = a - down * down.dot(a);
+  if (out.norm() < 1e-6) return false;
+  out.normalize();
+  return true;
+}
+}  // namespace
+
+double lateral_speed(const Observation& o) {
+  Eigen::Vector3d y;
+  return horizontal_axis(o, Eigen::Vector3d::UnitY(), y) ? o.lin_vel.dot(y) : o.lin_vel.y();
+}
+
+double yaw_rate(const Observation& o) {
+  if (o.gravity.norm() < 1e-6) return o.ang_vel.z();
+  return -o.ang_vel.dot(o.gravity.normalized());  // about "up"
+}
+
+double HeadingTracker::add(const Observation& o, double dt) {
+  heading += yaw_rate(o) * dt;
+  // the head frame's forward and left axes turned by `heading` from the start's
+  return std::cos(heading) * forward_speed(o) - std::sin(heading) * lateral_speed(o);
+}
+
 const char* state_set_name(StateSet s) { return s == StateSet::kReduced ? "reduced" : "full"; }
 
 bool parse_state_set(const std::string& name, StateSet& out) {

@@ -35,6 +35,20 @@ struct Observation {
 // the forward speed (m/s) of the fused velocity estimate: its component along the head frame's
 // x axis made horizontal by the estimated gravity
 double forward_speed(const Observation& o);
+// the same along the head frame's y axis (left), made horizontal
+double lateral_speed(const Observation& o);
+// the turning rate (rad/s, counter-clockwise seen from above): the fused angular velocity about
+// the estimated vertical
+double yaw_rate(const Observation& o);
+// the robot's heading relative to where it started (the yaw rate integrated, rad) and its
+// horizontal velocity along that start heading: what a walk "forward" means for a robot that
+// turns (ExperimentConfig's reward.heading "start")
+struct HeadingTracker {
+  double heading = 0.0;
+  void reset() { heading = 0.0; }
+  // one control period dt: returns the speed along the start heading (m/s)
+  double add(const Observation& o, double dt);
+};
 
 // the observation of a resident loop's step (in-process)
 Observation observe(const RobotDescription& robot, const RawState& raw, const Estimate& est,

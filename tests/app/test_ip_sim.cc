@@ -105,7 +105,13 @@ void IpSim::check_walks() {
     const WalkResult p = walk_policy(*s.link, *robot_, *gait_, *policy_, wc);
     ASSERT_TRUE(g.ok && p.ok) << g.error << p.error;
     std::cout << "seed " << seed << ": gait " << g.speed_cm_s << " cm/s, policy " << p.speed_cm_s
-              << " cm/s, falls " << p.falls << std::endl;
+              << " cm/s, falls " << p.falls << ", heading change " << p.heading_change_deg
+              << "° (estimate " << p.heading_change_estimate_deg << "°)" << std::endl;
+    // the yaw rate integrated from the sensors (a start-heading reward's) follows the ground
+    // truth's heading over the minute: the gyro's calibrated bias leaves a drift of a few degrees
+    EXPECT_NEAR(p.heading_change_estimate_deg, p.heading_change_deg,
+                8.0 + 0.15 * std::abs(p.heading_change_deg))
+        << "seed " << seed;
     EXPECT_EQ(p.falls, 0) << "seed " << seed;
     EXPECT_EQ(p.speed_source, "ground_truth");
     gait_sum += g.speed_cm_s;
@@ -354,6 +360,7 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   refused(R"({"learn": {"critic_inputs": []}})", "critic_inputs");
   refused(R"({"learn": {"learner": {"sde_period": 5, "noise_correlation": 0.5}}})", "sde_period");
   refused(R"({"learn": {"learner": {"sde_period": -1}}})", "sde_period");
+  refused(R"({"learn": {"reward": {"heading": "north"}}})", "heading");
   refused(R"({"learn": {"retest": {"finalists": 2}}})", "finalists");  // no tests to choose from
   refused(R"({"learn": {"minutes": 0.5, "test_every": 1, "retest": {"finalists": 3, "runs": 1}}})",
           "retest");  // 30 s of re-tests leave nothing of 30 s

@@ -370,6 +370,29 @@ TEST(RlPolicy, StateDependentNoiseHasTheMarginalItsDensityStatesAndExactGradient
   EXPECT_THROW(a.sample(x, Eigen::MatrixXd::Zero(3, 4), rng), std::invalid_argument);
 }
 
+TEST(Observation, TheHeadingTrackerTurnsTheVelocityIntoTheStartHeadingsFrame) {
+  // a head pitched forward 20° (gravity in the IMU frame), turning left at 0.1 rad/s for 10 s
+  // while walking 5 cm/s forward and 1 cm/s to its left
+  const double p = 20 * M_PI / 180;
+  const Eigen::Vector3d down(std::sin(p), 0, -std::cos(p));  // the head's x tilted down
+  Observation o;
+  o.gravity = 9.81 * down;
+  o.ang_vel = -0.1 * down;  // about "up"
+  const Eigen::Vector3d fwd = (Eigen::Vector3d::UnitX() - down * down.x()).normalized();
+  o.lin_vel = 0.05 * fwd + 0.01 * Eigen::Vector3d::UnitY();
+  EXPECT_NEAR(forward_speed(o), 0.05, 1e-12);
+  EXPECT_NEAR(lateral_speed(o), 0.01, 1e-12);
+  EXPECT_NEAR(yaw_rate(o), 0.1, 1e-12);
+  HeadingTracker h;
+  double v = 0.0;
+  for (int k = 0; k < 1000; ++k) v = h.add(o, 0.01);
+  EXPECT_NEAR(h.heading, 1.0, 1e-9);
+  // after turning 1 rad left: forward now points 1 rad left of the start, left points behind
+  EXPECT_NEAR(v, 0.05 * std::cos(1.0) - 0.01 * std::sin(1.0), 1e-9);
+  h.reset();
+  EXPECT_NEAR(h.add(o, 0.01), 0.05 * std::cos(0.001) - 0.01 * std::sin(0.001), 1e-12);
+}
+
 TEST(RlPolicy, TheOwnJointStructureConnectsEachOutputToItsJointsAndTheBodyFeatures) {
   const Eigen::MatrixXd m = own_joint_weight_mask({{10}, {8, 9}});
   ASSERT_EQ(m.rows(), 2);
