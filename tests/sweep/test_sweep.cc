@@ -13,6 +13,7 @@
 #include <sstream>
 #include <string>
 
+#include "app/sweep.h"
 #include "db/experiment_db.h"
 
 namespace {
@@ -261,3 +262,21 @@ TEST_F(Sweep, ABadSweepFileIsRefusedBeforeAnyWork) {
 }
 
 }  // namespace
+
+TEST(SweepFiles, TheShippedSweepFilesResolveToConfigsTheExperimentTakes) {
+  // resources/sweeps/*.json as a user runs them: the base found, every merged job config
+  // accepted by the experiment's parser (a typo in a key would be refused here, naming it)
+  const std::string path = std::string(BIPEDLAB_SOURCE_DIR) + "/resources/sweeps/fourth_round.json";
+  const bipedlab::SweepSpec s = bipedlab::SweepSpec::load(path);
+  const std::vector<bipedlab::SweepJob> jobs = s.jobs();
+  ASSERT_EQ(jobs.size(), 3u * 6u);
+  for (const bipedlab::SweepJob& j : jobs) {
+    const bipedlab::ExperimentConfig c = s.job_config(j);
+    EXPECT_EQ(c.seed, j.seed);
+    // the overrides reach the experiment; quick.json's own keys stay where not overridden
+    EXPECT_EQ(c.actor_structure, j.config == "quick" ? "full" : "own_joints") << j.config;
+    EXPECT_EQ(c.learner.sde_period, j.config == "quick" ? 0 : 20) << j.config;
+    EXPECT_EQ(c.finalists, j.config == "V1" ? 3 : 0) << j.config;
+    EXPECT_EQ(c.action_repeat, 10) << j.config;
+  }
+}
