@@ -135,7 +135,7 @@ db::TestRow test_row(const TestRecord& t) {
 }
 
 std::string json_difference(const nlohmann::json& a, const nlohmann::json& b,
-                            const std::string& path) {
+                            const std::string& path, const nlohmann::json* defaults) {
   const std::string at = path.empty() ? "(the whole config)" : path;
   if (a.is_object() && b.is_object()) {
     std::set<std::string> keys;
@@ -143,10 +143,13 @@ std::string json_difference(const nlohmann::json& a, const nlohmann::json& b,
     for (auto it = b.begin(); it != b.end(); ++it) keys.insert(it.key());
     for (const std::string& k : keys) {
       const std::string sub = path.empty() ? k : path + "." + k;
+      const nlohmann::json* dk =
+          defaults && defaults->is_object() && defaults->contains(k) ? &(*defaults)[k] : nullptr;
+      if (!a.contains(k) && b.contains(k) && dk && *dk == b[k]) continue;  // a newer key
       if (!a.contains(k) || !b.contains(k))
         return sub + ": stored " + (a.contains(k) ? scalar(a[k]) : "(absent)") + ", given " +
                (b.contains(k) ? scalar(b[k]) : "(absent)");
-      const std::string d = json_difference(a[k], b[k], sub);
+      const std::string d = json_difference(a[k], b[k], sub, dk);
       if (!d.empty()) return d;
     }
     return "";
@@ -205,6 +208,8 @@ std::unique_ptr<ExperimentStore> ExperimentStore::resume(const std::string& dir,
   } catch (const ConfigError& e) {
     throw ResumeRefused(e.what());
   }
+  // the keys this program has and the stored run's may lack (docs/experiment-db.md)
+  const nlohmann::json defaults = ExperimentConfig().to_json();
   if (given_seed >= 0 && std::uint64_t(given_seed) != run->seed)
     throw ResumeRefused("resume: a different config: seed: stored " + std::to_string(run->seed) +
                         ", given " + std::to_string(given_seed));
@@ -212,11 +217,12 @@ std::unique_ptr<ExperimentStore> ExperimentStore::resume(const std::string& dir,
     if (given->seed != run->seed)
       throw ResumeRefused("resume: a different config: seed: stored " + std::to_string(run->seed) +
                           ", given " + std::to_string(given->seed));
-    const std::string diff = json_difference(run->config_resolved, given->to_json());
+    const std::string diff = json_difference(run->config_resolved, given->to_json(), "", &defaults);
     if (!diff.empty()) throw ResumeRefused("resume: a different config: " + diff);
   }
   {
-    const std::string diff = json_difference(run->config_resolved, out.cfg.to_json());
+    const std::string diff =
+        json_difference(run->config_resolved, out.cfg.to_json(), "", &defaults);
     if (!diff.empty())
       throw ResumeRefused("resume: the stored config reads differently with this program: " + diff);
   }

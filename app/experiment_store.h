@@ -29,9 +29,11 @@ db::EpisodeRow episode_row(const EpisodeRecord& e);
 db::TestRow test_row(const TestRecord& t);
 
 // the first difference between two JSON documents as "key.path: stored A, given B" ("" when
-// equal); objects by key (sorted), arrays by index
+// equal); objects by key (sorted), arrays by index. With `defaults` (a document of the same
+// shape), a key absent from `stored` is no difference where `given` holds its default there: a
+// run stored before the key existed ran with that default.
 std::string json_difference(const nlohmann::json& stored, const nlohmann::json& given,
-                            const std::string& path = "");
+                            const std::string& path = "", const nlohmann::json* defaults = nullptr);
 
 // what a resume continues from
 struct ResumePoint {

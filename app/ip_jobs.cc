@@ -36,7 +36,7 @@ struct WalkMeter {
   const WalkConfig& cfg;
   WalkResult r;
   Eigen::Vector3d start = Eigen::Vector3d::Zero();
-  double yaw0 = 0.0, est_dist = 0.0, est_total = 0.0;
+  double yaw0 = 0.0, yaw_turned = 0.0, est_dist = 0.0, est_total = 0.0;
   double gap_sum = 0.0, hold_sum = 0.0;
   long long gap_n = 0, hold_n = 0;
   HeadingTracker heading{};
@@ -45,6 +45,7 @@ struct WalkMeter {
     if (link.has_truth()) {
       start = net::from_vec(f.truth().base_pos());
       yaw0 = yaw_of_quat(f.truth());
+      yaw_turned = 0.0;
     }
     est_dist = 0.0;
     heading.reset();
@@ -72,7 +73,12 @@ struct WalkMeter {
       gap_sum += gap;
       ++gap_n;
     }
-    if (link.has_truth()) r.heading_change_deg = (yaw_of_quat(f.truth()) - yaw0) * 180.0 / M_PI;
+    if (link.has_truth()) {  // unwrapped: each step's change wrapped to (−π, π], summed
+      const double yaw = yaw_of_quat(f.truth());
+      yaw_turned += std::remainder(yaw - yaw0, 2.0 * M_PI);
+      yaw0 = yaw;
+      r.heading_change_deg = yaw_turned * 180.0 / M_PI;
+    }
     if (std::lround(t / kControlPeriod) % 10 == 0) {
       r.trace_t.push_back(r.duration_s);
       r.trace_x.push_back(r.distance_m + moved(f));

@@ -48,8 +48,11 @@ bool horizontal_axis(const Observation& o, const Eigen::Vector3d& a, Eigen::Vect
 }  // namespace
 
 double lateral_speed(const Observation& o) {
-  Eigen::Vector3d y;
-  return horizontal_axis(o, Eigen::Vector3d::UnitY(), y) ? o.lin_vel.dot(y) : o.lin_vel.y();
+  // up × the horizontal forward axis: horizontal and perpendicular to it however the head tilts
+  Eigen::Vector3d x;
+  if (o.gravity.norm() < 1e-6 || !horizontal_axis(o, Eigen::Vector3d::UnitX(), x))
+    return o.lin_vel.y();
+  return o.lin_vel.dot((-o.gravity.normalized()).cross(x));
 }
 
 double yaw_rate(const Observation& o) {

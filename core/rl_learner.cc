@@ -61,7 +61,8 @@ LearnerConfig LearnerConfig::from_config(const ConfigNode& n, LearnerConfig d) {
   d.noise_correlation = n.number_or("noise_correlation", 0.0, 1.0, d.noise_correlation);
   if (d.noise_correlation >= 1.0) n.at("noise_correlation").fail("expected c in [0, 1)");
   if (d.sde_period > 0 && d.noise_correlation > 0.0)
-    n.at("sde_period").fail("state-dependent noise does not combine with noise_correlation");
+    n.at(n.has("sde_period") ? "sde_period" : "noise_correlation")
+        .fail("state-dependent noise (sde_period) does not combine with noise_correlation");
   d.actor_warmup = n.integer_or("actor_warmup", 0, 1LL << 50, d.actor_warmup);
   d.actor_hidden = int(n.integer_or("actor_hidden", 0, 100000, d.actor_hidden));
   d.critic_hidden = int(n.integer_or("critic_hidden", 1, 100000, d.critic_hidden));

@@ -187,8 +187,10 @@ class Learner {
   long long control_version_ = -1;
   std::mt19937_64 control_rng_;
   Eigen::VectorXd noise_z_;  // the correlated noise's state (empty: a fresh draw next)
-  Eigen::MatrixXd sde_eps_;  // the held ε of state-dependent noise (empty: a fresh draw next)
-  long long sde_acts_ = 0;   // acts since sde_eps_ was drawn
+  // the held ε of state-dependent noise (empty: a fresh draw next); not in run_state(): the
+  // experiment checkpoints between episodes and each episode starts with reset_noise()
+  Eigen::MatrixXd sde_eps_;
+  long long sde_acts_ = 0;  // acts since sde_eps_ was drawn
 
   std::atomic<bool> diverged_{false};
   std::atomic<bool> running_{false};

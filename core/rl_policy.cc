@@ -107,7 +107,8 @@ void GaussianActor::derive_connections() {
 Eigen::VectorXd GaussianActor::noise_std_of_inputs(
     const Eigen::Ref<const Eigen::VectorXd>& z) const {
   if (!sde_) return sigma_;
-  const Eigen::VectorXd v = (connect_ * z.cwiseAbs2()).cwiseQuotient(connect_n_);
+  const Eigen::VectorXd v =
+      (connect_ * z.cwiseMax(-kSdeClip).cwiseMin(kSdeClip).cwiseAbs2()).cwiseQuotient(connect_n_);
   return sigma_.cwiseProduct((v.array() + kSdeFloor * kSdeFloor).sqrt().matrix());
 }
 
@@ -203,8 +204,9 @@ GaussianActor::Sample GaussianActor::sample(const Eigen::VectorXd& x, const Eige
   std::normal_distribution<double> n01;
   Eigen::VectorXd xi(action_dim());
   for (Eigen::Index k = 0; k < xi.size(); ++k) xi[k] = n01(rng);
+  const Eigen::VectorXd zc = z.cwiseMax(-kSdeClip).cwiseMin(kSdeClip);
   const Eigen::VectorXd e =
-      (connect_.cwiseProduct(eps) * z).cwiseQuotient(connect_n_.cwiseSqrt()) + kSdeFloor * xi;
+      (connect_.cwiseProduct(eps) * zc).cwiseQuotient(connect_n_.cwiseSqrt()) + kSdeFloor * xi;
   s.u = s.mean + sigma_.cwiseProduct(e);  // eq. 2.4 with η = σ ⊙ (ε x̃ / √n + f ξ)
   s.log_density = log_density_of(s.u, s.mean, noise_std_of_inputs(z));
   return s;

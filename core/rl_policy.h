@@ -61,7 +61,10 @@ class GaussianActor {
   // (sample(x, eps, rng)), ξ ~ N(0, 1) per draw, f = kSdeFloor. Given x, η is Gaussian with
   // s_k(x)² = σ_k² (Σ_j x̃_j² / n_k + f²): that marginal is the density of every method below.
   // A held ε explores a change of the weights, not of the action alone.
+  // the noise's x̃ is clipped to ±kSdeClip (a feature that hardly moved when the scaler was
+  // fitted would otherwise blow the noise up); μ sees x̃ unclipped
   static constexpr double kSdeFloor = 0.2;
+  static constexpr double kSdeClip = 3.0;
   void set_state_dependent_noise(bool on);
   bool state_dependent_noise() const { return sde_; }
   // s(x): σ, or the state-dependent one

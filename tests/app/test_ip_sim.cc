@@ -225,6 +225,7 @@ TEST(IpJobs, AFallDuringRecordingStopsWithAMessageAndNoData) {
 }
 
 #include "app/experiment.h"
+#include "app/experiment_store.h"
 
 namespace {
 // a light experiment for the suite: a quick fit, half a simulated minute of learning
@@ -381,6 +382,24 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
       ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/quick.json"));
   EXPECT_NO_THROW(
       ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/thesis.json"));
+}
+
+TEST(Experiment, ARunStoredBeforeANewKeyResumesWhereTheKeyHoldsItsDefault) {
+  // a run's stored config lacks the keys added after it started; they ran with their defaults
+  const nlohmann::json defaults = ExperimentConfig().to_json();
+  nlohmann::json stored = defaults;
+  stored["learn"].erase("actor_structure");
+  stored["learn"]["learner"].erase("sde_period");
+  EXPECT_EQ(json_difference(stored, defaults, "", &defaults), "");
+  // without the defaults, or with a value other than the default, it is a difference
+  EXPECT_EQ(json_difference(stored, defaults),
+            "learn.actor_structure: stored (absent), given \"full\"");
+  const nlohmann::json other =
+      ExperimentConfig::parse(R"({"learn": {"learner": {"sde_period": 20}}})", "x.json").to_json();
+  EXPECT_EQ(json_difference(stored, other, "", &defaults).rfind("learn.learner.sde_period: ", 0),
+            0u);
+  // a key the given config lacks is still a difference
+  EXPECT_NE(json_difference(defaults, stored, "", &defaults), "");
 }
 
 TEST(Experiment, RewardTermsFollowEqs55To59) {

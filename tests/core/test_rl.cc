@@ -320,7 +320,7 @@ TEST(RlPolicy, StateDependentNoiseHasTheMarginalItsDensityStatesAndExactGradient
   a.set_input_mask(mask);
   a.set_state_dependent_noise(true);
   const Eigen::VectorXd x = randn(5, rng);
-  const Eigen::VectorXd xs = a.scaler().apply(x).cwiseProduct(mask);
+  const Eigen::VectorXd xs = a.scaler().apply(x).cwiseProduct(mask).cwiseMax(-3.0).cwiseMin(3.0);
   const Eigen::VectorXd s = a.noise_std(x);
   for (int k = 0; k < 3; ++k)
     EXPECT_NEAR(s[k],
@@ -339,12 +339,19 @@ TEST(RlPolicy, StateDependentNoiseHasTheMarginalItsDensityStatesAndExactGradient
     }
   }
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(std::sqrt(m2[k]) / s[k], 1.0, 0.03) << k;
-  // a held ε: two states along one direction get noises along that direction (up to ξ)
+  // a held ε: two draws at the same x differ by the floor's fresh ξ only, E|Δ/σ|² = 2f² per
+  // output (a fresh ε: 2 (s/σ)², here ≥ 2 · 0.5)
   Eigen::MatrixXd eps(3, 5);
   for (Eigen::Index i = 0; i < eps.size(); ++i) eps.data()[i] = std::normal_distribution<>()(rng);
-  const GaussianActor::Sample d1 = a.sample(x, eps, rng), d2 = a.sample(x, eps, rng);
-  EXPECT_LT((d1.u - d2.u).cwiseQuotient(a.sigma()).cwiseAbs().maxCoeff(),
-            8 * GaussianActor::kSdeFloor);
+  const GaussianActor::Sample d1 = a.sample(x, eps, rng);
+  double held = 0.0;
+  for (int i = 0; i < 2000; ++i) {
+    const GaussianActor::Sample p = a.sample(x, eps, rng), q = a.sample(x, eps, rng);
+    held += (p.u - q.u).cwiseQuotient(a.sigma()).squaredNorm() / (3 * 2000);
+  }
+  const double f2 = GaussianActor::kSdeFloor * GaussianActor::kSdeFloor;
+  EXPECT_NEAR(held, 2 * f2, 0.1 * 2 * f2);
+  ASSERT_GT((s.cwiseQuotient(a.sigma())).minCoeff(), 0.5);
   EXPECT_NEAR(d1.log_density, a.log_density(x, d1.u), 1e-10);
   // ∇ ln π against finite differences (s does not depend on θ); the round trip keeps the noise
   const Eigen::VectorXd u = mu + randn(3, rng, 0.3);
@@ -365,6 +372,11 @@ TEST(RlPolicy, StateDependentNoiseHasTheMarginalItsDensityStatesAndExactGradient
   bad["noise"] = "pink";
   EXPECT_THROW(GaussianActor::from_config(ConfigNode::parse(bad.dump(), "a.json"), 5, 3),
                ConfigError);
+  // a feature far outside what the scaler saw: the noise's x̃ is clipped at ±3
+  Eigen::VectorXd far = x;
+  far[0] = a.scaler().mean[0] + 1e4 * a.scaler().scale[0];
+  const Eigen::VectorXd zf = a.scaler().apply(far).cwiseProduct(mask).cwiseMax(-3.0).cwiseMin(3.0);
+  EXPECT_NEAR(a.noise_std(far)[0], a.sigma()[0] * std::sqrt(zf.squaredNorm() / 4 + f2), 1e-12);
   GaussianActor plain = small_actor(8);
   EXPECT_THROW(plain.sample(x, eps, rng), std::logic_error);
   EXPECT_THROW(a.sample(x, Eigen::MatrixXd::Zero(3, 4), rng), std::invalid_argument);
