@@ -26,7 +26,8 @@ struct SpeedFilter {
   bool started = false;
   HeadingTracker heading{};
   void add(const Observation& o) {
-    const double v = 100.0 * (along_start ? heading.add(o, kControlPeriod) : forward_speed(o));
+    const double along = heading.add(o, kControlPeriod);  // the heading is tracked either way
+    const double v = 100.0 * (along_start ? along : forward_speed(o));
     const double a = tau > 0 ? kControlPeriod / (tau + kControlPeriod) : 1.0;
     cm_s = started ? cm_s + a * (v - cm_s) : v;
     started = true;
@@ -76,16 +77,17 @@ double RewardConfig::reward(const Observation& o) const {
   return reward(o, 100.0 * forward_speed(o));
 }
 
-double RewardConfig::reward(const Observation& o, double v_forward_cm_s) const {
+double RewardConfig::reward(const Observation& o, double v_forward_cm_s, double heading_rad) const {
   const double gxy = std::hypot(o.gravity.x(), o.gravity.y());
   const bool single = o.touch[0] != o.touch[1];
   const double vx = std::clamp(v_forward_cm_s, -v_clip_cm_s, v_clip_cm_s);
-  return a0 * vx                            // eq. 5.5 (v_x in cm/s, clipped)
-         - a1 * std::abs(o.ang_vel.y())     // eq. 5.5
-         - a2 * std::max(gxy - g_max, 0.0)  // eq. 5.6
-         - a3 * gxy                         // eq. 5.7
-         - a4 * std::abs(o.ang_vel.z())     // eq. 5.8
-         + a5 * (single ? 1.0 : 0.0);       // eq. 5.9
+  return a0 * vx                               // eq. 5.5 (v_x in cm/s, clipped)
+         - a1 * std::abs(o.ang_vel.y())        // eq. 5.5
+         - a2 * std::max(gxy - g_max, 0.0)     // eq. 5.6
+         - a3 * gxy                            // eq. 5.7
+         - a4 * std::abs(o.ang_vel.z())        // eq. 5.8
+         + a5 * (single ? 1.0 : 0.0)           // eq. 5.9
+         - a_heading * std::abs(heading_rad);  // ours: the heading kept
 }
 
 bool better_test(const TestRecord& candidate, const TestRecord& best) {
@@ -255,10 +257,11 @@ ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::str
     if (l.has("reward")) {
       const ConfigNode r = l.at("reward");
       r.expect_keys({"a0", "a1", "a2", "a3", "a4", "a5", "g_max", "fall_penalty", "v_clip_cm_s",
-                     "speed_filter_s", "heading"});
+                     "speed_filter_s", "heading", "a_heading"});
       RewardConfig& w = c.reward;
       w.speed_filter_s = r.number_or("speed_filter_s", 0, 60, w.speed_filter_s);
       if (r.has("heading")) w.heading = r.choice("heading", {"body", "start"});
+      w.a_heading = r.number_or("a_heading", 0, 1e6, w.a_heading);
       w.a0 = r.number_or("a0", -1e6, 1e6, w.a0);
       w.a1 = r.number_or("a1", -1e6, 1e6, w.a1);
       w.a2 = r.number_or("a2", -1e6, 1e6, w.a2);
@@ -344,7 +347,8 @@ nlohmann::json ExperimentConfig::to_json() const {
               {"fall_penalty", reward.fall_penalty},
               {"v_clip_cm_s", reward.v_clip_cm_s},
               {"speed_filter_s", reward.speed_filter_s},
-              {"heading", reward.heading}}},
+              {"heading", reward.heading},
+              {"a_heading", reward.a_heading}}},
             {"learner", learner.to_json()}}},
           {"eval", {{"short_s", eval_short_s}, {"long_s", eval_long_s}}}};
 }
@@ -505,7 +509,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
       o = observation_from(f, robot);
       walked_s += kControlPeriod;
       v_f.add(o);
-      sum += cfg.reward.reward(o, v_f.cm_s);  // eq. 5.5
+      sum += cfg.reward.reward(o, v_f.cm_s, v_f.heading.heading);  // eq. 5.5
       v_sum += forward_speed(o);
       if (o.fallen) {
         tr.fell = true;
@@ -649,7 +653,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
         o = observation_from(f, robot);
         learned_s += kControlPeriod;
         v_f.add(o);
-        double r = cfg.reward.reward(o, v_f.cm_s);  // eq. 5.5
+        double r = cfg.reward.reward(o, v_f.cm_s, v_f.heading.heading);  // eq. 5.5
         r_step += r;
         // the estimator's fall flag, never the ground truth
         if (o.fallen) r -= cfg.reward.fall_penalty;

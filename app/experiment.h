@@ -39,8 +39,12 @@ struct RewardConfig {
   // or "start", along the heading the episode started with (the yaw rate integrated:
   // HeadingTracker), so a gait that turns away is not paid for walking in a circle
   std::string heading = "body";
+  // −a_heading·|ψ|, ψ the heading turned since the episode's start (rad, HeadingTracker): not
+  // in the thesis (0: off); a gait that keeps its heading is paid for it
+  double a_heading = 0.0;
   double reward(const Observation& o) const;
-  double reward(const Observation& o, double v_forward_cm_s) const;
+  // heading_rad: ψ (only a_heading uses it)
+  double reward(const Observation& o, double v_forward_cm_s, double heading_rad = 0.0) const;
 };
 
 struct ExperimentConfig {

@@ -419,6 +419,12 @@ TEST(Experiment, RewardTermsFollowEqs55To59) {
   o.gravity = {9.81 * std::sin(0.9), 0, -9.81 * std::cos(0.9)};  // tilted beyond 45°
   const double gxy = 9.81 * std::sin(0.9);
   EXPECT_NEAR(w.reward(o), -w.a2 * (gxy - w.g_max) - w.a3 * gxy, 1e-9);
+  // ours: the heading turned since the start costs a_heading per radian, either way round
+  o.gravity = {0, 0, -9.81};
+  EXPECT_NEAR(w.reward(o, 0.0, 0.5), 0.0, 1e-12);  // off by default (the thesis)
+  w.a_heading = 0.3;
+  EXPECT_NEAR(w.reward(o, 0.0, 0.5), -0.15, 1e-12);
+  EXPECT_NEAR(w.reward(o, 0.0, -0.5), -0.15, 1e-12);
   // the coupled roll outputs move both joints of a pair by the same angle
   Eigen::VectorXd u(8);
   u << 1, 2, 3, 4, 5, 6, 7, 8;
