@@ -456,23 +456,27 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     lc.actor_weight_mask = own_joint_weight_mask(output_joints());
   // resumed: the checkpoint's networks (with their scalers), step sizes and replay database
   Learner learner(lc, resume ? Standardizer::identity(47) : Standardizer::fit(S, 1e-3));
-  GaussianActor resumed_best;
-  struct Finalist {
+  // the best tests so far with their actors, best first: the selection's candidates — the best
+  // one, or the cfg.finalists best for the re-test
+  struct Ranked {
     TestRecord test;
     GaussianActor actor;
   };
-  std::vector<Finalist> finalists;  // the best tests so far, best first (cfg.finalists)
+  std::vector<Ranked> ranked;
+  const std::size_t keep = std::size_t(std::max(1, cfg.finalists));
   if (resume) {
     try {
       learner.load(ConfigNode::parse(resume->learner.dump(), "checkpoint: learner"));
       learner.restore(resume->replay,
                       ConfigNode::parse(resume->learner_run.dump(), "checkpoint: learner_run"));
-      if (resume->have_best)
-        resumed_best = GaussianActor::from_config(
-            ConfigNode::parse(resume->best_actor.dump(), "checkpoint: best_actor"), 47, 8);
       for (const auto& [t, a] : resume->finalists)
-        finalists.push_back({t, GaussianActor::from_config(
-                                    ConfigNode::parse(a.dump(), "checkpoint: finalist"), 47, 8)});
+        ranked.push_back({t, GaussianActor::from_config(
+                                 ConfigNode::parse(a.dump(), "checkpoint: finalist"), 47, 8)});
+      if (ranked.empty() && resume->have_best)  // a run without a re-test keeps its best only
+        ranked.push_back(
+            {resume->best,
+             GaussianActor::from_config(
+                 ConfigNode::parse(resume->best_actor.dump(), "checkpoint: best_actor"), 47, 8)});
     } catch (const std::exception& e) {
       return fail(std::string("resume: ") + e.what());
     }
@@ -528,15 +532,9 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
       tr.speed_cm_s = 100.0 * (f.truth().base_pos().x() - start_x) / (double(k) * kControlPeriod);
     return true;
   };
-  GaussianActor best_actor;
-  TestRecord best;
-  bool have_best = false;
   if (resume) {
     res.episodes = resume->episodes;
     res.tests = resume->tests;
-    have_best = resume->have_best;
-    best = resume->best;
-    best_actor = resumed_best;
   }
   auto run_test = [&](int episode_no, double& walked_s) {
     TestRecord tr;
@@ -544,22 +542,16 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     const GaussianActor a = learner.actor();
     if (!test_actor(a, episode_no, walked_s, tr, &why)) return why;
     res.tests.push_back(tr);
-    if (!have_best || better_test(tr, best)) {
-      best = tr;
-      best_actor = a;
-      have_best = true;
-    }
-    if (cfg.finalists > 0) {  // ties keep the earlier, as the selection's
-      auto at = std::find_if(finalists.begin(), finalists.end(),
-                             [&](const Finalist& f) { return better_test(tr, f.test); });
-      finalists.insert(at, {tr, a});
-      if (finalists.size() > std::size_t(cfg.finalists)) finalists.pop_back();
-    }
+    // ranked after the tests it beats, so a tie keeps the earlier
+    auto at = std::find_if(ranked.begin(), ranked.end(),
+                           [&](const Ranked& c) { return better_test(tr, c.test); });
+    ranked.insert(at, {tr, a});
+    if (ranked.size() > keep) ranked.pop_back();
     std::ostringstream s;
     s.precision(3);
     s << "test after episode " << episode_no << ": reward " << tr.reward_mean << ", speed (est.) "
       << tr.speed_est_cm_s << " cm/s" << (tr.fell ? " (fell)" : "")
-      << (best.episode == episode_no ? " — best so far" : "");
+      << (ranked.front().test.episode == episode_no ? " — best so far" : "");
     say(s.str());
     return std::string();
   };
@@ -594,11 +586,12 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     ck.replay = learner.database_bytes();
     ck.episodes = res.episodes;
     ck.tests = res.tests;
-    ck.have_best = have_best;
-    ck.best = best;
-    ck.best_actor = have_best ? best_actor.to_json() : nlohmann::json();
+    ck.have_best = !ranked.empty();
+    ck.best = ck.have_best ? ranked.front().test : TestRecord();
+    ck.best_actor = ck.have_best ? ranked.front().actor.to_json() : nlohmann::json();
     ck.finalists.clear();
-    for (const Finalist& f : finalists) ck.finalists.emplace_back(f.test, f.actor.to_json());
+    if (cfg.finalists > 0)
+      for (const Ranked& c : ranked) ck.finalists.emplace_back(c.test, c.actor.to_json());
     ck.report = res.report;
     std::string why;
     return hooks.checkpoint(ck, &why) ? std::string() : "checkpoint: " + why;
@@ -720,16 +713,16 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   learner.stop();  // real time: the thread's last step is done (lockstep: nothing runs)
   // the re-test of the finalists: each walks the same retest_runs standing starts (other than
   // the learning's and the tests'); the best mean score, without a fall, is selected
-  res.report["selected_by"] = have_best ? "test" : "last";
-  if (!finalists.empty()) {
+  res.report["selected_by"] = ranked.empty() ? "last" : "test";
+  std::size_t chosen = 0;  // in ranked
+  if (cfg.finalists > 0 && !ranked.empty()) {
     // part of the learning stage: its walking is reserved from the learning time
-    say("learn: re-testing " + std::to_string(finalists.size()) + " finalists, " +
+    say("learn: re-testing " + std::to_string(ranked.size()) + " finalists, " +
         std::to_string(cfg.retest_runs) + " tests each");
     nlohmann::json rj = nlohmann::json::array();
-    std::size_t chosen = 0;
     TestRecord chosen_mean;
-    for (std::size_t i = 0; i < finalists.size(); ++i) {
-      TestRecord mean = finalists[i].test;
+    for (std::size_t i = 0; i < ranked.size(); ++i) {
+      TestRecord mean = ranked[i].test;
       mean.fell = false;
       mean.score = 0.0;
       nlohmann::json scores = nlohmann::json::array(), est = scores, truth = scores;
@@ -737,7 +730,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
         TestRecord tr;
         std::string why;
         if (stopped()) return fail(kStopped);
-        if (!test_actor(finalists[i].actor, kRetestStart + r, learned_s, tr, &why))
+        if (!test_actor(ranked[i].actor, kRetestStart + r, learned_s, tr, &why))
           return fail("retest: " + why);
         mean.fell = mean.fell || tr.fell;
         mean.score += tr.score / cfg.retest_runs;
@@ -745,8 +738,8 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
         est.push_back(tr.speed_est_cm_s);
         if (link.has_truth()) truth.push_back(tr.speed_cm_s);
       }
-      rj.push_back({{"episode", finalists[i].test.episode},
-                    {"test_score", finalists[i].test.score},
+      rj.push_back({{"episode", ranked[i].test.episode},
+                    {"test_score", ranked[i].test.score},
                     {"scores", scores},
                     {"mean_score", mean.score},
                     {"fell", mean.fell},
@@ -756,25 +749,24 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
       std::ostringstream m;
       m.precision(3);
       m << "retest: the actor tested after episode " << mean.episode << ": score "
-        << finalists[i].test.score << " in its test, " << mean.score << " re-tested"
+        << ranked[i].test.score << " in its test, " << mean.score << " re-tested"
         << (mean.fell ? " (fell)" : "");
       say(m.str());
       if (i == 0 || better_test(mean, chosen_mean)) chosen = i, chosen_mean = mean;
       stage("learn", std::min(1.0, learned_s / learn_s));
     }
-    best = finalists[chosen].test;
-    best_actor = finalists[chosen].actor;
     res.report["retest"] = rj;
     res.report["selected_by"] = "retest";
   }
   // stage 6: evaluate the initial and the optimized policy (the actor's mean, no noise)
   stage("evaluate", 0.0);
   say("stage evaluate");
-  const GaussianActor actor = have_best ? best_actor : learner.actor();
-  if (have_best) {
-    res.report["selected_test_episode"] = best.episode;
+  const GaussianActor actor = ranked.empty() ? learner.actor() : ranked[chosen].actor;
+  if (!ranked.empty()) {
+    const int episode_no = ranked[chosen].test.episode;
+    res.report["selected_test_episode"] = episode_no;
     say("stage evaluate: the optimized policy is the actor tested after episode " +
-        std::to_string(best.episode));
+        std::to_string(episode_no));
   }
   // the actor's mean, held for action_repeat control steps as in learning
   long long calls = 0;

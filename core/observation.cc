@@ -24,35 +24,29 @@ Observation observe(const RobotDescription& robot, const RawState& raw, const Es
   return o;
 }
 
-double forward_speed(const Observation& o) {
-  if (o.gravity.norm() < 1e-6) return o.lin_vel.x();
-  const Eigen::Vector3d down = o.gravity.normalized();
-  Eigen::Vector3d x = Eigen::Vector3d::UnitX() - down * down.x();
-  if (x.norm() < 1e-6) return o.lin_vel.x();
-  return o.lin_vel.dot(x.normalized());
-}
-
 namespace {
-// the head frame's axis `a` made horizontal by the estimated gravity (empty when vertical)
-bool horizontal_axis(const Observation& o, const Eigen::Vector3d& a, Eigen::Vector3d& out) {
-  if (o.gravity.norm() < 1e-6) {
-    out = a;
-    return true;
-  }
+// the head frame's x axis made horizontal by the estimated gravity, normalised; false without a
+// gravity estimate or with the axis vertical
+bool horizontal_forward(const Observation& o, Eigen::Vector3d& x) {
+  if (o.gravity.norm() < 1e-6) return false;
   const Eigen::Vector3d down = o.gravity.normalized();
-  out = a - down * down.dot(a);
-  if (out.norm() < 1e-6) return false;
-  out.normalize();
+  x = Eigen::Vector3d::UnitX() - down * down.x();
+  if (x.norm() < 1e-6) return false;
+  x.normalize();
   return true;
 }
 }  // namespace
 
+double forward_speed(const Observation& o) {
+  Eigen::Vector3d x;
+  return horizontal_forward(o, x) ? o.lin_vel.dot(x) : o.lin_vel.x();
+}
+
 double lateral_speed(const Observation& o) {
   // up × the horizontal forward axis: horizontal and perpendicular to it however the head tilts
   Eigen::Vector3d x;
-  if (o.gravity.norm() < 1e-6 || !horizontal_axis(o, Eigen::Vector3d::UnitX(), x))
-    return o.lin_vel.y();
-  return o.lin_vel.dot((-o.gravity.normalized()).cross(x));
+  return horizontal_forward(o, x) ? o.lin_vel.dot((-o.gravity.normalized()).cross(x))
+                                  : o.lin_vel.y();
 }
 
 double yaw_rate(const Observation& o) {
@@ -144,16 +138,16 @@ Eigen::MatrixXd own_joint_weight_mask(const std::vector<std::vector<int>>& outpu
 }
 
 Eigen::VectorXd full_state_mask(const std::vector<std::string>& groups) {
-  const int* kSize = kGroupSize;
   Eigen::VectorXd m = Eigen::VectorXd::Zero(state_dim(StateSet::kFull));
   for (const std::string& name : groups) {
     int start = 0;
     std::size_t k = 0;
-    for (; k < full_state_groups().size() && full_state_groups()[k] != name; ++k) start += kSize[k];
+    for (; k < full_state_groups().size() && full_state_groups()[k] != name; ++k)
+      start += kGroupSize[k];
     if (k == full_state_groups().size())
       throw std::invalid_argument("unknown state group '" + name + "' (expected " +
                                   full_state_group_list() + ")");
-    m.segment(start, kSize[k]).setOnes();
+    m.segment(start, kGroupSize[k]).setOnes();
   }
   return m;
 }

@@ -18,12 +18,18 @@ Eigen::VectorXd read_vec(const ConfigNode& n, int size, double lo, double hi) {
   return Eigen::Map<const Eigen::VectorXd>(v.data(), size);
 }
 
+// every entry 0 or 1 (a mask)
+template <typename Derived>
+bool zero_one(const Eigen::DenseBase<Derived>& m) {
+  return ((m.derived().array() == 0.0) || (m.derived().array() == 1.0)).all();
+}
+
 // an input mask (1 keeps a standardised feature, 0 holds it at its mean), checked; all ones
 // becomes empty (every input)
 Eigen::VectorXd checked_input_mask(const Eigen::VectorXd& mask, int state_dim, const char* who) {
   if (mask.size() != 0 && mask.size() != state_dim)
     throw std::invalid_argument(std::string(who) + ": the input mask must have the state's size");
-  if (mask.size() > 0 && !((mask.array() == 0.0) || (mask.array() == 1.0)).all())
+  if (mask.size() > 0 && !zero_one(mask))
     throw std::invalid_argument(std::string(who) + ": the input mask must hold 0 or 1");
   return mask.size() > 0 && (mask.array() == 1.0).all() ? Eigen::VectorXd() : mask;
 }
@@ -42,8 +48,7 @@ void input_mask_to_json(const Eigen::VectorXd& mask, nlohmann::json& j) {
 Eigen::VectorXd input_mask_from_config(const ConfigNode& n, int state_dim) {
   if (!n.has("input_mask")) return {};
   const Eigen::VectorXd m = read_vec(n.at("input_mask"), state_dim, 0.0, 1.0);
-  if (!((m.array() == 0.0) || (m.array() == 1.0)).all())
-    n.at("input_mask").fail("expected 0 or 1 per input");
+  if (!zero_one(m)) n.at("input_mask").fail("expected 0 or 1 per input");
   return m;
 }
 }  // namespace
@@ -133,8 +138,7 @@ void GaussianActor::set_weight_mask(const Eigen::MatrixXd& mask) {
     throw std::invalid_argument("actor: a weight mask needs a linear actor (no hidden layer)");
   if (mask.rows() != action_dim() || mask.cols() != state_dim())
     throw std::invalid_argument("actor: the weight mask must be action_dim × state_dim");
-  if (!((mask.array() == 0.0) || (mask.array() == 1.0)).all())
-    throw std::invalid_argument("actor: the weight mask must hold 0 or 1");
+  if (!zero_one(mask)) throw std::invalid_argument("actor: the weight mask must hold 0 or 1");
   weight_mask_ = (mask.array() == 1.0).all() ? Eigen::MatrixXd() : mask;
   apply_weight_mask(net_.params());
   derive_connections();
@@ -305,8 +309,7 @@ GaussianActor GaussianActor::from_config(const ConfigNode& n, int state_dim, int
     for (int k = 0; k < action_dim; ++k) {
       const ConfigNode row = w.at(std::size_t(k));
       m.row(k) = read_vec(row, state_dim, 0.0, 1.0).transpose();
-      if (!((m.row(k).array() == 0.0) || (m.row(k).array() == 1.0)).all())
-        row.fail("expected 0 or 1 per input");
+      if (!zero_one(m.row(k))) row.fail("expected 0 or 1 per input");
     }
     if (((m.array() == 0.0) && (a.net_.weights(0).array() != 0.0)).any())
       w.fail("the net has a non-zero weight where the mask holds it at 0");

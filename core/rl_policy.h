@@ -60,9 +60,9 @@ class GaussianActor {
   // f ξ_k), the sum over the n_k inputs output k sees, ε ~ N(0, I) drawn by the caller and held
   // (sample(x, eps, rng)), ξ ~ N(0, 1) per draw, f = kSdeFloor. Given x, η is Gaussian with
   // s_k(x)² = σ_k² (Σ_j x̃_j² / n_k + f²): that marginal is the density of every method below.
-  // A held ε explores a change of the weights, not of the action alone.
-  // the noise's x̃ is clipped to ±kSdeClip (a feature that hardly moved when the scaler was
-  // fitted would otherwise blow the noise up); μ sees x̃ unclipped
+  // A held ε explores a change of the weights, not of the action alone. The noise's x̃ is clipped to
+  // ±kSdeClip (a feature that hardly moved when the scaler was fitted would otherwise blow the
+  // noise up); μ sees x̃ unclipped
   static constexpr double kSdeFloor = 0.2;
   static constexpr double kSdeClip = 3.0;
   void set_state_dependent_noise(bool on);
@@ -101,7 +101,7 @@ class GaussianActor {
                             Mlp::Workspace& scratch) const;
 
   // {"net":..., "scaler":..., "a_min":[..], "a_max":[..], "sigma":[..]} (+ "input_mask": [..],
-  // "weight_mask": [[..] per output] when set)
+  // "weight_mask": [[..] per output], "noise": "state_dependent" when set)
   nlohmann::json to_json() const;
   // throws ConfigError naming the field on a wrong shape (state_dim, action_dim as expected)
   static GaussianActor from_config(const ConfigNode& n, int state_dim, int action_dim);
