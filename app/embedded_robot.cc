@@ -5,7 +5,7 @@
 namespace bipedlab {
 
 EmbeddedRobot::EmbeddedRobot(const std::string& key, bool lockstep, std::uint64_t seed,
-                             std::uint16_t port)
+                             std::uint16_t port, const std::string& estimator_path)
     : robot_(RobotDescription::load(RobotDescription::default_path())),
       gait_(Gait::load(Gait::default_path(), robot_)) {
   auto model = sim::RobotModel::load(sim::RobotModel::default_path(), robot_);
@@ -15,7 +15,8 @@ EmbeddedRobot::EmbeddedRobot(const std::string& key, bool lockstep, std::uint64_
   backend_->set_standing_posture(gait_.postures[0]);
   if (backend_->configure() != Result::kOk) throw std::runtime_error(backend_->last_error());
   loop_ = std::make_unique<ResidentLoop>(*backend_, robot_, gait_, SupervisorConfig{}, lockstep);
-  loop_->enable_estimator(EstimatorConfig::load(EstimatorConfig::default_path()));
+  loop_->enable_estimator(EstimatorConfig::load(
+      estimator_path.empty() ? EstimatorConfig::default_path() : estimator_path));
   net::ServerConfig cfg;
   cfg.address = "127.0.0.1";
   cfg.port = port;

@@ -14,9 +14,10 @@ namespace bipedlab {
 
 class EmbeddedRobot {
  public:
-  // starts at once; throws ConfigError / std::runtime_error on bad files or a failed start
+  // starts at once; throws ConfigError / std::runtime_error on bad files or a failed start;
+  // estimator_path: the resident's estimator config (empty: resources/robot/estimator.json)
   EmbeddedRobot(const std::string& key, bool lockstep, std::uint64_t seed = 1,
-                std::uint16_t port = 0);
+                std::uint16_t port = 0, const std::string& estimator_path = "");
   ~EmbeddedRobot();
   std::uint16_t port() const { return server_->port(); }
   sim::SimBackend& backend() { return *backend_; }

@@ -63,6 +63,14 @@ std::string load_key_arg(const Args& args) {
   }
 }
 
+namespace {
+// the embedded robot's estimator config, as replay-estimator names it (a resident's is its own)
+void add_estimator_config(nlohmann::json& report, const Args& args) {
+  if (!args.has("connect"))
+    report["estimator_config"] = args.str("estimator", EstimatorConfig::default_path());
+}
+}  // namespace
+
 RobotSession::RobotSession(const Args& args, std::uint64_t seed, bool truth,
                            const std::string& program, bool calibrate_embedded)
     : robot(RobotDescription::load(RobotDescription::default_path())),
@@ -72,13 +80,18 @@ RobotSession::RobotSession(const Args& args, std::uint64_t seed, bool truth,
   opts.name = "bipedlab-learner";
   if (args.has("connect") && args.flag("realtime"))
     throw UsageError("--realtime: only for the embedded robot (a resident keeps its own time)");
+  if (args.has("connect") && args.has("estimator"))
+    throw UsageError(
+        "--estimator: only for the embedded robot (a resident reads its own: bipedlab-resident "
+        "--estimator FILE)");
   if (args.has("connect")) {
     if (!net::parse_host_port(args.str("connect", ""), opts.host, opts.port))
       throw UsageError("--connect: expected HOST:PORT, got '" + args.str("connect", "") + "'");
   } else {
     // --realtime: the embedded robot keeps its own 100 Hz clock (the experiment's learner then
     // runs its optimisation thread beside the control loop)
-    embedded = std::make_unique<EmbeddedRobot>(opts.key, !args.flag("realtime"), seed);
+    embedded = std::make_unique<EmbeddedRobot>(opts.key, !args.flag("realtime"), seed, 0,
+                                               args.str("estimator", ""));
     opts.port = embedded->port();
   }
   try {
@@ -265,6 +278,7 @@ int cmd_walk(const Args& args) {
   report["controller"] = gait_only ? "initial_gait" : lp.controller_name();
   if (!gait_only) report["policy"] = args.str("policy", "");
   report["seed"] = wc.seed;
+  add_estimator_config(report, args);
   progress_line(args, "walked " + std::to_string(r.duration_s) + " s at " +
                           std::to_string(r.speed_cm_s) + " cm/s (" + r.speed_source + "), " +
                           std::to_string(r.falls) + " falls");
@@ -366,6 +380,7 @@ int cmd_experiment(const Args& args) {
   if (!s.finish_recording()) return 1;
   nlohmann::json report = r.report;
   report["command"] = "experiment";
+  add_estimator_config(report, args);
   report["config"] = have_file ? args.positional()[1] : ExperimentStore::db_path(out);
   report["out"] = out;
   report["database"] = ExperimentStore::db_path(out);

@@ -118,6 +118,10 @@ int cmd_record(const Args& args) {
         "--mode none: the embedded lockstep robot only moves when stepped; observe it with "
         "--realtime");
   if (args.has("seed") && remote) throw UsageError("--seed: only for the embedded robot");
+  if (args.has("estimator") && remote)
+    throw UsageError(
+        "--estimator: only for the embedded robot (a resident reads its own: bipedlab-resident "
+        "--estimator FILE)");
   net::ClientOptions opts;
   opts.key = load_key_arg(args);
   opts.name = "bipedlab-record";
@@ -131,7 +135,8 @@ int cmd_record(const Args& args) {
   const RobotDescription robot = RobotDescription::load(RobotDescription::default_path());
   std::unique_ptr<EmbeddedRobot> embedded;
   if (!remote) {
-    embedded = std::make_unique<EmbeddedRobot>(opts.key, !args.flag("realtime"), seed);
+    embedded = std::make_unique<EmbeddedRobot>(opts.key, !args.flag("realtime"), seed, 0,
+                                               args.str("estimator", ""));
     opts.port = embedded->port();
     source = std::string("embedded sim (") + (args.flag("realtime") ? "real time" : "lockstep") +
              ", seed " + std::to_string(seed) + ")";

@@ -238,7 +238,7 @@ SweepSpec SweepSpec::load(const std::string& path) {
 SweepSpec SweepSpec::parse(const std::string& text, const std::string& origin,
                            const std::string& base_dir) {
   const ConfigNode n = ConfigNode::parse(text, origin);
-  n.expect_keys({"description", "base", "configs", "seeds"});
+  n.expect_keys({"description", "base", "configs", "seeds", "estimator"});
   {
     std::string where;
     const std::string dup = repeated_key(text, &where);
@@ -286,6 +286,15 @@ SweepSpec SweepSpec::parse(const std::string& text, const std::string& origin,
     ExperimentConfig::parse(check.dump(), origin + ": configs." + name);  // ConfigError
     s.configs.emplace_back(name, merged);
   }
+  if (n.has("estimator")) {
+    // the robots' estimator (e.g. ../robot/estimator-rolling.json), checked here
+    const ConfigNode e = n.at("estimator");
+    std::string p = e.as_string();
+    if (p.empty()) e.fail("expected a file name");
+    if (p[0] != '/' && file_exists(base_dir + "/" + p)) p = base_dir + "/" + p;
+    EstimatorConfig::load(p);  // ConfigError names the file and the field
+    s.estimator = p;
+  }
   if (!n.has("seeds")) n.fail("expected \"seeds\": [1, 2, ...]");
   const ConfigNode ss = n.at("seeds");
   ss.expect_array();
@@ -302,7 +311,7 @@ SweepSpec SweepSpec::parse(const std::string& text, const std::string& origin,
 json SweepSpec::to_json() const {
   json c = json::array();
   for (const auto& [name, cfg] : configs) c.push_back({{"name", name}, {"config", cfg}});
-  return {{"origin", origin}, {"configs", c}, {"seeds", seeds}};
+  return {{"origin", origin}, {"configs", c}, {"seeds", seeds}, {"estimator", estimator}};
 }
 
 SweepSpec SweepSpec::from_json(const json& j) {
@@ -311,6 +320,7 @@ SweepSpec SweepSpec::from_json(const json& j) {
   for (const auto& c : j.at("configs"))
     s.configs.emplace_back(c.at("name").get<std::string>(), c.at("config"));
   s.seeds = j.at("seeds").get<std::vector<std::uint64_t>>();
+  s.estimator = j.value("estimator", std::string());
   return s;
 }
 
@@ -416,7 +426,7 @@ SweepOutcome run_sweep_job(const SweepSpec& spec, const SweepJob& job, int rank)
     const std::string key = random_key();
     const RobotDescription robot = RobotDescription::load(RobotDescription::default_path());
     const Gait gait = Gait::load(Gait::default_path(), robot);
-    EmbeddedRobot embedded(key, true, cfg.seed);
+    EmbeddedRobot embedded(key, true, cfg.seed, 0, spec.estimator);
     net::ClientOptions opts;
     opts.key = key;
     opts.name = "bipedlab-learner";
@@ -428,6 +438,9 @@ SweepOutcome run_sweep_job(const SweepSpec& spec, const SweepJob& job, int rank)
         throw std::runtime_error("the embedded robot's IMU calibration failed: " + why);
     }
     out.result = run_experiment(*link, robot, gait, cfg, ExperimentHooks{});
+    // as `experiment` reports it
+    out.result.report["estimator_config"] =
+        spec.estimator.empty() ? EstimatorConfig::default_path() : spec.estimator;
     out.ok = out.result.ok;
     out.error = out.result.error;
   } catch (const std::exception& e) {

@@ -33,6 +33,8 @@ struct SweepSpec {
   // name → the resolved experiment config (JSON, without the seed), in name order
   std::vector<std::pair<std::string, nlohmann::json>> configs;
   std::vector<std::uint64_t> seeds;
+  // the embedded robots' estimator config ("estimator": a file; empty: the default file)
+  std::string estimator;
 
   std::vector<SweepJob> jobs() const;
   // the job's experiment config text (the resolved config with "seed": job.seed) and parsed

@@ -33,7 +33,8 @@ EstimatorConfig config_from(const ConfigNode& root) {
   c.init_duration_s = imu.number("init_duration_s", 0.01, 10.0);
   ConfigNode m = root.at("model");
   m.expect_keys({"joint_velocity_source", "difference_steps", "mass_kg", "force_split",
-                 "support_hysteresis"});
+                 "support_hysteresis", "contact", "sole_half_length_m", "sole_half_width_m",
+                 "contact_softness_m"});
   c.velocity_source =
       m.choice("joint_velocity_source", {"register", "position_difference"}) == "register"
           ? JointVelocitySource::kRegister
@@ -44,6 +45,12 @@ EstimatorConfig config_from(const ConfigNode& root) {
                       ? ForceSplit::kLateral
                       : ForceSplit::kFootLine;
   c.support_hysteresis = m.number("support_hysteresis", 0.0, 0.9);
+  if (m.has("contact"))
+    c.contact = m.choice("contact", {"flat", "rolling"}) == "flat" ? FootContact::kFlat
+                                                                   : FootContact::kRolling;
+  c.sole_half_length_m = m.number_or("sole_half_length_m", 0.001, 0.5, c.sole_half_length_m);
+  c.sole_half_width_m = m.number_or("sole_half_width_m", 0.001, 0.5, c.sole_half_width_m);
+  c.contact_softness_m = m.number_or("contact_softness_m", 1e-5, 0.1, c.contact_softness_m);
   ConfigNode f = root.at("fusion");
   f.expect_keys({"beta_v", "beta_g", "delay_s"});
   c.beta_v = f.number("beta_v", 0.0, 1.0);
@@ -221,6 +228,50 @@ void Estimator::correct(const Eigen::Vector3d& v_km) {
   }
 }
 
+Eigen::Vector3d Estimator::rolling_velocity(const JointVector& q, Side support,
+                                            const Eigen::Vector3d& leg_ang_vel) {
+  // the model's time t − τ_d: its joints, the gyro over the differencing window, the fused
+  // gravity of then (head frame)
+  const int k = cfg_.velocity_source == JointVelocitySource::kRegister
+                    ? 1
+                    : std::min(cfg_.difference_steps, joints_n_ - 1);
+  Eigen::Vector3d gyro = Eigen::Vector3d::Zero();
+  if (k <= 0 || cfg_.velocity_source == JointVelocitySource::kRegister) {
+    gyro = joints_back(delay_steps_).gyro;
+  } else {
+    // trapezoid mean over the window the position difference spans
+    for (int j = 0; j <= k; ++j) gyro += (j == 0 || j == k ? 0.5 : 1.0) * joints_back(j).gyro;
+    gyro /= static_cast<double>(k);
+  }
+  const Eigen::Vector3d g = hist_back(delay_steps_).g;
+  if (g.squaredNorm() < 1e-6) return Eigen::Vector3d::Zero();
+  const Eigen::Vector3d up = -g.normalized();
+  // the sole's corners in the head frame; the lowest carries the contact (softmin of heights)
+  const Eigen::Isometry3d foot = kin_.head_in_foot(q, support).inverse();
+  std::array<Eigen::Vector3d, 4> corner;
+  std::array<double, 4> height{};
+  double lowest = 1e9;
+  for (int i = 0; i < 4; ++i) {
+    const double x = (i & 1) ? cfg_.sole_half_length_m : -cfg_.sole_half_length_m;
+    const double y = (i & 2) ? cfg_.sole_half_width_m : -cfg_.sole_half_width_m;
+    corner[static_cast<std::size_t>(i)] = foot * Eigen::Vector3d(x, y, 0.0);
+    height[static_cast<std::size_t>(i)] = corner[static_cast<std::size_t>(i)].dot(up);
+    lowest = std::min(lowest, height[static_cast<std::size_t>(i)]);
+  }
+  Eigen::Vector3d p_c = Eigen::Vector3d::Zero();
+  double sum = 0.0;
+  for (std::size_t i = 0; i < 4; ++i) {
+    const double w = std::exp(-(height[i] - lowest) / cfg_.contact_softness_m);
+    p_c += w * corner[i];
+    sum += w;
+  }
+  p_c /= sum;
+  // the foot turns by the head's rotation less the leg's; p_c stays put, so the head (the
+  // origin of its frame) moves by ω_foot × (0 − p_c) besides the leg's own motion
+  const Eigen::Vector3d w_foot = gyro - leg_ang_vel;
+  return -w_foot.cross(p_c);
+}
+
 void Estimator::update(const RawState& raw) {
   est_.time = raw.time;
   est_.corrected = false;
@@ -288,7 +339,7 @@ void Estimator::update(const RawState& raw) {
   detect_phase(q, raw.touch);
   last_support_ = est_.support;
   joints_head_ = (joints_head_ + 1) % joints_.size();
-  joints_[joints_head_] = {q, est_.support, legs_ok};
+  joints_[joints_head_] = {q, est_.support, legs_ok, w};
   joints_n_ = std::min(joints_n_ + 1, static_cast<int>(joints_.size()));
 
   // kinematic model (eqs 4.14-4.17): gravity from this step's joints; the velocities from the
@@ -303,6 +354,8 @@ void Estimator::update(const RawState& raw) {
       kin_.gravity_in_head(q, now, Eigen::Vector3d(0, 0, -cfg_.gravity_m_s2));  // eq 4.14
   const Vector6 twist = kin_.head_twist(lagged.q, qdot, then);                  // eqs 4.15-4.17
   est_.model.lin_vel = twist.head<3>();
+  if (cfg_.contact == FootContact::kRolling && initialised_ && hist_n_ > delay_steps_)
+    est_.model.lin_vel += rolling_velocity(lagged.q, then, twist.tail<3>());
   est_.model.ang_vel = twist.tail<3>();
   est_.model_valid = est_.support >= 0 && legs_ok;
 

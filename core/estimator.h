@@ -31,6 +31,13 @@ enum class ForceSplit {
   kFootLine,  // along the horizontal line from one sole to the other (the general 1-D split)
 };
 
+// how the support foot touches the ground in the kinematic model
+enum class FootContact {
+  kFlat,     // the thesis: the support foot's frame does not move (eqs 4.15-4.17)
+  kRolling,  // the foot may roll about its lowest sole point; its rotation is the gyro's ω
+             // minus the leg's (docs/estimator.md)
+};
+
 struct EstimatorConfig {
   // IMU
   double gravity_m_s2 = 9.81;
@@ -41,6 +48,11 @@ struct EstimatorConfig {
   double mass_kg = 1.65;     // F_g = m·g of eq 4.23
   ForceSplit force_split = ForceSplit::kLateral;
   double support_hysteresis = 0.1;  // |phase| below this keeps the previous support leg
+  FootContact contact = FootContact::kFlat;
+  // the sole's rectangle about the foot frame's origin (m): the corners the foot rolls about
+  double sole_half_length_m = 0.05, sole_half_width_m = 0.03;
+  // how much lower (m) a corner must be to carry the contact alone (softmin of the heights)
+  double contact_softness_m = 0.002;
   // data fusion
   double beta_v = 0.2;   // eq 4.19, per 10 ms step
   double beta_g = 0.05;  // eq 4.21, per 10 ms step (velocity error in m/s)
@@ -121,6 +133,7 @@ class Estimator {
     JointVector q = JointVector::Zero();
     int support = -1;
     bool legs_ok = false;
+    Eigen::Vector3d gyro = Eigen::Vector3d::Zero();  // the calibrated gyro of the step
   };
 
   void invalidate(const char* why);
@@ -129,6 +142,9 @@ class Estimator {
   Entry& hist_back(int steps);
   void propagate(const Eigen::Vector3d& w, const Eigen::Vector3d& f, double dt);
   void correct(const Eigen::Vector3d& v_km);
+  // the rolling-contact term −ω_foot × p_c of the head's velocity (head frame)
+  Eigen::Vector3d rolling_velocity(const JointVector& q, Side support,
+                                   const Eigen::Vector3d& leg_ang_vel);
 
   RobotDescription robot_;
   EstimatorConfig cfg_;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/observation.h"
+
 namespace bipedlab::rec {
 
 namespace {
@@ -35,23 +37,51 @@ struct Stat {
   nlohmann::json json() const { return {{"rms", rms()}, {"max", max}}; }
 };
 
+// the forward speed (m/s) of a head-frame velocity: along the head's x axis made horizontal
+double forward_of(const Eigen::Vector3d& v, const Eigen::Vector3d& gravity) {
+  Observation o;
+  o.lin_vel = v;
+  o.gravity = gravity;
+  return forward_speed(o);
+}
+
 // the truth comparison of one estimate stream (the thesis's figures, as sim/ins_eval names them)
+// over every frame, and over the walking frames alone (gait and external modes) with the mean
+// forward speeds the learner's reward and a walk's speed are made of
 struct TruthStats {
   Stat vel_imu, vel_km, vel_fused, grav_fused, grav_imu;
-  void add(const Estimate& e, const wire::GroundTruth& t) {
+  Stat walk_vel_km, walk_vel_fused, walk_grav_fused;
+  double walk_fwd_fused = 0.0, walk_fwd_km = 0.0, walk_fwd_true = 0.0;
+  void add(const Estimate& e, const wire::GroundTruth& t, bool walking) {
     const Eigen::Vector3d v = v3(t.imu_lin_vel()), g = v3(t.gravity_imu());
     vel_imu.add((e.imu.lin_vel - v).norm());
     vel_km.add((e.model.lin_vel - v).norm());
     vel_fused.add((e.fused.lin_vel - v).norm());
     grav_fused.add(angle_deg(e.fused.gravity, g));
     grav_imu.add(angle_deg(e.imu.gravity, g));
+    if (!walking) return;
+    walk_vel_km.add((e.model.lin_vel - v).norm());
+    walk_vel_fused.add((e.fused.lin_vel - v).norm());
+    walk_grav_fused.add(angle_deg(e.fused.gravity, g));
+    walk_fwd_fused += forward_of(e.fused.lin_vel, e.fused.gravity);
+    walk_fwd_km += forward_of(e.model.lin_vel, e.fused.gravity);
+    walk_fwd_true += forward_of(v, g);
   }
   nlohmann::json json() const {
+    const double n = static_cast<double>(std::max<std::uint64_t>(walk_vel_km.n, 1));
     return {{"vel_rms_imu", vel_imu.rms()},
             {"vel_rms_km", vel_km.rms()},
             {"vel_rms_fused", vel_fused.rms()},
             {"gravity_err_deg_imu", grav_imu.rms()},
-            {"gravity_err_deg_fused", grav_fused.rms()}};
+            {"gravity_err_deg_fused", grav_fused.rms()},
+            {"walking",
+             {{"frames", walk_vel_km.n},
+              {"vel_rms_km", walk_vel_km.rms()},
+              {"vel_rms_fused", walk_vel_fused.rms()},
+              {"gravity_err_deg_fused", walk_grav_fused.rms()},
+              {"speed_fused_cm_s", 100.0 * walk_fwd_fused / n},
+              {"speed_km_cm_s", 100.0 * walk_fwd_km / n},
+              {"speed_true_cm_s", 100.0 * walk_fwd_true / n}}}};
   }
 };
 
@@ -188,8 +218,9 @@ ReplayResult replay_estimator(LogReader& log, const RobotDescription& robot,
       if (mine.fallen != rec.fallen) ++fall_mismatch;
       if (f.has_truth()) {
         ++truth_frames;
-        truth_rec.add(rec, f.truth());
-        truth_rep.add(mine, f.truth());
+        const bool walking = f.mode() == wire::MODE_GAIT || f.mode() == wire::MODE_EXTERNAL;
+        truth_rec.add(rec, f.truth(), walking);
+        truth_rep.add(mine, f.truth(), walking);
       }
     }
     // a calibration applied at this step changes the estimator from the next step on

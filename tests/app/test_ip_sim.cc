@@ -382,6 +382,8 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
       ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/quick.json"));
   EXPECT_NO_THROW(
       ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/thesis.json"));
+  EXPECT_NO_THROW(ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) +
+                                         "/experiments/quick-sde.json"));
 }
 
 TEST(Experiment, ARunStoredBeforeANewKeyResumesWhereTheKeyHoldsItsDefault) {

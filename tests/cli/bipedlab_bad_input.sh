@@ -26,6 +26,9 @@ expect fit_missing_dataset "nope.json" --headless fit-ip --out "$TMP/o" --datase
 expect walk_no_policy "walk: --policy FILE is required" --headless walk
 expect walk_old_policy "oldpolicy.json: version: version 7 is not supported" --headless walk --policy "$TMP/oldpolicy.json"
 expect walk_bad_connect "--connect: expected HOST:PORT, got 'nowhere'" --headless walk --gait-mode --connect nowhere
+expect walk_estimator_connect "--estimator: only for the embedded robot" --headless walk --gait-mode --estimator x.json --connect 127.0.0.1:9
+expect walk_missing_estimator "/nonexistent/est.json: cannot open file" --headless walk --gait-mode --duration 1 --estimator /nonexistent/est.json
+expect record_estimator_connect "--estimator: only for the embedded robot" --headless record --out "$TMP/r.blog" --estimator x.json --connect 127.0.0.1:9
 expect walk_bad_record "--record: cannot create /nonexistent/x.blog" --headless walk --gait-mode --duration 1 --record /nonexistent/x.blog
 # the embedded robot, probed for 1 s
 "$BIN" --headless probe --seconds 1 --json >"$TMP/p.out" 2>/dev/null || { echo "FAIL probe run"; fails=$((fails+1)); }

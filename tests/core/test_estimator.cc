@@ -86,6 +86,16 @@ TEST(EstimatorConfig, DefaultFileLoads) {
   EXPECT_LT(c.beta_g, c.beta_v);
   EXPECT_DOUBLE_EQ(c.calibration.gyro_duration_s, 30.0);
   EXPECT_EQ(c.calibration.min_postures, 5);
+  EXPECT_EQ(c.contact, FootContact::kFlat);  // the thesis's model
+  // the shipped alternative differs by the rolling contact alone
+  const std::string dir =
+      EstimatorConfig::default_path().substr(0, EstimatorConfig::default_path().rfind('/') + 1);
+  const EstimatorConfig r = EstimatorConfig::load(dir + "estimator-rolling.json");
+  EXPECT_EQ(r.contact, FootContact::kRolling);
+  EXPECT_DOUBLE_EQ(r.sole_half_length_m, 0.05);
+  EXPECT_DOUBLE_EQ(r.sole_half_width_m, 0.03);
+  EXPECT_DOUBLE_EQ(r.beta_v, c.beta_v);
+  EXPECT_DOUBLE_EQ(r.delay_s, c.delay_s);
 }
 
 TEST(EstimatorConfig, ErrorsNameTheFileAndField) {
@@ -109,6 +119,12 @@ TEST(EstimatorConfig, ErrorsNameTheFileAndField) {
             "est.json: fall.clear_deg: must not exceed tilt_deg");
   EXPECT_EQ(edited("\"force_split\": \"lateral\"", "\"force_split\": \"x\""),
             "est.json: model.force_split: expected one of 'lateral', 'foot_line', got 'x'");
+  EXPECT_EQ(
+      edited("\"support_hysteresis\": 0.1", "\"support_hysteresis\": 0.1, \"contact\": \"edge\""),
+      "est.json: model.contact: expected one of 'flat', 'rolling', got 'edge'");
+  EXPECT_EQ(edited("\"support_hysteresis\": 0.1",
+                   "\"support_hysteresis\": 0.1, \"sole_half_length_m\": 0"),
+            "est.json: model.sole_half_length_m: expected a number in [0.001, 0.5], got 0");
   EXPECT_EQ(edited("\"gyro_duration_s\": 30.0", "\"gyro_duration_s\": \"30\""),
             "est.json: calibration.gyro_duration_s: expected a number, got string");
   EXPECT_EQ(edited("\"min_postures\": 5,", ""),
@@ -268,6 +284,105 @@ TEST(Estimator, ModelVelocityMatchesTheFiniteDifferenceOfTheDhHead) {
   EXPECT_LT(d.worst_v, 0.1);
   EXPECT_LT(d.mean_v.norm(), 0.005);
   EXPECT_LT(d.mean_v.norm(), 0.05 * d.peak);
+}
+
+namespace {
+// the robot, its joints still, rolls rigidly over the left sole's toe edge (x = +half length in
+// the sole frame, the heel lifting by θ(t) = θ0 (1 − cos 2πft)/2); the gyro reads the rotation.
+// Returns the RMS of the model's velocity error against the head's true velocity of t − τ_d,
+// and the RMS of that true velocity.
+struct RollingErrors {
+  double rms = 0, truth_rms = 0;
+};
+RollingErrors rolling_errors(const EstimatorConfig& cfg) {
+  const Kinematics kin(robot());
+  Estimator e(robot(), cfg);
+  JointVector q = JointVector::Zero();
+  for (Side s : {Side::kLeft, Side::kRight}) {
+    const bool l = s == Side::kLeft;
+    q[l ? kLAnklePitch : kRAnklePitch] = -0.2;
+    q[l ? kLKnee : kRKnee] = 0.4;
+    q[l ? kLHipPitch : kRHipPitch] = -0.2;
+  }
+  const Eigen::Isometry3d head = kin.head_in_foot(q, Side::kLeft);  // head in the sole frame
+  const Eigen::Vector3d toe(cfg.sole_half_length_m, 0.0, 0.0);
+  const double theta0 = 12.0 * kDeg, f = 0.8, start = 0.5;
+  auto theta = [&](double t) {
+    return t < start ? 0.0 : 0.5 * theta0 * (1.0 - std::cos(2 * M_PI * f * (t - start)));
+  };
+  auto rate = [&](double t) {
+    return t < start ? 0.0 : 0.5 * theta0 * 2 * M_PI * f * std::sin(2 * M_PI * f * (t - start));
+  };
+  // the head's pose in the world (the sole frame at rest) and its velocity in the head frame
+  auto pose = [&](double t) {
+    Eigen::Isometry3d roll = Eigen::Isometry3d::Identity();
+    roll.translate(toe);
+    roll.rotate(Eigen::AngleAxisd(theta(t), Eigen::Vector3d::UnitY()));
+    roll.translate(-toe);
+    return roll * head;
+  };
+  auto velocity = [&](double t) {
+    const Eigen::Isometry3d p = pose(t);
+    const Eigen::Vector3d w(0.0, rate(t), 0.0);
+    return Eigen::Vector3d(p.linear().transpose() * w.cross(p.translation() - toe));
+  };
+  RollingErrors r;
+  double sq = 0, sq_truth = 0;
+  int n = 0;
+  for (int k = 0; k < 400; ++k) {
+    const double t = k * kControlPeriod;
+    RawState s = raw_state(t, q, JointVector::Zero());
+    const Eigen::Isometry3d p = pose(t);
+    // the gyro over the step just ended (its midpoint rate), the accelerometer gravity only
+    s.gyro = p.linear().transpose() * Eigen::Vector3d(0.0, rate(t - 0.5 * kControlPeriod), 0.0);
+    s.accel = p.linear().transpose() * Eigen::Vector3d(0, 0, kG);
+    s.touch = {true, false};
+    e.update(s);
+    if (t < start + 0.1) continue;
+    const Eigen::Vector3d truth = velocity(t - cfg.delay_s);
+    sq += (e.estimate().model.lin_vel - truth).squaredNorm();
+    sq_truth += truth.squaredNorm();
+    ++n;
+  }
+  r.rms = std::sqrt(sq / n);
+  r.truth_rms = std::sqrt(sq_truth / n);
+  return r;
+}
+}  // namespace
+
+TEST(Estimator, TheRollingContactModelFollowsAFootRollingOverItsToe) {
+  // the thesis's flat foot cannot see the roll (its joints are still: it reads 0); the rolling
+  // contact takes the foot's rotation from the gyro and the pivot from the lowest sole corner
+  EstimatorConfig flat = config();
+  flat.contact = FootContact::kFlat;
+  EstimatorConfig rolling = flat;
+  rolling.contact = FootContact::kRolling;
+  const RollingErrors f = rolling_errors(flat), r = rolling_errors(rolling);
+  RecordProperty("flat_rms_m_s", std::to_string(f.rms));
+  RecordProperty("rolling_rms_m_s", std::to_string(r.rms));
+  EXPECT_GT(f.truth_rms, 0.05);  // a 12° roll at 0.8 Hz moves the head by ~10 cm/s
+  EXPECT_NEAR(f.rms, f.truth_rms, 1e-3);
+  EXPECT_LT(r.rms, 0.1 * f.truth_rms);
+}
+
+TEST(Estimator, TheRollingContactModelReadsAStillFlatFootAsStill) {
+  // standing still, flat, with the gyro's noise: the rolling term is the noise × the lever
+  EstimatorConfig rolling = config();
+  rolling.contact = FootContact::kRolling;
+  Estimator e(robot(), rolling);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.8 * kDeg);  // the ADIS16360's white noise
+  JointVector q = JointVector::Zero();
+  double worst = 0;
+  for (int k = 0; k < 300; ++k) {
+    RawState s = raw_state(k * kControlPeriod, q, JointVector::Zero());
+    s.gyro = Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+    s.accel = Eigen::Vector3d(0, 0, kG);
+    s.touch = {true, true};
+    e.update(s);
+    if (k > 30) worst = std::max(worst, e.estimate().model.lin_vel.norm());
+  }
+  EXPECT_LT(worst, 0.01);  // < 1 cm/s from 0.8 °/s of gyro noise (the lever ≈ 0.3 m)
 }
 
 TEST(Estimator, FusionTurnsATiltedGravityBackThroughTheVelocityError) {

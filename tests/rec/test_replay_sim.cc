@@ -3,6 +3,8 @@
 // the same raw data), also across a sim reset, and differs when the estimator's parameters do
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "app/control_link.h"
 #include "app/embedded_robot.h"
 #include "app/recording_link.h"
@@ -68,6 +70,28 @@ TEST(ReplayEstimator, ReproducesTheRecordedEstimatesExactly) {
   EXPECT_DOUBLE_EQ(t["recorded"]["vel_rms_fused"].get<double>(),
                    t["replayed"]["vel_rms_fused"].get<double>());
   EXPECT_LT(t["replayed"]["vel_rms_fused"].get<double>(), 0.2);
+}
+
+TEST(ReplayEstimator, TheRollingContactModelReadsTheWalkCloserToTheTruth) {
+  // the same walk re-estimated with the thesis's flat foot and with the rolling contact
+  // (docs/estimator.md): over the walking frames the rolling model's velocity is nearer the
+  // ground truth, and the walking section's speeds are the forward speeds of a walk
+  const RobotDescription robot = RobotDescription::load(RobotDescription::default_path());
+  auto flat = EstimatorConfig::load(EstimatorConfig::default_path());
+  flat.contact = FootContact::kFlat;
+  auto rolling = flat;
+  rolling.contact = FootContact::kRolling;
+  rec::LogReader log_a(recorded().path), log_b(recorded().path);
+  const auto a = rec::replay_estimator(log_a, robot, flat).report["truth"]["replayed"]["walking"];
+  const auto b =
+      rec::replay_estimator(log_b, robot, rolling).report["truth"]["replayed"]["walking"];
+  std::printf("walking flat %s\nwalking rolling %s\n", a.dump().c_str(), b.dump().c_str());
+  EXPECT_GT(a["frames"].get<int>(), 300);
+  EXPECT_EQ(a["frames"], b["frames"]);
+  EXPECT_LT(b["vel_rms_km"].get<double>(), 0.8 * a["vel_rms_km"].get<double>());
+  EXPECT_LT(b["vel_rms_fused"].get<double>(), 0.8 * a["vel_rms_fused"].get<double>());
+  EXPECT_DOUBLE_EQ(a["speed_true_cm_s"].get<double>(), b["speed_true_cm_s"].get<double>());
+  EXPECT_GT(a["speed_true_cm_s"].get<double>(), 0.5);  // it walked forward
 }
 
 TEST(ReplayEstimator, OtherParametersGiveOtherEstimates) {

@@ -223,6 +223,10 @@ TEST_F(Sweep, ABadSweepFileIsRefusedBeforeAnyWork) {
        "nowhere.json"},
       {"bad_name", R"({"base": )" + base + R"(, "configs": {"../x": {}}, "seeds": [1]})",
        "configuration name"},
+      {"missing_estimator",
+       R"({"base": )" + base +
+           R"(, "configs": {"a": {}}, "seeds": [1], "estimator": "no-est.json"})",
+       "no-est.json: cannot open file"},
       {"not_json", R"({"base": )", "bad.json"},
   };
   std::string err;
