@@ -287,14 +287,15 @@ TEST(SweepFiles, TheShippedSweepFilesResolveToConfigsTheExperimentTakes) {
   // the fifth round: quick-sde.json with the rolling-contact estimator
   const bipedlab::SweepSpec f = bipedlab::SweepSpec::load(std::string(BIPEDLAB_SOURCE_DIR) +
                                                           "/resources/sweeps/fifth_round.json");
-  ASSERT_EQ(f.jobs().size(), 2u * 6u);
+  ASSERT_EQ(f.jobs().size(), 3u * 6u);
   EXPECT_NE(f.estimator.find("estimator-rolling.json"), std::string::npos) << f.estimator;
   EXPECT_EQ(bipedlab::EstimatorConfig::load(f.estimator).contact, bipedlab::FootContact::kRolling);
   EXPECT_EQ(bipedlab::SweepSpec::from_json(f.to_json()).estimator, f.estimator);
   for (const bipedlab::SweepJob& j : f.jobs()) {
     const bipedlab::ExperimentConfig c = f.job_config(j);
     EXPECT_EQ(c.learner.sde_period, 20) << j.config;
-    EXPECT_DOUBLE_EQ(c.learn_minutes, j.config == "L" ? 45.0 : 5.0) << j.config;
-    EXPECT_EQ(c.finalists, j.config == "L" ? 3 : 0) << j.config;
+    EXPECT_DOUBLE_EQ(c.learn_minutes, j.config == "Q" ? 5.0 : 45.0) << j.config;
+    EXPECT_EQ(c.finalists, j.config == "Q" ? 0 : 3) << j.config;
+    EXPECT_DOUBLE_EQ(c.reward.a_heading, j.config == "LH" ? 1.0 : 0.0) << j.config;
   }
 }
