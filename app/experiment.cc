@@ -90,6 +90,16 @@ double RewardConfig::reward(const Observation& o, double v_forward_cm_s, double 
          - a_heading * std::abs(heading_rad);  // ours: the heading kept
 }
 
+bool should_roll_back(const std::vector<TestRecord>& tests, int best_episode, int after) {
+  if (after <= 0 || tests.empty() || tests.back().episode == best_episode) return false;
+  int since = 0;
+  for (auto t = tests.rbegin(); t != tests.rend(); ++t) {
+    if (t->episode == best_episode || (t != tests.rbegin() && t->rolled_back)) break;
+    ++since;
+  }
+  return since >= after;
+}
+
 bool better_test(const TestRecord& candidate, const TestRecord& best) {
   if (candidate.fell != best.fell) return !candidate.fell;
   return candidate.score > best.score;
@@ -148,12 +158,13 @@ nlohmann::json TestRecord::to_json() const {
           {"reward_mean", reward_mean},
           {"score", score},
           {"speed_est_cm_s", speed_est_cm_s},
-          {"speed_cm_s", speed_cm_s}};
+          {"speed_cm_s", speed_cm_s},
+          {"rolled_back", rolled_back}};
 }
 
 TestRecord TestRecord::from_config(const ConfigNode& n) {
   n.expect_keys({"episode", "sim_s", "steps", "fell", "reward_mean", "score", "speed_est_cm_s",
-                 "speed_cm_s"});
+                 "speed_cm_s", "rolled_back"});
   TestRecord t;
   t.episode = int(n.integer("episode", 0, 1 << 30));
   t.sim_s = n.number("sim_s", 0, 1e12);
@@ -163,6 +174,7 @@ TestRecord TestRecord::from_config(const ConfigNode& n) {
   t.score = n.number("score", -1e300, 1e300);
   t.speed_est_cm_s = n.number("speed_est_cm_s", -1e300, 1e300);
   t.speed_cm_s = n.number("speed_cm_s", -1e300, 1e300);
+  t.rolled_back = n.boolean_or("rolled_back", false);  // a checkpoint of an older version
   return t;
 }
 
@@ -220,7 +232,7 @@ ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::str
     const ConfigNode l = n.at("learn");
     l.expect_keys({"minutes", "episode_s", "sigma_deg", "action_range_deg", "action_repeat",
                    "test_every", "test_s", "reward", "learner", "actor_inputs", "actor_structure",
-                   "retest", "critic_inputs"});
+                   "rollback_after", "retest", "critic_inputs"});
     // a list of the full state's groups (actor_inputs, critic_inputs)
     auto groups = [&l](const char* key, std::vector<std::string>& out) {
       if (!l.has(key)) return;
@@ -249,6 +261,9 @@ ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::str
       c.finalists = int(r.integer_or("finalists", 0, 100, c.finalists));
       c.retest_runs = int(r.integer_or("runs", 1, 100, c.retest_runs));
     }
+    c.rollback_after = int(l.integer_or("rollback_after", 0, 100000, c.rollback_after));
+    if (c.rollback_after > 0 && c.test_every == 0)
+      l.at("rollback_after").fail("a rollback needs tests (learn.test_every > 0)");
     c.action_repeat = int(l.integer_or("action_repeat", 1, 1000, c.action_repeat));
     c.learn_minutes = l.number_or("minutes", 0, 1e4, c.learn_minutes);
     c.episode_s = l.number_or("episode_s", 0.5, 3600, c.episode_s);
@@ -336,6 +351,7 @@ nlohmann::json ExperimentConfig::to_json() const {
             {"test_every", test_every},
             {"test_s", test_s},
             {"retest", {{"finalists", finalists}, {"runs", retest_runs}}},
+            {"rollback_after", rollback_after},
             {"reward",
              {{"a0", reward.a0},
               {"a1", reward.a1},
@@ -552,6 +568,13 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     s << "test after episode " << episode_no << ": reward " << tr.reward_mean << ", speed (est.) "
       << tr.speed_est_cm_s << " cm/s" << (tr.fell ? " (fell)" : "")
       << (ranked.front().test.episode == episode_no ? " — best so far" : "");
+    if (should_roll_back(res.tests, ranked.front().test.episode, cfg.rollback_after)) {
+      // the learning actor goes back to the best tested one and learns on from there
+      learner.set_actor_params(ranked.front().actor.params());
+      res.tests.back().rolled_back = true;
+      s << "; " << cfg.rollback_after << " tests below the best: back to the actor of episode "
+        << ranked.front().test.episode;
+    }
     say(s.str());
     return std::string();
   };
@@ -815,14 +838,21 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   j["episodes"] = res.episodes.size();
   j["falls_learning"] = falls;
   nlohmann::json tests = nlohmann::json::array();
-  for (const TestRecord& t : res.tests)
+  int rollbacks = 0;
+  for (const TestRecord& t : res.tests) {
     tests.push_back({{"episode", t.episode},
                      {"sim_s", t.sim_s},
                      {"fell", t.fell},
                      {"reward_mean", t.reward_mean},
                      {"speed_estimate_cm_s", t.speed_est_cm_s},
                      {"speed_cm_s", t.speed_cm_s}});
+    if (t.rolled_back) {
+      tests.back()["rolled_back"] = true;
+      ++rollbacks;
+    }
+  }
   j["tests"] = tests;
+  j["rollbacks"] = rollbacks;  // learn.rollback_after's returns to the best tested actor
   j["learning_sim_minutes"] = learned_s / 60.0;
   const Learner::Stats st = learner.stats();
   j["replay_steps"] = st.replay_steps;

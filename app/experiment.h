@@ -81,6 +81,9 @@ struct ExperimentConfig {
   // the best (docs/learning.md). Their walking is reserved from the learning time. 0: off.
   int finalists = 0;
   int retest_runs = 2;
+  // after this many tests in a row below the best test (0: never), the learning actor goes back
+  // to the best tested actor's weights and learns on from there (docs/learning.md)
+  int rollback_after = 0;
   double retest_reserve_s() const { return double(finalists) * retest_runs * test_s; }
   RewardConfig reward;
   LearnerConfig learner;
@@ -131,6 +134,7 @@ struct TestRecord {
   double reward_mean = 0.0, score = 0.0;
   double speed_est_cm_s = 0.0;     // fused estimate (what the selection may use)
   double speed_cm_s = 0.0;         // ground truth in the sim: reported, never used
+  bool rolled_back = false;        // after it the actor went back to the best tested one
   nlohmann::json to_json() const;  // and back, as EpisodeRecord's
   static TestRecord from_config(const ConfigNode& n);
 };
@@ -139,6 +143,10 @@ struct TestRecord {
 // one that fell; between two that both fell or both did not, the higher score wins (a tie keeps
 // the earlier, so the fresh actor stays unless a later one scores better)
 bool better_test(const TestRecord& candidate, const TestRecord& best);
+
+// learn.rollback_after: whether the last test ends a run of `after` tests since the best test
+// (of episode best_episode) or the last rollback, none of them the best
+bool should_roll_back(const std::vector<TestRecord>& tests, int best_episode, int after);
 
 struct ExperimentResult {
   bool ok = false;

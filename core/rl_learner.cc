@@ -374,6 +374,17 @@ GaussianActor Learner::actor() const {
   return actor_;
 }
 
+void Learner::set_actor_params(const Eigen::VectorXd& params) {
+  if (params.size() != actor_.num_params())
+    throw std::invalid_argument("learner: an actor of " + std::to_string(params.size()) +
+                                " weights for one of " + std::to_string(actor_.num_params()));
+  if (!params.allFinite()) throw std::invalid_argument("learner: a non-finite actor weight");
+  std::lock_guard<std::mutex> learn(learn_mu_);
+  actor_.params() = params;
+  good_actor_ = params;
+  publish();
+}
+
 Critic Learner::critic() const {
   std::lock_guard<std::mutex> learn(learn_mu_);
   return critic_;

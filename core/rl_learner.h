@@ -133,6 +133,10 @@ class Learner {
 
   // consistent copies (taken between replay steps)
   GaussianActor actor() const;
+  // the actor's weights replaced (e.g. by an earlier actor's: the experiment's learn.rollback_
+  // after), between replay steps; the step sizes' state goes on. Throws std::invalid_argument on
+  // a different size or a non-finite weight
+  void set_actor_params(const Eigen::VectorXd& params);
   Critic critic() const;
 
   // {"format":"bipedlab-learner","version":1, "config":..., "actor":..., "critic":...,

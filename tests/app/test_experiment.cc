@@ -1,6 +1,7 @@
 // The experiment's choices that do not need a robot: the selection of the optimized policy among
 // the tested actors (app/experiment.h better_test), folded over scoring sequences the way the
-// learning stage folds its test episodes.
+// learning stage folds its test episodes, and when the learning actor goes back to the best one
+// (should_roll_back).
 #include <gtest/gtest.h>
 
 #include <vector>
@@ -55,4 +56,45 @@ TEST(ExperimentSelection, NeverPrefersAnActorThatFellOverOneThatDidNot) {
     EXPECT_NE(s, 2 * k) << "the fall at " << k << " was selected";
     EXPECT_EQ(s, k == 3 ? 4 : 6);
   }
+}
+
+namespace {
+// the learning stage's fold with learn.rollback_after: the episodes after whose test the actor
+// went back to the best
+std::vector<int> rollbacks(const std::vector<double>& scores, int after) {
+  std::vector<TestRecord> tests;
+  std::vector<int> at;
+  TestRecord best;
+  for (std::size_t i = 0; i < scores.size(); ++i) {
+    tests.push_back(test(int(2 * i), scores[i], false));
+    if (i == 0 || better_test(tests.back(), best)) best = tests.back();
+    if (should_roll_back(tests, best.episode, after)) {
+      tests.back().rolled_back = true;
+      at.push_back(tests.back().episode);
+    }
+  }
+  return at;
+}
+}  // namespace
+
+TEST(ExperimentSelection, TheActorGoesBackToTheBestAfterRollbackAfterWorseTestsInARow) {
+  // best at episode 2; three worse tests in a row → back after the third (episode 8); three more
+  // → back again (episode 14); a new best (16) restarts the count
+  EXPECT_EQ(rollbacks({0.1, 0.5, 0.4, 0.3, 0.2, 0.4, 0.3, 0.2, 0.9, 0.1, 0.1}, 3),
+            (std::vector<int>{8, 14}));
+  EXPECT_EQ(rollbacks({0.1, 0.5, 0.4, 0.3, 0.2, 0.4, 0.3, 0.2, 0.9, 0.1, 0.1, 0.1}, 3),
+            (std::vector<int>{8, 14, 22}));
+  // improving all along: never
+  EXPECT_TRUE(rollbacks({0.1, 0.2, 0.3, 0.4, 0.5}, 1).empty());
+  // after 1: every test below the best
+  EXPECT_EQ(rollbacks({0.5, 0.4, 0.6, 0.1, 0.2}, 1), (std::vector<int>{2, 6, 8}));
+  // off
+  EXPECT_TRUE(rollbacks({0.5, 0.1, 0.1, 0.1}, 0).empty());
+  // a checkpoint's test record keeps the flag (a resumed run counts from the same place)
+  TestRecord t = test(4, 0.2, false);
+  t.rolled_back = true;
+  EXPECT_TRUE(TestRecord::from_config(ConfigNode::parse(t.to_json().dump(), "t")).rolled_back);
+  nlohmann::json old = t.to_json();
+  old.erase("rolled_back");  // a record of an older version
+  EXPECT_FALSE(TestRecord::from_config(ConfigNode::parse(old.dump(), "t")).rolled_back);
 }

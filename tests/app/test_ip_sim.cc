@@ -363,6 +363,8 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   refused(R"({"learn": {"learner": {"sde_period": -1}}})", "sde_period");
   refused(R"({"learn": {"reward": {"heading": "north"}}})", "heading");
   refused(R"({"learn": {"retest": {"finalists": 2}}})", "finalists");  // no tests to choose from
+  refused(R"({"learn": {"rollback_after": 2}})", "rollback_after");    // no tests to go back to
+  refused(R"({"learn": {"test_every": 2, "rollback_after": -1}})", "rollback_after");
   refused(R"({"learn": {"minutes": 0.5, "test_every": 1, "retest": {"finalists": 3, "runs": 1}}})",
           "retest");  // 30 s of re-tests leave nothing of 30 s
   refused(R"({"learn": {"learner": {"actor_hidden": -1}}})", "actor_hidden");

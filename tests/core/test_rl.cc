@@ -686,6 +686,28 @@ TEST(Learner, ActorCriticWithReplayImprovesAToyControlTask) {
   }
 }
 
+TEST(Learner, SetActorParamsPutsAnEarlierActorBackForActingAndLearning) {
+  // the experiment's rollback: a trained learner given back its fresh actor's weights acts and
+  // scores as the fresh one did, and learns on from there
+  LearnerConfig cfg = toy_config(5);
+  Learner l(cfg, toy_scaler());
+  const Eigen::VectorXd fresh = l.actor().params();
+  const double before = evaluate(l);
+  const double trained = train(l, 300, 9);
+  ASSERT_GT(trained, before + 1.0);
+  l.set_actor_params(fresh);
+  EXPECT_EQ(l.actor().params(), fresh);
+  EXPECT_DOUBLE_EQ(evaluate(l), before);  // the acting snapshot follows
+  EXPECT_GT(train(l, 300, 11), before + 1.0);
+  // a wrong size or a non-finite weight is refused and changes nothing
+  const Eigen::VectorXd now = l.actor().params();
+  EXPECT_THROW(l.set_actor_params(Eigen::VectorXd::Zero(now.size() + 1)), std::invalid_argument);
+  Eigen::VectorXd bad = now;
+  bad[0] = std::nan("");
+  EXPECT_THROW(l.set_actor_params(bad), std::invalid_argument);
+  EXPECT_EQ(l.actor().params(), now);
+}
+
 TEST(Learner, AStructuredLinearActorLearnsWithItsHeldWeightsAtZero) {
   // two independent point masses; output k sees only mass k (a diagonal weight mask); with
   // independent and with state-dependent noise (held 5 acts)
