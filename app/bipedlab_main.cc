@@ -63,6 +63,7 @@ Commands:
                       a fresh robot (at most the interrupted episode is lost); FILE and --seed,
                       when given, must equal the stored ones
   fit-ip, walk and experiment use an embedded simulated robot in lockstep (--seed N, default 1;
+  --estimator FILE: its estimator config, default resources/robot/estimator.json;
   --realtime: in real time at 100 Hz, where the experiment's learner optimises in its own
   thread beside the control loop), or the resident at --connect HOST:PORT (real time unless it
   runs --lockstep); --gait FILE, --quiet;
@@ -78,6 +79,8 @@ Exit status: 0 done, 1 runtime failure, 2 bad input.
 
 int cmd_probe(const Args& args) {
   if (args.has("connect")) throw UsageError("probe: give the address as probe HOST:PORT");
+  if (args.has("estimator"))
+    throw UsageError("--estimator: not for probe (walk, fit-ip, experiment and record take it)");
   const double seconds = args.number("seconds", 5.0, 0.1, 86400.0);
   net::ClientOptions opts;
   opts.key = load_key_arg(args);

@@ -262,7 +262,8 @@ std::unique_ptr<ExperimentStore> ExperimentStore::resume(const std::string& dir,
       const std::string origin = path + " (checkpoint after episode " + std::to_string(k) + ")";
       const ConfigNode n = ConfigNode::parse(row->state, origin);
       n.expect_keys({"format", "version", "episode", "learned_s", "wall_s", "learner_run",
-                     "have_best", "best", "best_actor", "report", "fit_mse", "finalists"});
+                     "have_best", "best", "best_actor", "report", "fit_mse", "finalists",
+                     "rolled_back"});
       if (n.string("format") != kStateFormat)
         n.at("format").fail("expected " + std::string(kStateFormat));
       n.integer("version", kStateVersion, kStateVersion);
@@ -297,6 +298,16 @@ std::unique_ptr<ExperimentStore> ExperimentStore::resume(const std::string& dir,
       c.tests.clear();
       for (const db::TestRow& t : tests)
         if (t.episode <= k) c.tests.push_back(from_row(t));
+      // the tests after which learn.rollback_after went back to the best (absent: none)
+      if (n.has("rolled_back")) {
+        const ConfigNode rb = n.at("rolled_back");
+        rb.expect_array();
+        for (std::size_t i = 0; i < rb.size(); ++i) {
+          const long long e = rb.at(i).as_integer(0, 1 << 30);
+          for (TestRecord& t : c.tests)
+            if (t.episode == e) t.rolled_back = true;
+        }
+      }
       c.policy = InversePolicy::parse(*policy, path + " (the fitted policy)");
       c.dataset = dataset_from(*dataset, dir);
       found = true;
@@ -347,6 +358,10 @@ bool ExperimentStore::checkpoint(const ExperimentCheckpoint& c, std::string* why
                                            {"best_actor", c.best_actor},
                                            {"report", c.report},
                                            {"fit_mse", c.fit_mse}});
+    nlohmann::json rolled_back = nlohmann::json::array();
+    for (const TestRecord& t : c.tests)
+      if (t.rolled_back) rolled_back.push_back(t.episode);
+    if (!rolled_back.empty()) state["rolled_back"] = rolled_back;
     if (!c.finalists.empty()) {
       nlohmann::json fs = nlohmann::json::array();
       for (const auto& [t, a] : c.finalists) fs.push_back({{"test", t.to_json()}, {"actor", a}});

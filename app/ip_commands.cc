@@ -199,6 +199,7 @@ int cmd_fit_ip(const Args& args) {
                            {"hidden", fc.hidden},
                            {"horizon_steps", fc.horizon},
                            {"mse_target", fc.train.mse_target}};
+  add_estimator_config(report, args);
   if (!fr.ok) {
     report["error"] = fr.error;
     emit_report(report, args);

@@ -166,7 +166,11 @@ int cmd_record(const Args& args) {
              {"backend", info.backend()},
              {"lockstep", info.lockstep()},
              {"server_version", info.server_version()}};
-  if (!remote) si.meta["seed"] = seed;
+  if (!remote) {
+    si.meta["seed"] = seed;
+    // the estimator the recorded estimates came from (replay-estimator --estimator reproduces it)
+    si.meta["estimator_config"] = args.str("estimator", EstimatorConfig::default_path());
+  }
   std::unique_ptr<rec::SessionRecorder> recorder;
   try {
     recorder = std::make_unique<rec::SessionRecorder>(out, si);

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -293,7 +294,8 @@ SweepSpec SweepSpec::parse(const std::string& text, const std::string& origin,
     if (p.empty()) e.fail("expected a file name");
     if (p[0] != '/' && file_exists(base_dir + "/" + p)) p = base_dir + "/" + p;
     EstimatorConfig::load(p);  // ConfigError names the file and the field
-    s.estimator = p;
+    // absolute: the ranks get the path, not the working directory it was read from
+    s.estimator = std::filesystem::absolute(p).lexically_normal().string();
   }
   if (!n.has("seeds")) n.fail("expected \"seeds\": [1, 2, ...]");
   const ConfigNode ss = n.at("seeds");

@@ -365,6 +365,44 @@ TEST(Estimator, TheRollingContactModelFollowsAFootRollingOverItsToe) {
   EXPECT_LT(r.rms, 0.1 * f.truth_rms);
 }
 
+TEST(Estimator, TheRollingContactModelAddsNothingWhileTheSupportFootStaysFlat) {
+  // the leg moves on a fixed foot and the gyro reads the head's true rotation: the foot's
+  // rotation, gyro − ω_KM, is ≈ 0, so the rolling model reads what the flat one reads (a sign
+  // error in the subtraction would add 2·ω_KM × p_c, ~0.1 m/s here). Through the present-speed
+  // registers (their lag is τ_d, the units the only error)
+  const Kinematics kin(robot());
+  EstimatorConfig flat = config();
+  flat.velocity_source = JointVelocitySource::kRegister;
+  flat.delay_s = 0.1;
+  flat.contact = FootContact::kFlat;
+  EstimatorConfig rolling = flat;
+  rolling.contact = FootContact::kRolling;
+  Estimator ef(robot(), flat), er(robot(), rolling);
+  double sq = 0, lever_sq = 0;
+  int n = 0;
+  for (int k = 0; k < 400; ++k) {
+    const double t = k * kControlPeriod;
+    RawState s = raw_state(t, leg_q(t), leg_qd(t - 0.1));
+    s.gyro = fd_head_twist(kin, t).tail<3>();
+    s.accel =
+        kin.head_in_foot(leg_q(t), Side::kLeft).linear().transpose() * Eigen::Vector3d(0, 0, kG);
+    s.touch = {true, false};
+    ef.update(s);
+    er.update(s);
+    if (k < 20) continue;
+    sq += (er.estimate().model.lin_vel - ef.estimate().model.lin_vel).squaredNorm();
+    // what the subtraction's sign error would add: 2 ω_KM × (the sole centre, in the head frame)
+    const Eigen::Vector3d p =
+        kin.head_in_foot(leg_q(t - 0.1), Side::kLeft).inverse() * Eigen::Vector3d::Zero();
+    lever_sq += (2.0 * ef.estimate().model.ang_vel.cross(p)).squaredNorm();
+    ++n;
+  }
+  const double rms = std::sqrt(sq / n), sign_error = std::sqrt(lever_sq / n);
+  RecordProperty("rolling_minus_flat_rms_m_s", std::to_string(rms));
+  EXPECT_GT(sign_error, 0.05);
+  EXPECT_LT(rms, 0.1 * sign_error);
+}
+
 TEST(Estimator, TheRollingContactModelReadsAStillFlatFootAsStill) {
   // standing still, flat, with the gyro's noise: the rolling term is the noise × the lever
   EstimatorConfig rolling = config();

@@ -31,14 +31,15 @@ namespace {
 const std::string kBinary = std::string(BIPEDLAB_BINARY_DIR) + "/app/bipedlab";
 
 // lighter than tests/app's light experiment: 5 learning episodes of 4 s, tests every 2, the
-// two best tested actors re-tested once at the end
+// two best tested actors re-tested once at the end, the actor back to the best after every
+// test below it (learn.rollback_after 1)
 const char* kConfig = R"({
   "seed": 5,
   "record": {"cycles": 2, "runs": 1},
   "fit": {"augment": 0, "mse": 3},
   "check_s": 2,
-  "learn": {"minutes": 0.3333333333333333, "episode_s": 4, "test_every": 2, "test_s": 1,
-            "retest": {"finalists": 2, "runs": 1},
+  "learn": {"minutes": 0.3333333333333333, "episode_s": 4, "test_every": 1, "test_s": 1,
+            "retest": {"finalists": 2, "runs": 1}, "rollback_after": 1,
             "learner": {"cap": 1, "actor_hidden": 20, "critic_hidden": 40,
                         "replay_capacity": 1500}},
   "eval": {"short_s": 1, "long_s": 1}
@@ -193,6 +194,22 @@ TEST(ExperimentResume, SigkillThenResumeCountsTheWholeRunOnce) {
       f0["fell"] != f1["fell"] ? f0["fell"].get<bool>() : f1["mean_score"] > f0["mean_score"];
   EXPECT_EQ(rep["selected_by"], "retest");
   EXPECT_EQ(rep["selected_test_episode"], (second ? f1 : f0)["episode"]);
+  // the rollbacks survived the kill: each test below the best of the tests before it (a fall
+  // ranks below; a tie keeps the earlier) is marked, as the whole run's fold gives
+  {
+    std::size_t best = 0;
+    int marked = 0;
+    for (std::size_t i = 0; i < tests.size(); ++i) {
+      const bool better =
+          i == 0 ||
+          (tests[i].fell != tests[best].fell ? !tests[i].fell : tests[i].score > tests[best].score);
+      if (better) best = i;
+      const bool expect = !better;
+      EXPECT_EQ(rep["tests"][i].value("rolled_back", false), expect) << "test " << i;
+      marked += expect ? 1 : 0;
+    }
+    EXPECT_EQ(rep["rollbacks"].get<int>(), marked);
+  }
   // the run's report in the database is report.json's
   EXPECT_EQ(r->report["episodes"], rep["episodes"]);
   const std::string csv = read_file(out + "/episodes.csv");
