@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <thread>
@@ -200,9 +201,11 @@ JointVector expand_action(const Eigen::VectorXd& u8) {
 
 ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::string& origin) {
   const ConfigNode n = ConfigNode::parse(text, origin);
-  n.expect_keys({"description", "seed", "calibrate", "record", "fit", "check_s", "learn", "eval"});
+  n.expect_keys({"description", "seed", "calibrate", "estimator", "record", "fit", "check_s",
+                 "learn", "eval"});
   ExperimentConfig c;
   c.calibrate = n.boolean_or("calibrate", c.calibrate);
+  if (n.has("estimator")) c.estimator = n.string("estimator");
   c.seed = std::uint64_t(n.integer_or("seed", 0, 1LL << 62, 1));
   c.record.seed = c.seed;
   c.fit.train.seed = c.seed;
@@ -323,12 +326,25 @@ ExperimentConfig ExperimentConfig::load(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
   if (!f) throw ConfigError(path + ": cannot open the experiment file");
   std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-  return parse(text, path);
+  ExperimentConfig c = parse(text, path);
+  if (!c.estimator.empty()) {
+    // relative to the config file; checked here, before anything runs
+    std::filesystem::path p(c.estimator);
+    if (p.is_relative()) p = std::filesystem::path(path).parent_path() / p;
+    c.estimator = std::filesystem::absolute(p).lexically_normal().string();
+    try {
+      EstimatorConfig::load(c.estimator);
+    } catch (const ConfigError& e) {
+      throw ConfigError(path + ": estimator: " + e.what());
+    }
+  }
+  return c;
 }
 
 nlohmann::json ExperimentConfig::to_json() const {
   return {{"seed", seed},
           {"calibrate", calibrate},
+          {"estimator", estimator},
           {"record", {{"cycles", record.cycles}, {"runs", record.runs}}},
           {"fit",
            {{"hidden", fit.hidden},

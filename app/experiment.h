@@ -51,6 +51,10 @@ struct ExperimentConfig {
   std::uint64_t seed = 1;
   // run the resident's IMU calibration first (a real robot may be calibrated already: false)
   bool calibrate = true;
+  // the embedded robot's estimator config file (empty: resources/robot/estimator.json): the
+  // top-level "estimator" (a path relative to the config file, made absolute by load), or
+  // --estimator; stored with the run, so a resume walks with the same estimator
+  std::string estimator;
   RecordConfig record;
   FitConfig fit;
   double check_s = 10.0;  // the fitted policy must walk this long without falling

@@ -187,11 +187,9 @@ std::unique_ptr<ExperimentStore> ExperimentStore::create(const std::string& dir,
   return std::unique_ptr<ExperimentStore>(new ExperimentStore(dir, std::move(d), id, robot));
 }
 
-std::unique_ptr<ExperimentStore> ExperimentStore::resume(const std::string& dir,
-                                                         const ExperimentConfig* given,
-                                                         long long given_seed,
-                                                         const RobotDescription& robot,
-                                                         ResumePoint& out) {
+std::unique_ptr<ExperimentStore> ExperimentStore::resume(
+    const std::string& dir, const ExperimentConfig* given, long long given_seed,
+    const RobotDescription& robot, ResumePoint& out, const std::string& given_estimator) {
   const std::string path = db_path(dir);
   if (::access(path.c_str(), F_OK) != 0)
     throw ResumeRefused(dir + ": no experiment database (experiment.db) to resume");
@@ -213,6 +211,9 @@ std::unique_ptr<ExperimentStore> ExperimentStore::resume(const std::string& dir,
   if (given_seed >= 0 && std::uint64_t(given_seed) != run->seed)
     throw ResumeRefused("resume: a different config: seed: stored " + std::to_string(run->seed) +
                         ", given " + std::to_string(given_seed));
+  if (!given_estimator.empty() && given_estimator != out.cfg.estimator)
+    throw ResumeRefused("resume: a different config: estimator: stored '" + out.cfg.estimator +
+                        "', given '" + given_estimator + "'");
   if (given) {
     if (given->seed != run->seed)
       throw ResumeRefused("resume: a different config: seed: stored " + std::to_string(run->seed) +

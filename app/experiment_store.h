@@ -56,13 +56,15 @@ class ExperimentStore {
                                                  const ExperimentConfig& cfg,
                                                  const RobotDescription& robot);
   // the unfinished run of DIR for a resume. `given` (a config file given again, with --seed
-  // applied) and `given_seed` (--seed alone; < 0: none), when given, must equal the stored ones.
+  // applied), `given_seed` (--seed alone; < 0: none) and `given_estimator` (--estimator alone,
+  // absolute; empty: none), when given, must equal the stored ones.
   // Throws ResumeRefused (no database, no run, a finished run, a different config) or
   // db::DbError (a database it cannot read); only then it records the resume
   static std::unique_ptr<ExperimentStore> resume(const std::string& dir,
                                                  const ExperimentConfig* given,
                                                  long long given_seed,
-                                                 const RobotDescription& robot, ResumePoint& out);
+                                                 const RobotDescription& robot, ResumePoint& out,
+                                                 const std::string& given_estimator = "");
 
   // ExperimentHooks::checkpoint
   bool checkpoint(const ExperimentCheckpoint& c, std::string* why);

@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -72,7 +73,8 @@ void add_estimator_config(nlohmann::json& report, const Args& args) {
 }  // namespace
 
 RobotSession::RobotSession(const Args& args, std::uint64_t seed, bool truth,
-                           const std::string& program, bool calibrate_embedded)
+                           const std::string& program, bool calibrate_embedded,
+                           const std::string* estimator)
     : robot(RobotDescription::load(RobotDescription::default_path())),
       gait(Gait::load(args.str("gait", Gait::default_path()), robot)) {
   net::ClientOptions opts;
@@ -91,7 +93,7 @@ RobotSession::RobotSession(const Args& args, std::uint64_t seed, bool truth,
     // --realtime: the embedded robot keeps its own 100 Hz clock (the experiment's learner then
     // runs its optimisation thread beside the control loop)
     embedded = std::make_unique<EmbeddedRobot>(opts.key, !args.flag("realtime"), seed, 0,
-                                               args.str("estimator", ""));
+                                               estimator ? *estimator : args.str("estimator", ""));
     opts.port = embedded->port();
   }
   try {
@@ -318,13 +320,26 @@ int cmd_experiment(const Args& args) {
     cfg.seed = std::uint64_t(args.integer("seed", 1, 0, 1LL << 62));
     cfg.record.seed = cfg.fit.train.seed = cfg.learner.seed = cfg.seed;
   }
+  // --estimator overrides the config's; stored with the run (a resume compares it)
+  std::string given_estimator;
+  if (args.has("estimator")) {
+    if (args.has("connect"))
+      throw UsageError(
+          "--estimator: only for the embedded robot (a resident reads its own: "
+          "bipedlab-resident --estimator FILE)");
+    given_estimator =
+        std::filesystem::absolute(args.str("estimator", "")).lexically_normal().string();
+    EstimatorConfig::load(given_estimator);  // ConfigError: exit 2
+    cfg.estimator = given_estimator;
+  }
   const RobotDescription robot = RobotDescription::load(RobotDescription::default_path());
   std::unique_ptr<ExperimentStore> store;
   ResumePoint rp;
   if (resuming) {
     try {
       store = ExperimentStore::resume(out, have_file ? &cfg : nullptr,
-                                      args.has("seed") ? (long long)cfg.seed : -1, robot, rp);
+                                      args.has("seed") ? (long long)cfg.seed : -1, robot, rp,
+                                      have_file ? std::string() : given_estimator);
     } catch (const ResumeRefused& e) {
       throw UsageError(e.what());
     } catch (const db::DbError& e) {
@@ -353,7 +368,7 @@ int cmd_experiment(const Args& args) {
     }
   }
   // the experiment's own stage calibrates (once) when its config asks for it
-  RobotSession s(args, cfg.seed, true, "bipedlab experiment", !cfg.calibrate);
+  RobotSession s(args, cfg.seed, true, "bipedlab experiment", !cfg.calibrate, &cfg.estimator);
   ExperimentHooks hooks;
   hooks.progress = [&](const std::string& l) { progress_line(args, l); };
   if (s.recorder)
@@ -381,7 +396,9 @@ int cmd_experiment(const Args& args) {
   if (!s.finish_recording()) return 1;
   nlohmann::json report = r.report;
   report["command"] = "experiment";
-  add_estimator_config(report, args);
+  if (!args.has("connect"))
+    report["estimator_config"] =
+        cfg.estimator.empty() ? EstimatorConfig::default_path() : cfg.estimator;
   report["config"] = have_file ? args.positional()[1] : ExperimentStore::db_path(out);
   report["out"] = out;
   report["database"] = ExperimentStore::db_path(out);

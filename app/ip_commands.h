@@ -23,8 +23,9 @@ struct RobotSession {
   // --connect HOST:PORT, else an embedded simulated robot in lockstep with `seed`, whose IMU is
   // calibrated first unless the job calibrates it itself (a resident loads its own calibration
   // file); --gait FILE; --record FILE records the session (docs/session-log.md) as `program`
+  // estimator: the embedded robot's estimator config (nullptr: --estimator, else the default)
   RobotSession(const Args& args, std::uint64_t seed, bool truth, const std::string& program,
-               bool calibrate_embedded = true);
+               bool calibrate_embedded = true, const std::string* estimator = nullptr);
   ~RobotSession();
   // ends the recording; false (and the reason on stderr) if the log could not be written
   bool finish_recording();

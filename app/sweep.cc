@@ -260,13 +260,30 @@ SweepSpec SweepSpec::parse(const std::string& text, const std::string& origin,
     if (p[0] != '/' && file_exists(base_dir + "/" + p)) p = base_dir + "/" + p;
     base = ConfigNode::load_file(p).json();
     if (!base.is_object()) b.fail(p + " holds no JSON object");
-    ExperimentConfig::parse(base.dump(), p);  // the base itself must be a valid config
+    ExperimentConfig::load(p);  // the base itself must be a valid config (its estimator too)
+    if (base.contains("estimator") && base["estimator"].is_string() &&
+        !base["estimator"].get<std::string>().empty()) {
+      // relative to the base file, as the experiment reads it
+      std::filesystem::path e(base["estimator"].get<std::string>());
+      if (e.is_relative()) e = std::filesystem::path(p).parent_path() / e;
+      base["estimator"] = std::filesystem::absolute(e).lexically_normal().string();
+    }
   } else {
     b.expect_object();
     base = b.json();
     ExperimentConfig::parse(base.dump(), origin + ": base");
   }
   base.erase("seed");  // the seeds come from the sweep
+  if (n.has("estimator")) {
+    // the robots' estimator (e.g. ../robot/estimator-rolling.json), checked here
+    const ConfigNode e = n.at("estimator");
+    std::string p = e.as_string();
+    if (p.empty()) e.fail("expected a file name");
+    if (p[0] != '/' && file_exists(base_dir + "/" + p)) p = base_dir + "/" + p;
+    EstimatorConfig::load(p);  // ConfigError names the file and the field
+    // absolute: the ranks get the path, not the working directory it was read from
+    s.estimator = std::filesystem::absolute(p).lexically_normal().string();
+  }
   if (!n.has("configs")) n.fail("expected \"configs\": {name: overrides, ...}");
   const ConfigNode cs = n.at("configs");
   cs.expect_object();
@@ -281,21 +298,22 @@ SweepSpec SweepSpec::parse(const std::string& text, const std::string& origin,
     if (patch.contains("seed"))
       c.at("seed").fail("the seeds of a sweep come from its \"seeds\", not from a configuration");
     json merged = base;
+    if (!s.estimator.empty()) merged["estimator"] = s.estimator;  // a config may name its own
     merged.merge_patch(patch);  // RFC 7386: null removes a key, objects merge, the rest replaces
+    if (merged.contains("estimator") && merged["estimator"].is_string() &&
+        patch.contains("estimator")) {
+      // a configuration's own estimator: relative to the sweep file, checked here
+      std::string p = merged["estimator"].get<std::string>();
+      if (!p.empty() && p[0] != '/') p = base_dir + "/" + p;
+      if (!p.empty()) {
+        EstimatorConfig::load(p);  // ConfigError names the file and the field
+        merged["estimator"] = std::filesystem::absolute(p).lexically_normal().string();
+      }
+    }
     json check = merged;
     check["seed"] = 1;
     ExperimentConfig::parse(check.dump(), origin + ": configs." + name);  // ConfigError
     s.configs.emplace_back(name, merged);
-  }
-  if (n.has("estimator")) {
-    // the robots' estimator (e.g. ../robot/estimator-rolling.json), checked here
-    const ConfigNode e = n.at("estimator");
-    std::string p = e.as_string();
-    if (p.empty()) e.fail("expected a file name");
-    if (p[0] != '/' && file_exists(base_dir + "/" + p)) p = base_dir + "/" + p;
-    EstimatorConfig::load(p);  // ConfigError names the file and the field
-    // absolute: the ranks get the path, not the working directory it was read from
-    s.estimator = std::filesystem::absolute(p).lexically_normal().string();
   }
   if (!n.has("seeds")) n.fail("expected \"seeds\": [1, 2, ...]");
   const ConfigNode ss = n.at("seeds");
@@ -428,7 +446,7 @@ SweepOutcome run_sweep_job(const SweepSpec& spec, const SweepJob& job, int rank)
     const std::string key = random_key();
     const RobotDescription robot = RobotDescription::load(RobotDescription::default_path());
     const Gait gait = Gait::load(Gait::default_path(), robot);
-    EmbeddedRobot embedded(key, true, cfg.seed, 0, spec.estimator);
+    EmbeddedRobot embedded(key, true, cfg.seed, 0, cfg.estimator);
     net::ClientOptions opts;
     opts.key = key;
     opts.name = "bipedlab-learner";
@@ -442,7 +460,7 @@ SweepOutcome run_sweep_job(const SweepSpec& spec, const SweepJob& job, int rank)
     out.result = run_experiment(*link, robot, gait, cfg, ExperimentHooks{});
     // as `experiment` reports it
     out.result.report["estimator_config"] =
-        spec.estimator.empty() ? EstimatorConfig::default_path() : spec.estimator;
+        cfg.estimator.empty() ? EstimatorConfig::default_path() : cfg.estimator;
     out.ok = out.result.ok;
     out.error = out.result.error;
   } catch (const std::exception& e) {

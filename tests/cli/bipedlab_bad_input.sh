@@ -26,6 +26,8 @@ expect fit_missing_dataset "nope.json" --headless fit-ip --out "$TMP/o" --datase
 expect walk_no_policy "walk: --policy FILE is required" --headless walk
 expect walk_old_policy "oldpolicy.json: version: version 7 is not supported" --headless walk --policy "$TMP/oldpolicy.json"
 expect walk_bad_connect "--connect: expected HOST:PORT, got 'nowhere'" --headless walk --gait-mode --connect nowhere
+printf '{"estimator": "nope.json"}' >"$TMP/est-exp.json"
+expect experiment_bad_estimator "est-exp.json: estimator: $TMP/nope.json: cannot open file" --headless experiment "$TMP/est-exp.json" --out "$TMP/est-out"
 expect probe_estimator "--estimator: not for probe" --headless probe --estimator x.json
 expect walk_estimator_connect "--estimator: only for the embedded robot" --headless walk --gait-mode --estimator x.json --connect 127.0.0.1:9
 expect walk_missing_estimator "/nonexistent/est.json: cannot open file" --headless walk --gait-mode --duration 1 --estimator /nonexistent/est.json

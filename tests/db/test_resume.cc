@@ -138,6 +138,15 @@ TEST(ExperimentResume, SigkillThenResumeCountsTheWholeRunOnce) {
   EXPECT_NE(why.find("given 5"), std::string::npos) << why;
   EXPECT_EQ(run({"--headless", "experiment", "--resume", out, "--seed", "6"}, err), 2);
   EXPECT_NE(read_file(err).find("seed: stored 5, given 6"), std::string::npos) << read_file(err);
+  // … or another estimator than the run walked with (the default one)
+  const std::string rolling =
+      std::string(BIPEDLAB_SOURCE_RESOURCES) + "/robot/estimator-rolling.json";
+  EXPECT_EQ(run({"--headless", "experiment", "--resume", out, "--estimator", rolling}, err), 2);
+  EXPECT_NE(read_file(err).find("estimator: stored '', given"), std::string::npos)
+      << read_file(err);
+  EXPECT_EQ(run({"--headless", "experiment", "--resume", out, cfg, "--estimator", rolling}, err),
+            2);
+  EXPECT_NE(read_file(err).find("estimator: stored"), std::string::npos) << read_file(err);
   // a new run into the directory without --force: refused (it holds an interrupted run)
   EXPECT_EQ(run({"--headless", "experiment", cfg, "--out", out}, err), 2);
   EXPECT_NE(read_file(err).find("--resume"), std::string::npos) << read_file(err);

@@ -282,6 +282,7 @@ TEST(SweepFiles, TheShippedSweepFilesResolveToConfigsTheExperimentTakes) {
     EXPECT_EQ(c.learner.sde_period, j.config == "quick" ? 0 : 20) << j.config;
     EXPECT_EQ(c.finalists, j.config == "V1" ? 3 : 0) << j.config;
     EXPECT_EQ(c.action_repeat, 10) << j.config;
+    EXPECT_EQ(c.estimator, "") << j.config;
   }
   EXPECT_EQ(s.estimator, "");  // the robot's default estimator
   // the fifth round: quick-sde.json with the rolling-contact estimator
@@ -294,6 +295,7 @@ TEST(SweepFiles, TheShippedSweepFilesResolveToConfigsTheExperimentTakes) {
   for (const bipedlab::SweepJob& j : f.jobs()) {
     const bipedlab::ExperimentConfig c = f.job_config(j);
     EXPECT_EQ(c.learner.sde_period, 20) << j.config;
+    EXPECT_EQ(c.estimator, f.estimator) << j.config;  // stored with each run
     EXPECT_DOUBLE_EQ(c.learn_minutes, j.config == "Q" ? 5.0 : 45.0) << j.config;
     EXPECT_EQ(c.finalists, j.config == "Q" ? 0 : 3) << j.config;
     EXPECT_DOUBLE_EQ(c.reward.a_heading, j.config == "LH" ? 1.0 : 0.0) << j.config;
