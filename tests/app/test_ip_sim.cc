@@ -384,8 +384,12 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
       ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/quick.json"));
   EXPECT_NO_THROW(
       ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/thesis.json"));
-  EXPECT_NO_THROW(ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) +
-                                         "/experiments/quick-sde.json"));
+  const ExperimentConfig sde = ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) +
+                                                      "/experiments/quick-sde.json");
+  // its estimator, relative to the config file, made absolute
+  EXPECT_EQ(sde.estimator.front(), '/');
+  EXPECT_NE(sde.estimator.find("/robot/estimator-rolling.json"), std::string::npos);
+  EXPECT_EQ(EstimatorConfig::load(sde.estimator).contact, FootContact::kRolling);
 }
 
 TEST(Experiment, ARunStoredBeforeANewKeyResumesWhereTheKeyHoldsItsDefault) {
