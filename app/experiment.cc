@@ -91,6 +91,18 @@ double RewardConfig::reward(const Observation& o, double v_forward_cm_s, double 
          - a_heading * std::abs(heading_rad);  // ours: the heading kept
 }
 
+std::string resolve_estimator_path(const std::string& path, const std::string& dir) {
+  std::filesystem::path p(path);
+  if (p.is_relative() && !dir.empty()) p = std::filesystem::path(dir) / p;
+  const std::string out = std::filesystem::absolute(p).lexically_normal().string();
+  EstimatorConfig::load(out);
+  return out;
+}
+
+std::string estimator_config_of(const std::string& path) {
+  return path.empty() ? EstimatorConfig::default_path() : path;
+}
+
 bool should_roll_back(const std::vector<TestRecord>& tests, int best_episode, int after) {
   if (after <= 0 || tests.empty() || tests.back().episode == best_episode) return false;
   int since = 0;
@@ -329,11 +341,9 @@ ExperimentConfig ExperimentConfig::load(const std::string& path) {
   ExperimentConfig c = parse(text, path);
   if (!c.estimator.empty()) {
     // relative to the config file; checked here, before anything runs
-    std::filesystem::path p(c.estimator);
-    if (p.is_relative()) p = std::filesystem::path(path).parent_path() / p;
-    c.estimator = std::filesystem::absolute(p).lexically_normal().string();
     try {
-      EstimatorConfig::load(c.estimator);
+      c.estimator =
+          resolve_estimator_path(c.estimator, std::filesystem::path(path).parent_path().string());
     } catch (const ConfigError& e) {
       throw ConfigError(path + ": estimator: " + e.what());
     }

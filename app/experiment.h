@@ -148,6 +148,12 @@ struct TestRecord {
 // the earlier, so the fresh actor stays unless a later one scores better)
 bool better_test(const TestRecord& candidate, const TestRecord& best);
 
+// an estimator config's path, relative to `dir` (empty: the working directory), made absolute
+// and checked by loading it (ConfigError names the file and the field)
+std::string resolve_estimator_path(const std::string& path, const std::string& dir);
+// a report's estimator_config: the file the embedded robot's estimator read (empty: the default)
+std::string estimator_config_of(const std::string& path);
+
 // learn.rollback_after: whether the last test ends a run of `after` tests since the best test
 // (of episode best_episode) or the last rollback, none of them the best
 bool should_roll_back(const std::vector<TestRecord>& tests, int best_episode, int after);

@@ -5,7 +5,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -64,11 +63,19 @@ std::string load_key_arg(const Args& args) {
   }
 }
 
+std::string estimator_arg(const Args& args) {
+  if (!args.has("estimator")) return "";
+  if (args.has("connect"))
+    throw UsageError(
+        "--estimator: only for the embedded robot (a resident reads its own: bipedlab-resident "
+        "--estimator FILE)");
+  return resolve_estimator_path(args.str("estimator", ""), "");
+}
+
 namespace {
 // the embedded robot's estimator config, as replay-estimator names it (a resident's is its own)
 void add_estimator_config(nlohmann::json& report, const Args& args) {
-  if (!args.has("connect"))
-    report["estimator_config"] = args.str("estimator", EstimatorConfig::default_path());
+  if (!args.has("connect")) report["estimator_config"] = estimator_config_of(estimator_arg(args));
 }
 }  // namespace
 
@@ -82,18 +89,15 @@ RobotSession::RobotSession(const Args& args, std::uint64_t seed, bool truth,
   opts.name = "bipedlab-learner";
   if (args.has("connect") && args.flag("realtime"))
     throw UsageError("--realtime: only for the embedded robot (a resident keeps its own time)");
-  if (args.has("connect") && args.has("estimator"))
-    throw UsageError(
-        "--estimator: only for the embedded robot (a resident reads its own: bipedlab-resident "
-        "--estimator FILE)");
+  const std::string estimator_file = estimator ? *estimator : estimator_arg(args);
   if (args.has("connect")) {
     if (!net::parse_host_port(args.str("connect", ""), opts.host, opts.port))
       throw UsageError("--connect: expected HOST:PORT, got '" + args.str("connect", "") + "'");
   } else {
     // --realtime: the embedded robot keeps its own 100 Hz clock (the experiment's learner then
     // runs its optimisation thread beside the control loop)
-    embedded = std::make_unique<EmbeddedRobot>(opts.key, !args.flag("realtime"), seed, 0,
-                                               estimator ? *estimator : args.str("estimator", ""));
+    embedded =
+        std::make_unique<EmbeddedRobot>(opts.key, !args.flag("realtime"), seed, 0, estimator_file);
     opts.port = embedded->port();
   }
   try {
@@ -321,17 +325,8 @@ int cmd_experiment(const Args& args) {
     cfg.record.seed = cfg.fit.train.seed = cfg.learner.seed = cfg.seed;
   }
   // --estimator overrides the config's; stored with the run (a resume compares it)
-  std::string given_estimator;
-  if (args.has("estimator")) {
-    if (args.has("connect"))
-      throw UsageError(
-          "--estimator: only for the embedded robot (a resident reads its own: "
-          "bipedlab-resident --estimator FILE)");
-    given_estimator =
-        std::filesystem::absolute(args.str("estimator", "")).lexically_normal().string();
-    EstimatorConfig::load(given_estimator);  // ConfigError: exit 2
-    cfg.estimator = given_estimator;
-  }
+  const std::string given_estimator = estimator_arg(args);  // ConfigError: exit 2
+  if (!given_estimator.empty()) cfg.estimator = given_estimator;
   const RobotDescription robot = RobotDescription::load(RobotDescription::default_path());
   std::unique_ptr<ExperimentStore> store;
   ResumePoint rp;
@@ -396,9 +391,7 @@ int cmd_experiment(const Args& args) {
   if (!s.finish_recording()) return 1;
   nlohmann::json report = r.report;
   report["command"] = "experiment";
-  if (!args.has("connect"))
-    report["estimator_config"] =
-        cfg.estimator.empty() ? EstimatorConfig::default_path() : cfg.estimator;
+  if (!args.has("connect")) report["estimator_config"] = estimator_config_of(cfg.estimator);
   report["config"] = have_file ? args.positional()[1] : ExperimentStore::db_path(out);
   report["out"] = out;
   report["database"] = ExperimentStore::db_path(out);

@@ -18,6 +18,9 @@ class EmbeddedRobot;
 
 // the shared key from --key FILE (or the default key file); UsageError when unreadable
 std::string load_key_arg(const Args& args);
+// --estimator FILE of a command whose embedded robot it configures: the file made absolute and
+// checked (ConfigError); "" without it. UsageError with --connect (a resident reads its own)
+std::string estimator_arg(const Args& args);
 
 struct RobotSession {
   // --connect HOST:PORT, else an embedded simulated robot in lockstep with `seed`, whose IMU is

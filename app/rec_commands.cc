@@ -11,6 +11,7 @@
 #include <mutex>
 
 #include "app/embedded_robot.h"
+#include "app/experiment.h"
 #include "app/ip_commands.h"
 #include "app/recording_link.h"
 #include "core/config.h"
@@ -118,10 +119,7 @@ int cmd_record(const Args& args) {
         "--mode none: the embedded lockstep robot only moves when stepped; observe it with "
         "--realtime");
   if (args.has("seed") && remote) throw UsageError("--seed: only for the embedded robot");
-  if (args.has("estimator") && remote)
-    throw UsageError(
-        "--estimator: only for the embedded robot (a resident reads its own: bipedlab-resident "
-        "--estimator FILE)");
+  const std::string estimator = estimator_arg(args);  // refused with --connect
   net::ClientOptions opts;
   opts.key = load_key_arg(args);
   opts.name = "bipedlab-record";
@@ -135,8 +133,8 @@ int cmd_record(const Args& args) {
   const RobotDescription robot = RobotDescription::load(RobotDescription::default_path());
   std::unique_ptr<EmbeddedRobot> embedded;
   if (!remote) {
-    embedded = std::make_unique<EmbeddedRobot>(opts.key, !args.flag("realtime"), seed, 0,
-                                               args.str("estimator", ""));
+    embedded =
+        std::make_unique<EmbeddedRobot>(opts.key, !args.flag("realtime"), seed, 0, estimator);
     opts.port = embedded->port();
     source = std::string("embedded sim (") + (args.flag("realtime") ? "real time" : "lockstep") +
              ", seed " + std::to_string(seed) + ")";
@@ -169,7 +167,7 @@ int cmd_record(const Args& args) {
   if (!remote) {
     si.meta["seed"] = seed;
     // the estimator the recorded estimates came from (replay-estimator --estimator reproduces it)
-    si.meta["estimator_config"] = args.str("estimator", EstimatorConfig::default_path());
+    si.meta["estimator_config"] = estimator_config_of(estimator);
   }
   std::unique_ptr<rec::SessionRecorder> recorder;
   try {

@@ -11,7 +11,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -260,14 +259,10 @@ SweepSpec SweepSpec::parse(const std::string& text, const std::string& origin,
     if (p[0] != '/' && file_exists(base_dir + "/" + p)) p = base_dir + "/" + p;
     base = ConfigNode::load_file(p).json();
     if (!base.is_object()) b.fail(p + " holds no JSON object");
-    ExperimentConfig::load(p);  // the base itself must be a valid config (its estimator too)
-    if (base.contains("estimator") && base["estimator"].is_string() &&
-        !base["estimator"].get<std::string>().empty()) {
-      // relative to the base file, as the experiment reads it
-      std::filesystem::path e(base["estimator"].get<std::string>());
-      if (e.is_relative()) e = std::filesystem::path(p).parent_path() / e;
-      base["estimator"] = std::filesystem::absolute(e).lexically_normal().string();
-    }
+    // the base itself must be a valid config; its estimator as the experiment reads it
+    // (relative to the base file)
+    const ExperimentConfig bc = ExperimentConfig::load(p);
+    if (!bc.estimator.empty()) base["estimator"] = bc.estimator;
   } else {
     b.expect_object();
     base = b.json();
@@ -277,12 +272,10 @@ SweepSpec SweepSpec::parse(const std::string& text, const std::string& origin,
   if (n.has("estimator")) {
     // the robots' estimator (e.g. ../robot/estimator-rolling.json), checked here
     const ConfigNode e = n.at("estimator");
-    std::string p = e.as_string();
+    const std::string p = e.as_string();
     if (p.empty()) e.fail("expected a file name");
-    if (p[0] != '/' && file_exists(base_dir + "/" + p)) p = base_dir + "/" + p;
-    EstimatorConfig::load(p);  // ConfigError names the file and the field
-    // absolute: the ranks get the path, not the working directory it was read from
-    s.estimator = std::filesystem::absolute(p).lexically_normal().string();
+    // relative to the sweep file; absolute: the ranks get the path, not the working directory
+    s.estimator = resolve_estimator_path(p, base_dir);
   }
   if (!n.has("configs")) n.fail("expected \"configs\": {name: overrides, ...}");
   const ConfigNode cs = n.at("configs");
@@ -300,16 +293,11 @@ SweepSpec SweepSpec::parse(const std::string& text, const std::string& origin,
     json merged = base;
     if (!s.estimator.empty()) merged["estimator"] = s.estimator;  // a config may name its own
     merged.merge_patch(patch);  // RFC 7386: null removes a key, objects merge, the rest replaces
-    if (merged.contains("estimator") && merged["estimator"].is_string() &&
-        patch.contains("estimator")) {
+    if (patch.contains("estimator") && merged["estimator"].is_string() &&
+        !merged["estimator"].get<std::string>().empty())
       // a configuration's own estimator: relative to the sweep file, checked here
-      std::string p = merged["estimator"].get<std::string>();
-      if (!p.empty() && p[0] != '/') p = base_dir + "/" + p;
-      if (!p.empty()) {
-        EstimatorConfig::load(p);  // ConfigError names the file and the field
-        merged["estimator"] = std::filesystem::absolute(p).lexically_normal().string();
-      }
-    }
+      merged["estimator"] =
+          resolve_estimator_path(merged["estimator"].get<std::string>(), base_dir);
     json check = merged;
     check["seed"] = 1;
     ExperimentConfig::parse(check.dump(), origin + ": configs." + name);  // ConfigError
@@ -459,8 +447,7 @@ SweepOutcome run_sweep_job(const SweepSpec& spec, const SweepJob& job, int rank)
     }
     out.result = run_experiment(*link, robot, gait, cfg, ExperimentHooks{});
     // as `experiment` reports it
-    out.result.report["estimator_config"] =
-        cfg.estimator.empty() ? EstimatorConfig::default_path() : cfg.estimator;
+    out.result.report["estimator_config"] = estimator_config_of(cfg.estimator);
     out.ok = out.result.ok;
     out.error = out.result.error;
   } catch (const std::exception& e) {
