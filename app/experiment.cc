@@ -272,9 +272,12 @@ ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::str
     c.test_s = l.number_or("test_s", 0.5, 3600, c.test_s);
     if (l.has("retest")) {
       const ConfigNode r = l.at("retest");
-      r.expect_keys({"finalists", "runs"});
+      r.expect_keys({"finalists", "runs", "s"});
       c.finalists = int(r.integer_or("finalists", 0, 100, c.finalists));
       c.retest_runs = int(r.integer_or("runs", 1, 100, c.retest_runs));
+      c.retest_s = r.number_or("s", 0, 3600, c.retest_s);
+      if (c.retest_s > 0.0 && c.retest_s < 0.5)
+        r.at("s").fail("expected 0 (the tests' test_s) or at least 0.5 s");
     }
     c.rollback_after = int(l.integer_or("rollback_after", 0, 100000, c.rollback_after));
     if (c.rollback_after > 0 && c.test_every == 0)
@@ -321,7 +324,7 @@ ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::str
         r.at("finalists").fail("a re-test needs tests to choose from (learn.test_every > 0)");
       if (c.retest_reserve_s() >= 60.0 * c.learn_minutes)
         r.fail("the re-tests' " + std::to_string(c.retest_reserve_s()) +
-               " s of walking (finalists × runs × test_s) leave no time of the learning's " +
+               " s of walking (finalists × runs × their length) leave no time of the learning's " +
                std::to_string(60.0 * c.learn_minutes) + " s");
     }
   }
@@ -376,7 +379,7 @@ nlohmann::json ExperimentConfig::to_json() const {
             {"action_repeat", action_repeat},
             {"test_every", test_every},
             {"test_s", test_s},
-            {"retest", {{"finalists", finalists}, {"runs", retest_runs}}},
+            {"retest", {{"finalists", finalists}, {"runs", retest_runs}, {"s", retest_s}}},
             {"rollback_after", rollback_after},
             {"reward",
              {{"a0", reward.a0},
@@ -527,8 +530,8 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   // a test episode: the actor's mean (no noise, nothing registered) walks test_s from standing;
   // scored by the same reward (estimator only) — the checkpoint with the best score is the
   // optimized policy. Its walking time counts as learning time.
-  auto test_actor = [&](const GaussianActor& actor, int episode_no, double& walked_s,
-                        TestRecord& tr, std::string* why) {
+  auto test_actor = [&](const GaussianActor& actor, int episode_no, double seconds,
+                        double& walked_s, TestRecord& tr, std::string* why) {
     wire::StateFrame f;
     if (!stand_up(link, cfg.seed + 104729ULL * std::uint64_t(episode_no + 1), 1.0, f, why) ||
         !link.send_mode(wire::MODE_EXTERNAL, why))
@@ -537,7 +540,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     Observation o = observation_from(f, robot);
     pd.reset(o.q);
     const double start_x = link.has_truth() ? f.truth().base_pos().x() : 0.0;
-    const long long steps = std::max(1LL, std::llround(cfg.test_s / kControlPeriod));
+    const long long steps = std::max(1LL, std::llround(seconds / kControlPeriod));
     JointVector du = JointVector::Zero();
     double sum = 0.0, v_sum = 0.0;
     SpeedFilter v_f{cfg.reward.speed_filter_s, cfg.reward.heading == "start"};
@@ -582,7 +585,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     TestRecord tr;
     std::string why;
     const GaussianActor a = learner.actor();
-    if (!test_actor(a, episode_no, walked_s, tr, &why)) return why;
+    if (!test_actor(a, episode_no, cfg.test_s, walked_s, tr, &why)) return why;
     res.tests.push_back(tr);
     // ranked after the tests it beats, so a tie keeps the earlier
     auto at = std::find_if(ranked.begin(), ranked.end(),
@@ -766,8 +769,10 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   std::size_t chosen = 0;  // in ranked
   if (cfg.finalists > 0 && !ranked.empty()) {
     // part of the learning stage: its walking is reserved from the learning time
-    say("learn: re-testing " + std::to_string(ranked.size()) + " finalists, " +
-        std::to_string(cfg.retest_runs) + " tests each");
+    std::ostringstream h;
+    h << "learn: re-testing " << ranked.size() << " finalists, " << cfg.retest_runs << " tests of "
+      << cfg.retest_walk_s() << " s each";
+    say(h.str());
     nlohmann::json rj = nlohmann::json::array();
     TestRecord chosen_mean;
     for (std::size_t i = 0; i < ranked.size(); ++i) {
@@ -779,7 +784,8 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
         TestRecord tr;
         std::string why;
         if (stopped()) return fail(kStopped);
-        if (!test_actor(ranked[i].actor, kRetestStart + r, learned_s, tr, &why))
+        if (!test_actor(ranked[i].actor, kRetestStart + r, cfg.retest_walk_s(), learned_s, tr,
+                        &why))
           return fail("retest: " + why);
         mean.fell = mean.fell || tr.fell;
         mean.score += tr.score / cfg.retest_runs;

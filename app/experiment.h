@@ -85,10 +85,14 @@ struct ExperimentConfig {
   // the best (docs/learning.md). Their walking is reserved from the learning time. 0: off.
   int finalists = 0;
   int retest_runs = 2;
+  // the length of each re-test walk (0: test_s); a longer re-test sees the falls and the turning
+  // a 10 s test misses
+  double retest_s = 0.0;
+  double retest_walk_s() const { return retest_s > 0.0 ? retest_s : test_s; }
   // after this many tests in a row below the best test (0: never), the learning actor goes back
   // to the best tested actor's weights and learns on from there (docs/learning.md)
   int rollback_after = 0;
-  double retest_reserve_s() const { return double(finalists) * retest_runs * test_s; }
+  double retest_reserve_s() const { return double(finalists) * retest_runs * retest_walk_s(); }
   RewardConfig reward;
   LearnerConfig learner;
   // evaluation

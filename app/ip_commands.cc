@@ -93,6 +93,12 @@ RobotSession::RobotSession(const Args& args, std::uint64_t seed, bool truth,
   if (args.has("connect")) {
     if (!net::parse_host_port(args.str("connect", ""), opts.host, opts.port))
       throw UsageError("--connect: expected HOST:PORT, got '" + args.str("connect", "") + "'");
+    // an experiment config's estimator is the embedded robot's: say so rather than ignore it
+    if (!estimator_file.empty())
+      std::cerr << "bipedlab: warning: the config's estimator " << estimator_file
+                << " is not used: the resident at --connect runs its own (bipedlab-resident "
+                   "--estimator FILE)"
+                << std::endl;
   } else {
     // --realtime: the embedded robot keeps its own 100 Hz clock (the experiment's learner then
     // runs its optimisation thread beside the control loop)

@@ -367,6 +367,10 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   refused(R"({"learn": {"test_every": 2, "rollback_after": -1}})", "rollback_after");
   refused(R"({"learn": {"minutes": 0.5, "test_every": 1, "retest": {"finalists": 3, "runs": 1}}})",
           "retest");  // 30 s of re-tests leave nothing of 30 s
+  refused(R"({"learn": {"minutes": 2, "test_every": 1, "retest": {"finalists": 2, "s": 60}}})",
+          "retest");  // 2 × 2 re-tests of 60 s leave nothing of 120 s
+  refused(R"({"learn": {"test_every": 1, "retest": {"finalists": 2, "s": 0.2}}})", "retest.s");
+  refused(R"({"learn": {"test_every": 1, "retest": {"finalists": 2, "s": -1}}})", "retest.s");
   refused(R"({"learn": {"learner": {"actor_hidden": -1}}})", "actor_hidden");
   refused(R"({"learn": {"actor_structure": "own_joints"}})", "actor_structure");  // an MLP actor
   refused(R"({"learn": {"actor_structure": "diagonal", "learner": {"actor_hidden": 0}}})",
@@ -379,6 +383,23 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
     EXPECT_EQ(m.segment(27, 18).sum(), 18);  // q̇ follows gravity, velocities and q
     EXPECT_EQ(m.tail(2).sum(), 2);
     EXPECT_EQ(full_state_mask(ExperimentConfig().actor_inputs).sum(), 47);  // default: all
+  }
+  {
+    // the re-test's walks are test_s long unless retest.s says otherwise, and are reserved
+    const ExperimentConfig t = ExperimentConfig::parse(
+        R"({"learn": {"minutes": 45, "test_every": 2, "test_s": 10,
+                      "retest": {"finalists": 3, "runs": 2}}})",
+        "exp.json");
+    EXPECT_DOUBLE_EQ(t.retest_walk_s(), 10.0);
+    EXPECT_DOUBLE_EQ(t.retest_reserve_s(), 60.0);
+    const ExperimentConfig l = ExperimentConfig::parse(
+        R"({"learn": {"minutes": 45, "test_every": 2, "test_s": 10,
+                      "retest": {"finalists": 3, "runs": 2, "s": 30}}})",
+        "exp.json");
+    EXPECT_DOUBLE_EQ(l.retest_walk_s(), 30.0);
+    EXPECT_DOUBLE_EQ(l.retest_reserve_s(), 180.0);
+    // stored with the run, so a resume with another length is refused
+    EXPECT_DOUBLE_EQ(l.to_json()["learn"]["retest"]["s"].get<double>(), 30.0);
   }
   EXPECT_NO_THROW(
       ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/quick.json"));

@@ -30,16 +30,16 @@ namespace {
 
 const std::string kBinary = std::string(BIPEDLAB_BINARY_DIR) + "/app/bipedlab";
 
-// lighter than tests/app's light experiment: 5 learning episodes of 4 s, tests every 2, the
-// two best tested actors re-tested once at the end, the actor back to the best after every
-// test below it (learn.rollback_after 1)
+// lighter than tests/app's light experiment: 5 learning episodes of 4 s, a 1 s test after each,
+// the two best tested actors re-tested once at the end for 1.5 s each (learn.retest.s), the
+// actor back to the best after every test below it (learn.rollback_after 1)
 const char* kConfig = R"({
   "seed": 5,
   "record": {"cycles": 2, "runs": 1},
   "fit": {"augment": 0, "mse": 3},
   "check_s": 2,
   "learn": {"minutes": 0.3333333333333333, "episode_s": 4, "test_every": 1, "test_s": 1,
-            "retest": {"finalists": 2, "runs": 1}, "rollback_after": 1,
+            "retest": {"finalists": 2, "runs": 1, "s": 1.5}, "rollback_after": 1,
             "learner": {"cap": 1, "actor_hidden": 20, "critic_hidden": 40,
                         "replay_capacity": 1500}},
   "eval": {"short_s": 1, "long_s": 1}
@@ -199,6 +199,11 @@ TEST(ExperimentResume, SigkillThenResumeCountsTheWholeRunOnce) {
   EXPECT_EQ(rep["retest"][1]["episode"].get<int>(), tests[order[1]].episode);
   const auto& f0 = rep["retest"][0];
   const auto& f1 = rep["retest"][1];
+  // each re-test walked retest.s (1.5 s) unless it fell, and the two end the learning's time
+  EXPECT_LE(f1["sim_s"].get<double>() - f0["sim_s"].get<double>(), 1.5 + 1e-6);
+  if (!f1["fell"].get<bool>()) {
+    EXPECT_NEAR(f1["sim_s"].get<double>() - f0["sim_s"].get<double>(), 1.5, 1e-6);
+  }
   const bool second =
       f0["fell"] != f1["fell"] ? f0["fell"].get<bool>() : f1["mean_score"] > f0["mean_score"];
   EXPECT_EQ(rep["selected_by"], "retest");
