@@ -411,6 +411,13 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   EXPECT_EQ(sde.estimator.front(), '/');
   EXPECT_NE(sde.estimator.find("/robot/estimator-rolling.json"), std::string::npos);
   EXPECT_EQ(EstimatorConfig::load(sde.estimator).contact, FootContact::kRolling);
+  // walk45.json: the sixth round's 45 minutes, a fall costing 30, the same estimator
+  const ExperimentConfig w =
+      ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/walk45.json");
+  EXPECT_EQ(w.estimator, sde.estimator);
+  EXPECT_DOUBLE_EQ(w.learn_minutes, 45.0);
+  EXPECT_DOUBLE_EQ(w.reward.fall_penalty, 30.0);
+  EXPECT_GT(w.finalists, 0);
 }
 
 TEST(Experiment, ARunStoredBeforeANewKeyResumesWhereTheKeyHoldsItsDefault) {

@@ -300,4 +300,19 @@ TEST(SweepFiles, TheShippedSweepFilesResolveToConfigsTheExperimentTakes) {
     EXPECT_EQ(c.finalists, j.config == "Q" ? 0 : 3) << j.config;
     EXPECT_DOUBLE_EQ(c.reward.a_heading, j.config == "LH" ? 1.0 : 0.0) << j.config;
   }
+  // the sixth round: walk45.json (its own estimator) against other fall penalties
+  const bipedlab::SweepSpec w = bipedlab::SweepSpec::load(std::string(BIPEDLAB_SOURCE_DIR) +
+                                                          "/resources/sweeps/sixth_round.json");
+  ASSERT_EQ(w.jobs().size(), 4u * 6u);
+  EXPECT_EQ(w.estimator, "");  // the base names it
+  for (const bipedlab::SweepJob& j : w.jobs()) {
+    const bipedlab::ExperimentConfig c = w.job_config(j);
+    EXPECT_EQ(bipedlab::EstimatorConfig::load(c.estimator).contact, bipedlab::FootContact::kRolling)
+        << j.config;
+    EXPECT_DOUBLE_EQ(c.learn_minutes, 45.0) << j.config;
+    EXPECT_DOUBLE_EQ(c.reward.fall_penalty, j.config == "W" ? 30.0 : std::stod(j.config.substr(1)))
+        << j.config;
+    EXPECT_DOUBLE_EQ(c.reward.a_heading, 1.0) << j.config;
+    EXPECT_EQ(c.finalists, 3) << j.config;
+  }
 }
