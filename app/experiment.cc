@@ -278,6 +278,8 @@ ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::str
       c.retest_s = r.number_or("s", 0, 3600, c.retest_s);
       if (c.retest_s > 0.0 && c.retest_s < 0.5)
         r.at("s").fail("expected 0 (the tests' test_s) or at least 0.5 s");
+      if (c.retest_s > 0.0 && c.finalists == 0)
+        r.at("s").fail("a re-test length needs finalists (learn.retest.finalists > 0)");
     }
     c.rollback_after = int(l.integer_or("rollback_after", 0, 100000, c.rollback_after));
     if (c.rollback_after > 0 && c.test_every == 0)
@@ -527,7 +529,8 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     }
   }
 
-  // a test episode: the actor's mean (no noise, nothing registered) walks test_s from standing;
+  // a test episode: the actor's mean (no noise, nothing registered) walks `seconds` (test_s;
+  // the re-test: retest_walk_s()) from standing;
   // scored by the same reward (estimator only) — the checkpoint with the best score is the
   // optimized policy. Its walking time counts as learning time.
   auto test_actor = [&](const GaussianActor& actor, int episode_no, double seconds,
@@ -764,7 +767,8 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
 
   learner.stop();  // real time: the thread's last step is done (lockstep: nothing runs)
   // the re-test of the finalists: each walks the same retest_runs standing starts (other than
-  // the learning's and the tests'); the best mean score, without a fall, is selected
+  // the learning's and the tests'); the best mean score is selected, a finalist that fell in a
+  // re-test only if every one did (better_test)
   res.report["selected_by"] = ranked.empty() ? "last" : "test";
   std::size_t chosen = 0;  // in ranked
   if (cfg.finalists > 0 && !ranked.empty()) {

@@ -368,9 +368,13 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   refused(R"({"learn": {"minutes": 0.5, "test_every": 1, "retest": {"finalists": 3, "runs": 1}}})",
           "retest");  // 30 s of re-tests leave nothing of 30 s
   refused(R"({"learn": {"minutes": 2, "test_every": 1, "retest": {"finalists": 2, "s": 60}}})",
-          "retest");  // 2 × 2 re-tests of 60 s leave nothing of 120 s
-  refused(R"({"learn": {"test_every": 1, "retest": {"finalists": 2, "s": 0.2}}})", "retest.s");
-  refused(R"({"learn": {"test_every": 1, "retest": {"finalists": 2, "s": -1}}})", "retest.s");
+          "leave no time");  // 2 × 2 re-tests of 60 s leave nothing of 120 s
+  refused(R"({"learn": {"test_every": 1, "retest": {"finalists": 2, "s": 0.2}}})",
+          "retest.s: expected 0 (the tests' test_s) or at least 0.5 s");
+  refused(R"({"learn": {"test_every": 1, "retest": {"finalists": 2, "s": -1}}})",
+          "retest.s: expected a number in [0, 3600]");
+  refused(R"({"learn": {"test_every": 1, "retest": {"s": 30}}})",
+          "retest.s: a re-test length needs finalists");
   refused(R"({"learn": {"learner": {"actor_hidden": -1}}})", "actor_hidden");
   refused(R"({"learn": {"actor_structure": "own_joints"}})", "actor_structure");  // an MLP actor
   refused(R"({"learn": {"actor_structure": "diagonal", "learner": {"actor_hidden": 0}}})",
@@ -411,13 +415,18 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   EXPECT_EQ(sde.estimator.front(), '/');
   EXPECT_NE(sde.estimator.find("/robot/estimator-rolling.json"), std::string::npos);
   EXPECT_EQ(EstimatorConfig::load(sde.estimator).contact, FootContact::kRolling);
-  // walk45.json: the sixth round's 45 minutes, a fall costing 30, the same estimator
+  // walk45.json: quick-sde.json (the same estimator) but for 45 minutes, a fall costing 30, the
+  // heading term and the re-test {3, 2} — and nothing else
   const ExperimentConfig w =
       ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/walk45.json");
-  EXPECT_EQ(w.estimator, sde.estimator);
-  EXPECT_DOUBLE_EQ(w.learn_minutes, 45.0);
-  EXPECT_DOUBLE_EQ(w.reward.fall_penalty, 30.0);
-  EXPECT_GT(w.finalists, 0);
+  ExperimentConfig want = sde;
+  want.learn_minutes = 45.0;
+  want.reward.fall_penalty = 30.0;
+  want.reward.a_heading = 1.0;
+  want.finalists = 3;
+  want.retest_runs = 2;
+  EXPECT_EQ(w.to_json().dump(), want.to_json().dump());
+  EXPECT_DOUBLE_EQ(w.retest_walk_s(), 10.0);
 }
 
 TEST(Experiment, ARunStoredBeforeANewKeyResumesWhereTheKeyHoldsItsDefault) {
@@ -426,6 +435,7 @@ TEST(Experiment, ARunStoredBeforeANewKeyResumesWhereTheKeyHoldsItsDefault) {
   nlohmann::json stored = defaults;
   stored["learn"].erase("actor_structure");
   stored["learn"]["learner"].erase("sde_period");
+  stored["learn"]["retest"].erase("s");
   EXPECT_EQ(json_difference(stored, defaults, "", &defaults), "");
   // without the defaults, or with a value other than the default, it is a difference
   EXPECT_EQ(json_difference(stored, defaults),

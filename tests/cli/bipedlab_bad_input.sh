@@ -30,8 +30,9 @@ printf '{"estimator": "nope.json"}' >"$TMP/est-exp.json"
 expect experiment_bad_estimator "est-exp.json: estimator: $TMP/nope.json: cannot open file" --headless experiment "$TMP/est-exp.json" --out "$TMP/est-out"
 # a config's estimator is the embedded robot's: with --connect one warning line says it is unused
 printf '{"estimator": "%s"}' "$(cd "$(dirname "$0")/../../resources/robot" && pwd)/estimator-rolling.json" >"$TMP/est-conn.json"
-"$BIN" --headless experiment "$TMP/est-conn.json" --out "$TMP/est-conn" --connect 127.0.0.1:9 >/dev/null 2>"$TMP/err"
-if [ "$(grep -c "warning: the config's estimator .*estimator-rolling.json is not used" "$TMP/err")" -ne 1 ]; then
+"$BIN" --headless experiment "$TMP/est-conn.json" --out "$TMP/est-conn" --connect 127.0.0.1:9 >/dev/null 2>"$TMP/err"; rc=$?
+if [ $rc -ne 1 ] || ! grep -q "cannot connect to the robot at 127.0.0.1:9" "$TMP/err" ||
+   [ "$(grep -c "warning: the config's estimator .*estimator-rolling.json is not used" "$TMP/err")" -ne 1 ]; then
   echo "FAIL experiment_estimator_connect:"; cat "$TMP/err"; fails=$((fails+1))
 else
   echo "ok   experiment_estimator_connect: $(head -1 "$TMP/err")"

@@ -199,7 +199,13 @@ TEST(ExperimentResume, SigkillThenResumeCountsTheWholeRunOnce) {
   EXPECT_EQ(rep["retest"][1]["episode"].get<int>(), tests[order[1]].episode);
   const auto& f0 = rep["retest"][0];
   const auto& f1 = rep["retest"][1];
-  // each re-test walked retest.s (1.5 s) unless it fell, and the two end the learning's time
+  // each re-test walks retest.s (1.5 s, not test_s) unless it fell, after the learning's last
+  // episode or test; this seed's first finalist does not fall
+  double learned = 0.0;
+  for (const EpisodeRow& e : eps) learned = std::max(learned, e.sim_s);
+  for (const TestRow& t : tests) learned = std::max(learned, t.sim_s);
+  ASSERT_FALSE(f0["fell"].get<bool>());
+  EXPECT_NEAR(f0["sim_s"].get<double>() - learned, 1.5, 1e-6);
   EXPECT_LE(f1["sim_s"].get<double>() - f0["sim_s"].get<double>(), 1.5 + 1e-6);
   if (!f1["fell"].get<bool>()) {
     EXPECT_NEAR(f1["sim_s"].get<double>() - f0["sim_s"].get<double>(), 1.5, 1e-6);
