@@ -108,6 +108,11 @@ void decode(const Frame& f) {
       parse(f, m);
       break;
     }
+    case MsgType::kFaultRecovery: {
+      wire::FaultRecovery m;
+      parse(f, m);
+      break;
+    }
   }
 }
 }  // namespace
