@@ -170,12 +170,13 @@ TEST(ExperimentResume, SigkillThenResumeCountsTheWholeRunOnce) {
   EXPECT_EQ(d->resumes(r->id), std::vector<int>{int(n_before) + 1});
   // the report's totals are the database's
   int falls = 0;
-  double end_s = 0.0;
+  double learned = 0.0;  // the end of the learning's last episode or test
   for (const EpisodeRow& e : eps) {
     falls += e.fell ? 1 : 0;
-    end_s = std::max(end_s, e.sim_s);
+    learned = std::max(learned, e.sim_s);
   }
-  for (const TestRow& t : tests) end_s = std::max(end_s, t.sim_s);
+  for (const TestRow& t : tests) learned = std::max(learned, t.sim_s);
+  double end_s = learned;  // and of the re-tests after it
   ASSERT_EQ(rep["retest"].size(), 2u);
   for (const auto& f : rep["retest"]) end_s = std::max(end_s, f["sim_s"].get<double>());
   EXPECT_EQ(rep["episodes"].get<std::size_t>(), eps.size());
@@ -201,9 +202,6 @@ TEST(ExperimentResume, SigkillThenResumeCountsTheWholeRunOnce) {
   const auto& f1 = rep["retest"][1];
   // each re-test walks retest.s (1.5 s, not test_s) unless it fell, after the learning's last
   // episode or test; this seed's first finalist does not fall
-  double learned = 0.0;
-  for (const EpisodeRow& e : eps) learned = std::max(learned, e.sim_s);
-  for (const TestRow& t : tests) learned = std::max(learned, t.sim_s);
   ASSERT_FALSE(f0["fell"].get<bool>());
   EXPECT_NEAR(f0["sim_s"].get<double>() - learned, 1.5, 1e-6);
   EXPECT_LE(f1["sim_s"].get<double>() - f0["sim_s"].get<double>(), 1.5 + 1e-6);
