@@ -8,6 +8,8 @@
 #include <sstream>
 #include <thread>
 
+#include "app/learned_policy.h"
+
 namespace bipedlab {
 
 namespace {
@@ -247,9 +249,10 @@ ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::str
     const ConfigNode l = n.at("learn");
     l.expect_keys({"minutes", "episode_s", "sigma_deg", "action_range_deg", "action_repeat",
                    "test_every", "test_s", "reward", "learner", "actor_inputs", "actor_structure",
-                   "rollback_after", "retest", "critic_inputs"});
+                   "rollback_after", "retest", "critic_inputs", "state_heading"});
+    c.state_heading = l.boolean_or("state_heading", c.state_heading);
     // a list of the full state's groups (actor_inputs, critic_inputs)
-    auto groups = [&l](const char* key, std::vector<std::string>& out) {
+    auto groups = [&l, &c](const char* key, std::vector<std::string>& out) {
       if (!l.has(key)) return;
       const ConfigNode a = l.at(key);
       a.expect_array();
@@ -258,14 +261,21 @@ ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::str
       for (std::size_t i = 0; i < a.size(); ++i) {
         const std::string g = a.at(i).as_string();
         const auto& all = full_state_groups();
-        if (std::find(all.begin(), all.end(), g) == all.end())
+        if (g == kHeadingGroup && !c.state_heading)
+          a.at(i).fail("'heading' is not in the state (learn.state_heading true adds it)");
+        if (g != kHeadingGroup && std::find(all.begin(), all.end(), g) == all.end())
           a.at(i).fail("unknown state group '" + g + "' (expected " + full_state_group_list() +
-                       ")");
+                       (c.state_heading ? ", heading" : "") + ")");
         if (std::find(out.begin(), out.end(), g) != out.end())
           a.at(i).fail("'" + g + "' is given twice");
         out.push_back(g);
       }
     };
+    // a list left at its default sees the heading feature too
+    if (c.state_heading) {
+      if (!l.has("actor_inputs")) c.actor_inputs.push_back(kHeadingGroup);
+      if (!l.has("critic_inputs")) c.critic_inputs.push_back(kHeadingGroup);
+    }
     groups("actor_inputs", c.actor_inputs);
     groups("critic_inputs", c.critic_inputs);
     c.test_every = int(l.integer_or("test_every", 0, 100000, c.test_every));
@@ -378,6 +388,7 @@ nlohmann::json ExperimentConfig::to_json() const {
             {"actor_inputs", actor_inputs},
             {"actor_structure", actor_structure},
             {"critic_inputs", critic_inputs},
+            {"state_heading", state_heading},
             {"action_repeat", action_repeat},
             {"test_every", test_every},
             {"test_s", test_s},
@@ -491,18 +502,32 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   }
   Eigen::MatrixXd S(47, Eigen::Index(states.size()));
   for (std::size_t i = 0; i < states.size(); ++i) S.col(Eigen::Index(i)) = states[i];
+  const int dim = cfg.state_dim();
+  // the full state's scaler from the check's states; the heading feature's is fixed (its
+  // spread in a 10 s check says little of the turning learning will see)
+  Standardizer scaler = Standardizer::identity(dim);
+  if (!resume) {
+    const Standardizer fitted = Standardizer::fit(S, 1e-3);
+    scaler.mean.head(47) = fitted.mean;
+    scaler.scale.head(47) = fitted.scale;
+    if (cfg.state_heading) scaler.scale[47] = kHeadingScale;
+  }
+  // the heading feature of a walk whose heading `h` tracks (null: the state without it)
+  const auto heading_of = [&cfg](const HeadingTracker& h) {
+    return cfg.state_heading ? &h : nullptr;
+  };
   LearnerConfig lc = cfg.learner;
-  lc.state_dim = 47;
+  lc.state_dim = dim;
   lc.action_dim = 8;
   lc.a_min = Eigen::VectorXd::Constant(8, -cfg.action_range_deg * kDeg);
   lc.a_max = Eigen::VectorXd::Constant(8, cfg.action_range_deg * kDeg);
   lc.sigma = Eigen::VectorXd::Constant(8, cfg.sigma_deg * kDeg);
-  lc.actor_input_mask = full_state_mask(cfg.actor_inputs);
-  lc.critic_input_mask = full_state_mask(cfg.critic_inputs);
+  lc.actor_input_mask = full_state_mask(cfg.actor_inputs, cfg.state_heading);
+  lc.critic_input_mask = full_state_mask(cfg.critic_inputs, cfg.state_heading);
   if (cfg.actor_structure == "own_joints")
-    lc.actor_weight_mask = own_joint_weight_mask(output_joints());
+    lc.actor_weight_mask = own_joint_weight_mask(output_joints(), cfg.state_heading);
   // resumed: the checkpoint's networks (with their scalers), step sizes and replay database
-  Learner learner(lc, resume ? Standardizer::identity(47) : Standardizer::fit(S, 1e-3));
+  Learner learner(lc, scaler);
   // the best tests so far with their actors, best first: the selection's candidates — the best
   // one, or the cfg.finalists best for the re-test
   struct Ranked {
@@ -518,12 +543,12 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
                       ConfigNode::parse(resume->learner_run.dump(), "checkpoint: learner_run"));
       for (const auto& [t, a] : resume->finalists)
         ranked.push_back({t, GaussianActor::from_config(
-                                 ConfigNode::parse(a.dump(), "checkpoint: finalist"), 47, 8)});
+                                 ConfigNode::parse(a.dump(), "checkpoint: finalist"), dim, 8)});
       if (ranked.empty() && resume->have_best)  // a run without a re-test keeps its best only
         ranked.push_back(
             {resume->best,
              GaussianActor::from_config(
-                 ConfigNode::parse(resume->best_actor.dump(), "checkpoint: best_actor"), 47, 8)});
+                 ConfigNode::parse(resume->best_actor.dump(), "checkpoint: best_actor"), dim, 8)});
     } catch (const std::exception& e) {
       return fail(std::string("resume: ") + e.what());
     }
@@ -554,7 +579,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
         return false;
       }
       if (k % std::max(1, cfg.action_repeat) == 0)
-        du = expand_action(actor.mean(state_vector(StateSet::kFull, o)));
+        du = expand_action(actor.mean(learner_state(o, heading_of(v_f.heading))));
       const JointVector ubar = robot.clamp(ip.act(o, robot) + du);
       const JointVector cmd = pd.step(ubar, o.q, o.qdot, kControlPeriod);  // eq. 5.10
       if (!link.step(&cmd, f, why)) return false;
@@ -677,12 +702,12 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     Observation o = observation_from(f, robot);
     pd.reset(o.q);
     const double start_x = link.has_truth() ? f.truth().base_pos().x() : 0.0;
-    Eigen::VectorXd x = state_vector(StateSet::kFull, o);
     EpisodeRecord er;
     er.episode = episode;
     double sum = 0, sum2 = 0;
     const int repeat = std::max(1, cfg.action_repeat);
     SpeedFilter v_f{cfg.reward.speed_filter_s, cfg.reward.heading == "start"};
+    Eigen::VectorXd x = learner_state(o, heading_of(v_f.heading));
     learner.reset_noise();              // correlated exploration starts afresh
     std::vector<Eigen::VectorXd> ep_x;  // the episode's learner steps, for critic_check
     std::vector<double> ep_r;
@@ -716,7 +741,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
       }
       r_step /= n;
       if (er.fell) r_step -= cfg.reward.fall_penalty;
-      const Eigen::VectorXd xn = state_vector(StateSet::kFull, o);
+      const Eigen::VectorXd xn = learner_state(o, heading_of(v_f.heading));
       const bool last = k >= episode_steps || learned_s >= learn_end;
       learner.register_sample({x, a.u, a.log_density, r_step, xn, er.fell, last && !er.fell});
       ep_x.push_back(x);
@@ -827,32 +852,29 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     say("stage evaluate: the optimized policy is the actor tested after episode " +
         std::to_string(episode_no));
   }
-  // the actor's mean, held for action_repeat control steps as in learning
-  long long calls = 0;
-  JointVector held = JointVector::Zero();
-  Residual optimized = [&](const Observation& ob) {
-    if (calls++ % std::max(1, cfg.action_repeat) == 0)
-      held = expand_action(actor.mean(state_vector(StateSet::kFull, ob)));
-    return held;
-  };
+  // the actor's mean, held for action_repeat control steps as in learning (a residual per
+  // walk: its heading starts where the walk does)
+  const auto selected = std::make_shared<const GaussianActor>(actor);
+  auto optimized = [&] { return actor_residual(selected, cfg.action_repeat, cfg.state_heading); };
   WalkConfig ws;
   ws.seed = cfg.seed + 100;
   ws.duration_s = cfg.eval_short_s;
   res.initial_short = walk_policy(link, robot, gait, ip, ws);
-  res.optimized_short = walk_policy(link, robot, gait, ip, ws, {}, optimized);
+  res.optimized_short = walk_policy(link, robot, gait, ip, ws, {}, optimized());
   if (stopped()) return fail(kStopped);
   stage("evaluate", 0.2);
   ws.duration_s = cfg.eval_long_s;
   res.initial_long = walk_policy(link, robot, gait, ip, ws);
   if (stopped()) return fail(kStopped);
   stage("evaluate", 0.6);
-  res.optimized_long = walk_policy(link, robot, gait, ip, ws, {}, optimized);
+  res.optimized_long = walk_policy(link, robot, gait, ip, ws, {}, optimized());
   for (const WalkResult* w :
        {&res.initial_short, &res.optimized_short, &res.initial_long, &res.optimized_long})
     if (!w->ok) return fail("evaluate: " + w->error);
   res.policy.actor = learner.to_json();
   res.policy.actor["actor"] = actor.to_json();  // the selected checkpoint
   res.policy.actor["action_repeat"] = cfg.action_repeat;
+  if (cfg.state_heading) res.policy.actor["state_heading"] = true;
   auto pct = [](double a, double b) { return a != 0 ? 100.0 * (b - a) / std::abs(a) : 0.0; };
   nlohmann::json& j = res.report;
   j["speed_initial_cm_s"] = res.initial_short.speed_cm_s;

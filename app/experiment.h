@@ -72,6 +72,11 @@ struct ExperimentConfig {
   std::string actor_structure = "full";
   // the groups the critic sees; the default, all of them, is the thesis's
   std::vector<std::string> critic_inputs = full_state_groups();
+  // the learner's state gains the heading feature (learner_state: ψ, the heading turned since the
+  // walk started; not in the thesis): 48 entries. A list of inputs left at its default sees it;
+  // a list given names it as "heading" to
+  bool state_heading = false;
+  int state_dim() const { return learner_state_dim(state_heading); }
   // control steps per learner step: u_θ is drawn, then held this long (its sample's reward is
   // the steps' mean); γ and λ then count learner steps (docs/learning.md)
   int action_repeat = 1;

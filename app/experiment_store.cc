@@ -291,7 +291,8 @@ std::unique_ptr<ExperimentStore> ExperimentStore::resume(
       c.fit_mse = n.number("fit_mse", 0, 1e300);
       c.learner = ConfigNode::parse(row->learner, origin + " learner").json();
       // the replay database's shape, version and checksum, before the robot starts
-      ReplayBuffer(out.cfg.learner.replay_capacity, 47, 8).deserialize(row->replay);
+      ReplayBuffer(out.cfg.learner.replay_capacity, out.cfg.state_dim(), 8)
+          .deserialize(row->replay);
       c.replay = row->replay;
       c.episodes.clear();
       for (const db::EpisodeRow& e : episodes)

@@ -9,24 +9,33 @@ LearnedPolicy LearnedPolicy::load(const std::string& path) {
   lp.policy = InversePolicy::load(path);
   if (lp.policy.actor.is_object() && lp.policy.actor.contains("actor")) {
     const ConfigNode n = ConfigNode::parse(lp.policy.actor.dump(), path + ": actor");
+    lp.state_heading = n.boolean_or("state_heading", false);
     lp.actor = std::make_shared<const GaussianActor>(
-        GaussianActor::from_config(n.at("actor"), state_dim(StateSet::kFull), 8));
+        GaussianActor::from_config(n.at("actor"), learner_state_dim(lp.state_heading), 8));
     if (n.has("action_repeat")) lp.action_repeat = int(n.integer_or("action_repeat", 1, 1000, 1));
   }
   return lp;
 }
 
+Residual actor_residual(std::shared_ptr<const GaussianActor> actor, int repeat, bool heading) {
+  struct Walk {
+    long long calls = 0;
+    JointVector held = JointVector::Zero();
+    HeadingTracker heading;
+  };
+  auto w = std::make_shared<Walk>();
+  repeat = std::max(1, repeat);
+  return [actor, w, repeat, heading](const Observation& o) {
+    w->heading.add(o, kControlPeriod);  // as the learning's SpeedFilter tracks it, every step
+    if (w->calls++ % repeat == 0)
+      w->held = expand_action(actor->mean(learner_state(o, heading ? &w->heading : nullptr)));
+    return w->held;
+  };
+}
+
 Residual LearnedPolicy::residual() const {
   if (!actor) return {};
-  std::shared_ptr<const GaussianActor> a = actor;
-  // the mean is held for action_repeat control steps, as the learner held its actions
-  auto calls = std::make_shared<long long>(0);
-  auto held = std::make_shared<JointVector>(JointVector::Zero());
-  const int repeat = action_repeat;
-  return [a, calls, held, repeat](const Observation& o) {
-    if ((*calls)++ % repeat == 0) *held = expand_action(a->mean(state_vector(StateSet::kFull, o)));
-    return *held;
-  };
+  return actor_residual(actor, action_repeat, state_heading);
 }
 
 const char* LearnedPolicy::controller_name() const {

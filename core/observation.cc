@@ -120,9 +120,10 @@ constexpr int kGroupSize[] = {3, 3, 3, kNumJoints, kNumJoints, 2};  // full_stat
 constexpr int kQStart = 9, kQdotStart = 9 + kNumJoints;
 }  // namespace
 
-Eigen::MatrixXd own_joint_weight_mask(const std::vector<std::vector<int>>& output_joints) {
+Eigen::MatrixXd own_joint_weight_mask(const std::vector<std::vector<int>>& output_joints,
+                                      bool with_heading) {
   Eigen::MatrixXd m =
-      Eigen::MatrixXd::Ones(Eigen::Index(output_joints.size()), state_dim(StateSet::kFull));
+      Eigen::MatrixXd::Ones(Eigen::Index(output_joints.size()), learner_state_dim(with_heading));
   for (std::size_t k = 0; k < output_joints.size(); ++k) {
     const Eigen::Index r = Eigen::Index(k);
     m.row(r).segment(kQStart, 2 * kNumJoints).setZero();
@@ -137,9 +138,15 @@ Eigen::MatrixXd own_joint_weight_mask(const std::vector<std::vector<int>>& outpu
   return m;
 }
 
-Eigen::VectorXd full_state_mask(const std::vector<std::string>& groups) {
-  Eigen::VectorXd m = Eigen::VectorXd::Zero(state_dim(StateSet::kFull));
+Eigen::VectorXd full_state_mask(const std::vector<std::string>& groups, bool with_heading) {
+  Eigen::VectorXd m = Eigen::VectorXd::Zero(learner_state_dim(with_heading));
   for (const std::string& name : groups) {
+    if (name == kHeadingGroup) {
+      if (!with_heading)
+        throw std::invalid_argument("state group 'heading' is not in a state without the heading");
+      m[m.size() - 1] = 1.0;
+      continue;
+    }
     int start = 0;
     std::size_t k = 0;
     for (; k < full_state_groups().size() && full_state_groups()[k] != name; ++k)
@@ -150,6 +157,17 @@ Eigen::VectorXd full_state_mask(const std::vector<std::string>& groups) {
     m.segment(start, kGroupSize[k]).setOnes();
   }
   return m;
+}
+
+int learner_state_dim(bool with_heading) {
+  return state_dim(StateSet::kFull) + (with_heading ? 1 : 0);
+}
+
+Eigen::VectorXd learner_state(const Observation& o, const HeadingTracker* heading) {
+  if (!heading) return state_vector(StateSet::kFull, o);
+  Eigen::VectorXd x(learner_state_dim(true));
+  x << state_vector(StateSet::kFull, o), heading->heading;
+  return x;
 }
 
 }  // namespace bipedlab

@@ -70,10 +70,24 @@ Eigen::VectorXd state_vector(StateSet s, const Observation& o);
 const std::vector<std::string>& full_state_groups();
 // "gravity, lin_vel, ang_vel, q, qdot or touch", for messages
 std::string full_state_group_list();
-Eigen::VectorXd full_state_mask(const std::vector<std::string>& groups);
+// with_heading: the learner's state with the heading feature (learner_state), whose group
+// "heading" may then be named too (a 48th entry); without it "heading" is refused
+Eigen::VectorXd full_state_mask(const std::vector<std::string>& groups, bool with_heading = false);
 // a linear actor's structure on the full state (GaussianActor::set_weight_mask): output k sees
-// the joint features (q, qdot) of its own joints output_joints[k] only, and every other feature;
-// throws std::invalid_argument on a joint index outside 0..17
-Eigen::MatrixXd own_joint_weight_mask(const std::vector<std::vector<int>>& output_joints);
+// the joint features (q, qdot) of its own joints output_joints[k] only, and every other feature
+// (the heading feature too, with_heading); throws std::invalid_argument on a joint index outside
+// 0..17
+Eigen::MatrixXd own_joint_weight_mask(const std::vector<std::vector<int>>& output_joints,
+                                      bool with_heading = false);
+
+// the learner's state: the full state (47), and with the heading feature (not in the thesis) a
+// 48th entry, ψ — the heading turned since the walk started (rad, HeadingTracker: the fused yaw
+// rate integrated, no ground truth). The reward's heading term −a_heading·|ψ| depends on ψ, so
+// without it the critic cannot tell the states the term pays apart, and the actor cannot steer.
+constexpr const char* kHeadingGroup = "heading";
+constexpr double kHeadingScale = 0.5;  // rad: the feature's fixed standardisation (≈ 29°)
+int learner_state_dim(bool with_heading);
+// heading null: the full state alone
+Eigen::VectorXd learner_state(const Observation& o, const HeadingTracker* heading);
 
 }  // namespace bipedlab

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "app/experiment.h"
+#include "app/learned_policy.h"
 
 using namespace bipedlab;
 
@@ -97,4 +98,40 @@ TEST(ExperimentSelection, TheActorGoesBackToTheBestAfterRollbackAfterWorseTestsI
   nlohmann::json old = t.to_json();
   old.erase("rolled_back");  // a record of an older version
   EXPECT_FALSE(TestRecord::from_config(ConfigNode::parse(old.dump(), "t")).rolled_back);
+}
+
+TEST(ActorResidual, ReadsTheHeadingItTracksFromTheWalksFirstStepAndHoldsItForRepeatSteps) {
+  // a linear actor on the learner's state with the heading feature whose only weight is the
+  // heading's to output 0: μ_0 = half · w · ψ / kHeadingScale
+  const int n = learner_state_dim(true);
+  Standardizer sc = Standardizer::identity(n);
+  sc.scale[n - 1] = kHeadingScale;
+  GaussianActor a(n, 0, Eigen::VectorXd::Constant(8, -0.1), Eigen::VectorXd::Constant(8, 0.1),
+                  Eigen::VectorXd::Constant(8, 0.01), sc);
+  a.init(1, 0.0);
+  a.params().setZero();
+  a.params()[(n - 1) * 8 + 0] = 0.5;  // W(0, heading), column-major
+  const auto actor = std::make_shared<const GaussianActor>(a);
+  Observation o;
+  o.gravity = Eigen::Vector3d(0, 0, -9.81);
+  o.ang_vel = Eigen::Vector3d(0, 0, 0.2);  // turning left at 0.2 rad/s
+  const int repeat = 10;
+  const Residual r = actor_residual(actor, repeat, true);
+  for (int k = 0; k < 100; ++k) {
+    const JointVector got = r(o);
+    // the mean was last taken at call j, after j + 1 steps of turning
+    const int j = k - k % repeat;
+    HeadingTracker h;
+    h.heading = 0.2 * 0.01 * (j + 1);
+    const JointVector want = expand_action(a.mean(learner_state(o, &h)));
+    ASSERT_LT((got - want).norm(), 1e-12) << "call " << k;
+    if (k == 99) {
+      EXPECT_NEAR(want.cwiseAbs().maxCoeff(), 0.1 * 0.2 * 0.91, 1e-9);
+    }
+  }
+  // a fresh residual (the next walk) starts from its own first step
+  const Residual next = actor_residual(actor, repeat, true);
+  HeadingTracker h0;
+  h0.heading = 0.2 * 0.01;
+  EXPECT_LT((next(o) - expand_action(a.mean(learner_state(o, &h0)))).norm(), 1e-12);
 }

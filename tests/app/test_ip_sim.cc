@@ -226,6 +226,7 @@ TEST(IpJobs, AFallDuringRecordingStopsWithAMessageAndNoData) {
 
 #include "app/experiment.h"
 #include "app/experiment_store.h"
+#include "app/learned_policy.h"
 
 namespace {
 // a light experiment for the suite: a quick fit, half a simulated minute of learning
@@ -274,6 +275,54 @@ TEST(Experiment, RunsEveryStageAndNothingOnTheLearnersPathReadsTheGroundTruth) {
   }
   EXPECT_EQ(a.report["replay_steps"], b.report["replay_steps"]);
   EXPECT_EQ(a.policy.actor.dump(), b.policy.actor.dump());
+}
+
+TEST(Experiment, TheHeadingFeatureIsTheEstimatesAndItsPolicyFileWalksWithIt) {
+  // the learner's state with the heading feature (learn.state_heading): learned the same step
+  // for step whether or not the ground truth is reachable (ψ is the fused yaw rate's), and the
+  // saved policy walks with the actor reading it
+  const ExperimentConfig cfg = ExperimentConfig::parse(R"({
+    "seed": 3,
+    "record": {"cycles": 2, "runs": 1},
+    "fit": {"augment": 0, "mse": 3},
+    "check_s": 3,
+    "learn": {"minutes": 0.3, "episode_s": 6, "action_repeat": 10, "state_heading": true,
+              "actor_inputs": ["qdot", "heading"], "actor_structure": "own_joints",
+              "reward": {"heading": "start", "a_heading": 1},
+              "learner": {"cap": 1, "actor_hidden": 0, "critic_hidden": 60,
+                          "actor_warmup": 0}},
+    "eval": {"short_s": 3, "long_s": 3}})",
+                                                       "heading.json");
+  std::vector<ExperimentResult> runs;
+  for (bool truth : {true, false}) {
+    Sim s(cfg.seed, truth);
+    const RobotDescription robot = s.robot->robot();
+    const Gait gait = Gait::load(Gait::default_path(), robot);
+    runs.push_back(run_experiment(*s.link, robot, gait, cfg));
+    ASSERT_TRUE(runs.back().ok) << runs.back().error;
+  }
+  ASSERT_EQ(runs[0].episodes.size(), runs[1].episodes.size());
+  for (std::size_t i = 0; i < runs[0].episodes.size(); ++i)
+    EXPECT_EQ(runs[0].episodes[i].reward_sum, runs[1].episodes[i].reward_sum) << "episode " << i;
+  EXPECT_EQ(runs[0].policy.actor.dump(), runs[1].policy.actor.dump());
+  // the file: the actor reads 48 features, its heading weights learned (the gradient reaches
+  // them), and the walk command's loader takes it
+  const std::string path = ::testing::TempDir() + "/heading-policy.json";
+  runs[0].policy.save(path);
+  const LearnedPolicy lp = LearnedPolicy::load(path);
+  ASSERT_TRUE(lp.actor);
+  EXPECT_TRUE(lp.state_heading);
+  EXPECT_EQ(lp.actor->state_dim(), 48);
+  EXPECT_GT(lp.actor->net().weights(0).col(47).norm(), 0.0);
+  Sim s(cfg.seed, true);
+  const RobotDescription robot = s.robot->robot();
+  WalkConfig wc;
+  wc.duration_s = 3.0;
+  wc.seed = 7;
+  const WalkResult w = walk_policy(*s.link, robot, Gait::load(Gait::default_path(), robot),
+                                   lp.policy, wc, {}, lp.residual());
+  ASSERT_TRUE(w.ok) << w.error;
+  EXPECT_GT(w.duration_s, 2.9);
 }
 
 TEST(Experiment, TheQuickConfigsLearningMakesTheRobotWalkFasterAndFallNoMore) {
@@ -359,6 +408,11 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   refused(R"({"learn": {"actor_inputs": "qdot"}})", "actor_inputs");
   refused(R"({"learn": {"critic_inputs": ["gravity", "phase"]}})", "critic_inputs[1]");
   refused(R"({"learn": {"critic_inputs": []}})", "critic_inputs");
+  // the heading feature's group only in a state that has it
+  refused(R"({"learn": {"actor_inputs": ["qdot", "heading"]}})",
+          "actor_inputs[1]: 'heading' is not in the state (learn.state_heading true adds it)");
+  refused(R"({"learn": {"critic_inputs": ["heading"]}})", "critic_inputs[0]");
+  refused(R"({"learn": {"state_heading": 1}})", "state_heading");
   refused(R"({"learn": {"learner": {"sde_period": 5, "noise_correlation": 0.5}}})", "sde_period");
   refused(R"({"learn": {"learner": {"sde_period": -1}}})", "sde_period");
   refused(R"({"learn": {"reward": {"heading": "north"}}})", "heading");
@@ -387,6 +441,21 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
     EXPECT_EQ(m.segment(27, 18).sum(), 18);  // q̇ follows gravity, velocities and q
     EXPECT_EQ(m.tail(2).sum(), 2);
     EXPECT_EQ(full_state_mask(ExperimentConfig().actor_inputs).sum(), 47);  // default: all
+  }
+  {
+    // with the heading feature: a list left at its default sees it, a given list if it names it
+    const ExperimentConfig h = ExperimentConfig::parse(
+        R"({"learn": {"state_heading": true, "actor_inputs": ["qdot", "heading"]}})", "exp.json");
+    EXPECT_EQ(h.state_dim(), 48);
+    EXPECT_EQ(full_state_mask(h.actor_inputs, true).sum(), 19);
+    EXPECT_EQ(full_state_mask(h.critic_inputs, true).sum(), 48);
+    const ExperimentConfig g = ExperimentConfig::parse(
+        R"({"learn": {"state_heading": true, "actor_inputs": ["qdot"]}})", "exp.json");
+    EXPECT_EQ(full_state_mask(g.actor_inputs, true)[47], 0.0);
+    // stored with the run, so a resume without it is refused
+    EXPECT_TRUE(h.to_json()["learn"]["state_heading"].get<bool>());
+    EXPECT_FALSE(ExperimentConfig().to_json()["learn"]["state_heading"].get<bool>());
+    EXPECT_EQ(ExperimentConfig().state_dim(), 47);
   }
   {
     // the re-test's walks are test_s long unless retest.s says otherwise, and are reserved

@@ -418,6 +418,36 @@ TEST(RlPolicy, TheOwnJointStructureConnectsEachOutputToItsJointsAndTheBodyFeatur
   EXPECT_EQ(m.row(1).segment(9, 36).sum(), 4.0);
   EXPECT_EQ(m(1, 27 + 8) + m(1, 27 + 9) + m(1, 9 + 8) + m(1, 9 + 9), 4.0);
   EXPECT_THROW(own_joint_weight_mask({{18}}), std::invalid_argument);
+  // with the heading feature: a 48th column that reaches every output
+  const Eigen::MatrixXd mh = own_joint_weight_mask({{10}, {8, 9}}, true);
+  ASSERT_EQ(mh.cols(), 48);
+  EXPECT_EQ((mh.leftCols(47) - m).norm(), 0.0);
+  EXPECT_EQ(mh.col(47).sum(), 2.0);
+}
+
+TEST(Observation, TheLearnersStateAppendsTheTrackedHeadingAndItsGroupIsNamedOnlyWithIt) {
+  Observation o;
+  o.gravity = Eigen::Vector3d(0, 0, -9.81);
+  o.ang_vel = Eigen::Vector3d(0, 0, 0.2);  // turning left at 0.2 rad/s
+  o.qdot.setConstant(0.5);
+  HeadingTracker h;
+  for (int k = 0; k < 250; ++k) h.add(o, 0.01);
+  ASSERT_EQ(learner_state_dim(false), 47);
+  ASSERT_EQ(learner_state_dim(true), 48);
+  const Eigen::VectorXd x = learner_state(o, nullptr), xh = learner_state(o, &h);
+  ASSERT_EQ(x.size(), 47);
+  ASSERT_EQ(xh.size(), 48);
+  EXPECT_EQ((xh.head(47) - x).norm(), 0.0);
+  EXPECT_EQ((x - state_vector(StateSet::kFull, o)).norm(), 0.0);
+  EXPECT_NEAR(xh[47], 0.5, 1e-12);  // 2.5 s at 0.2 rad/s
+  // the masks: "heading" is the 48th entry, and refused in a state without it
+  const Eigen::VectorXd m = full_state_mask({"qdot", kHeadingGroup}, true);
+  ASSERT_EQ(m.size(), 48);
+  EXPECT_EQ(m.sum(), 19.0);
+  EXPECT_EQ(m[47], 1.0);
+  EXPECT_EQ(full_state_mask({"qdot"}, true)[47], 0.0);
+  EXPECT_EQ(full_state_mask({"qdot"}).size(), 47);
+  EXPECT_THROW(full_state_mask({"qdot", kHeadingGroup}), std::invalid_argument);
 }
 
 // ---- replay database ----
