@@ -491,7 +491,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
       states.push_back(state_vector(StateSet::kFull, o));
       return JointVector(JointVector::Zero());
     };
-    WalkResult check = walk_policy(link, robot, gait, ip, wc, {}, record_state);
+    WalkResult check = walk_policy(link, robot, gait, ip, wc, {}, [&] { return record_state; });
     if (!check.ok) return fail(check.error);
     if (check.falls > 0)
       return fail("check: the inverse-prediction policy fell in " + std::to_string(cfg.check_s) +
@@ -853,21 +853,21 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
         std::to_string(episode_no));
   }
   // the actor's mean, held for action_repeat control steps as in learning (a residual per
-  // walk: its heading starts where the walk does)
+  // standing start: its heading starts where the robot does)
   const auto selected = std::make_shared<const GaussianActor>(actor);
   auto optimized = [&] { return actor_residual(selected, cfg.action_repeat, cfg.state_heading); };
   WalkConfig ws;
   ws.seed = cfg.seed + 100;
   ws.duration_s = cfg.eval_short_s;
   res.initial_short = walk_policy(link, robot, gait, ip, ws);
-  res.optimized_short = walk_policy(link, robot, gait, ip, ws, {}, optimized());
+  res.optimized_short = walk_policy(link, robot, gait, ip, ws, {}, optimized);
   if (stopped()) return fail(kStopped);
   stage("evaluate", 0.2);
   ws.duration_s = cfg.eval_long_s;
   res.initial_long = walk_policy(link, robot, gait, ip, ws);
   if (stopped()) return fail(kStopped);
   stage("evaluate", 0.6);
-  res.optimized_long = walk_policy(link, robot, gait, ip, ws, {}, optimized());
+  res.optimized_long = walk_policy(link, robot, gait, ip, ws, {}, optimized);
   for (const WalkResult* w :
        {&res.initial_short, &res.optimized_short, &res.initial_long, &res.optimized_long})
     if (!w->ok) return fail("evaluate: " + w->error);

@@ -277,7 +277,7 @@ int cmd_walk(const Args& args) {
     wc.hold_s = args.number("hold-for", 1.0, 0.01, 60.0);
   }
   // a policy with a learned actor walks with the actor's mean added (no exploration noise)
-  const Residual residual = lp.residual();
+  const ResidualFactory residual = lp.residuals();
   RobotSession s(args, wc.seed, true, "bipedlab walk");
   if (!wc.hold_body.empty() && !s.link->lockstep())
     throw UsageError("--hold: only on a simulated robot in lockstep");

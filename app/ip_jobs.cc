@@ -363,11 +363,13 @@ FitResult fit_inverse_policy(const IpDataset& data, const RobotDescription& robo
 
 WalkResult walk_policy(ControlLink& link, const RobotDescription& robot, const Gait& gait,
                        const InversePolicy& policy, const WalkConfig& cfg,
-                       const JobProgress& progress, const Residual& residual) {
+                       const JobProgress& progress, const ResidualFactory& residuals) {
   (void)gait;
   PdAttractor pd(robot, policy.pd);
+  Residual residual;
   auto start = [&](const wire::StateFrame& f, std::string* why) {
     pd.reset(observation_from(f, robot).q);
+    if (residuals) residual = residuals();
     return link.send_mode(wire::MODE_EXTERNAL, why);
   };
   auto control = [&](const wire::StateFrame& f, JointVector& cmd) {

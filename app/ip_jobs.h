@@ -116,12 +116,16 @@ struct WalkResult {
 
 // an addition to the policy's action (the learned actor's mean), or empty
 using Residual = std::function<JointVector(const Observation&)>;
+// a fresh residual for each standing start of a walk (its first, and each after a fall): a
+// residual with a state (the action held, the heading turned) starts it afresh where the robot
+// does
+using ResidualFactory = std::function<Residual()>;
 
 // walk with the policy in external mode: ū = π_w(x_r) (+ residual) through the PD attractor
 // (eq. 5.10)
 WalkResult walk_policy(ControlLink& link, const RobotDescription& robot, const Gait& gait,
                        const InversePolicy& policy, const WalkConfig& cfg,
-                       const JobProgress& progress = {}, const Residual& residual = {});
+                       const JobProgress& progress = {}, const ResidualFactory& residuals = {});
 
 // the resident's IMU calibration (MODE_CALIBRATE: gyro still, five static postures, eq. 4.4),
 // from standing; true when it finished and the estimator applies it (its result line in *text);

@@ -33,9 +33,11 @@ Residual actor_residual(std::shared_ptr<const GaussianActor> actor, int repeat, 
   };
 }
 
-Residual LearnedPolicy::residual() const {
+ResidualFactory LearnedPolicy::residuals() const {
   if (!actor) return {};
-  return actor_residual(actor, action_repeat, state_heading);
+  return [a = actor, repeat = action_repeat, heading = state_heading] {
+    return actor_residual(a, repeat, heading);
+  };
 }
 
 const char* LearnedPolicy::controller_name() const {

@@ -15,7 +15,7 @@ namespace bipedlab {
 // a walk's residual from a learned actor: its mean over the learner's state (with the heading
 // feature when `heading`: the fused yaw rate integrated from the walk's first step), held for
 // `repeat` control steps as the learner held its actions, expanded to the joints (§5.4.1). One
-// per walk: its heading and its hold start with its first call.
+// per standing start (ResidualFactory): its heading and its hold start with its first call.
 Residual actor_residual(std::shared_ptr<const GaussianActor> actor, int repeat, bool heading);
 
 struct LearnedPolicy {
@@ -24,8 +24,8 @@ struct LearnedPolicy {
   int action_repeat = 1;  // control steps the actor's output is held (the file's action_repeat)
   bool state_heading = false;  // the actor reads the heading feature (the file's state_heading)
 
-  // actor_residual of the file's actor (a fresh one per call: one per walk); empty without one
-  Residual residual() const;
+  // actor_residual of the file's actor, a fresh one per standing start; empty without one
+  ResidualFactory residuals() const;
   // "inverse_prediction" or "inverse_prediction+actor"
   const char* controller_name() const;
   // throws ConfigError naming the file and the field (wrong format, shape, an actor of the

@@ -106,7 +106,7 @@ bool PolicyWalker::start(std::shared_ptr<net::Client> client, QString* why) {
       QMetaObject::invokeMethod(
           this, [this, line] { emit progress(line); }, Qt::QueuedConnection);
     };
-    const WalkResult r = walk_policy(*link_, robot_, gait_, lp_.policy, wc, say, lp_.residual());
+    const WalkResult r = walk_policy(*link_, robot_, gait_, lp_.policy, wc, say, lp_.residuals());
     // after a stop: the operator's mode once more, after anything this walk sent
     if (stop_.load()) inner_->send_mode(static_cast<wire::ModeKind>(then_.load()), nullptr);
     QString summary = QString("learned policy: walked %1 s, %2 m (%3 cm/s, %4)")

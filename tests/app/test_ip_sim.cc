@@ -320,9 +320,25 @@ TEST(Experiment, TheHeadingFeatureIsTheEstimatesAndItsPolicyFileWalksWithIt) {
   wc.duration_s = 3.0;
   wc.seed = 7;
   const WalkResult w = walk_policy(*s.link, robot, Gait::load(Gait::default_path(), robot),
-                                   lp.policy, wc, {}, lp.residual());
+                                   lp.policy, wc, {}, lp.residuals());
   ASSERT_TRUE(w.ok) << w.error;
   EXPECT_GT(w.duration_s, 2.9);
+  // a walk makes a fresh residual at each standing start: its first, and each after a fall (a
+  // residual that bends the knees 1 rad further brings the robot down)
+  int made = 0;
+  wc.duration_s = 6.0;
+  const WalkResult down =
+      walk_policy(*s.link, robot, Gait::load(Gait::default_path(), robot), lp.policy, wc, {}, [&] {
+        ++made;
+        return Residual([](const Observation&) {
+          JointVector d = JointVector::Zero();
+          d[12] = d[13] = 1.0;  // the knees
+          return d;
+        });
+      });
+  ASSERT_TRUE(down.ok) << down.error;
+  EXPECT_GE(down.falls, 1);
+  EXPECT_EQ(made, down.falls + 1);
 }
 
 TEST(Experiment, TheQuickConfigsLearningMakesTheRobotWalkFasterAndFallNoMore) {
