@@ -512,6 +512,14 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   want.retest_runs = 2;
   EXPECT_EQ(w.to_json().dump(), want.to_json().dump());
   EXPECT_DOUBLE_EQ(w.retest_walk_s(), 10.0);
+  // walk45-heading.json: walk45.json with the heading feature for the actor and the critic — and
+  // nothing else
+  const ExperimentConfig h = ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) +
+                                                    "/experiments/walk45-heading.json");
+  want.state_heading = true;
+  want.actor_inputs = {"qdot", "heading"};
+  want.critic_inputs.push_back("heading");
+  EXPECT_EQ(h.to_json().dump(), want.to_json().dump());
 }
 
 TEST(Experiment, ARunStoredBeforeANewKeyResumesWhereTheKeyHoldsItsDefault) {

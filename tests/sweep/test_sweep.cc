@@ -315,4 +315,23 @@ TEST(SweepFiles, TheShippedSweepFilesResolveToConfigsTheExperimentTakes) {
     EXPECT_DOUBLE_EQ(c.reward.a_heading, 1.0) << j.config;
     EXPECT_EQ(c.finalists, 3) << j.config;
   }
+  // the seventh round: walk45.json against the heading feature (H: walk45-heading.json), and H
+  // with a fall costing 100, on twelve seeds
+  const bipedlab::SweepSpec h = bipedlab::SweepSpec::load(std::string(BIPEDLAB_SOURCE_DIR) +
+                                                          "/resources/sweeps/seventh_round.json");
+  ASSERT_EQ(h.jobs().size(), 3u * 12u);
+  const bipedlab::ExperimentConfig shipped = bipedlab::ExperimentConfig::load(
+      std::string(BIPEDLAB_SOURCE_DIR) + "/resources/experiments/walk45-heading.json");
+  for (const bipedlab::SweepJob& j : h.jobs()) {
+    const bipedlab::ExperimentConfig c = h.job_config(j);
+    EXPECT_EQ(c.state_heading, j.config != "W") << j.config;
+    EXPECT_EQ(c.state_dim(), j.config == "W" ? 47 : 48) << j.config;
+    EXPECT_DOUBLE_EQ(c.reward.fall_penalty, j.config == "H100" ? 100.0 : 30.0) << j.config;
+    if (j.config == "H") {
+      bipedlab::ExperimentConfig same = shipped;
+      same.seed = c.seed;
+      same.learner.seed = c.learner.seed;
+      EXPECT_EQ(c.to_json().dump(), same.to_json().dump());
+    }
+  }
 }
