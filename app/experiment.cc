@@ -263,9 +263,11 @@ ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::str
         const auto& all = full_state_groups();
         if (g == kHeadingGroup && !c.state_heading)
           a.at(i).fail("'heading' is not in the state (learn.state_heading true adds it)");
-        if (g != kHeadingGroup && std::find(all.begin(), all.end(), g) == all.end())
-          a.at(i).fail("unknown state group '" + g + "' (expected " + full_state_group_list() +
-                       (c.state_heading ? ", heading" : "") + ")");
+        if (g != kHeadingGroup && std::find(all.begin(), all.end(), g) == all.end()) {
+          std::string list = full_state_group_list();
+          if (c.state_heading) list = list.replace(list.rfind(" or "), 4, ", ") + " or heading";
+          a.at(i).fail("unknown state group '" + g + "' (expected " + list + ")");
+        }
         if (std::find(out.begin(), out.end(), g) != out.end())
           a.at(i).fail("'" + g + "' is given twice");
         out.push_back(g);
@@ -322,6 +324,7 @@ ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::str
       c.learner = LearnerConfig::from_config(l.at("learner"), d);
       c.learner.seed = c.seed;
     }
+    c.learner.state_dim = c.state_dim();  // as the run builds its learner (stored with it)
     if (l.has("actor_structure")) {
       c.actor_structure = l.choice("actor_structure", {"full", "own_joints"});
       if (c.actor_structure != "full" && c.learner.actor_hidden != 0)

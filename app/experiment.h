@@ -63,8 +63,8 @@ struct ExperimentConfig {
   double episode_s = 20.0;
   double sigma_deg = 1.0;         // exploration noise of u_θ (per output, degrees)
   double action_range_deg = 5.0;  // u_θ ∈ [−range, range] per output
-  // the groups of the 47-dim state the actor sees (full_state_groups(); the critic sees all);
-  // the default, all of them, is the thesis's
+  // the groups of the state the actor sees (full_state_groups(), and "heading" with
+  // state_heading); the default, all of them, is the thesis's
   std::vector<std::string> actor_inputs = full_state_groups();
   // "full": every actor output sees every input it is given; "own_joints" (a linear actor only):
   // output k sees the joint features of its own joints only (expand_action's joints) and the
@@ -74,7 +74,7 @@ struct ExperimentConfig {
   std::vector<std::string> critic_inputs = full_state_groups();
   // the learner's state gains the heading feature (learner_state: ψ, the heading turned since the
   // walk started; not in the thesis): 48 entries. A list of inputs left at its default sees it;
-  // a list given names it as "heading" to
+  // a list given sees it only if it names "heading"
   bool state_heading = false;
   int state_dim() const { return learner_state_dim(state_heading); }
   // control steps per learner step: u_θ is drawn, then held this long (its sample's reward is

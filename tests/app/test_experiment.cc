@@ -119,19 +119,20 @@ TEST(ActorResidual, ReadsTheHeadingItTracksFromTheWalksFirstStepAndHoldsItForRep
   const Residual r = actor_residual(actor, repeat, true);
   for (int k = 0; k < 100; ++k) {
     const JointVector got = r(o);
-    // the mean was last taken at call j, after j + 1 steps of turning
+    // the mean was last taken at call j, after j steps of turning (ψ = 0 at the first call's
+    // frame, as the learning's episodes and tests start)
     const int j = k - k % repeat;
     HeadingTracker h;
-    h.heading = 0.2 * 0.01 * (j + 1);
+    h.heading = 0.2 * 0.01 * j;
     const JointVector want = expand_action(a.mean(learner_state(o, &h)));
     ASSERT_LT((got - want).norm(), 1e-12) << "call " << k;
     if (k == 99) {
-      EXPECT_NEAR(want.cwiseAbs().maxCoeff(), 0.1 * 0.2 * 0.91, 1e-9);
+      EXPECT_NEAR(want.cwiseAbs().maxCoeff(), 0.1 * 0.2 * 0.90, 1e-9);
     }
   }
   // a fresh residual (the next walk) starts from its own first step
   const Residual next = actor_residual(actor, repeat, true);
-  HeadingTracker h0;
-  h0.heading = 0.2 * 0.01;
+  const HeadingTracker h0;
   EXPECT_LT((next(o) - expand_action(a.mean(learner_state(o, &h0)))).norm(), 1e-12);
+  EXPECT_EQ(next(o), expand_action(a.mean(learner_state(o, &h0))));  // held
 }

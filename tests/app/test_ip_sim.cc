@@ -290,7 +290,7 @@ TEST(Experiment, TheHeadingFeatureIsTheEstimatesAndItsPolicyFileWalksWithIt) {
               "actor_inputs": ["qdot", "heading"], "actor_structure": "own_joints",
               "reward": {"heading": "start", "a_heading": 1},
               "learner": {"cap": 1, "actor_hidden": 0, "critic_hidden": 60,
-                          "actor_warmup": 0}},
+                          "actor_warmup": 0, "actor_output_gain": 0}},
     "eval": {"short_s": 3, "long_s": 3}})",
                                                        "heading.json");
   std::vector<ExperimentResult> runs;
@@ -305,15 +305,29 @@ TEST(Experiment, TheHeadingFeatureIsTheEstimatesAndItsPolicyFileWalksWithIt) {
   for (std::size_t i = 0; i < runs[0].episodes.size(); ++i)
     EXPECT_EQ(runs[0].episodes[i].reward_sum, runs[1].episodes[i].reward_sum) << "episode " << i;
   EXPECT_EQ(runs[0].policy.actor.dump(), runs[1].policy.actor.dump());
-  // the file: the actor reads 48 features, its heading weights learned (the gradient reaches
-  // them), and the walk command's loader takes it
+  // the file: the actor reads 48 features, the heading's standardised by the fixed scale; its
+  // weights start at 0 (actor_output_gain 0), so the heading's moved only if ψ reached the
+  // gradient (ψ ≡ 0 or the feature masked out would leave them at 0); the loader takes it
   const std::string path = ::testing::TempDir() + "/heading-policy.json";
   runs[0].policy.save(path);
   const LearnedPolicy lp = LearnedPolicy::load(path);
   ASSERT_TRUE(lp.actor);
   EXPECT_TRUE(lp.state_heading);
   EXPECT_EQ(lp.actor->state_dim(), 48);
-  EXPECT_GT(lp.actor->net().weights(0).col(47).norm(), 0.0);
+  EXPECT_EQ(lp.actor->scaler().mean[47], 0.0);
+  EXPECT_EQ(lp.actor->scaler().scale[47], kHeadingScale);
+  EXPECT_EQ(lp.actor->input_mask()[47], 1.0);
+  EXPECT_GT(lp.actor->net().weights(0).col(47).norm(), 1e-6);
+  // each standing start gets a fresh residual: after another walk's turning, ψ = 0 again
+  Observation turning;
+  turning.gravity = Eigen::Vector3d(0, 0, -9.81);
+  turning.ang_vel = Eigen::Vector3d(0, 0, 0.5);
+  const ResidualFactory make = lp.residuals();
+  const Residual first = make();
+  for (int k = 0; k < 300; ++k) first(turning);
+  const HeadingTracker none;
+  EXPECT_EQ(make()(turning), expand_action(lp.actor->mean(learner_state(turning, &none))));
+  EXPECT_NE(first(turning), make()(turning));
   Sim s(cfg.seed, true);
   const RobotDescription robot = s.robot->robot();
   WalkConfig wc;
@@ -519,6 +533,7 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   want.state_heading = true;
   want.actor_inputs = {"qdot", "heading"};
   want.critic_inputs.push_back("heading");
+  want.learner.state_dim = 48;
   EXPECT_EQ(h.to_json().dump(), want.to_json().dump());
 }
 

@@ -32,7 +32,9 @@ const std::string kBinary = std::string(BIPEDLAB_BINARY_DIR) + "/app/bipedlab";
 
 // lighter than tests/app's light experiment: 5 learning episodes of 4 s, a 1 s test after each,
 // the two best tested actors re-tested once at the end for 1.5 s each (learn.retest.s), the
-// actor back to the best after every test below it (learn.rollback_after 1)
+// actor back to the best after every test below it (learn.rollback_after 1); the learner's state
+// with the heading feature (learn.state_heading: 48 entries in the replay database and the
+// checkpoints' networks)
 const char* kConfig = R"({
   "seed": 5,
   "record": {"cycles": 2, "runs": 1},
@@ -40,6 +42,7 @@ const char* kConfig = R"({
   "check_s": 2,
   "learn": {"minutes": 0.3333333333333333, "episode_s": 4, "test_every": 1, "test_s": 1,
             "retest": {"finalists": 2, "runs": 1, "s": 1.5}, "rollback_after": 1,
+            "state_heading": true,
             "learner": {"cap": 1, "actor_hidden": 20, "critic_hidden": 40,
                         "replay_capacity": 1500}},
   "eval": {"short_s": 1, "long_s": 1}
