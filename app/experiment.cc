@@ -265,7 +265,7 @@ ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::str
           a.at(i).fail("'heading' is not in the state (learn.state_heading true adds it)");
         if (g != kHeadingGroup && std::find(all.begin(), all.end(), g) == all.end()) {
           std::string list = full_state_group_list();
-          if (c.state_heading) list = list.replace(list.rfind(" or "), 4, ", ") + " or heading";
+          if (c.state_heading) list.replace(list.rfind(" or "), 4, ", ").append(" or heading");
           a.at(i).fail("unknown state group '" + g + "' (expected " + list + ")");
         }
         if (std::find(out.begin(), out.end(), g) != out.end())
@@ -503,17 +503,17 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   } else {
     res.report = resume->report;
   }
-  Eigen::MatrixXd S(47, Eigen::Index(states.size()));
+  const int full = state_dim(StateSet::kFull), dim = cfg.state_dim();
+  Eigen::MatrixXd S(full, Eigen::Index(states.size()));
   for (std::size_t i = 0; i < states.size(); ++i) S.col(Eigen::Index(i)) = states[i];
-  const int dim = cfg.state_dim();
   // the full state's scaler from the check's states; the heading feature's is fixed (its
   // spread in a 10 s check says little of the turning learning will see)
   Standardizer scaler = Standardizer::identity(dim);
   if (!resume) {
     const Standardizer fitted = Standardizer::fit(S, 1e-3);
-    scaler.mean.head(47) = fitted.mean;
-    scaler.scale.head(47) = fitted.scale;
-    if (cfg.state_heading) scaler.scale[47] = kHeadingScale;
+    scaler.mean.head(full) = fitted.mean;
+    scaler.scale.head(full) = fitted.scale;
+    if (cfg.state_heading) scaler.scale[full] = kHeadingScale;
   }
   // the heading feature of a walk whose heading `h` tracks (null: the state without it)
   const auto heading_of = [&cfg](const HeadingTracker& h) {
@@ -572,7 +572,9 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     pd.reset(o.q);
     const double start_x = link.has_truth() ? f.truth().base_pos().x() : 0.0;
     const long long steps = std::max(1LL, std::llround(seconds / kControlPeriod));
-    JointVector du = JointVector::Zero();
+    // the actor's mean as the evaluation and `walk` apply it (held, with its own heading)
+    const Residual residual = actor_residual(std::make_shared<const GaussianActor>(actor),
+                                             cfg.action_repeat, cfg.state_heading);
     double sum = 0.0, v_sum = 0.0;
     SpeedFilter v_f{cfg.reward.speed_filter_s, cfg.reward.heading == "start"};
     long long k = 0;
@@ -581,9 +583,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
         *why = kStopped;
         return false;
       }
-      if (k % std::max(1, cfg.action_repeat) == 0)
-        du = expand_action(actor.mean(learner_state(o, heading_of(v_f.heading))));
-      const JointVector ubar = robot.clamp(ip.act(o, robot) + du);
+      const JointVector ubar = robot.clamp(ip.act(o, robot) + residual(o));
       const JointVector cmd = pd.step(ubar, o.q, o.qdot, kControlPeriod);  // eq. 5.10
       if (!link.step(&cmd, f, why)) return false;
       o = observation_from(f, robot);
