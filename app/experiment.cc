@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <sstream>
 #include <thread>
 
@@ -345,11 +346,23 @@ ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::str
   }
   if (n.has("eval")) {
     const ConfigNode e = n.at("eval");
-    e.expect_keys({"short_s", "long_s"});
+    e.expect_keys({"short_s", "long_s", "runs"});
     c.eval_short_s = e.number_or("short_s", 0.1, 3600, c.eval_short_s);
     c.eval_long_s = e.number_or("long_s", 0.1, 3600, c.eval_long_s);
+    c.eval_runs = int(e.integer_or("runs", 1, 100, c.eval_runs));
   }
   return c;
+}
+
+MeanSd mean_sd(const std::vector<double>& v) {
+  MeanSd m;
+  if (v.empty()) return m;
+  for (double x : v) m.mean += x;
+  m.mean /= double(v.size());
+  double ss = 0.0;
+  for (double x : v) ss += (x - m.mean) * (x - m.mean);
+  m.sd = v.size() > 1 ? std::sqrt(ss / double(v.size() - 1)) : 0.0;
+  return m;
 }
 
 ExperimentConfig ExperimentConfig::load(const std::string& path) {
@@ -411,7 +424,7 @@ nlohmann::json ExperimentConfig::to_json() const {
               {"heading", reward.heading},
               {"a_heading", reward.a_heading}}},
             {"learner", learner.to_json()}}},
-          {"eval", {{"short_s", eval_short_s}, {"long_s", eval_long_s}}}};
+          {"eval", {{"short_s", eval_short_s}, {"long_s", eval_long_s}, {"runs", eval_runs}}}};
 }
 
 ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot, const Gait& gait,
@@ -859,41 +872,86 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   // standing start: its heading starts where the robot does)
   const auto selected = std::make_shared<const GaussianActor>(actor);
   auto optimized = [&] { return actor_residual(selected, cfg.action_repeat, cfg.state_heading); };
-  WalkConfig ws;
-  ws.seed = cfg.seed + 100;
-  ws.duration_s = cfg.eval_short_s;
-  res.initial_short = walk_policy(link, robot, gait, ip, ws);
-  res.optimized_short = walk_policy(link, robot, gait, ip, ws, {}, optimized);
-  if (stopped()) return fail(kStopped);
-  stage("evaluate", 0.2);
-  ws.duration_s = cfg.eval_long_s;
-  res.initial_long = walk_policy(link, robot, gait, ip, ws);
-  if (stopped()) return fail(kStopped);
-  stage("evaluate", 0.6);
-  res.optimized_long = walk_policy(link, robot, gait, ip, ws, {}, optimized);
-  for (const WalkResult* w :
-       {&res.initial_short, &res.optimized_short, &res.initial_long, &res.optimized_long})
-    if (!w->ok) return fail("evaluate: " + w->error);
+  // eval.runs walks of each kind; run k starts from the seed cfg.seed + 100 + k·2^32 (the stride
+  // keeps clear of walk_policy's +1000 per fall). Run 0's four walks come first, in the order of
+  // a one-walk evaluation, so they are its walks: a walk also depends on the estimator's state
+  // that the walks before it leave (a reset moves the robot, not the estimator)
+  struct Kind {
+    Kind(const char* n, bool l, ResidualFactory r, WalkResult* f)
+        : name(n), long_walk(l), residual(std::move(r)), first(f) {}
+    const char* name;
+    bool long_walk;
+    ResidualFactory residual;
+    WalkResult* first;
+    nlohmann::json walks = nlohmann::json::array();
+    std::vector<double> speeds;
+    int falls = 0;
+  };
+  std::vector<Kind> kinds = {{"initial_short", false, {}, &res.initial_short},
+                             {"optimized_short", false, optimized, &res.optimized_short},
+                             {"initial_long", true, {}, &res.initial_long},
+                             {"optimized_long", true, optimized, &res.optimized_long}};
+  const double eval_total_s = cfg.eval_runs * 2.0 * (cfg.eval_short_s + cfg.eval_long_s);
+  double eval_done_s = 0.0;
+  for (int k = 0; k < cfg.eval_runs; ++k) {
+    for (Kind& kind : kinds) {
+      WalkConfig ws;
+      ws.seed = cfg.seed + 100 + (std::uint64_t(k) << 32);
+      ws.duration_s = kind.long_walk ? cfg.eval_long_s : cfg.eval_short_s;
+      WalkResult w = walk_policy(link, robot, gait, ip, ws, {}, kind.residual);
+      if (stopped()) return fail(kStopped);
+      if (!w.ok) return fail(std::string("evaluate: ") + kind.name + ": " + w.error);
+      nlohmann::json wj = w.to_json();
+      wj["seed"] = ws.seed;
+      kind.walks.push_back(wj);
+      kind.speeds.push_back(w.speed_cm_s);
+      kind.falls += w.falls;
+      if (k == 0) *kind.first = std::move(w);
+      eval_done_s += ws.duration_s;
+      stage("evaluate", 0.95 * eval_done_s / eval_total_s);
+    }
+  }
+  for (const Kind& kind : kinds) {
+    if (cfg.eval_runs > 1) {
+      const MeanSd m = mean_sd(kind.speeds);
+      std::ostringstream line;
+      line << "stage evaluate: " << kind.name << " " << std::fixed << std::setprecision(2) << m.mean
+           << " ± " << m.sd << " cm/s over " << cfg.eval_runs << " walks, " << kind.falls
+           << " falls";
+      say(line.str());
+    }
+  }
   res.policy.actor = learner.to_json();
   res.policy.actor["actor"] = actor.to_json();  // the selected checkpoint
   res.policy.actor["action_repeat"] = cfg.action_repeat;
   if (cfg.state_heading) res.policy.actor["state_heading"] = true;
   auto pct = [](double a, double b) { return a != 0 ? 100.0 * (b - a) / std::abs(a) : 0.0; };
   nlohmann::json& j = res.report;
-  j["speed_initial_cm_s"] = res.initial_short.speed_cm_s;
-  j["speed_optimized_cm_s"] = res.optimized_short.speed_cm_s;
-  j["improvement_pct"] = pct(res.initial_short.speed_cm_s, res.optimized_short.speed_cm_s);
-  j["speed_initial_60s_cm_s"] = res.initial_long.speed_cm_s;
-  j["speed_optimized_60s_cm_s"] = res.optimized_long.speed_cm_s;
-  j["improvement_60s_pct"] = pct(res.initial_long.speed_cm_s, res.optimized_long.speed_cm_s);
-  j["falls_eval"] = res.initial_short.falls + res.optimized_short.falls + res.initial_long.falls +
-                    res.optimized_long.falls;
-  j["falls_eval_optimized"] = res.optimized_short.falls + res.optimized_long.falls;
-  j["falls_eval_initial"] = res.initial_short.falls + res.initial_long.falls;
-  j["eval"] = {{"initial_short", res.initial_short.to_json()},
-               {"optimized_short", res.optimized_short.to_json()},
-               {"initial_long", res.initial_long.to_json()},
-               {"optimized_long", res.optimized_long.to_json()}};
+  // the speeds: means over the eval.runs walks of each kind (sd: their sample standard deviation,
+  // 0 for one walk); the falls: summed over every walk
+  const MeanSd v0 = mean_sd(kinds[0].speeds), v1 = mean_sd(kinds[1].speeds);
+  const MeanSd v0l = mean_sd(kinds[2].speeds), v1l = mean_sd(kinds[3].speeds);
+  j["speed_initial_cm_s"] = v0.mean;
+  j["speed_optimized_cm_s"] = v1.mean;
+  j["improvement_pct"] = pct(v0.mean, v1.mean);
+  j["speed_initial_60s_cm_s"] = v0l.mean;
+  j["speed_optimized_60s_cm_s"] = v1l.mean;
+  j["improvement_60s_pct"] = pct(v0l.mean, v1l.mean);
+  j["speed_initial_sd_cm_s"] = v0.sd;
+  j["speed_optimized_sd_cm_s"] = v1.sd;
+  j["speed_initial_60s_sd_cm_s"] = v0l.sd;
+  j["speed_optimized_60s_sd_cm_s"] = v1l.sd;
+  j["eval_runs"] = cfg.eval_runs;
+  j["falls_eval"] = kinds[0].falls + kinds[1].falls + kinds[2].falls + kinds[3].falls;
+  j["falls_eval_optimized"] = kinds[1].falls + kinds[3].falls;
+  j["falls_eval_initial"] = kinds[0].falls + kinds[2].falls;
+  // each kind's first walk (the one plotted), and every walk with its seed
+  j["eval"] = nlohmann::json::object();
+  j["eval_walks"] = nlohmann::json::object();
+  for (Kind& kind : kinds) {
+    j["eval"][kind.name] = kind.first->to_json();
+    j["eval_walks"][kind.name] = std::move(kind.walks);
+  }
   int falls = 0;
   for (const auto& e : res.episodes) falls += e.fell ? 1 : 0;
   j["episodes"] = res.episodes.size();

@@ -100,8 +100,10 @@ struct ExperimentConfig {
   double retest_reserve_s() const { return double(finalists) * retest_runs * retest_walk_s(); }
   RewardConfig reward;
   LearnerConfig learner;
-  // evaluation
+  // evaluation: each policy walks eval_runs times each length, run k from its own seed (run 0's
+  // is a one-walk evaluation's); the report's speeds are the means over the runs
   double eval_short_s = 10.0, eval_long_s = 60.0;
+  int eval_runs = 1;
 
   // unknown keys, wrong types and impossible values throw ConfigError naming the key
   static ExperimentConfig load(const std::string& path);
@@ -166,6 +168,12 @@ std::string estimator_config_of(const std::string& path);
 // learn.rollback_after: whether the last test ends a run of `after` tests since the best test
 // (of episode best_episode) or the last rollback, none of them the best
 bool should_roll_back(const std::vector<TestRecord>& tests, int best_episode, int after);
+
+// the mean and the sample standard deviation (0 for fewer than two values; both 0 for none)
+struct MeanSd {
+  double mean = 0.0, sd = 0.0;
+};
+MeanSd mean_sd(const std::vector<double>& v);
 
 struct ExperimentResult {
   bool ok = false;

@@ -182,14 +182,8 @@ std::string policy_text(const InversePolicy& p) {
 
 json stats_of(const std::vector<double>& v) {
   if (v.empty()) return {{"n", 0}, {"mean", nullptr}, {"std", nullptr}};
-  double mean = 0.0;
-  for (double x : v) mean += x;
-  mean /= double(v.size());
-  double ss = 0.0;
-  for (double x : v) ss += (x - mean) * (x - mean);
-  // the sample standard deviation over the seeds (0 for one seed)
-  const double sd = v.size() > 1 ? std::sqrt(ss / double(v.size() - 1)) : 0.0;
-  return {{"n", v.size()}, {"mean", mean}, {"std", sd}};
+  const MeanSd m = mean_sd(v);  // the sample standard deviation over the seeds (0 for one)
+  return {{"n", v.size()}, {"mean", m.mean}, {"std", m.sd}};
 }
 
 const char* const kStatKeys[] = {"speed_initial_cm_s",       "speed_optimized_cm_s",

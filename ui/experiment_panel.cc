@@ -75,6 +75,23 @@ QString speed_text(const WalkResult& w) {
   return s;
 }
 
+// a result's figure for one kind of walk ("initial_short" ..., its report key's stem): with
+// eval.runs > 1 the report's mean ± sd over the walks and their falls summed; else the walk's
+QString eval_text(const nlohmann::json& report, const WalkResult& first, const char* kind,
+                  const std::string& stem) {
+  const auto walks = report.find("eval_walks");
+  if (walks == report.end() || !walks->contains(kind) || walks->at(kind).size() < 2)
+    return speed_text(first);
+  int falls = 0;
+  for (const nlohmann::json& w : walks->at(kind)) falls += w.value("falls", 0);
+  QString s = QString("%1 ± %2 (%3 walks")
+                  .arg(report.value(stem + "_cm_s", 0.0), 0, 'f', 2)
+                  .arg(report.value(stem + "_sd_cm_s", 0.0), 0, 'f', 2)
+                  .arg(walks->at(kind).size());
+  if (falls > 0) s += QString(", %1 fall%2").arg(falls).arg(falls > 1 ? "s" : "");
+  return s + ")";
+}
+
 // the panel's robot: an embedded simulated robot in lockstep, with its link
 struct PanelRobot {
   std::unique_ptr<EmbeddedRobot> sim;
@@ -560,6 +577,11 @@ void ExperimentPanel::run_done(ExperimentResult r) {
   emit finished(true, status_lbl_->text());
 }
 
+QString ExperimentPanel::speed_cell(int row, int col) const {
+  const QTableWidgetItem* it = speeds_->item(row, col);
+  return it ? it->text() : QString();
+}
+
 void ExperimentPanel::show_speeds() {
   plot_distance();
   auto set = [&](int row, int col, const QString& t) { speeds_->item(row, col)->setText(t); };
@@ -568,11 +590,11 @@ void ExperimentPanel::show_speeds() {
     set(0, 1, speed_text(gait_long_));
   }
   if (have_result_) {
-    set(1, 0, speed_text(result_.initial_short));
-    set(1, 1, speed_text(result_.initial_long));
-    set(2, 0, speed_text(result_.optimized_short));
-    set(2, 1, speed_text(result_.optimized_long));
     const auto& j = result_.report;
+    set(1, 0, eval_text(j, result_.initial_short, "initial_short", "speed_initial"));
+    set(1, 1, eval_text(j, result_.initial_long, "initial_long", "speed_initial_60s"));
+    set(2, 0, eval_text(j, result_.optimized_short, "optimized_short", "speed_optimized"));
+    set(2, 1, eval_text(j, result_.optimized_long, "optimized_long", "speed_optimized_60s"));
     set(3, 0, QString("%1 %").arg(j.value("improvement_pct", 0.0), 0, 'f', 1));
     set(3, 1, QString("%1 %").arg(j.value("improvement_60s_pct", 0.0), 0, 'f', 1));
   } else {

@@ -71,6 +71,9 @@ class ExperimentPanel : public QWidget {
   long long robot_steps() const;  // control steps of the panel's robot in the current job
   QStringList written() const { return written_; }  // files of the last finished run
   bool initial_measured() const { return initial_done_; }
+  // the speeds table's text (rows: initial gait, initial policy, optimized, improvement; columns:
+  // the short and the long walk)
+  QString speed_cell(int row, int col) const;
   // measure the initial gait's run figures now (else at the first show)
   void measure_initial_gait();
 

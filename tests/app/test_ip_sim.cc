@@ -245,9 +245,12 @@ ExperimentConfig light_experiment() {
 }  // namespace
 
 TEST(Experiment, RunsEveryStageAndNothingOnTheLearnersPathReadsTheGroundTruth) {
-  const ExperimentConfig cfg = light_experiment();
+  // (and eval.runs: each policy walks each length several times, run 0 the one-walk evaluation)
+  ExperimentConfig cfg = light_experiment();
+  cfg.eval_runs = 3;  // each policy walks each length three times (eval.runs)
   std::vector<ExperimentResult> runs;
-  for (bool truth : {true, false}) {
+  for (bool truth : {true, false, true}) {
+    if (runs.size() == 2) cfg.eval_runs = 1;  // the same run evaluated with one walk of each
     Sim s(cfg.seed, truth);
     ControlLink* link = s.link.get();
     ASSERT_EQ(link->has_truth(), truth);
@@ -255,7 +258,44 @@ TEST(Experiment, RunsEveryStageAndNothingOnTheLearnersPathReadsTheGroundTruth) {
     const Gait gait = Gait::load(Gait::default_path(), robot);
     runs.push_back(run_experiment(*link, robot, gait, cfg));
     ASSERT_TRUE(runs.back().ok) << runs.back().error;
+    if (runs.size() != 1) continue;
+    // the evaluation's walks: the report's speed is their mean, the runs are different walks, and
+    // the falls are every walk's
+    const nlohmann::json& j = runs.back().report;
+    ASSERT_EQ(j["eval_runs"], 3);
+    const nlohmann::json& walks = j["eval_walks"]["initial_short"];
+    ASSERT_EQ(walks.size(), 3u);
+    double mean = 0.0;
+    for (const nlohmann::json& w : walks) mean += w["speed_cm_s"].get<double>() / 3.0;
+    EXPECT_NEAR(j["speed_initial_cm_s"].get<double>(), mean, 1e-12);
+    EXPECT_GT(j["speed_initial_sd_cm_s"].get<double>(), 0.0);
+    EXPECT_EQ(j["eval"]["initial_short"].dump(), [&] {
+      nlohmann::json first = walks[0];
+      first.erase("seed");
+      return first.dump();
+    }());
+    EXPECT_NE(walks[0]["speed_cm_s"], walks[1]["speed_cm_s"]);
+    EXPECT_NE(walks[1]["speed_cm_s"], walks[2]["speed_cm_s"]);
+    int falls = 0;
+    for (const char* kind :
+         {"initial_short", "optimized_short", "initial_long", "optimized_long"}) {
+      ASSERT_EQ(j["eval_walks"][kind].size(), 3u) << kind;
+      for (const nlohmann::json& w : j["eval_walks"][kind]) falls += w["falls"].get<int>();
+    }
+    EXPECT_EQ(j["falls_eval"].get<int>(), falls);
   }
+  // run 0 of each kind is the walk a one-walk evaluation makes, to the digit
+  const nlohmann::json& one = runs[2].report;
+  EXPECT_EQ(one["eval_runs"], 1);
+  EXPECT_EQ(one["speed_initial_sd_cm_s"], 0.0);
+  for (const char* kind : {"initial_short", "optimized_short", "initial_long", "optimized_long"}) {
+    nlohmann::json first = runs[0].report["eval_walks"][kind][0];
+    EXPECT_EQ(first["seed"].get<std::uint64_t>(), cfg.seed + 100) << kind;
+    first.erase("seed");
+    EXPECT_EQ(first.dump(), one["eval"][kind].dump()) << kind;
+    EXPECT_EQ(runs[0].report["eval"][kind].dump(), one["eval"][kind].dump()) << kind;
+  }
+  EXPECT_EQ(runs[2].policy.actor.dump(), runs[0].policy.actor.dump());
   const ExperimentResult& a = runs[0];
   const ExperimentResult& b = runs[1];
   for (const char* key :
@@ -460,6 +500,17 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   refused(R"({"learn": {"test_every": 1, "retest": {"s": 30}}})",
           "retest.s: a re-test length needs finalists");
   refused(R"({"learn": {"learner": {"actor_hidden": -1}}})", "actor_hidden");
+  refused(R"({"eval": {"runs": 0}})", "eval.runs");
+  refused(R"({"eval": {"runs": 101}})", "eval.runs");
+  refused(R"({"eval": {"runs": 2.5}})", "eval.runs");
+  refused(R"({"eval": {"runs": "3"}})", "eval.runs");
+  refused(R"({"eval": {"walks": 3}})", "eval.walks");
+  {
+    const ExperimentConfig e = ExperimentConfig::parse(R"({"eval": {"runs": 5}})", "exp.json");
+    EXPECT_EQ(e.eval_runs, 5);
+    EXPECT_EQ(e.to_json()["eval"]["runs"], 5);   // stored with the run
+    EXPECT_EQ(ExperimentConfig().eval_runs, 1);  // the thesis's one walk per policy
+  }
   refused(R"({"learn": {"actor_structure": "own_joints"}})", "actor_structure");  // an MLP actor
   refused(R"({"learn": {"actor_structure": "diagonal", "learner": {"actor_hidden": 0}}})",
           "actor_structure");

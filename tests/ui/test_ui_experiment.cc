@@ -58,7 +58,7 @@ double arm_raise(const wire::StateFrame& f, const JointVector& p0, bool measured
 }
 
 // a light experiment: a 1-cycle recording, a short fit with a loose target, 6 s of learning in
-// 2 s episodes (3 points on the curve), 1 s evaluations
+// 2 s episodes (3 points on the curve), 1 s evaluations, two of each
 const char* kTinyConfig =
     "{\n"
     "  \"description\": \"the GUI tests' experiment: seconds of everything\",\n"
@@ -68,7 +68,7 @@ const char* kTinyConfig =
     "  \"check_s\": 1,\n"
     "  \"learn\": {\"minutes\": 0.1, \"episode_s\": 2,\n"
     "            \"learner\": {\"cap\": 1, \"actor_hidden\": 8, \"critic_hidden\": 12}},\n"
-    "  \"eval\": {\"short_s\": 1, \"long_s\": 1}\n"
+    "  \"eval\": {\"short_s\": 1, \"long_s\": 1, \"runs\": 2}\n"
     "}";
 // the same, long enough to be stopped and paused mid-run
 const char* kLongerConfig =
@@ -236,6 +236,15 @@ class ExperimentTests : public QObject {
     const nlohmann::json j = nlohmann::json::parse(rep.readAll().toStdString());
     QCOMPARE(j["episodes"].get<int>(), int(r.episodes.size()));
     QVERIFY(j.contains("speed_optimized_60s_cm_s"));
+    // the panel's speeds are the report's means over the two walks of each (eval.runs)
+    for (int row : {1, 2})
+      for (int col : {0, 1}) {
+        const QString cell = panel->speed_cell(row, col);
+        QVERIFY2(cell.contains(" ± ") && cell.contains("(2 walks"), qPrintable(cell));
+      }
+    QVERIFY2(panel->speed_cell(1, 0).startsWith(
+                 QString::number(j["speed_initial_cm_s"].get<double>(), 'f', 2)),
+             qPrintable(panel->speed_cell(1, 0)));
     // the optimized policy walks with its actor through the same loader as Walk (learned)
     QVERIFY2(w->load_policy(QDir(out).filePath("policy_optimized.json"), &why), qPrintable(why));
     QVERIFY(w->walker()->policy().actor);
