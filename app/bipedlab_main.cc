@@ -51,6 +51,9 @@ Commands:
   walk --policy FILE  walk with a policy in external mode and measure the speed
       --gait-mode     walk the initial gait instead (the resident's gait mode)
       --duration S    seconds of walking (default 60)
+      --runs N        walk N times (1-100), walk k from --seed + k·2^32: the report's speed_cm_s
+                      is the mean over the walks, speed_sd_cm_s their spread, falls and
+                      distance_m summed, walks[] each walk
       --hold BODY     sim: hold BODY (e.g. l_foot) for --hold-for S (1) at --hold-at S (10)
   experiment FILE --out DIR   the whole pipeline (thesis §5.2-5.5): record, fit, check, learn
                       (actor-critic with experience replay), evaluate 10 s and 60 s walks; writes

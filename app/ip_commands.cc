@@ -262,6 +262,35 @@ int cmd_fit_ip(const Args& args) {
   return 0;
 }
 
+// the report of several walks: the speeds are the means over the walks (sd: the speed's sample
+// standard deviation), the time, distance and falls summed; walks[] holds each walk with its seed
+static nlohmann::json walks_summary(const std::vector<WalkResult>& walks, std::uint64_t seed) {
+  nlohmann::json list = nlohmann::json::array();
+  std::vector<double> speed, estimate;
+  double duration = 0.0, distance = 0.0;
+  int falls = 0;
+  for (std::size_t k = 0; k < walks.size(); ++k) {
+    const WalkResult& w = walks[k];
+    nlohmann::json j = w.to_json();
+    j["seed"] = seed + (std::uint64_t(k) << 32);
+    list.push_back(j);
+    speed.push_back(w.speed_cm_s);
+    estimate.push_back(w.speed_estimate_cm_s);
+    duration += w.duration_s;
+    distance += w.distance_m;
+    falls += w.falls;
+  }
+  const MeanSd v = mean_sd(speed);
+  return {{"duration_s", duration},
+          {"distance_m", distance},
+          {"speed_cm_s", v.mean},
+          {"speed_sd_cm_s", v.sd},
+          {"speed_estimate_cm_s", mean_sd(estimate).mean},
+          {"speed_source", walks.front().speed_source},
+          {"falls", falls},
+          {"walks", list}};
+}
+
 int cmd_walk(const Args& args) {
   const bool gait_only = args.flag("gait-mode");
   if (!gait_only && !args.has("policy"))
@@ -271,6 +300,7 @@ int cmd_walk(const Args& args) {
   WalkConfig wc;
   wc.duration_s = args.number("duration", 60.0, 0.1, 86400.0);
   wc.seed = std::uint64_t(args.integer("seed", 1, 0, 1LL << 62));
+  const int runs = int(args.integer("runs", 1, 1, 100));
   if (args.has("hold")) {
     wc.hold_body = args.str("hold", "");
     wc.hold_at_s = args.number("hold-at", 10.0, 0.0, wc.duration_s);
@@ -282,19 +312,32 @@ int cmd_walk(const Args& args) {
   if (!wc.hold_body.empty() && !s.link->lockstep())
     throw UsageError("--hold: only on a simulated robot in lockstep");
   auto progress = [&](const std::string& l) { progress_line(args, l); };
-  WalkResult r = gait_only
-                     ? walk_gait(*s.link, s.robot, s.gait, wc, progress)
-                     : walk_policy(*s.link, s.robot, s.gait, lp.policy, wc, progress, residual);
+  // --runs: walk k from the seed + k·2^32 (as an experiment's eval.runs); each walk also starts
+  // from the estimator's state the walks before it left
+  std::vector<WalkResult> walks;
+  for (int k = 0; k < runs; ++k) {
+    WalkConfig wk = wc;
+    wk.seed = wc.seed + (std::uint64_t(k) << 32);
+    walks.push_back(gait_only
+                        ? walk_gait(*s.link, s.robot, s.gait, wk, progress)
+                        : walk_policy(*s.link, s.robot, s.gait, lp.policy, wk, progress, residual));
+    if (!walks.back().ok) break;
+  }
   if (!s.finish_recording()) return 1;
-  nlohmann::json report = r.to_json();
+  const WalkResult& r = walks.back();  // the last walk: the one that failed, if one did
+  nlohmann::json report = walks.size() == 1 ? r.to_json() : walks_summary(walks, wc.seed);
+  report["runs"] = runs;
   report["command"] = "walk";
   report["controller"] = gait_only ? "initial_gait" : lp.controller_name();
   if (!gait_only) report["policy"] = args.str("policy", "");
   report["seed"] = wc.seed;
   add_estimator_config(report, args);
-  progress_line(args, "walked " + std::to_string(r.duration_s) + " s at " +
-                          std::to_string(r.speed_cm_s) + " cm/s (" + r.speed_source + "), " +
-                          std::to_string(r.falls) + " falls");
+  progress_line(
+      args,
+      "walked " + std::to_string(report["duration_s"].get<double>()) + " s at " +
+          std::to_string(report["speed_cm_s"].get<double>()) + " cm/s (" + r.speed_source + "), " +
+          std::to_string(report["falls"].get<int>()) + " falls" +
+          (walks.size() > 1 ? " in " + std::to_string(walks.size()) + " walks" : std::string()));
   emit_report(report, args);
   if (!r.ok) {
     std::cerr << "bipedlab: " << r.error << std::endl;

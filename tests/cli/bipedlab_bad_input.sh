@@ -42,6 +42,20 @@ expect walk_estimator_connect "--estimator: only for the embedded robot" --headl
 expect walk_missing_estimator "/nonexistent/est.json: cannot open file" --headless walk --gait-mode --duration 1 --estimator /nonexistent/est.json
 expect record_estimator_connect "--estimator: only for the embedded robot" --headless record --out "$TMP/r.blog" --estimator x.json --connect 127.0.0.1:9
 expect walk_bad_record "--record: cannot create /nonexistent/x.blog" --headless walk --gait-mode --duration 1 --record /nonexistent/x.blog
+expect walk_bad_runs "--runs: expected an integer in [1, 100], got 0" --headless walk --gait-mode --runs 0
+# walk --runs: the report's speed is the mean of its walks, which start from different seeds
+"$BIN" --headless walk --gait-mode --duration 1 --runs 3 --json >"$TMP/w.out" 2>/dev/null || { echo "FAIL walk --runs run"; fails=$((fails+1)); }
+tail -1 "$TMP/w.out" | python3 -c '
+import json, sys
+j = json.loads(sys.stdin.read())
+w = j["walks"]
+s = [x["speed_cm_s"] for x in w]
+assert j["runs"] == 3 and len(w) == 3, j
+assert abs(j["speed_cm_s"] - sum(s) / 3) < 1e-12, (j["speed_cm_s"], s)
+assert len(set(s)) == 3 and j["speed_sd_cm_s"] > 0, s
+assert [x["seed"] for x in w] == [1, 1 + 2**32, 1 + 2**33], [x["seed"] for x in w]
+assert j["falls"] == sum(x["falls"] for x in w) and abs(j["duration_s"] - 3) < 1e-6, j
+print("ok   walk --runs 3:", s)' || { echo "FAIL walk --runs report"; fails=$((fails+1)); }
 # the embedded robot, probed for 1 s
 "$BIN" --headless probe --seconds 1 --json >"$TMP/p.out" 2>/dev/null || { echo "FAIL probe run"; fails=$((fails+1)); }
 for key in frames rate_hz jitter_p50_ms jitter_p99_ms jitter_max_ms dropped; do
