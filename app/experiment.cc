@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -217,7 +218,7 @@ JointVector expand_action(const Eigen::VectorXd& u8) {
 ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::string& origin) {
   const ConfigNode n = ConfigNode::parse(text, origin);
   n.expect_keys({"description", "seed", "calibrate", "estimator", "record", "fit", "check_s",
-                 "learn", "eval"});
+                 "check_runs", "check_min_speed_cm_s", "check_fits", "learn", "eval"});
   ExperimentConfig c;
   c.calibrate = n.boolean_or("calibrate", c.calibrate);
   if (n.has("estimator")) c.estimator = n.string("estimator");
@@ -246,6 +247,9 @@ ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::str
   }
   c.fit.train.max_seconds = 1e9;  // reproducible: no wall-clock limit
   c.check_s = n.number_or("check_s", 0, 3600, c.check_s);
+  c.check_runs = int(n.integer_or("check_runs", 1, 20, c.check_runs));
+  c.check_min_speed_cm_s = n.number_or("check_min_speed_cm_s", 0, 100, c.check_min_speed_cm_s);
+  c.check_fits = int(n.integer_or("check_fits", 1, 20, c.check_fits));
   if (n.has("learn")) {
     const ConfigNode l = n.at("learn");
     l.expect_keys({"minutes", "episode_s", "sigma_deg", "action_range_deg", "action_repeat",
@@ -396,6 +400,9 @@ nlohmann::json ExperimentConfig::to_json() const {
             {"max_epochs", fit.train.max_epochs},
             {"method", fit.train.method}}},
           {"check_s", check_s},
+          {"check_runs", check_runs},
+          {"check_min_speed_cm_s", check_min_speed_cm_s},
+          {"check_fits", check_fits},
           {"learn",
            {{"minutes", learn_minutes},
             {"episode_s", episode_s},
@@ -482,40 +489,110 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   if (!rr.ok) return fail(rr.error);
   res.dataset = rr.data;
   if (stopped()) return fail(kStopped);
-  // stage 3: fit
-  stage("fit", 0.0);
-  say("stage fit: inverse-prediction policy on " + std::to_string(rr.data.size()) + " samples");
-  const int max_epochs = std::max(1, cfg.fit.train.max_epochs);
-  FitResult fr = resume ? resumed_fit(*resume)
-                        : fit_inverse_policy(rr.data, robot, cfg.fit, [&](int epoch, double) {
-                            stage("fit", std::min(1.0, double(epoch) / max_epochs));
-                            return !stopped();
-                          });
-  if (stopped()) return fail(kStopped);
-  if (!fr.ok) return fail(fr.error);
+  // stages 3-4: fit; the fit walks check_runs times from standing (walk k from the seed
+  // cfg.seed + k·2^32), each without a fall and at least check_min_speed_cm_s fast, or it is
+  // fitted again with the next fit seed, up to check_fits fits: the first that passes is kept,
+  // else the one whose slowest walk is the fastest among those that did not fall. The chosen
+  // fit's first check walk's full states give the learner's state scaler
+  FitResult fr;
+  std::vector<Eigen::VectorXd> states;
+  if (resume) {
+    fr = resumed_fit(*resume);
+    res.report = resume->report;
+  } else {
+    struct Attempt {
+      int index = 0;
+      FitResult fit;
+      std::vector<Eigen::VectorXd> states;
+      std::vector<double> speeds;
+      int falls = 0;
+      double slowest = 0.0;
+    };
+    std::optional<Attempt> best;
+    bool passed = false;
+    int fits = 0;
+    nlohmann::json attempts = nlohmann::json::array();
+    const int max_epochs = std::max(1, cfg.fit.train.max_epochs);
+    for (int a = 0; a < cfg.check_fits && !passed; ++a) {
+      FitConfig fc = cfg.fit;
+      fc.train.seed = cfg.fit.train.seed + std::uint64_t(a);
+      stage("fit", 0.0);
+      say("stage fit: inverse-prediction policy on " + std::to_string(rr.data.size()) + " samples" +
+          (a > 0 ? " (fit " + std::to_string(a + 1) + " of at most " +
+                       std::to_string(cfg.check_fits) + ", fit seed " +
+                       std::to_string(fc.train.seed) + ")"
+                 : std::string()));
+      Attempt at;
+      at.index = a;
+      at.fit = fit_inverse_policy(rr.data, robot, fc, [&](int epoch, double) {
+        stage("fit", std::min(1.0, double(epoch) / max_epochs));
+        return !stopped();
+      });
+      if (stopped()) return fail(kStopped);
+      if (!at.fit.ok) return fail(at.fit.error);
+      ++fits;
+      stage("check", 0.0);
+      say("stage check: the inverse-prediction policy walks " + std::to_string(cfg.check_s) + " s" +
+          (cfg.check_runs > 1 ? ", " + std::to_string(cfg.check_runs) + " times" : ""));
+      Residual record_state = [&at](const Observation& o) {
+        at.states.push_back(state_vector(StateSet::kFull, o));
+        return JointVector(JointVector::Zero());
+      };
+      for (int k = 0; k < cfg.check_runs; ++k) {
+        WalkConfig wc;
+        wc.duration_s = cfg.check_s;
+        wc.seed = cfg.seed + (std::uint64_t(k) << 32);
+        ResidualFactory record;
+        if (k == 0) record = [&] { return record_state; };
+        const WalkResult w = walk_policy(link, robot, gait, at.fit.policy, wc, {}, record);
+        if (!w.ok) return fail(w.error);
+        if (stopped()) return fail(kStopped);
+        at.falls += w.falls;
+        at.speeds.push_back(w.speed_cm_s);
+        stage("check", double(k + 1) / cfg.check_runs);
+      }
+      at.slowest = *std::min_element(at.speeds.begin(), at.speeds.end());
+      passed = at.falls == 0 &&
+               (cfg.check_min_speed_cm_s <= 0.0 || at.slowest >= cfg.check_min_speed_cm_s);
+      attempts.push_back({{"fit", a + 1},
+                          {"fit_seed", fc.train.seed},
+                          {"fit_mse", at.fit.train.mse},
+                          {"speeds_cm_s", at.speeds},
+                          {"falls", at.falls},
+                          {"passed", passed}});
+      if (cfg.check_runs > 1 || cfg.check_fits > 1 || cfg.check_min_speed_cm_s > 0) {
+        std::ostringstream line;
+        line << "check: fit " << a + 1 << " walked" << std::fixed << std::setprecision(2);
+        for (double v : at.speeds) line << " " << v;
+        line << " cm/s, " << at.falls << " falls: " << (passed ? "passed" : "failed");
+        say(line.str());
+      }
+      if (at.falls == 0 && (!best || passed || at.slowest > best->slowest)) best = std::move(at);
+    }
+    if (!best)
+      return fail("check: the inverse-prediction policy fell in " + std::to_string(cfg.check_s) +
+                  " s of walking" +
+                  (fits > 1 ? " (each of " + std::to_string(fits) + " fits)" : std::string()) +
+                  "; nothing to learn on");
+    if (!passed) {
+      std::ostringstream line;
+      line << "check: no fit walked every check at " << cfg.check_min_speed_cm_s
+           << " cm/s or more; going on with fit " << best->index + 1
+           << " (its slowest walk: " << std::fixed << std::setprecision(2) << best->slowest
+           << " cm/s)";
+      say(line.str());
+    }
+    fr = std::move(best->fit);
+    states = std::move(best->states);
+    res.report["speed_check_cm_s"] = mean_sd(best->speeds).mean;
+    res.report["check_speeds_cm_s"] = best->speeds;
+    res.report["check_fits"] = fits;
+    res.report["check_fit"] = best->index + 1;
+    res.report["check_passed"] = passed;
+    res.report["check_attempts"] = attempts;
+  }
   res.policy = fr.policy;
   const InversePolicy& ip = fr.policy;
-  // stage 4: it walks; its full states give the learner's state scaler
-  stage("check", 0.0);
-  say("stage check: the inverse-prediction policy walks " + std::to_string(cfg.check_s) + " s");
-  std::vector<Eigen::VectorXd> states;
-  if (!resume) {
-    WalkConfig wc;
-    wc.duration_s = cfg.check_s;
-    wc.seed = cfg.seed;
-    Residual record_state = [&](const Observation& o) {
-      states.push_back(state_vector(StateSet::kFull, o));
-      return JointVector(JointVector::Zero());
-    };
-    WalkResult check = walk_policy(link, robot, gait, ip, wc, {}, [&] { return record_state; });
-    if (!check.ok) return fail(check.error);
-    if (check.falls > 0)
-      return fail("check: the inverse-prediction policy fell in " + std::to_string(cfg.check_s) +
-                  " s of walking; nothing to learn on");
-    res.report["speed_check_cm_s"] = check.speed_cm_s;
-  } else {
-    res.report = resume->report;
-  }
   const int full = state_dim(StateSet::kFull), dim = cfg.state_dim();
   Eigen::MatrixXd S(full, Eigen::Index(states.size()));
   for (std::size_t i = 0; i < states.size(); ++i) S.col(Eigen::Index(i)) = states[i];

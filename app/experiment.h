@@ -58,6 +58,12 @@ struct ExperimentConfig {
   RecordConfig record;
   FitConfig fit;
   double check_s = 10.0;  // the fitted policy must walk this long without falling
+  // the check walks check_runs times from standing (walk k from the seed seed + k·2^32), each
+  // without a fall and at least check_min_speed_cm_s fast (0: any speed); a fit that fails it is
+  // fitted again (fit seed + 1, + 2, ...) up to check_fits fits in all (docs/learning.md)
+  int check_runs = 1;
+  double check_min_speed_cm_s = 0.0;
+  int check_fits = 1;
   // learning
   double learn_minutes = 3.0;  // simulated walking time of the learning stage
   double episode_s = 20.0;

@@ -317,6 +317,56 @@ TEST(Experiment, RunsEveryStageAndNothingOnTheLearnersPathReadsTheGroundTruth) {
   EXPECT_EQ(a.policy.actor.dump(), b.policy.actor.dump());
 }
 
+TEST(Experiment, AFitThatFailsTheCheckIsFittedAgainAndTheBestOneIsKept) {
+  // check_runs walks from different standing starts, each at check_min_speed_cm_s or more; a fit
+  // that fails is fitted again with the next fit seed, up to check_fits fits
+  ExperimentConfig cfg = light_experiment();
+  cfg.learn_minutes = 0.1;
+  cfg.check_runs = 2;
+  cfg.check_fits = 3;
+  auto run = [&](double min_speed) {
+    cfg.check_min_speed_cm_s = min_speed;
+    Sim s(cfg.seed, true);
+    const RobotDescription robot = s.robot->robot();
+    const Gait gait = Gait::load(Gait::default_path(), robot);
+    return run_experiment(*s.link, robot, gait, cfg);
+  };
+  // no walk is 100 cm/s fast: all three fits are made, none passes, and the run goes on with the
+  // one whose slowest walk is the fastest
+  const ExperimentResult r = run(100.0);
+  ASSERT_TRUE(r.ok) << r.error;
+  const nlohmann::json& j = r.report;
+  EXPECT_EQ(j["check_fits"], 3);
+  EXPECT_FALSE(j["check_passed"].get<bool>());
+  const nlohmann::json& at = j["check_attempts"];
+  ASSERT_EQ(at.size(), 3u);
+  int want = 0;
+  double best = -1e9;
+  std::set<double> first_walks;
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_EQ(at[a]["fit_seed"].get<std::uint64_t>(), cfg.seed + std::uint64_t(a));
+    ASSERT_EQ(at[a]["speeds_cm_s"].size(), 2u);
+    EXPECT_FALSE(at[a]["passed"].get<bool>());
+    const auto v = at[a]["speeds_cm_s"].get<std::vector<double>>();
+    first_walks.insert(v[0]);
+    if (at[a]["falls"].get<int>() == 0 && std::min(v[0], v[1]) > best)
+      best = std::min(v[0], v[1]), want = a + 1;
+  }
+  EXPECT_EQ(first_walks.size(), 3u) << "each fit is another policy: " << at.dump();
+  ASSERT_GT(want, 0) << "a fit that did not fall";
+  EXPECT_EQ(j["check_fit"], want);
+  EXPECT_EQ(j["check_speeds_cm_s"], at[want - 1]["speeds_cm_s"]);
+  EXPECT_EQ(j["fit_mse"], at[want - 1]["fit_mse"]);
+  const auto chosen = j["check_speeds_cm_s"].get<std::vector<double>>();
+  EXPECT_DOUBLE_EQ(j["speed_check_cm_s"].get<double>(), 0.5 * (chosen[0] + chosen[1]));
+  // no threshold (0: off): the first fit that does not fall passes
+  const ExperimentResult p = run(0.0);
+  ASSERT_TRUE(p.ok) << p.error;
+  EXPECT_EQ(p.report["check_fits"], 1);
+  EXPECT_TRUE(p.report["check_passed"].get<bool>());
+  EXPECT_EQ(p.report["check_attempts"][0]["speeds_cm_s"], at[0]["speeds_cm_s"]);
+}
+
 TEST(Experiment, TheHeadingFeatureIsTheEstimatesAndItsPolicyFileWalksWithIt) {
   // the learner's state with the heading feature (learn.state_heading): learned the same step
   // for step whether or not the ground truth is reachable (ψ is the fused yaw rate's), and the
@@ -500,6 +550,20 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   refused(R"({"learn": {"test_every": 1, "retest": {"s": 30}}})",
           "retest.s: a re-test length needs finalists");
   refused(R"({"learn": {"learner": {"actor_hidden": -1}}})", "actor_hidden");
+  refused(R"({"check_runs": 0})", "check_runs");
+  refused(R"({"check_fits": 21})", "check_fits");
+  refused(R"({"check_min_speed_cm_s": -1})", "check_min_speed_cm_s");
+  {
+    const ExperimentConfig c = ExperimentConfig::parse(
+        R"({"check_runs": 8, "check_min_speed_cm_s": 1.5, "check_fits": 4})", "exp.json");
+    EXPECT_EQ(c.check_runs, 8);
+    EXPECT_EQ(c.check_fits, 4);
+    EXPECT_DOUBLE_EQ(c.to_json()["check_min_speed_cm_s"].get<double>(), 1.5);
+    const ExperimentConfig d;  // one check walk, one fit: the thesis's pipeline
+    EXPECT_EQ(d.check_runs, 1);
+    EXPECT_EQ(d.check_fits, 1);
+    EXPECT_EQ(d.check_min_speed_cm_s, 0.0);
+  }
   refused(R"({"eval": {"runs": 0}})", "eval.runs");
   refused(R"({"eval": {"runs": 101}})", "eval.runs");
   refused(R"({"eval": {"runs": 2.5}})", "eval.runs");
