@@ -497,6 +497,9 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   FitResult fr;
   std::vector<Eigen::VectorXd> states;
   if (resume) {
+    say("stage fit, check: the checkpoint's fit and check");
+    stage("fit", 1.0);
+    stage("check", 1.0);
     fr = resumed_fit(*resume);
     res.report = resume->report;
   } else {
@@ -570,9 +573,11 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
       if (at.falls == 0 && (!best || passed || at.slowest > best->slowest)) best = std::move(at);
     }
     if (!best)
-      return fail("check: the inverse-prediction policy fell in " + std::to_string(cfg.check_s) +
-                  " s of walking" +
-                  (fits > 1 ? " (each of " + std::to_string(fits) + " fits)" : std::string()) +
+      return fail("check: the inverse-prediction policy fell in " +
+                  (cfg.check_runs > 1 ? "its " + std::to_string(cfg.check_runs) + " walks of "
+                                      : std::string()) +
+                  std::to_string(cfg.check_s) + " s" +
+                  (fits > 1 ? " (each of " + std::to_string(fits) + " fits)" : " of walking") +
                   "; nothing to learn on");
     if (!passed) {
       std::ostringstream line;
@@ -586,7 +591,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     states = std::move(best->states);
     res.report["speed_check_cm_s"] = mean_sd(best->speeds).mean;
     res.report["check_speeds_cm_s"] = best->speeds;
-    res.report["check_fits"] = fits;
+    res.report["check_fits_made"] = fits;
     res.report["check_fit"] = best->index + 1;
     res.report["check_passed"] = passed;
     res.report["check_attempts"] = attempts;

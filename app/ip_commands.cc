@@ -264,6 +264,7 @@ int cmd_fit_ip(const Args& args) {
 
 // the report of several walks: the speeds are the means over the walks (sd: the speed's sample
 // standard deviation), the time, distance and falls summed; walks[] holds each walk with its seed
+// and the rest of its figures (heading change, command gap, fall events); a failed walk's error
 static nlohmann::json walks_summary(const std::vector<WalkResult>& walks, std::uint64_t seed) {
   nlohmann::json list = nlohmann::json::array();
   std::vector<double> speed, estimate;
@@ -281,14 +282,16 @@ static nlohmann::json walks_summary(const std::vector<WalkResult>& walks, std::u
     falls += w.falls;
   }
   const MeanSd v = mean_sd(speed);
-  return {{"duration_s", duration},
-          {"distance_m", distance},
-          {"speed_cm_s", v.mean},
-          {"speed_sd_cm_s", v.sd},
-          {"speed_estimate_cm_s", mean_sd(estimate).mean},
-          {"speed_source", walks.front().speed_source},
-          {"falls", falls},
-          {"walks", list}};
+  nlohmann::json j = {{"duration_s", duration},
+                      {"distance_m", distance},
+                      {"speed_cm_s", v.mean},
+                      {"speed_sd_cm_s", v.sd},
+                      {"speed_estimate_cm_s", mean_sd(estimate).mean},
+                      {"speed_source", walks.front().speed_source},
+                      {"falls", falls},
+                      {"walks", list}};
+  if (!walks.back().error.empty()) j["error"] = walks.back().error;
+  return j;
 }
 
 int cmd_walk(const Args& args) {
@@ -325,7 +328,7 @@ int cmd_walk(const Args& args) {
   }
   if (!s.finish_recording()) return 1;
   const WalkResult& r = walks.back();  // the last walk: the one that failed, if one did
-  nlohmann::json report = walks.size() == 1 ? r.to_json() : walks_summary(walks, wc.seed);
+  nlohmann::json report = runs == 1 ? r.to_json() : walks_summary(walks, wc.seed);
   report["runs"] = runs;
   report["command"] = "walk";
   report["controller"] = gait_only ? "initial_gait" : lp.controller_name();
@@ -333,11 +336,10 @@ int cmd_walk(const Args& args) {
   report["seed"] = wc.seed;
   add_estimator_config(report, args);
   progress_line(
-      args,
-      "walked " + std::to_string(report["duration_s"].get<double>()) + " s at " +
-          std::to_string(report["speed_cm_s"].get<double>()) + " cm/s (" + r.speed_source + "), " +
-          std::to_string(report["falls"].get<int>()) + " falls" +
-          (walks.size() > 1 ? " in " + std::to_string(walks.size()) + " walks" : std::string()));
+      args, "walked " + std::to_string(report["duration_s"].get<double>()) + " s at " +
+                std::to_string(report["speed_cm_s"].get<double>()) + " cm/s (" + r.speed_source +
+                "), " + std::to_string(report["falls"].get<int>()) + " falls" +
+                (runs > 1 ? " in " + std::to_string(walks.size()) + " walks" : std::string()));
   emit_report(report, args);
   if (!r.ok) {
     std::cerr << "bipedlab: " << r.error << std::endl;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <iostream>
 #include <memory>
+#include <set>
 
 #include "app/embedded_robot.h"
 #include "app/ip_jobs.h"
@@ -276,6 +277,26 @@ TEST(Experiment, RunsEveryStageAndNothingOnTheLearnersPathReadsTheGroundTruth) {
     }());
     EXPECT_NE(walks[0]["speed_cm_s"], walks[1]["speed_cm_s"]);
     EXPECT_NE(walks[1]["speed_cm_s"], walks[2]["speed_cm_s"]);
+    for (std::uint64_t k = 0; k < 3; ++k)
+      EXPECT_EQ(walks[k]["seed"].get<std::uint64_t>(), cfg.seed + 100 + (k << 32));
+    // each kind's spread is its walks' sample standard deviation
+    for (const auto& [kind, key] : std::vector<std::pair<std::string, std::string>>{
+             {"initial_short", "speed_initial_sd_cm_s"},
+             {"optimized_short", "speed_optimized_sd_cm_s"},
+             {"initial_long", "speed_initial_60s_sd_cm_s"},
+             {"optimized_long", "speed_optimized_60s_sd_cm_s"}}) {
+      std::vector<double> v;
+      for (const nlohmann::json& w : j["eval_walks"][kind]) v.push_back(w["speed_cm_s"]);
+      const double m = (v[0] + v[1] + v[2]) / 3.0;
+      const double sd = std::sqrt(
+          ((v[0] - m) * (v[0] - m) + (v[1] - m) * (v[1] - m) + (v[2] - m) * (v[2] - m)) / 2.0);
+      EXPECT_NEAR(j[key].get<double>(), sd, 1e-12) << key;
+    }
+    // the default check: one walk, one fit, passed
+    EXPECT_EQ(j["check_fits_made"], 1);
+    EXPECT_EQ(j["check_fit"], 1);
+    EXPECT_TRUE(j["check_passed"].get<bool>());
+    EXPECT_EQ(j["check_speeds_cm_s"].size(), 1u);
     int falls = 0;
     for (const char* kind :
          {"initial_short", "optimized_short", "initial_long", "optimized_long"}) {
@@ -336,7 +357,7 @@ TEST(Experiment, AFitThatFailsTheCheckIsFittedAgainAndTheBestOneIsKept) {
   const ExperimentResult r = run(100.0);
   ASSERT_TRUE(r.ok) << r.error;
   const nlohmann::json& j = r.report;
-  EXPECT_EQ(j["check_fits"], 3);
+  EXPECT_EQ(j["check_fits_made"], 3);
   EXPECT_FALSE(j["check_passed"].get<bool>());
   const nlohmann::json& at = j["check_attempts"];
   ASSERT_EQ(at.size(), 3u);
@@ -348,6 +369,7 @@ TEST(Experiment, AFitThatFailsTheCheckIsFittedAgainAndTheBestOneIsKept) {
     ASSERT_EQ(at[a]["speeds_cm_s"].size(), 2u);
     EXPECT_FALSE(at[a]["passed"].get<bool>());
     const auto v = at[a]["speeds_cm_s"].get<std::vector<double>>();
+    EXPECT_NE(v[0], v[1]) << "fit " << a + 1 << ": the check walks start differently";
     first_walks.insert(v[0]);
     if (at[a]["falls"].get<int>() == 0 && std::min(v[0], v[1]) > best)
       best = std::min(v[0], v[1]), want = a + 1;
@@ -362,7 +384,8 @@ TEST(Experiment, AFitThatFailsTheCheckIsFittedAgainAndTheBestOneIsKept) {
   // no threshold (0: off): the first fit that does not fall passes
   const ExperimentResult p = run(0.0);
   ASSERT_TRUE(p.ok) << p.error;
-  EXPECT_EQ(p.report["check_fits"], 1);
+  EXPECT_EQ(p.report["check_fits_made"], 1);
+  EXPECT_EQ(p.report["check_fit"], 1);
   EXPECT_TRUE(p.report["check_passed"].get<bool>());
   EXPECT_EQ(p.report["check_attempts"][0]["speeds_cm_s"], at[0]["speeds_cm_s"]);
 }

@@ -242,9 +242,14 @@ class ExperimentTests : public QObject {
         const QString cell = panel->speed_cell(row, col);
         QVERIFY2(cell.contains(" ± ") && cell.contains("(2 walks"), qPrintable(cell));
       }
-    QVERIFY2(panel->speed_cell(1, 0).startsWith(
-                 QString::number(j["speed_initial_cm_s"].get<double>(), 'f', 2)),
-             qPrintable(panel->speed_cell(1, 0)));
+    QCOMPARE(panel->speed_cell(1, 0).section(" (", 0, 0),
+             QString("%1 ± %2")
+                 .arg(j["speed_initial_cm_s"].get<double>(), 0, 'f', 2)
+                 .arg(j["speed_initial_sd_cm_s"].get<double>(), 0, 'f', 2));
+    QCOMPARE(panel->speed_cell(2, 1).section(" (", 0, 0),
+             QString("%1 ± %2")
+                 .arg(j["speed_optimized_60s_cm_s"].get<double>(), 0, 'f', 2)
+                 .arg(j["speed_optimized_60s_sd_cm_s"].get<double>(), 0, 'f', 2));
     // the optimized policy walks with its actor through the same loader as Walk (learned)
     QVERIFY2(w->load_policy(QDir(out).filePath("policy_optimized.json"), &why), qPrintable(why));
     QVERIFY(w->walker()->policy().actor);
