@@ -673,6 +673,15 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   want.critic_inputs.push_back("heading");
   want.learner.state_dim = 48;
   EXPECT_EQ(h.to_json().dump(), want.to_json().dump());
+  // walk45-check.json: walk45-heading.json with the check of eight standing starts at 1.5 cm/s
+  // (up to four fits) and five evaluation walks — and nothing else
+  const ExperimentConfig k = ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) +
+                                                    "/experiments/walk45-check.json");
+  want.check_runs = 8;
+  want.check_min_speed_cm_s = 1.5;
+  want.check_fits = 4;
+  want.eval_runs = 5;
+  EXPECT_EQ(k.to_json().dump(), want.to_json().dump());
 }
 
 TEST(Experiment, ARunStoredBeforeANewKeyResumesWhereTheKeyHoldsItsDefault) {

@@ -334,4 +334,23 @@ TEST(SweepFiles, TheShippedSweepFilesResolveToConfigsTheExperimentTakes) {
       EXPECT_EQ(c.to_json().dump(), same.to_json().dump());
     }
   }
+  // the eighth round: W and H evaluated with five walks, and HC (walk45-check.json), twenty seeds
+  const bipedlab::SweepSpec e = bipedlab::SweepSpec::load(std::string(BIPEDLAB_SOURCE_DIR) +
+                                                          "/resources/sweeps/eighth_round.json");
+  ASSERT_EQ(e.jobs().size(), 3u * 20u);
+  const bipedlab::ExperimentConfig checked = bipedlab::ExperimentConfig::load(
+      std::string(BIPEDLAB_SOURCE_DIR) + "/resources/experiments/walk45-check.json");
+  for (const bipedlab::SweepJob& j : e.jobs()) {
+    const bipedlab::ExperimentConfig c = e.job_config(j);
+    EXPECT_EQ(c.eval_runs, 5) << j.config;
+    EXPECT_EQ(c.state_heading, j.config != "W") << j.config;
+    EXPECT_EQ(c.check_fits, j.config == "HC" ? 4 : 1) << j.config;
+    bipedlab::ExperimentConfig same = j.config == "HC" ? checked : shipped;
+    if (j.config == "H") same.eval_runs = 5;
+    same.seed = c.seed;
+    same.learner.seed = c.learner.seed;
+    if (j.config != "W") {
+      EXPECT_EQ(c.to_json().dump(), same.to_json().dump()) << j.config;
+    }
+  }
 }
