@@ -334,10 +334,11 @@ TEST(SweepFiles, TheShippedSweepFilesResolveToConfigsTheExperimentTakes) {
       EXPECT_EQ(c.to_json().dump(), same.to_json().dump());
     }
   }
-  // the eighth round: W and H evaluated with five walks, and HC (walk45-check.json), twenty seeds
+  // the eighth round: W and H evaluated with five walks, HC (walk45-check.json) and HR (H with a
+  // re-test of five finalists × four walks), twenty seeds
   const bipedlab::SweepSpec e = bipedlab::SweepSpec::load(std::string(BIPEDLAB_SOURCE_DIR) +
                                                           "/resources/sweeps/eighth_round.json");
-  ASSERT_EQ(e.jobs().size(), 3u * 20u);
+  ASSERT_EQ(e.jobs().size(), 4u * 20u);
   const bipedlab::ExperimentConfig checked = bipedlab::ExperimentConfig::load(
       std::string(BIPEDLAB_SOURCE_DIR) + "/resources/experiments/walk45-check.json");
   for (const bipedlab::SweepJob& j : e.jobs()) {
@@ -346,7 +347,8 @@ TEST(SweepFiles, TheShippedSweepFilesResolveToConfigsTheExperimentTakes) {
     EXPECT_EQ(c.state_heading, j.config != "W") << j.config;
     EXPECT_EQ(c.check_fits, j.config == "HC" ? 4 : 1) << j.config;
     bipedlab::ExperimentConfig same = j.config == "HC" ? checked : shipped;
-    if (j.config == "H") same.eval_runs = 5;
+    if (j.config == "H" || j.config == "HR") same.eval_runs = 5;
+    if (j.config == "HR") same.finalists = 5, same.retest_runs = 4;
     same.seed = c.seed;
     same.learner.seed = c.learner.seed;
     if (j.config != "W") {
