@@ -315,32 +315,35 @@ TEST(SweepFiles, TheShippedSweepFilesResolveToConfigsTheExperimentTakes) {
     EXPECT_DOUBLE_EQ(c.reward.a_heading, 1.0) << j.config;
     EXPECT_EQ(c.finalists, 3) << j.config;
   }
+  // a job's config is a shipped config with the job's seed
+  const auto expect_shipped = [](const bipedlab::ExperimentConfig& c,
+                                 bipedlab::ExperimentConfig same, const std::string& job) {
+    same.seed = c.seed;
+    same.learner.seed = c.learner.seed;
+    EXPECT_EQ(c.to_json().dump(), same.to_json().dump()) << job;
+  };
+  const auto resource = [](const std::string& file) {
+    return std::string(BIPEDLAB_SOURCE_DIR) + "/resources/" + file;
+  };
   // the seventh round: walk45.json against the heading feature (H: walk45-heading.json), and H
   // with a fall costing 100, on twelve seeds
-  const bipedlab::SweepSpec h = bipedlab::SweepSpec::load(std::string(BIPEDLAB_SOURCE_DIR) +
-                                                          "/resources/sweeps/seventh_round.json");
+  const bipedlab::SweepSpec h = bipedlab::SweepSpec::load(resource("sweeps/seventh_round.json"));
   ASSERT_EQ(h.jobs().size(), 3u * 12u);
-  const bipedlab::ExperimentConfig shipped = bipedlab::ExperimentConfig::load(
-      std::string(BIPEDLAB_SOURCE_DIR) + "/resources/experiments/walk45-heading.json");
+  const bipedlab::ExperimentConfig shipped =
+      bipedlab::ExperimentConfig::load(resource("experiments/walk45-heading.json"));
   for (const bipedlab::SweepJob& j : h.jobs()) {
     const bipedlab::ExperimentConfig c = h.job_config(j);
     EXPECT_EQ(c.state_heading, j.config != "W") << j.config;
     EXPECT_EQ(c.state_dim(), j.config == "W" ? 47 : 48) << j.config;
     EXPECT_DOUBLE_EQ(c.reward.fall_penalty, j.config == "H100" ? 100.0 : 30.0) << j.config;
-    if (j.config == "H") {
-      bipedlab::ExperimentConfig same = shipped;
-      same.seed = c.seed;
-      same.learner.seed = c.learner.seed;
-      EXPECT_EQ(c.to_json().dump(), same.to_json().dump());
-    }
+    if (j.config == "H") expect_shipped(c, shipped, j.config);
   }
   // the eighth round: W and H evaluated with five walks, HC (walk45-check.json) and HR (H with a
   // re-test of five finalists × four walks), twenty seeds
-  const bipedlab::SweepSpec e = bipedlab::SweepSpec::load(std::string(BIPEDLAB_SOURCE_DIR) +
-                                                          "/resources/sweeps/eighth_round.json");
+  const bipedlab::SweepSpec e = bipedlab::SweepSpec::load(resource("sweeps/eighth_round.json"));
   ASSERT_EQ(e.jobs().size(), 4u * 20u);
-  const bipedlab::ExperimentConfig checked = bipedlab::ExperimentConfig::load(
-      std::string(BIPEDLAB_SOURCE_DIR) + "/resources/experiments/walk45-check.json");
+  const bipedlab::ExperimentConfig checked =
+      bipedlab::ExperimentConfig::load(resource("experiments/walk45-check.json"));
   for (const bipedlab::SweepJob& j : e.jobs()) {
     const bipedlab::ExperimentConfig c = e.job_config(j);
     EXPECT_EQ(c.eval_runs, 5) << j.config;
@@ -349,10 +352,6 @@ TEST(SweepFiles, TheShippedSweepFilesResolveToConfigsTheExperimentTakes) {
     bipedlab::ExperimentConfig same = j.config == "HC" ? checked : shipped;
     if (j.config == "H" || j.config == "HR") same.eval_runs = 5;
     if (j.config == "HR") same.finalists = 5, same.retest_runs = 4;
-    same.seed = c.seed;
-    same.learner.seed = c.learner.seed;
-    if (j.config != "W") {
-      EXPECT_EQ(c.to_json().dump(), same.to_json().dump()) << j.config;
-    }
+    if (j.config != "W") expect_shipped(c, same, j.config);
   }
 }
