@@ -544,7 +544,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
       for (int k = 0; k < cfg.check_runs; ++k) {
         WalkConfig wc;
         wc.duration_s = cfg.check_s;
-        wc.seed = cfg.seed + (std::uint64_t(k) << 32);
+        wc.seed = run_seed(cfg.seed, k);
         ResidualFactory record;
         if (k == 0) record = [&] { return record_state; };
         const WalkResult w = walk_policy(link, robot, gait, at.fit.policy, wc, {}, record);
@@ -978,7 +978,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   for (int k = 0; k < cfg.eval_runs; ++k) {
     for (Kind& kind : kinds) {
       WalkConfig ws;
-      ws.seed = cfg.seed + 100 + (std::uint64_t(k) << 32);
+      ws.seed = run_seed(cfg.seed + 100, k);
       ws.duration_s = kind.long_walk ? cfg.eval_long_s : cfg.eval_short_s;
       WalkResult w = walk_policy(link, robot, gait, ip, ws, {}, kind.residual);
       if (stopped()) return fail(kStopped);

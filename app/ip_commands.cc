@@ -273,7 +273,7 @@ static nlohmann::json walks_summary(const std::vector<WalkResult>& walks, std::u
   for (std::size_t k = 0; k < walks.size(); ++k) {
     const WalkResult& w = walks[k];
     nlohmann::json j = w.to_json();
-    j["seed"] = seed + (std::uint64_t(k) << 32);
+    j["seed"] = run_seed(seed, int(k));
     list.push_back(j);
     speed.push_back(w.speed_cm_s);
     estimate.push_back(w.speed_estimate_cm_s);
@@ -320,7 +320,7 @@ int cmd_walk(const Args& args) {
   std::vector<WalkResult> walks;
   for (int k = 0; k < runs; ++k) {
     WalkConfig wk = wc;
-    wk.seed = wc.seed + (std::uint64_t(k) << 32);
+    wk.seed = run_seed(wc.seed, k);
     walks.push_back(gait_only
                         ? walk_gait(*s.link, s.robot, s.gait, wk, progress)
                         : walk_policy(*s.link, s.robot, s.gait, lp.policy, wk, progress, residual));

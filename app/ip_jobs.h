@@ -87,6 +87,10 @@ struct WalkConfig {
   double hold_at_s = -1.0, hold_s = 1.0;
 };
 
+// the seed of walk k of a series that starts from `seed` (experiment's eval.runs and check_runs,
+// walk --runs): k·2^32 apart, clear of the +1000 a walk adds to its seed per fall
+inline std::uint64_t run_seed(std::uint64_t seed, int k) { return seed + (std::uint64_t(k) << 32); }
+
 struct WalkResult {
   bool ok = false;
   std::string error;
