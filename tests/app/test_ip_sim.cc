@@ -682,6 +682,21 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   want.check_fits = 4;
   want.eval_runs = 5;
   EXPECT_EQ(k.to_json().dump(), want.to_json().dump());
+  // walk45-starts.json: walk45-heading.json with six recording runs of 1.5 cycles (the same nine
+  // cycles, twice the standing starts) and five evaluation walks — and nothing else
+  const ExperimentConfig st = ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) +
+                                                     "/experiments/walk45-starts.json");
+  ExperimentConfig starts = h;
+  starts.record.runs = 6;
+  starts.record.cycles = 1.5;
+  starts.eval_runs = 5;
+  EXPECT_EQ(st.to_json().dump(), starts.to_json().dump());
+  EXPECT_DOUBLE_EQ(st.record.runs * st.record.cycles, h.record.runs * h.record.cycles);
+  // walk45-starts-cap20.json: walk45-starts.json with twice the replay steps per learner step
+  const ExperimentConfig c20 = ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) +
+                                                      "/experiments/walk45-starts-cap20.json");
+  starts.learner.cap = 20.0;
+  EXPECT_EQ(c20.to_json().dump(), starts.to_json().dump());
 }
 
 TEST(Experiment, ARunStoredBeforeANewKeyResumesWhereTheKeyHoldsItsDefault) {

@@ -354,4 +354,18 @@ TEST(SweepFiles, TheShippedSweepFilesResolveToConfigsTheExperimentTakes) {
     if (j.config == "HR") same.finalists = 5, same.retest_runs = 4;
     if (j.config != "W") expect_shipped(c, same, j.config);
   }
+  // the ninth round: walk45-starts.json (S), its recording laid out as walk45-heading.json's (H:
+  // the eighth round's H, five evaluation walks) and S with twice the replay steps, twenty seeds
+  const bipedlab::SweepSpec n = bipedlab::SweepSpec::load(resource("sweeps/ninth_round.json"));
+  ASSERT_EQ(n.jobs().size(), 3u * 20u);
+  const bipedlab::ExperimentConfig starts =
+      bipedlab::ExperimentConfig::load(resource("experiments/walk45-starts.json"));
+  const bipedlab::ExperimentConfig cap20 =
+      bipedlab::ExperimentConfig::load(resource("experiments/walk45-starts-cap20.json"));
+  for (const bipedlab::SweepJob& j : n.jobs()) {
+    const bipedlab::ExperimentConfig c = n.job_config(j);
+    bipedlab::ExperimentConfig same = j.config == "H" ? shipped : j.config == "S" ? starts : cap20;
+    if (j.config == "H") same.eval_runs = 5;
+    expect_shipped(c, same, j.config);
+  }
 }
