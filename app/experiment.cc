@@ -738,6 +738,10 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   // real time (a link that does not step the robot): Algorithm 1's optimisation thread performs
   // them beside the control loop, which only registers samples
   const bool realtime = !link.lockstep();
+  // lockstep with overlap (learn.learner.overlap): the replay steps of the last registered
+  // sample run on the learner's worker while the robot walks the next learner step; an
+  // episode's last steps run before its end, so tests and checkpoints see none pending
+  const bool overlap = !realtime && lc.overlap;
   const long long episode_steps = std::max(1LL, std::llround(cfg.episode_s / kControlPeriod));
   const double learn_s = cfg.learn_minutes * 60.0;
   double learned_s = resume ? resume->learned_s : 0.0;
@@ -778,7 +782,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   say("stage learn: " + std::to_string(cfg.learn_minutes) +
       (realtime ? " minutes in real time, the optimisation thread beside the control loop"
                 : " simulated minutes"));
-  res.report["learner_mode"] = realtime ? "real_time" : "lockstep";
+  res.report["learner_mode"] = realtime ? "real_time" : overlap ? "lockstep_overlap" : "lockstep";
   if (realtime) learner.start();
   if (cfg.test_every > 0 && !resume) {
     const std::string e = run_test(0, learned_s);  // the fresh actor: u_θ ≈ 0
@@ -813,6 +817,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     for (long long k = 0; k < episode_steps && learned_s < learn_end && !er.fell;) {
       if (stopped()) return fail(kStopped);
       const Learner::Action a = learner.act(x);  // Alg. 2 line 7
+      if (overlap) learner.begin_pending();      // line 10 beside the next steps
       const JointVector du = expand_action(a.u);
       // the learner's step: u_θ held for `repeat` control steps, its reward their mean
       double r_step = 0.0;
@@ -820,7 +825,10 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
       for (; n < repeat && k < episode_steps && learned_s < learn_end; ++n, ++k) {
         const JointVector ubar = robot.clamp(ip.act(o, robot) + du);         // line 9
         const JointVector cmd = pd.step(ubar, o.q, o.qdot, kControlPeriod);  // eq. 5.10
-        if (!link.step(&cmd, f, &why)) return fail("learn: " + why);
+        if (!link.step(&cmd, f, &why)) {
+          learner.finish_pending();
+          return fail("learn: " + why);
+        }
         o = observation_from(f, robot);
         learned_s += kControlPeriod;
         v_f.add(o);
@@ -837,6 +845,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
           break;
         }
       }
+      learner.finish_pending();
       r_step /= n;
       if (er.fell) r_step -= cfg.reward.fall_penalty;
       const Eigen::VectorXd xn = learner_state(o, heading_of(v_f.heading));
@@ -846,7 +855,8 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
       ep_r.push_back(r_step);
       er.actor_mean_deg += a.mean.squaredNorm() / double(a.mean.size());
       mu_sum += a.mean;
-      if (!realtime) learner.run_pending();  // line 10 (real time: the thread's)
+      // line 10 (real time: the thread's; overlap: beside the next learner step, here at the end)
+      if (!realtime && (!overlap || last || er.fell)) learner.run_pending();
       if (learner.diverged())
         return fail("learn: learning diverged: " + learner.stats().message +
                     " (the last good policy is kept)");

@@ -29,6 +29,7 @@ bipedlab_layer(bipedlab_core DIR ${CMAKE_CURRENT_SOURCE_DIR}
 
 add_library(bipedlab_learning STATIC
   acer.cc
+  adam_kernel.cc
   ip_policy.cc
   mlp.cc
   mlp_train.cc
@@ -39,6 +40,10 @@ add_library(bipedlab_learning STATIC
 )
 target_link_libraries(bipedlab_learning PUBLIC bipedlab_core)
 bipedlab_warnings(bipedlab_learning)
+# Adam's kernel: no fused multiply-add on its AVX paths (the same bits as the baseline), and a
+# std::sqrt that vectorises
+set_source_files_properties(adam_kernel.cc PROPERTIES COMPILE_OPTIONS
+  "-ffp-contract=off;-fno-math-errno")
 # the same folder and rules as bipedlab_core (its include check covers these sources); the link
 # check: nothing but core
 set_property(GLOBAL APPEND PROPERTY BIPEDLAB_LAYERS bipedlab_learning)

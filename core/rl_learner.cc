@@ -54,7 +54,9 @@ LearnerConfig LearnerConfig::from_config(const ConfigNode& n, LearnerConfig d) {
                  "noise_correlation",
                  "critic_output_gain",
                  "k_min",
-                 "sde_period"});
+                 "sde_period",
+                 "overlap"});
+  d.overlap = n.boolean_or("overlap", d.overlap);
   d.sde_period = int(n.integer_or("sde_period", 0, 1000000, d.sde_period));
   d.acer.k_min = int(n.integer_or("k_min", 0, 100000, d.acer.k_min));
   d.critic_output_gain = n.number_or("critic_output_gain", 0.0, 10.0, d.critic_output_gain);
@@ -121,6 +123,7 @@ nlohmann::json LearnerConfig::to_json() const {
           {"max_backlog", max_backlog},
           {"publish_every", publish_every},
           {"backup_every", backup_every},
+          {"overlap", overlap},
           {"actor_step", actor_step.to_json()},
           {"critic_step", critic_step.to_json()},
           {"seed", seed}};
@@ -159,7 +162,17 @@ Learner::Learner(LearnerConfig cfg, const Standardizer& state_scaler)
   snapshot_version_ = 0;
 }
 
-Learner::~Learner() { stop(); }
+Learner::~Learner() {
+  stop();
+  if (batch_thread_.joinable()) {
+    {
+      std::lock_guard<std::mutex> lk(batch_mu_);
+      batch_quit_ = true;
+    }
+    batch_cv_.notify_all();
+    batch_thread_.join();
+  }
+}
 
 Learner::Action Learner::act(const Eigen::VectorXd& x) {
   {
@@ -206,6 +219,8 @@ Eigen::VectorXd Learner::mean_action(const Eigen::VectorXd& x) {
 }
 
 void Learner::register_sample(const Transition& t) {
+  if (batch_requested_)
+    throw std::logic_error("learner: register_sample while a batch of replay steps runs");
   if (!std::isfinite(t.r)) {
     diverge("the reward is not finite at control step " + std::to_string(control_steps_ + 1));
     return;
@@ -296,6 +311,52 @@ int Learner::run_pending(long long max) {
     publish();
   }
   return done;
+}
+
+void Learner::begin_pending() {
+  if (running_) throw std::logic_error("learner: begin_pending while the optimisation thread runs");
+  if (batch_requested_) throw std::logic_error("learner: begin_pending twice without finish");
+  long long n = 0;
+  {
+    std::lock_guard<std::mutex> lk(db_mu_);
+    n = (pending_ >= 1.0 && !diverged_) ? (long long)(pending_) : 0;  // run_pending's whole steps
+  }
+  batch_requested_ = true;
+  if (!batch_thread_.joinable()) batch_thread_ = std::thread([this] { batch_main(); });
+  {
+    std::lock_guard<std::mutex> lk(batch_mu_);
+    batch_steps_ = n;
+    batch_busy_ = true;
+  }
+  batch_cv_.notify_all();
+}
+
+int Learner::finish_pending() {
+  if (!batch_requested_) return 0;
+  std::unique_lock<std::mutex> lk(batch_mu_);
+  batch_cv_.wait(lk, [this] { return !batch_busy_; });
+  batch_requested_ = false;
+  return batch_done_;
+}
+
+void Learner::batch_main() {
+  std::unique_lock<std::mutex> lk(batch_mu_);
+  for (;;) {
+    batch_cv_.wait(lk, [this] { return batch_quit_ || batch_busy_; });
+    if (batch_quit_) return;
+    const long long n = batch_steps_;
+    lk.unlock();
+    int done = 0;
+    try {
+      done = run_pending(n);
+    } catch (const std::exception& e) {  // sizes were checked at registration: not expected
+      diverge(std::string("replay step failed: ") + e.what());
+    }
+    lk.lock();
+    batch_done_ = done;
+    batch_busy_ = false;
+    batch_cv_.notify_all();
+  }
 }
 
 void Learner::start() {

@@ -4,7 +4,9 @@
 //    lock, never blocked by a replay step); register_sample(t) stores the sample and adds
 //    v(t) = min(ramp·t, cap) pending replay steps (t = control steps registered so far).
 //  - optimisation: start() runs a thread that performs pending steps (real-time mode); or the
-//    caller runs them with run_pending() (lockstep mode: deterministic for the config's seed).
+//    caller runs them with run_pending() (lockstep mode: deterministic for the config's seed);
+//    or begin_pending() / finish_pending() perform them on a worker thread while the caller
+//    steps the robot (lockstep with overlap: as deterministic, both cores busy).
 // A non-finite D, weight or reward stops learning with a message; the actor and critic keep the
 // last parameters that passed the check. Save/load of the whole learning state as JSON.
 #pragma once
@@ -66,8 +68,13 @@ struct LearnerConfig {
   // weights; 0: off (the thesis). Not with noise_correlation.
   int sde_period = 0;
   double max_backlog = 0.0;  // real-time mode: pending steps beyond are dropped (0: 100·cap)
-  int publish_every = 10;    // real-time mode: the acting snapshot is refreshed this often
-  int backup_every = 100;    // last-good copies for divergence, every this many replay steps
+  // lockstep: a learner step's replay steps run on a worker thread while the robot walks the
+  // next learner step, whose action comes from the actor before them (one learner step behind
+  // the replays); false: between the steps, in the caller's thread (Algorithm 2, line 10).
+  // The caller (the experiment) reads it; the Learner offers both.
+  bool overlap = false;
+  int publish_every = 10;  // real-time mode: the acting snapshot is refreshed this often
+  int backup_every = 100;  // last-good copies for divergence, every this many replay steps
   StepSizeConfig actor_step, critic_step;
   std::uint64_t seed = 1;  // every random stream (initial weights, noise, i, K)
 
@@ -108,6 +115,15 @@ class Learner {
   // lockstep mode: perform up to max pending replay steps in the caller's thread; returns the
   // number performed. Not while the thread runs (throws std::logic_error).
   int run_pending(long long max = -1);
+  // lockstep with overlap: begin_pending() hands the replay steps pending now to a worker thread
+  // and returns at once; finish_pending() waits for them and returns the number performed. The
+  // same steps, in the same order, as run_pending() at begin_pending(): deterministic, since
+  // register_sample() in between throws std::logic_error. act() may run meanwhile (it uses the
+  // snapshot published before the batch). Not while the real-time thread runs (logic_error);
+  // a second begin_pending() before finish_pending() throws logic_error too.
+  void begin_pending();
+  int finish_pending();
+  bool batch_running() const { return batch_requested_; }
   // real-time mode
   void start();
   void stop();  // finishes the step in progress; pending steps stay pending
@@ -161,6 +177,7 @@ class Learner {
   void publish();     // refresh the acting snapshot
   void diverge(const std::string& why);
   void thread_main();
+  void batch_main();  // the overlap worker
 
   LearnerConfig cfg_;
   // learning state (the optimising party holds learn_mu_ during a step)
@@ -200,6 +217,15 @@ class Learner {
   std::atomic<bool> running_{false};
   std::atomic<bool> stop_{false};
   std::thread thread_;
+
+  // the overlap worker (begin_pending / finish_pending), started on first use
+  std::mutex batch_mu_;
+  std::condition_variable batch_cv_;
+  std::thread batch_thread_;
+  long long batch_steps_ = 0;  // the steps handed over
+  int batch_done_ = 0;         // performed, valid once !batch_busy_
+  bool batch_busy_ = false, batch_quit_ = false;
+  std::atomic<bool> batch_requested_{false};  // between begin_pending and finish_pending
 };
 
 }  // namespace bipedlab

@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 #include <vector>
+
+#include "core/adam_kernel.h"
 
 namespace bipedlab {
 
@@ -99,11 +102,14 @@ void AdamStep::step(Eigen::Ref<Eigen::VectorXd> params, const Eigen::VectorXd& g
     v_ = Eigen::VectorXd::Zero(g.size());
     t_ = 0;
   }
+  if (params.size() != g.size())
+    throw std::invalid_argument("adam: " + std::to_string(params.size()) + " parameters, " +
+                                std::to_string(g.size()) + " gradient entries");
   ++t_;
-  m_ = b1_ * m_ + (1.0 - b1_) * g;
-  v_ = b2_ * v_ + (1.0 - b2_) * g.cwiseAbs2();
   const double c1 = 1.0 - std::pow(b1_, double(t_)), c2 = 1.0 - std::pow(b2_, double(t_));
-  params.array() -= rate_ * (m_.array() / c1) / ((v_.array() / c2).sqrt() + eps_);
+  // m, v and θ in one pass (core/adam_kernel.h: the same bits on every vector unit)
+  adam_update(params.data(), m_.data(), v_.data(), g.data(), std::size_t(g.size()),
+              {b1_, b2_, rate_, c1, c2, eps_});
 }
 
 nlohmann::json AdamStep::state_json() const {

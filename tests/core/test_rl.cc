@@ -5,8 +5,10 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <numeric>
 #include <random>
 #include <thread>
+#include <tuple>
 
 #include "core/acer.h"
 #include "core/config.h"
@@ -841,6 +843,67 @@ TEST(Learner, LockstepIsDeterministicForASeed) {
   EXPECT_EQ((a.first - b.first).norm(), 0.0);
   EXPECT_EQ((a.second - b.second).norm(), 0.0);
   EXPECT_GT((a.first - c.first).norm(), 0.0);
+}
+
+TEST(Learner, OverlapPerformsTheSameReplayStepsOnItsWorkerAsRunPendingAtTheSamePoint) {
+  // the experiment's learn.learner.overlap: a learner step's replay steps run on the worker
+  // while the robot walks the next step. Against run_pending() called at the same point of the
+  // loop (after act, before the step), the weights must be equal bit for bit; the worker must
+  // have done them all, and the loop misused must be refused
+  auto run = [](bool overlap, std::vector<int>* batches) {
+    LearnerConfig cfg = toy_config(4);
+    cfg.actor_step.method = cfg.critic_step.method = "adam";
+    Learner l(cfg, toy_scaler());
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> start(-1.5, 1.5);
+    for (int e = 0; e < 40; ++e) {
+      PointMass m;
+      m.p = start(rng);
+      for (int t = 0; t < PointMass::kSteps; ++t) {
+        const Eigen::VectorXd x = m.state();
+        const Learner::Action a = l.act(x);
+        if (overlap)
+          l.begin_pending();
+        else
+          l.run_pending();
+        Transition tr{x, a.u, a.log_density, m.step(a.u[0]), m.state(), false, false};
+        tr.time_limit = t + 1 == PointMass::kSteps;
+        if (overlap) batches->push_back(l.finish_pending());
+        l.register_sample(tr);
+        if (tr.time_limit) l.run_pending();  // nothing pending across an episode's end
+      }
+    }
+    return std::make_tuple(l.actor().params(), l.critic().params(), l.stats());
+  };
+  std::vector<int> batches;
+  const auto [serial_actor, serial_critic, serial] = run(false, nullptr);
+  const auto [ov_actor, ov_critic, ov] = run(true, &batches);
+  EXPECT_EQ((serial_actor - ov_actor).norm(), 0.0);
+  EXPECT_EQ((serial_critic - ov_critic).norm(), 0.0);
+  EXPECT_GT(serial.replay_steps, 3000);
+  EXPECT_EQ(ov.replay_steps, serial.replay_steps);
+  EXPECT_EQ(ov.pending, serial.pending);
+  // the worker's batches plus the episodes' last steps are all the replay steps
+  const long long on_worker = std::accumulate(batches.begin(), batches.end(), 0LL);
+  EXPECT_GT(on_worker, ov.replay_steps / 2);
+  EXPECT_LT(on_worker, ov.replay_steps);
+
+  Learner l(toy_config(4), toy_scaler());
+  PointMass m;
+  const Learner::Action a = l.act(m.state());
+  Transition tr{m.state(), a.u, a.log_density, m.step(a.u[0]), m.state(), false, false};
+  l.register_sample(tr);
+  l.begin_pending();
+  EXPECT_TRUE(l.batch_running());
+  EXPECT_THROW(l.begin_pending(), std::logic_error);
+  EXPECT_THROW(l.register_sample(tr), std::logic_error);  // the batch's database is fixed
+  EXPECT_EQ(l.finish_pending(), 1);                       // v(1) = min(1·1, 10) = 1
+  EXPECT_FALSE(l.batch_running());
+  EXPECT_EQ(l.finish_pending(), 0);  // no batch: nothing to wait for
+  EXPECT_EQ(l.stats().control_steps, 1);
+  l.start();
+  EXPECT_THROW(l.begin_pending(), std::logic_error);
+  l.stop();
 }
 
 TEST(Learner, ThreadedModePerformsPendingStepsAndStopsCleanly) {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 
+#include "core/adam_kernel.h"
 #include "core/config.h"
 #include "core/step_size.h"
 
@@ -132,6 +133,47 @@ TEST(StepSize, AdamAndConstantMinimiseADeterministicQuadratic) {
     for (int t = 0; t < 2000; ++t) st->step(th, th, {});
     EXPECT_LT(th.norm(), 1e-3) << c.method;
   }
+}
+
+TEST(StepSize, AdamsKernelGivesTheTextbookExpressionsBitsOnEveryVectorUnit) {
+  // the replay step's Adam runs one pass per vector unit (core/adam_kernel.h); each path this CPU
+  // has must give bit for bit what the textbook expression in Eigen gives (SSE2, no fused
+  // multiply-add), over a run of steps with gradients of mixed scales and a length that is no
+  // multiple of any vector width
+  const Eigen::Index n = 1003;
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> n01;
+  const double b1 = 0.9, b2 = 0.999, rate = 3e-4, eps = 1e-8;
+  int paths = 0;
+  for (const char* path : {"baseline", "avx2", "avx512f"}) {
+    Eigen::VectorXd p = Eigen::VectorXd::Ones(n), m = Eigen::VectorXd::Zero(n), v = m;
+    Eigen::VectorXd rp = p, rm = m, rv = v;
+    bool ran = true;
+    for (int t = 1; t <= 50 && ran; ++t) {
+      Eigen::VectorXd g(n);
+      for (Eigen::Index i = 0; i < n; ++i) g[i] = n01(rng) * std::pow(10.0, double(i % 7) - 3.0);
+      if (t % 10 == 0) g.head(100).setZero();  // zero gradients: v's decay alone
+      const double c1 = 1.0 - std::pow(b1, double(t)), c2 = 1.0 - std::pow(b2, double(t));
+      ran = adam_update_on(path, p.data(), m.data(), v.data(), g.data(), std::size_t(n),
+                           {b1, b2, rate, c1, c2, eps});
+      rm = b1 * rm + (1.0 - b1) * g;
+      rv = b2 * rv + (1.0 - b2) * g.cwiseAbs2();
+      rp.array() -= rate * (rm.array() / c1) / ((rv.array() / c2).sqrt() + eps);
+    }
+    if (!ran) {
+      std::printf("adam kernel: no %s on this CPU\n", path);
+      continue;
+    }
+    ++paths;
+    EXPECT_EQ((p - rp).cwiseAbs().maxCoeff(), 0.0) << path;
+    EXPECT_EQ((m - rm).cwiseAbs().maxCoeff(), 0.0) << path;
+    EXPECT_EQ((v - rv).cwiseAbs().maxCoeff(), 0.0) << path;
+    EXPECT_GT((p - Eigen::VectorXd::Ones(n)).cwiseAbs().minCoeff(), 0.0) << path;  // it moved
+  }
+  EXPECT_GE(paths, 1);
+  double x = 0;
+  EXPECT_FALSE(adam_update_on("sse9", &x, &x, &x, &x, 1, {b1, b2, rate, 1, 1, eps}));
+  std::printf("adam kernel: %s on this CPU\n", adam_kernel_path());
 }
 
 TEST(StepSize, StateRoundTripAndConfigErrors) {
