@@ -4,6 +4,7 @@
 //   bench_acer [--seconds S]   (per measurement, default 2)
 #include <Eigen/Core>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <nlohmann/json.hpp>
@@ -12,6 +13,7 @@
 
 #include "bench/bench_timing.h"
 #include "core/acer.h"
+#include "core/adam_kernel.h"
 #include "core/replay.h"
 #include "core/rl_learner.h"
 #include "core/rl_policy.h"
@@ -125,6 +127,70 @@ int main(int argc, char** argv) {
     out["learner_thread_fixed_point_replay_steps_per_s"] = double(s1 - s0) / el;
     out["learner_thread_steps_per_control_step_at_100hz"] = double(s1 - s0) / el / 100.0;
   }
+  // the walk45 configs' learner (state 48 with the heading, a linear actor, critic 480, Adam for
+  // both), lockstep: run_pending in this thread, as the experiment's learn stage
+  {
+    const int S2 = 48;
+    LearnerConfig cfg;
+    cfg.state_dim = S2;
+    cfg.actor_hidden = 0;
+    cfg.a_min = Eigen::VectorXd::Constant(A, -0.09);
+    cfg.a_max = Eigen::VectorXd::Constant(A, 0.09);
+    cfg.sigma = Eigen::VectorXd::Constant(A, 0.017);
+    cfg.acer.gamma = 0.9;
+    cfg.ramp = 1e9;
+    cfg.cap = 1e9;
+    cfg.actor_step.method = cfg.critic_step.method = "adam";
+    cfg.actor_step.rate = 3e-4;
+    cfg.critic_step.rate = 1e-4;
+    Learner l(cfg, Standardizer::identity(S2));
+    Eigen::VectorXd y = Eigen::VectorXd::NullaryExpr(S2, [&] { return n01(rng); });
+    for (int t = 0; t < N; ++t) {
+      const Learner::Action a = l.act(y);
+      const Eigen::VectorXd yn =
+          0.9 * y + 0.3 * Eigen::VectorXd::NullaryExpr(S2, [&] { return n01(rng); });
+      l.register_sample({y, a.u, a.log_density, n01(rng), yn, false, t % 200 == 199});
+      y = yn;
+    }
+    long long steps = 0;
+    const auto t0 = Clock::now();
+    double el = 0.0;
+    while ((el = since(t0)) < seconds) steps += l.run_pending(200);
+    out["walk45_lockstep_adam_replay_steps_per_s"] = double(steps) / el;
+  }
+  // Adam's update of the walk45 critic's 24 001 parameters: the kernel against the Eigen
+  // expression it replaced (SSE2), side by side in this process
+  {
+    const Eigen::Index n = 48 * 480 + 480 + 480 + 1;
+    const Eigen::VectorXd g = Eigen::VectorXd::NullaryExpr(n, [&] { return n01(rng); });
+    auto time_it = [&](bool kernel) {
+      Eigen::VectorXd p = Eigen::VectorXd::Zero(n), m = p, v = p;
+      long long t = 0;
+      const auto t0 = Clock::now();
+      double el = 0.0;
+      while ((el = since(t0)) < seconds / 2) {
+        for (int k = 0; k < 100; ++k) {
+          ++t;
+          const double c1 = 1.0 - std::pow(0.9, double(t)), c2 = 1.0 - std::pow(0.999, double(t));
+          if (kernel) {
+            adam_update(p.data(), m.data(), v.data(), g.data(), std::size_t(n),
+                        {0.9, 0.999, 1e-4, c1, c2, 1e-8});
+          } else {
+            m = 0.9 * m + (1.0 - 0.9) * g;
+            v = 0.999 * v + (1.0 - 0.999) * g.cwiseAbs2();
+            p.array() -= 1e-4 * (m.array() / c1) / ((v.array() / c2).sqrt() + 1e-8);
+          }
+        }
+      }
+      return el / double(t) * 1e6;
+    };
+    const double expr_us = time_it(false), kernel_us = time_it(true);
+    out["adam_update_us"] = {{"eigen_expression", expr_us},
+                             {"kernel", kernel_us},
+                             {"speedup", expr_us / kernel_us},
+                             {"params", n}};
+  }
+  out["adam_kernel"] = adam_kernel_path();
   std::printf("%s\n", out.dump(2).c_str());
   return 0;
 }

@@ -495,6 +495,48 @@ TEST(Experiment, TheQuickConfigsLearningMakesTheRobotWalkFasterAndFallNoMore) {
         << walk;
 }
 
+TEST(Experiment, LockstepWithOverlapReplaysBesideTheWalkingAndIsDeterministic) {
+  // learn.learner.overlap: each learner step's replay steps run on the learner's worker while
+  // the robot walks the next one. Two runs of the seed must walk the same episodes bit for bit
+  // (the worker's timing changes nothing), and every replay step the ramp added is done
+  const ExperimentConfig parsed = ExperimentConfig::parse(R"({
+    "seed": 3,
+    "record": {"cycles": 2, "runs": 1},
+    "fit": {"augment": 0, "mse": 3},
+    "check_s": 3,
+    "learn": {"minutes": 0.5, "episode_s": 5, "action_repeat": 10, "actor_inputs": ["qdot"],
+              "test_every": 0,
+              "learner": {"cap": 5, "ramp": 1, "actor_hidden": 0, "critic_hidden": 80,
+                          "overlap": true}},
+    "eval": {"short_s": 3, "long_s": 3}})",
+                                                          "overlap.json");
+  std::vector<ExperimentResult> runs;
+  for (int run = 0; run < 2; ++run) {
+    Sim s(parsed.seed);
+    const RobotDescription robot = s.robot->robot();
+    const Gait gait = Gait::load(Gait::default_path(), robot);
+    runs.push_back(run_experiment(*s.link, robot, gait, parsed));
+    ASSERT_TRUE(runs.back().ok) << runs.back().error;
+  }
+  const nlohmann::json& j = runs[0].report;
+  EXPECT_EQ(j["learner_mode"], "lockstep_overlap");
+  ASSERT_GT(runs[0].episodes.size(), 3u);
+  ASSERT_EQ(runs[0].episodes.size(), runs[1].episodes.size());
+  long long samples = 0;  // learner steps of 10 control steps
+  for (std::size_t e = 0; e < runs[0].episodes.size(); ++e) {
+    const EpisodeRecord &a = runs[0].episodes[e], &b = runs[1].episodes[e];
+    EXPECT_EQ(a.steps, b.steps) << e;
+    EXPECT_EQ(a.reward_sum, b.reward_sum) << e;
+    EXPECT_EQ(a.speed_cm_s, b.speed_cm_s) << e;
+    EXPECT_EQ(a.mean_abs_D, b.mean_abs_D) << e;
+    samples += (a.steps + 9) / 10;
+  }
+  EXPECT_EQ(j["speed_optimized_cm_s"], runs[1].report["speed_optimized_cm_s"]);
+  EXPECT_EQ(j["replay_steps"], runs[1].report["replay_steps"]);
+  // ramp 1 per learner step, cap 5: 1 + 2 + 3 + 4, then five a step, and none left over
+  EXPECT_EQ(j["replay_steps"].get<long long>(), 5 * samples - 10) << samples << " samples";
+}
+
 TEST(Experiment, RealTimeModeOptimisesInItsOwnThreadBesideTheControlLoop) {
   // a real-time embedded robot (100 Hz on its own clock): the learner's optimisation thread
   // performs the replay steps while the control loop only registers samples (Algorithm 1); the
