@@ -207,8 +207,9 @@ TEST(Server, BadFramesGetAnErrorAndADisconnectAndHarmNobodyElse) {
   EXPECT_TRUE(eventually(
       [&] { return robot.server().stats().bad_frames >= bad0 + cases.size() + 1; }, 2.0));
   // the loop kept its pace and the watcher kept receiving
+  // (its first state may not be in yet on a loaded machine: the cases take ~50 ms)
   wire::StateFrame s;
-  ASSERT_TRUE(watcher.latest_state(s));
+  ASSERT_TRUE(eventually([&] { return watcher.latest_state(s); }, 2.0));
   wire::StateFrame later;
   EXPECT_TRUE(watcher.wait_state(s.cycle() + 10, later, 2.0));
   EXPECT_TRUE(watcher.connected());
