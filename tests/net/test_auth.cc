@@ -3,7 +3,11 @@
 #include <sys/stat.h>
 
 #include <atomic>
+#include <cstdlib>
+#include <filesystem>
 #include <fstream>
+#include <stdexcept>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -12,6 +16,21 @@
 using namespace bipedlab::net;
 
 namespace {
+// a new empty directory of its own, removed when the test ends (a name made of the pid alone
+// was reused by a later process on a long-lived machine: the key was "already there")
+struct FreshDir {
+  std::string path;
+  explicit FreshDir(const std::string& stem) {
+    std::string t = testing::TempDir() + stem + "XXXXXX";
+    if (::mkdtemp(t.data()) == nullptr) throw std::runtime_error("mkdtemp " + t);
+    path = t;
+  }
+  ~FreshDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
+};
+
 std::string hex(const std::string& b) {
   static const char* d = "0123456789abcdef";
   std::string o;
@@ -38,7 +57,8 @@ TEST(Auth, ResponseDependsOnKeyNonceAndSession) {
 }
 
 TEST(Auth, KeyFileIsCreatedPrivateAndReloads) {
-  std::string dir = testing::TempDir() + "keytest_" + std::to_string(::getpid());
+  const FreshDir fresh("keytest_");
+  const std::string dir = fresh.path;
   std::string path = dir + "/sub/key";
   bool created = false;
   std::string k1 = load_or_create_key(path, &created);
@@ -56,7 +76,8 @@ TEST(Auth, KeyFileIsCreatedPrivateAndReloads) {
 TEST(Auth, ProgramsStartingTogetherAgreeOnOneNewKey) {
   // a sweep's ranks, or a resident and an app started at once, may all create the key file:
   // exactly one creates it, every one gets the same key, no temporary file is left
-  const std::string dir = testing::TempDir() + "keyrace_" + std::to_string(::getpid());
+  const FreshDir fresh("keyrace_");
+  const std::string dir = fresh.path;
   for (int round = 0; round < 20; ++round) {
     const std::string path = dir + "/r" + std::to_string(round) + "/key";
     constexpr int kThreads = 8;
@@ -89,7 +110,8 @@ TEST(Auth, ProgramsStartingTogetherAgreeOnOneNewKey) {
 }
 
 TEST(Auth, BadKeyFilesAreRefusedNamingTheProblem) {
-  std::string path = testing::TempDir() + "badkey_" + std::to_string(::getpid());
+  const FreshDir fresh("badkey_");
+  const std::string path = fresh.path + "/key";
   auto msg = [&](const std::string& content, mode_t mode) {
     std::ofstream(path) << content;
     chmod(path.c_str(), mode);
