@@ -52,12 +52,20 @@ struct Chosen {
   const char* path;
 };
 
-Chosen choose() {
+// the named path's kernel if this CPU has its vector unit, else nullptr
+Kernel kernel_for(const std::string& path) {
+  if (path == "baseline") return adam_baseline;
 #ifdef BIPEDLAB_ADAM_DISPATCH
   __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx512f")) return {adam_avx512, "avx512f"};
-  if (__builtin_cpu_supports("avx2")) return {adam_avx2, "avx2"};
+  if (path == "avx2" && __builtin_cpu_supports("avx2")) return adam_avx2;
+  if (path == "avx512f" && __builtin_cpu_supports("avx512f")) return adam_avx512;
 #endif
+  return nullptr;
+}
+
+Chosen choose() {
+  for (const char* path : {"avx512f", "avx2"})  // the widest first
+    if (Kernel k = kernel_for(path)) return {k, path};
   return {adam_baseline, "baseline"};
 }
 
@@ -77,14 +85,7 @@ const char* adam_kernel_path() { return chosen().path; }
 
 bool adam_update_on(const char* path, double* params, double* m, double* v, const double* g,
                     std::size_t n, const AdamCoefficients& k) {
-  const std::string p = path;
-  Kernel kernel = nullptr;
-  if (p == "baseline") kernel = adam_baseline;
-#ifdef BIPEDLAB_ADAM_DISPATCH
-  __builtin_cpu_init();
-  if (p == "avx2" && __builtin_cpu_supports("avx2")) kernel = adam_avx2;
-  if (p == "avx512f" && __builtin_cpu_supports("avx512f")) kernel = adam_avx512;
-#endif
+  const Kernel kernel = kernel_for(path);
   if (!kernel) return false;
   kernel(params, m, v, g, n, k);
   return true;
