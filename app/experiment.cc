@@ -1045,7 +1045,11 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     j["eval_walks"][kind.name] = std::move(kind.walks);
   }
   int falls = 0;
-  for (const auto& e : res.episodes) falls += e.fell ? 1 : 0;
+  long long explored_steps = 0;
+  for (const auto& e : res.episodes) {
+    falls += e.fell ? 1 : 0;
+    explored_steps += e.steps;
+  }
   j["episodes"] = res.episodes.size();
   j["falls_learning"] = falls;
   nlohmann::json tests = nlohmann::json::array();
@@ -1065,6 +1069,11 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   j["tests"] = tests;
   j["rollbacks"] = rollbacks;  // learn.rollback_after's returns to the best tested actor
   j["learning_sim_minutes"] = learned_s / 60.0;
+  // where those minutes went: the learning episodes (the exploring actor, whose samples the
+  // learner registers) and the rest, the tests and re-tests of the actor's mean
+  const double explored_s = double(explored_steps) * kControlPeriod;
+  j["learning_episodes_sim_minutes"] = explored_s / 60.0;
+  j["tests_sim_minutes"] = std::max(0.0, learned_s - explored_s) / 60.0;
   const Learner::Stats st = learner.stats();
   j["replay_steps"] = st.replay_steps;
   // per learner step (a sample registered: action_repeat control steps); real time: what the

@@ -187,6 +187,16 @@ TEST(ExperimentResume, SigkillThenResumeCountsTheWholeRunOnce) {
   EXPECT_EQ(rep["tests"].size(), tests.size());
   EXPECT_NEAR(rep["learning_sim_minutes"].get<double>() * 60.0, end_s, 1e-6);
   EXPECT_NEAR(rep["learning_sim_minutes"].get<double>(), 1.0 / 3.0, 0.01);
+  // the learning episodes' minutes are the committed episodes' steps (before and after the kill),
+  // the tests' the rest
+  long long steps = 0;
+  for (const EpisodeRow& e : eps) steps += e.steps;
+  EXPECT_NEAR(rep["learning_episodes_sim_minutes"].get<double>(), double(steps) * 0.01 / 60.0,
+              1e-9);
+  EXPECT_NEAR(
+      rep["learning_episodes_sim_minutes"].get<double>() + rep["tests_sim_minutes"].get<double>(),
+      rep["learning_sim_minutes"].get<double>(), 1e-9);
+  EXPECT_GT(rep["tests_sim_minutes"].get<double>(), 0.0);
   // consecutive: each episode starts where the previous one (and its test) ended
   for (std::size_t i = 0; i < eps.size(); ++i)
     EXPECT_NEAR(eps[i].sim_s - (i ? eps[i - 1].sim_s : 0.0), eps[i].steps * 0.01, 1.0 + 1e-6);
