@@ -739,6 +739,13 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
                                                       "/experiments/walk45-starts-cap20.json");
   starts.learner.cap = 20.0;
   EXPECT_EQ(c20.to_json().dump(), starts.to_json().dump());
+  // walk45-test6.json: walk45-starts-cap20.json with a test every six episodes instead of two,
+  // and the replay steps beside the robot's (overlap) — and nothing else
+  const ExperimentConfig t6 = ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) +
+                                                     "/experiments/walk45-test6.json");
+  starts.test_every = 6;
+  starts.learner.overlap = true;
+  EXPECT_EQ(t6.to_json().dump(), starts.to_json().dump());
 }
 
 TEST(Experiment, ARunStoredBeforeANewKeyResumesWhereTheKeyHoldsItsDefault) {

@@ -368,4 +368,18 @@ TEST(SweepFiles, TheShippedSweepFilesResolveToConfigsTheExperimentTakes) {
     if (j.config == "H") same.eval_runs = 5;
     expect_shipped(c, same, j.config);
   }
+  // the eleventh round: walk45-starts-cap20.json with overlap and a test every 2 (S20o), 4, 6
+  // (T6o: walk45-test6.json) and 10 episodes, on twenty new seeds
+  const bipedlab::SweepSpec t = bipedlab::SweepSpec::load(resource("sweeps/eleventh_round.json"));
+  ASSERT_EQ(t.jobs().size(), 4u * 20u);
+  const bipedlab::ExperimentConfig test6 =
+      bipedlab::ExperimentConfig::load(resource("experiments/walk45-test6.json"));
+  for (const bipedlab::SweepJob& j : t.jobs()) {
+    const bipedlab::ExperimentConfig c = t.job_config(j);
+    EXPECT_GE(j.seed, 57u) << j.config;  // none of the seeds a config was chosen on
+    EXPECT_TRUE(c.learner.overlap) << j.config;
+    bipedlab::ExperimentConfig same = test6;
+    same.test_every = j.config == "S20o" ? 2 : std::stoi(j.config.substr(1));
+    expect_shipped(c, same, j.config);
+  }
 }
