@@ -8,6 +8,7 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -374,12 +375,14 @@ TEST(SweepFiles, TheShippedSweepFilesResolveToConfigsTheExperimentTakes) {
   ASSERT_EQ(t.jobs().size(), 4u * 20u);
   const bipedlab::ExperimentConfig test6 =
       bipedlab::ExperimentConfig::load(resource("experiments/walk45-test6.json"));
+  const std::map<std::string, int> test_every = {{"S20o", 2}, {"T4o", 4}, {"T6o", 6}, {"T10o", 10}};
   for (const bipedlab::SweepJob& j : t.jobs()) {
     const bipedlab::ExperimentConfig c = t.job_config(j);
     EXPECT_GE(j.seed, 57u) << j.config;  // none of the seeds a config was chosen on
     EXPECT_TRUE(c.learner.overlap) << j.config;
+    ASSERT_EQ(test_every.count(j.config), 1u) << j.config;
     bipedlab::ExperimentConfig same = test6;
-    same.test_every = j.config == "S20o" ? 2 : std::stoi(j.config.substr(1));
+    same.test_every = test_every.at(j.config);
     expect_shipped(c, same, j.config);
   }
 }
