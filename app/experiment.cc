@@ -254,7 +254,8 @@ ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::str
     const ConfigNode l = n.at("learn");
     l.expect_keys({"minutes", "episode_s", "sigma_deg", "action_range_deg", "action_repeat",
                    "test_every", "test_s", "reward", "learner", "actor_inputs", "actor_structure",
-                   "rollback_after", "retest", "critic_inputs", "state_heading"});
+                   "rollback_after", "retest", "critic_inputs", "state_heading",
+                   "average_episodes"});
     c.state_heading = l.boolean_or("state_heading", c.state_heading);
     // a list of the full state's groups (actor_inputs, critic_inputs)
     auto groups = [&l, &c](const char* key, std::vector<std::string>& out) {
@@ -301,6 +302,9 @@ ExperimentConfig ExperimentConfig::parse(const std::string& text, const std::str
     c.rollback_after = int(l.integer_or("rollback_after", 0, 100000, c.rollback_after));
     if (c.rollback_after > 0 && c.test_every == 0)
       l.at("rollback_after").fail("a rollback needs tests (learn.test_every > 0)");
+    c.average_episodes = int(l.integer_or("average_episodes", 0, 100000, c.average_episodes));
+    if (c.average_episodes > 0 && c.test_every == 0)
+      l.at("average_episodes").fail("an averaged actor needs tests (learn.test_every > 0)");
     c.action_repeat = int(l.integer_or("action_repeat", 1, 1000, c.action_repeat));
     c.learn_minutes = l.number_or("minutes", 0, 1e4, c.learn_minutes);
     c.episode_s = l.number_or("episode_s", 0.5, 3600, c.episode_s);
@@ -417,6 +421,7 @@ nlohmann::json ExperimentConfig::to_json() const {
             {"test_s", test_s},
             {"retest", {{"finalists", finalists}, {"runs", retest_runs}, {"s", retest_s}}},
             {"rollback_after", rollback_after},
+            {"average_episodes", average_episodes},
             {"reward",
              {{"a0", reward.a0},
               {"a1", reward.a1},
@@ -634,8 +639,15 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   };
   std::vector<Ranked> ranked;
   const std::size_t keep = std::size_t(std::max(1, cfg.finalists));
+  // learn.average_episodes: the tests walk the average of the actor's weights at the episode ends
+  const bool averaging = cfg.average_episodes > 0;
+  ParameterAverage average(std::max(1, cfg.average_episodes));
   if (resume) {
     try {
+      if (averaging && !resume->average.is_null())
+        average = ParameterAverage::from_config(
+            ConfigNode::parse(resume->average.dump(), "checkpoint: average"), cfg.average_episodes,
+            learner.actor().num_params());
       learner.load(ConfigNode::parse(resume->learner.dump(), "checkpoint: learner"));
       learner.restore(resume->replay,
                       ConfigNode::parse(resume->learner_run.dump(), "checkpoint: learner_run"));
@@ -710,7 +722,8 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
   auto run_test = [&](int episode_no, double& walked_s) {
     TestRecord tr;
     std::string why;
-    const GaussianActor a = learner.actor();
+    GaussianActor a = learner.actor();
+    if (averaging && !average.empty()) a.params() = average.mean();
     if (!test_actor(a, episode_no, cfg.test_s, walked_s, tr, &why)) return why;
     res.tests.push_back(tr);
     // ranked after the tests it beats, so a tie keeps the earlier
@@ -726,6 +739,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     if (should_roll_back(res.tests, ranked.front().test.episode, cfg.rollback_after)) {
       // the learning actor goes back to the best tested one and learns on from there
       learner.set_actor_params(ranked.front().actor.params());
+      if (averaging) average.reset(ranked.front().actor.params());
       res.tests.back().rolled_back = true;
       s << "; " << cfg.rollback_after << " tests below the best: back to the actor of episode "
         << ranked.front().test.episode;
@@ -774,6 +788,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     ck.finalists.clear();
     if (cfg.finalists > 0)
       for (const Ranked& c : ranked) ck.finalists.emplace_back(c.test, c.actor.to_json());
+    ck.average = averaging ? average.to_json() : nlohmann::json();
     ck.report = res.report;
     std::string why;
     return hooks.checkpoint(ck, &why) ? std::string() : "checkpoint: " + why;
@@ -784,6 +799,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
                 : " simulated minutes"));
   res.report["learner_mode"] = realtime ? "real_time" : overlap ? "lockstep_overlap" : "lockstep";
   if (realtime) learner.start();
+  if (averaging && !resume) average.add(learner.actor().params());  // the fresh actor's
   if (cfg.test_every > 0 && !resume) {
     const std::string e = run_test(0, learned_s);  // the fresh actor: u_θ ≈ 0
     if (!e.empty()) return fail("learn: " + e);
@@ -879,6 +895,7 @@ ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot
     er.actor_mean_deg =
         std::sqrt(er.actor_mean_deg / double(std::max<std::size_t>(ep_x.size(), 1))) / kDeg;
     res.episodes.push_back(er);
+    if (averaging) average.add(learner.actor().params());
     if (hooks.episode) hooks.episode(er);
     stage("learn", std::min(1.0, learned_s / learn_s));
     const double wall = std::chrono::duration<double>(WallClock::now() - t0).count();

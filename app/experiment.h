@@ -103,6 +103,11 @@ struct ExperimentConfig {
   // after this many tests in a row below the best test (0: never), the learning actor goes back
   // to the best tested actor's weights and learns on from there (docs/learning.md)
   int rollback_after = 0;
+  // the tests walk the Polyak average of the learning actor's weights over the episode ends
+  // (ParameterAverage: the mean of the first average_episodes, then an exponential average with
+  // that window) instead of its latest weights; the learning goes on from its own (0: off;
+  // docs/learning.md)
+  int average_episodes = 0;
   double retest_reserve_s() const { return double(finalists) * retest_runs * retest_walk_s(); }
   RewardConfig reward;
   LearnerConfig learner;
@@ -209,7 +214,8 @@ struct ExperimentCheckpoint {
   nlohmann::json best_actor;  // GaussianActor::to_json()
   // the best tests so far with their actors, best first (ExperimentConfig::finalists)
   std::vector<std::pair<TestRecord, nlohmann::json>> finalists;
-  nlohmann::json report;  // the report's keys set before learning (speed_check_cm_s ...)
+  nlohmann::json average;  // ParameterAverage::to_json() (learn.average_episodes; null: off)
+  nlohmann::json report;   // the report's keys set before learning (speed_check_cm_s ...)
   double fit_mse = 0.0;
   InversePolicy policy;  // the fitted inverse-prediction policy (no actor)
   IpDataset dataset;     // the recorded initial gait

@@ -264,7 +264,7 @@ std::unique_ptr<ExperimentStore> ExperimentStore::resume(
       const ConfigNode n = ConfigNode::parse(row->state, origin);
       n.expect_keys({"format", "version", "episode", "learned_s", "wall_s", "learner_run",
                      "have_best", "best", "best_actor", "report", "fit_mse", "finalists",
-                     "rolled_back"});
+                     "rolled_back", "average"});
       if (n.string("format") != kStateFormat)
         n.at("format").fail("expected " + std::string(kStateFormat));
       n.integer("version", kStateVersion, kStateVersion);
@@ -287,6 +287,8 @@ std::unique_ptr<ExperimentStore> ExperimentStore::resume(
                                    fs.at(i).at("actor").json());
         }
       }
+      // absent: no average (learn.average_episodes 0); its shape is checked as the run resumes
+      c.average = n.has("average") ? n.at("average").json() : nlohmann::json();
       c.report = n.at("report").json();
       c.fit_mse = n.number("fit_mse", 0, 1e300);
       c.learner = ConfigNode::parse(row->learner, origin + " learner").json();
@@ -369,6 +371,7 @@ bool ExperimentStore::checkpoint(const ExperimentCheckpoint& c, std::string* why
       for (const auto& [t, a] : c.finalists) fs.push_back({{"test", t.to_json()}, {"actor", a}});
       state["finalists"] = fs;
     }
+    if (!c.average.is_null()) state["average"] = c.average;
     ck.state = state.dump();
     db_->commit_episode(run_, new_episode ? &row : nullptr, tests, ck);
     episodes_stored_ = c.episodes.size();

@@ -1,6 +1,8 @@
 #include "core/rl_policy.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -370,6 +372,44 @@ Critic Critic::from_config(const ConfigNode& n, int state_dim) {
   c.net_ = std::move(net);
   c.set_input_mask(input_mask_from_config(n, state_dim));
   return c;
+}
+
+ParameterAverage::ParameterAverage(int window) : window_(window) {
+  if (window < 1) throw std::invalid_argument("parameter average: the window must be >= 1");
+}
+
+void ParameterAverage::add(const Eigen::VectorXd& p) {
+  if (count_ > 0 && p.size() != mean_.size())
+    throw std::invalid_argument("parameter average: " + std::to_string(p.size()) +
+                                " parameters added to an average of " +
+                                std::to_string(mean_.size()));
+  if (!p.allFinite()) throw std::invalid_argument("parameter average: a non-finite parameter");
+  if (count_ == 0) {
+    mean_ = p;
+  } else {
+    // the running mean while count < window, then the exponential average of weight 1/window
+    const double w = 1.0 / double(std::min<long long>(count_ + 1, window_));
+    mean_ += w * (p - mean_);
+  }
+  ++count_;
+}
+
+void ParameterAverage::reset(const Eigen::VectorXd& p) {
+  count_ = 0;
+  add(p);
+}
+
+nlohmann::json ParameterAverage::to_json() const {
+  return {{"window", window_}, {"count", count_}, {"mean", to_vec(mean_)}};
+}
+
+ParameterAverage ParameterAverage::from_config(const ConfigNode& n, int window, Eigen::Index size) {
+  n.expect_keys({"window", "count", "mean"});
+  ParameterAverage a(window);
+  n.integer("window", window, window);
+  a.count_ = n.integer("count", 0, std::numeric_limits<long long>::max());
+  if (a.count_ > 0) a.mean_ = read_vec(n.at("mean"), int(size), -1e300, 1e300);
+  return a;
 }
 
 }  // namespace bipedlab

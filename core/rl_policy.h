@@ -127,6 +127,35 @@ class GaussianActor {
   void derive();
 };
 
+// Polyak-Ruppert averaging of a parameter vector (learn.average_episodes; not in the thesis):
+// the plain mean of the first `window` vectors added, then an exponential average that weights
+// each new vector 1/window. A constant-rate optimiser's iterates wander about the optimum; their
+// average is nearer it. For an actor with linear outputs and no hidden layer, μ is affine in
+// the weights, so the averaged actor's mean action is the average of the iterates' mean actions.
+class ParameterAverage {
+ public:
+  // throws std::invalid_argument on a window < 1
+  explicit ParameterAverage(int window = 1);
+  // throws std::invalid_argument on a size other than the earlier vectors' or a non-finite entry
+  void add(const Eigen::VectorXd& p);
+  // the average becomes `p` alone, as if it had been the only vector added (a rollback)
+  void reset(const Eigen::VectorXd& p);
+  bool empty() const { return count_ == 0; }
+  long long count() const { return count_; }
+  int window() const { return window_; }
+  const Eigen::VectorXd& mean() const { return mean_; }
+  // {"window": K, "count": n, "mean": [..]}; from_config throws ConfigError naming the field on
+  // a wrong shape (a window other than `window`, a count < 0, a mean not of `size` finite
+  // entries, or none while the count is > 0)
+  nlohmann::json to_json() const;
+  static ParameterAverage from_config(const ConfigNode& n, int window, Eigen::Index size);
+
+ private:
+  int window_ = 1;
+  long long count_ = 0;
+  Eigen::VectorXd mean_;
+};
+
 class Critic {
  public:
   Critic() = default;

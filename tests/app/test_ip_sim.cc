@@ -537,6 +537,92 @@ TEST(Experiment, LockstepWithOverlapReplaysBesideTheWalkingAndIsDeterministic) {
   EXPECT_EQ(j["replay_steps"].get<long long>(), 5 * samples - 10) << samples << " samples";
 }
 
+TEST(Experiment, TheTestsWalkThePolyakAverageOfTheActorsAtTheEpisodeEnds) {
+  // learn.average_episodes 3: after each episode the learning actor's weights (the checkpoint's
+  // learner) join an average, the mean of the first three then an exponential average of weight
+  // 1/3, recomputed here from the checkpoints alone; every test walks that average, so the
+  // finalists' actors are the average at their test's episode, not the learning actor's weights
+  const ExperimentConfig cfg = ExperimentConfig::parse(R"({
+    "seed": 3,
+    "record": {"cycles": 2, "runs": 1},
+    "fit": {"augment": 0, "mse": 3},
+    "check_s": 3,
+    "learn": {"minutes": 0.5, "episode_s": 3, "action_repeat": 10, "actor_inputs": ["qdot"],
+              "test_every": 1, "test_s": 0.5, "average_episodes": 3,
+              "retest": {"finalists": 3, "runs": 1, "s": 0.5},
+              "learner": {"cap": 5, "ramp": 1, "actor_hidden": 0, "critic_hidden": 40}},
+    "eval": {"short_s": 1, "long_s": 1}})",
+                                                       "average.json");
+  Sim s(cfg.seed);
+  const RobotDescription robot = s.robot->robot();
+  const Gait gait = Gait::load(Gait::default_path(), robot);
+  std::vector<Eigen::VectorXd> learning;  // the learning actor's weights after each episode
+  std::vector<Eigen::VectorXd> averaged;  // the average the checkpoint stored
+  std::vector<long long> counts;
+  std::vector<std::pair<int, Eigen::VectorXd>> finalists;  // the last checkpoint's
+  ExperimentHooks hooks;
+  hooks.checkpoint = [&](const ExperimentCheckpoint& ck, std::string*) {
+    EXPECT_EQ(ck.episode, int(learning.size()));  // after the check (0), then every episode
+    const ConfigNode l = ConfigNode::parse(ck.learner.dump(), "learner");
+    learning.push_back(GaussianActor::from_config(l.at("actor"), cfg.state_dim(), 8).params());
+    const ParameterAverage a = ParameterAverage::from_config(
+        ConfigNode::parse(ck.average.dump(), "average"), 3, learning.back().size());
+    averaged.push_back(a.mean());
+    counts.push_back(a.count());
+    finalists.clear();
+    for (const auto& [t, actor] : ck.finalists)
+      finalists.emplace_back(t.episode,
+                             GaussianActor::from_config(ConfigNode::parse(actor.dump(), "finalist"),
+                                                        cfg.state_dim(), 8)
+                                 .params());
+    return true;
+  };
+  const ExperimentResult r = run_experiment(*s.link, robot, gait, cfg, hooks);
+  ASSERT_TRUE(r.ok) << r.error;
+  ASSERT_GE(learning.size(), 6u);
+  ASSERT_EQ(learning.size(), r.episodes.size() + 1);
+  ParameterAverage ref(3);
+  double moved = 0.0;  // how far the average trails the learning actor
+  for (std::size_t k = 0; k < learning.size(); ++k) {
+    ref.add(learning[k]);
+    EXPECT_EQ(counts[k], long(k) + 1);
+    EXPECT_LE((averaged[k] - ref.mean()).lpNorm<Eigen::Infinity>(), 1e-12) << "episode " << k;
+    moved = std::max(moved, (averaged[k] - learning[k]).lpNorm<Eigen::Infinity>());
+  }
+  EXPECT_GT(moved, 1e-6) << "the actor learned nothing, so the test shows nothing";
+  // each tested actor is the average at its episode (the same for the 0.5 s tests of the
+  // finalists, best first, as the report lists them)
+  ASSERT_EQ(finalists.size(), 3u);
+  for (const auto& [episode, params] : finalists) {
+    ASSERT_LT(std::size_t(episode), averaged.size());
+    EXPECT_LE((params - averaged[std::size_t(episode)]).lpNorm<Eigen::Infinity>(), 1e-12)
+        << "the finalist of episode " << episode;
+  }
+  ASSERT_EQ(r.report["retest"].size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i)
+    EXPECT_EQ(r.report["retest"][i]["episode"].get<int>(), finalists[i].first);
+  // the parameter average itself: the running mean, then 1/window, and bad input refused
+  ParameterAverage p(2);
+  p.add(Eigen::Vector2d(1, 0));
+  p.add(Eigen::Vector2d(3, 0));
+  EXPECT_EQ(p.mean(), Eigen::Vector2d(2, 0));  // (1 + 3) / 2
+  p.add(Eigen::Vector2d(4, 2));
+  EXPECT_EQ(p.mean(), Eigen::Vector2d(3, 1));  // 2 + (4 − 2)/2
+  p.reset(Eigen::Vector2d(7, 7));
+  EXPECT_EQ(p.count(), 1);
+  EXPECT_EQ(p.mean(), Eigen::Vector2d(7, 7));
+  EXPECT_THROW(p.add(Eigen::Vector3d(1, 2, 3)), std::invalid_argument);
+  EXPECT_THROW(p.add(Eigen::Vector2d(1, std::nan(""))), std::invalid_argument);
+  EXPECT_THROW(ParameterAverage(0), std::invalid_argument);
+  const nlohmann::json stored = p.to_json();
+  EXPECT_EQ(ParameterAverage::from_config(ConfigNode::parse(stored.dump(), "a.json"), 2, 2).mean(),
+            p.mean());
+  EXPECT_THROW(ParameterAverage::from_config(ConfigNode::parse(stored.dump(), "a.json"), 3, 2),
+               ConfigError);  // another window
+  EXPECT_THROW(ParameterAverage::from_config(ConfigNode::parse(stored.dump(), "a.json"), 2, 5),
+               ConfigError);  // another size
+}
+
 TEST(Experiment, RealTimeModeOptimisesInItsOwnThreadBesideTheControlLoop) {
   // a real-time embedded robot (100 Hz on its own clock): the learner's optimisation thread
   // performs the replay steps while the control loop only registers samples (Algorithm 1); the
@@ -604,6 +690,10 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   refused(R"({"learn": {"retest": {"finalists": 2}}})", "finalists");  // no tests to choose from
   refused(R"({"learn": {"rollback_after": 2}})", "rollback_after");    // no tests to go back to
   refused(R"({"learn": {"test_every": 2, "rollback_after": -1}})", "rollback_after");
+  refused(R"({"learn": {"average_episodes": 10}})",
+          "learn.average_episodes: an averaged actor needs tests");
+  refused(R"({"learn": {"test_every": 2, "average_episodes": -1}})", "average_episodes");
+  refused(R"({"learn": {"test_every": 2, "average_episodes": 1.5}})", "average_episodes");
   refused(R"({"learn": {"minutes": 0.5, "test_every": 1, "retest": {"finalists": 3, "runs": 1}}})",
           "retest");  // 30 s of re-tests leave nothing of 30 s
   refused(R"({"learn": {"minutes": 2, "test_every": 1, "retest": {"finalists": 2, "s": 60}}})",

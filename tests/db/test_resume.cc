@@ -32,9 +32,10 @@ const std::string kBinary = std::string(BIPEDLAB_BINARY_DIR) + "/app/bipedlab";
 
 // lighter than tests/app's light experiment: 5 learning episodes of 4 s, a 1 s test after each,
 // the two best tested actors re-tested once at the end for 1.5 s each (learn.retest.s), the
-// actor back to the best after every test below it (learn.rollback_after 1); the learner's state
-// with the heading feature (learn.state_heading: 48 entries in the replay database and the
-// checkpoints' networks)
+// actor back to the best after every test below it (learn.rollback_after 1), the tests walking
+// the average of the actors at the episode ends (learn.average_episodes; 50: the plain mean here);
+// the learner's state with the heading feature (learn.state_heading: 48 entries in the replay
+// database and the checkpoints' networks)
 const char* kConfig = R"({
   "seed": 5,
   "record": {"cycles": 2, "runs": 1},
@@ -42,7 +43,7 @@ const char* kConfig = R"({
   "check_s": 2,
   "learn": {"minutes": 0.3333333333333333, "episode_s": 4, "test_every": 1, "test_s": 1,
             "retest": {"finalists": 2, "runs": 1, "s": 1.5}, "rollback_after": 1,
-            "state_heading": true,
+            "average_episodes": 50, "state_heading": true,
             "learner": {"cap": 1, "actor_hidden": 20, "critic_hidden": 40,
                         "replay_capacity": 1500}},
   "eval": {"short_s": 1, "long_s": 1}
@@ -240,6 +241,21 @@ TEST(ExperimentResume, SigkillThenResumeCountsTheWholeRunOnce) {
       marked += expect ? 1 : 0;
     }
     EXPECT_EQ(rep["rollbacks"].get<int>(), marked);
+  }
+  // the average survived the kill: the last checkpoint's holds the actors at the start and at
+  // every episode end since the last rollback (which restarts it from the actor it goes back
+  // to), across the kill and the resume
+  {
+    int since = 0;  // the episode of the last rollback (0: none)
+    for (std::size_t i = 0; i < tests.size(); ++i)
+      if (rep["tests"][i].value("rolled_back", false)) since = tests[i].episode;
+    const std::optional<CheckpointRow> last = d->checkpoint(r->id, int(eps.size()));
+    ASSERT_TRUE(last.has_value());
+    const nlohmann::json state = nlohmann::json::parse(last->state);
+    ASSERT_TRUE(state.contains("average")) << last->state.substr(0, 200);
+    EXPECT_EQ(state["average"]["window"].get<int>(), 50);
+    EXPECT_EQ(state["average"]["count"].get<long long>(), long(eps.size()) - since + 1)
+        << "last rollback after episode " << since;
   }
   // the run's report in the database is report.json's
   EXPECT_EQ(r->report["episodes"], rep["episodes"]);
