@@ -2,6 +2,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <deque>
 #include <random>
 #include <sstream>
 
@@ -40,6 +41,7 @@ struct WalkMeter {
   double gap_sum = 0.0, hold_sum = 0.0;
   long long gap_n = 0, hold_n = 0;
   HeadingTracker heading{};
+  std::deque<double> recent{};  // moved() over the last second of walking frames (Fall)
 
   void begin(const wire::StateFrame& f) {
     if (link.has_truth()) {
@@ -49,6 +51,7 @@ struct WalkMeter {
     }
     est_dist = 0.0;
     heading.reset();
+    recent.clear();
   }
   double moved(const wire::StateFrame& f) const {
     return link.has_truth() ? (net::from_vec(f.truth().base_pos()) - start).x() : est_dist;
@@ -56,6 +59,8 @@ struct WalkMeter {
   // one walking frame at walk time t with the command that produced it
   void frame(const wire::StateFrame& f, double t, const JointVector& cmd, const JointVector& q) {
     r.duration_s += kControlPeriod;
+    recent.push_back(moved(f));
+    if (recent.size() > std::size_t(std::lround(1.0 / kControlPeriod)) + 1) recent.pop_front();
     // the fused velocity in the head frame: its forward component (x), for hardware
     Observation o;
     o.gravity = net::from_vec(f.estimate().gravity());
@@ -145,6 +150,10 @@ WalkResult run_walk(ControlLink& link, const WalkConfig& cfg, const JobProgress&
       ev.tilt_est_deg =
           std::acos(std::clamp(-g.z() / std::max(g.norm(), 1e-9), -1.0, 1.0)) * 180.0 / M_PI;
       ev.estimator_flag = f.estimate().falling();
+      if (!m.recent.empty()) {
+        ev.advance_last_s_m = m.moved(f) - m.recent.front();
+        ev.advance_window_s = double(m.recent.size() - 1) * kControlPeriod;
+      }
       if (link.has_truth() && f.has_truth()) {
         ev.base_z_m = f.truth().base_pos().z();
         ev.tilt_true_deg = f.truth().tilt_deg();
@@ -410,7 +419,9 @@ nlohmann::json WalkResult::to_json() const {
                        {"base_z_m", e.base_z_m},
                        {"tilt_true_deg", e.tilt_true_deg},
                        {"tilt_estimate_deg", e.tilt_est_deg},
-                       {"estimator_flag", e.estimator_flag}});
+                       {"estimator_flag", e.estimator_flag},
+                       {"advance_last_s_m", e.advance_last_s_m},
+                       {"advance_window_s", e.advance_window_s}});
   j["fall_events"] = falls_j;
   if (!error.empty()) j["error"] = error;
   return j;

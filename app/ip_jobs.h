@@ -112,6 +112,10 @@ struct WalkResult {
   // tilt; sim only, -1 without) and to the estimator (its tilt and fall flag)
   struct Fall {
     double t = 0.0, base_z_m = -1.0, tilt_true_deg = -1.0, tilt_est_deg = 0.0;
+    // how far the walk's measure (ground truth in the sim, else the estimate) moved forward in
+    // the last second before the fall was detected (or since the standing start, if sooner):
+    // with the walk's speed it tells a fall's lunge from the gait's progress
+    double advance_last_s_m = 0.0, advance_window_s = 0.0;
     bool estimator_flag = false;
   };
   std::vector<Fall> fall_events;

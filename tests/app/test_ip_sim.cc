@@ -70,6 +70,7 @@ class IpSim : public ::testing::Test {
   static void check_recording();
   static void check_walks();
   static void check_held_feet();
+  static void check_fall_advance();
   static std::unique_ptr<RobotDescription> robot_;
   static std::unique_ptr<Gait> gait_;
   static std::unique_ptr<IpDataset> data_;
@@ -148,10 +149,51 @@ void IpSim::check_held_feet() {
   EXPECT_LT(p.hold_gap_deg - p.gap_deg, 0.5 * (g.hold_gap_deg - g.gap_deg));
 }
 
+void IpSim::check_fall_advance() {
+  // a residual that bends every leg joint by 0.35 rad after 1.5 s of walking tips the robot
+  // over: each fall event says how far the ground truth moved in the last second before it was
+  // detected (or since its standing start), which the walk's own trace (every 0.1 s) shows too
+  WalkConfig wc;
+  wc.duration_s = 6;
+  Sim s(4);
+  const ResidualFactory tip = [] {
+    return [calls = 0](const Observation&) mutable {
+      JointVector d = JointVector::Zero();
+      if (++calls > 150) d.tail(12).setConstant(0.35);  // one call a control step
+      return d;
+    };
+  };
+  const WalkResult p = walk_policy(*s.link, *robot_, *gait_, *policy_, wc, {}, tip);
+  ASSERT_TRUE(p.ok) << p.error;
+  ASSERT_GE(p.falls, 1);
+  ASSERT_EQ(p.fall_events.size(), std::size_t(p.falls));
+  const WalkResult::Fall& e = p.fall_events.front();
+  EXPECT_GT(e.advance_window_s, 0.0);
+  EXPECT_LE(e.advance_window_s, 1.0 + 1e-9);
+  EXPECT_GT(e.t, 1.5);
+  EXPECT_NEAR(e.advance_window_s, 1.0, 1e-9);  // a whole second of walking before it
+  // the trace's samples at and one window before the fall (0.1 s apart: within their motion)
+  auto at = [&](double t) {
+    std::size_t i = 0;
+    while (i + 1 < p.trace_t.size() && p.trace_t[i + 1] <= t + 1e-9) ++i;
+    return p.trace_x[i];
+  };
+  double step = 0.0;  // the most the trace moves in one sample
+  for (std::size_t i = 1; i < p.trace_x.size(); ++i)
+    step = std::max(step, std::abs(p.trace_x[i] - p.trace_x[i - 1]));
+  EXPECT_NEAR(e.advance_last_s_m, at(e.t) - at(e.t - e.advance_window_s), 2.0 * step + 1e-6);
+  EXPECT_GT(std::abs(e.advance_last_s_m), 1e-3) << "a fall moves the base";
+  const nlohmann::json j = p.to_json();
+  EXPECT_DOUBLE_EQ(j["fall_events"][0]["advance_last_s_m"].get<double>(), e.advance_last_s_m);
+  std::cout << p.falls << " falls in " << wc.duration_s << " s; the first at " << e.t << " s moved "
+            << e.advance_last_s_m << " m in its last " << e.advance_window_s << " s" << std::endl;
+}
+
 TEST_F(IpSim, RecordFitWalk5SeedsWithoutFallingAndMeasureHeldFeet) {
   check_recording();
   check_walks();
   check_held_feet();
+  check_fall_advance();
 }
 
 TEST_F(IpSim, FullStateAblationIsReported) {
