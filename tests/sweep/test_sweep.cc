@@ -385,4 +385,21 @@ TEST(SweepFiles, TheShippedSweepFilesResolveToConfigsTheExperimentTakes) {
     same.test_every = test_every.at(j.config);
     expect_shipped(c, same, j.config);
   }
+  // the twelfth round: walk45-test6.json itself, with a test every ten episodes, and with the
+  // tests walking the average of the actor over 12 and 30 episode ends, on twenty fresh seeds
+  const bipedlab::SweepSpec a = bipedlab::SweepSpec::load(resource("sweeps/twelfth_round.json"));
+  ASSERT_EQ(a.jobs().size(), 4u * 20u);
+  const std::map<std::string, std::pair<int, int>> twelfth = {// test_every, average_episodes
+                                                              {"T6o", {6, 0}},
+                                                              {"T10o", {10, 0}},
+                                                              {"A12", {6, 12}},
+                                                              {"A30", {6, 30}}};
+  for (const bipedlab::SweepJob& j : a.jobs()) {
+    EXPECT_GE(j.seed, 87u) << j.config;  // none of the eleventh round's seeds
+    ASSERT_EQ(twelfth.count(j.config), 1u) << j.config;
+    bipedlab::ExperimentConfig same = test6;
+    same.test_every = twelfth.at(j.config).first;
+    same.average_episodes = twelfth.at(j.config).second;
+    expect_shipped(a.job_config(j), same, j.config);
+  }
 }
