@@ -59,14 +59,14 @@ struct WalkMeter {
   // one walking frame at walk time t with the command that produced it
   void frame(const wire::StateFrame& f, double t, const JointVector& cmd, const JointVector& q) {
     r.duration_s += kControlPeriod;
-    recent.push_back(moved(f));
-    if (recent.size() > std::size_t(std::lround(1.0 / kControlPeriod)) + 1) recent.pop_front();
     // the fused velocity in the head frame: its forward component (x), for hardware
     Observation o;
     o.gravity = net::from_vec(f.estimate().gravity());
     o.lin_vel = net::from_vec(f.estimate().velocity());
     o.ang_vel = net::from_vec(f.estimate().angular_velocity());
     est_dist += forward_speed(o) * kControlPeriod;
+    recent.push_back(moved(f));  // after est_dist: this frame's position in either measure
+    if (recent.size() > std::size_t(std::lround(1.0 / kControlPeriod)) + 1) recent.pop_front();
     heading.add(o, kControlPeriod);
     r.heading_change_estimate_deg = heading.heading * 180.0 / M_PI;
     const bool holding = cfg.hold_at_s >= 0 && t >= cfg.hold_at_s && t < cfg.hold_at_s + cfg.hold_s;
