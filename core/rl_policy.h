@@ -130,8 +130,10 @@ class GaussianActor {
 // Polyak-Ruppert averaging of a parameter vector (learn.average_episodes; not in the thesis):
 // the plain mean of the first `window` vectors added, then an exponential average that weights
 // each new vector 1/window. A constant-rate optimiser's iterates wander about the optimum; their
-// average is nearer it. For an actor with linear outputs and no hidden layer, μ is affine in
-// the weights, so the averaged actor's mean action is the average of the iterates' mean actions.
+// average is nearer it (for the walk45 learning, still climbing, it walked slower:
+// docs/learning.md, the twelfth round). For an actor with linear outputs and no hidden layer, μ is
+// affine in the weights, so the averaged actor's mean action is the average of the iterates' mean
+// actions.
 class ParameterAverage {
  public:
   // throws std::invalid_argument on a window < 1

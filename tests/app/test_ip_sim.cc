@@ -643,26 +643,6 @@ TEST(Experiment, TheTestsWalkThePolyakAverageOfTheActorsAtTheEpisodeEnds) {
   ASSERT_EQ(r.report["retest"].size(), 3u);
   for (std::size_t i = 0; i < 3; ++i)
     EXPECT_EQ(r.report["retest"][i]["episode"].get<int>(), finalists[i].first);
-  // the parameter average itself: the running mean, then 1/window, and bad input refused
-  ParameterAverage p(2);
-  p.add(Eigen::Vector2d(1, 0));
-  p.add(Eigen::Vector2d(3, 0));
-  EXPECT_EQ(p.mean(), Eigen::Vector2d(2, 0));  // (1 + 3) / 2
-  p.add(Eigen::Vector2d(4, 2));
-  EXPECT_EQ(p.mean(), Eigen::Vector2d(3, 1));  // 2 + (4 − 2)/2
-  p.reset(Eigen::Vector2d(7, 7));
-  EXPECT_EQ(p.count(), 1);
-  EXPECT_EQ(p.mean(), Eigen::Vector2d(7, 7));
-  EXPECT_THROW(p.add(Eigen::Vector3d(1, 2, 3)), std::invalid_argument);
-  EXPECT_THROW(p.add(Eigen::Vector2d(1, std::nan(""))), std::invalid_argument);
-  EXPECT_THROW(ParameterAverage(0), std::invalid_argument);
-  const nlohmann::json stored = p.to_json();
-  EXPECT_EQ(ParameterAverage::from_config(ConfigNode::parse(stored.dump(), "a.json"), 2, 2).mean(),
-            p.mean());
-  EXPECT_THROW(ParameterAverage::from_config(ConfigNode::parse(stored.dump(), "a.json"), 3, 2),
-               ConfigError);  // another window
-  EXPECT_THROW(ParameterAverage::from_config(ConfigNode::parse(stored.dump(), "a.json"), 2, 5),
-               ConfigError);  // another size
 }
 
 TEST(Experiment, RealTimeModeOptimisesInItsOwnThreadBesideTheControlLoop) {

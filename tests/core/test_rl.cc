@@ -982,6 +982,29 @@ TEST(Learner, DivergenceStopsWithAMessageAndKeepsTheLastGoodParameters) {
   }
 }
 
+TEST(ParameterAverage, TheRunningMeanThenAnExponentialAverageAndBadInputRefused) {
+  // learn.average_episodes' average (the experiment's test of it walks the averaged actor)
+  ParameterAverage p(2);
+  p.add(Eigen::Vector2d(1, 0));
+  p.add(Eigen::Vector2d(3, 0));
+  EXPECT_EQ(p.mean(), Eigen::Vector2d(2, 0));  // (1 + 3) / 2
+  p.add(Eigen::Vector2d(4, 2));
+  EXPECT_EQ(p.mean(), Eigen::Vector2d(3, 1));  // 2 + (4 − 2)/2
+  p.reset(Eigen::Vector2d(7, 7));
+  EXPECT_EQ(p.count(), 1);
+  EXPECT_EQ(p.mean(), Eigen::Vector2d(7, 7));
+  EXPECT_THROW(p.add(Eigen::Vector3d(1, 2, 3)), std::invalid_argument);
+  EXPECT_THROW(p.add(Eigen::Vector2d(1, std::nan(""))), std::invalid_argument);
+  EXPECT_THROW(ParameterAverage(0), std::invalid_argument);
+  const nlohmann::json stored = p.to_json();
+  EXPECT_EQ(ParameterAverage::from_config(ConfigNode::parse(stored.dump(), "a.json"), 2, 2).mean(),
+            p.mean());
+  EXPECT_THROW(ParameterAverage::from_config(ConfigNode::parse(stored.dump(), "a.json"), 3, 2),
+               ConfigError);  // another window
+  EXPECT_THROW(ParameterAverage::from_config(ConfigNode::parse(stored.dump(), "a.json"), 2, 5),
+               ConfigError);  // another size
+}
+
 TEST(Learner, SaveLoadRoundTripAndShapeChecks) {
   Learner a(toy_config(4), toy_scaler());
   train(a, 10, 2);
