@@ -3,16 +3,17 @@
 #include <iostream>
 #include <memory>
 
-#include "app/embedded_robot.h"
-#include "app/ip_commands.h"
-#include "app/probe.h"
+#include "app/policy_commands.h"
 #include "app/rec_commands.h"
-#include "app/sweep.h"
 #include "core/cli.h"
 #include "core/config.h"
+#include "jobs/embedded_robot.h"
+#include "jobs/probe.h"
+#include "jobs/sweep.h"
 #include "net/auth.h"
 #include "net/client.h"
 #include "ui/gui.h"
+#include "ui/plot_png.h"
 
 using namespace bipedlab;
 
@@ -191,7 +192,10 @@ int main(int argc, char** argv) {
     if (cmd == "export") return cmd_export(args);
     if (cmd == "replay-estimator") return cmd_replay_estimator(args);
     if (cmd == "log-info") return cmd_log_info(args);
-    if (cmd == "sweep") return cmd_sweep(args);
+    if (cmd == "sweep")
+      return cmd_sweep(args, [](const PlotSpec& spec, const std::string& path, std::string* why) {
+        return ui::save_plot_png(spec, path, why);
+      });
     throw UsageError("unknown command '" + cmd + "' (see --help)");
   } catch (const UsageError& e) {
     std::cerr << "bipedlab: " << e.what() << std::endl;

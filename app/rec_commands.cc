@@ -10,12 +10,13 @@
 #include <memory>
 #include <mutex>
 
-#include "app/embedded_robot.h"
-#include "app/experiment.h"
-#include "app/ip_commands.h"
-#include "app/recording_link.h"
+#include "app/policy_commands.h"
 #include "core/config.h"
 #include "core/estimator.h"
+#include "jobs/embedded_robot.h"
+#include "jobs/experiment.h"
+#include "jobs/open_robot.h"
+#include "jobs/recording_link.h"
 #include "net/client.h"
 #include "rec/export.h"
 #include "rec/replay.h"
@@ -120,25 +121,18 @@ int cmd_record(const Args& args) {
         "--realtime");
   if (args.has("seed") && remote) throw UsageError("--seed: only for the embedded robot");
   const std::string estimator = estimator_arg(args);  // refused with --connect
-  net::ClientOptions opts;
-  opts.key = load_key_arg(args);
-  opts.name = "bipedlab-record";
-  opts.ground_truth = true;
-  std::string source;
-  if (remote) {
-    source = args.str("connect", "");
-    if (!net::parse_host_port(source, opts.host, opts.port))
-      throw UsageError("--connect: expected HOST:PORT, got '" + source + "'");
-  }
+  RobotSpec spec;
+  spec.connect = args.str("connect", "");
+  spec.key = load_key_arg(args);
+  spec.client_name = "bipedlab-record";
+  spec.lockstep = !args.flag("realtime");
+  spec.seed = seed;
+  spec.estimator = estimator;
   const RobotDescription robot = RobotDescription::load(RobotDescription::default_path());
-  std::unique_ptr<EmbeddedRobot> embedded;
-  if (!remote) {
-    embedded =
-        std::make_unique<EmbeddedRobot>(opts.key, !args.flag("realtime"), seed, 0, estimator);
-    opts.port = embedded->port();
-    source = std::string("embedded sim (") + (args.flag("realtime") ? "real time" : "lockstep") +
-             ", seed " + std::to_string(seed) + ")";
-  }
+  RobotHandle h = start_robot(spec);
+  net::ClientOptions opts = h.client;
+  opts.ground_truth = true;
+  std::string source = h.source;
   // what the robot is: a short observer connection
   wire::ServerInfo info;
   {

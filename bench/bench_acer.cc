@@ -12,12 +12,12 @@
 #include <string>
 
 #include "bench/bench_timing.h"
-#include "core/acer.h"
-#include "core/adam_kernel.h"
-#include "core/replay.h"
-#include "core/rl_learner.h"
-#include "core/rl_policy.h"
-#include "core/step_size.h"
+#include "learn/acer.h"
+#include "learn/adam_kernel.h"
+#include "learn/experience_replay.h"
+#include "learn/rl_learner.h"
+#include "learn/rl_policy.h"
+#include "learn/step_size.h"
 
 using namespace bipedlab;
 using bench::Clock;

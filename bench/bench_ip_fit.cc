@@ -24,11 +24,11 @@
 #include <string>
 #include <vector>
 
-#include "app/embedded_robot.h"
-#include "app/ip_jobs.h"
 #include "bench/bench_timing.h"
 #include "core/config.h"
-#include "core/mlp_train.h"
+#include "jobs/embedded_robot.h"
+#include "jobs/policy_jobs.h"
+#include "learn/mlp_train.h"
 #include "net/auth.h"
 
 using namespace bipedlab;
@@ -210,10 +210,10 @@ int run(int argc, char** argv) {
   }
 
   const RobotDescription robot = RobotDescription::load(RobotDescription::default_path());
-  IpDataset data;
+  InverseDataset data;
   const auto t_rec = Clock::now();
   if (!dataset_path.empty()) {
-    data = IpDataset::load(dataset_path);  // ConfigError: exit 2
+    data = InverseDataset::load(dataset_path);  // ConfigError: exit 2
   } else {
     const std::string key = "bench-ip-fit-key-0123456789abcdef";
     EmbeddedRobot sim(key, true, seed);

@@ -5,9 +5,9 @@
 #include <iostream>
 #include <thread>
 
-#include "app/embedded_robot.h"
-#include "app/probe.h"
 #include "core/cli.h"
+#include "jobs/embedded_robot.h"
+#include "jobs/probe.h"
 
 using namespace bipedlab;
 using Clk = std::chrono::steady_clock;

@@ -25,7 +25,7 @@ import sys
 
 import numpy as np
 
-OUTPUTS = [[10], [11], [12], [13], [14], [15], [8, 9], [16, 17]]  # app/experiment.cc
+OUTPUTS = [[10], [11], [12], [13], [14], [15], [8, 9], [16, 17]]  # jobs/experiment.cc
 QDOT = 27  # the 47-dim state: gravity 3, lin_vel 3, ang_vel 3, q 18, qdot 18, touch 2
 
 
@@ -81,7 +81,7 @@ def actor_mean(actor, X):
 
 def noise_std(actor, X):
     """s(x) per sample and output: sigma, or with "noise": "state_dependent" (gSDE,
-    core/rl_policy.h) sigma * sqrt(sum_j C_kj xs_j^2 / n_k + 0.2^2) over the inputs output k sees"""
+    learn/rl_policy.h) sigma * sqrt(sum_j C_kj xs_j^2 / n_k + 0.2^2) over the inputs output k sees"""
     sigma = np.array(actor["sigma"])
     if actor.get("noise") != "state_dependent":
         return np.tile(sigma, (len(X), 1))

@@ -1,6 +1,7 @@
-# cmake -DDIR=... -DFORBID=regex -DLAYER=name [-DEXCLUDE=regex] -P check_includes.cmake
-# fails (non-zero) naming the file and line of the first forbidden #include; files whose path
-# matches EXCLUDE are not checked
+# cmake -DDIR=... -DFORBID=regex -DLAYER=name [-DEXCLUDE=regex] [-DEXCEPT=regex]
+#       -P check_includes.cmake
+# fails (non-zero) naming the file and line of every forbidden #include; files whose path
+# matches EXCLUDE are not checked, includes that match EXCEPT are allowed
 file(GLOB_RECURSE files "${DIR}/*.h" "${DIR}/*.cc")
 if(EXCLUDE)
   list(FILTER files EXCLUDE REGEX "${EXCLUDE}")
@@ -9,7 +10,7 @@ set(bad "")
 foreach(f IN LISTS files)
   file(STRINGS "${f}" lines REGEX "^[ \t]*#[ \t]*include")
   foreach(line IN LISTS lines)
-    if(line MATCHES "${FORBID}")
+    if(line MATCHES "${FORBID}" AND NOT (EXCEPT AND line MATCHES "${EXCEPT}"))
       string(STRIP "${line}" line)
       list(APPEND bad "${f}: '${line}'")
     endif()

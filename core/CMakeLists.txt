@@ -1,8 +1,6 @@
 # core: plain C++17 + Eigen + header-only nlohmann-json. No Qt, no sockets, no MuJoCo.
-# Two libraries of one layer: bipedlab_core, what the robot's side needs (description, servos,
-# kinematics, estimator, supervisor, resident loop), and bipedlab_learning, the learning code on
-# top of it (networks, inverse-prediction policy, actor-critic, replay, step sizes). The
-# sanitizer and fuzz builds of ./lab test compile only the first.
+# bipedlab_core is what the robot's side needs (description, servos, kinematics, estimator,
+# supervisor, resident loop); the learning code on top of it is learn/ (bipedlab_learning).
 add_library(bipedlab_core STATIC
   ax12.cc
   backend.cc
@@ -25,26 +23,5 @@ target_link_libraries(bipedlab_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann
 bipedlab_warnings(bipedlab_core)
 bipedlab_layer(bipedlab_core DIR ${CMAKE_CURRENT_SOURCE_DIR}
   FORBID ${BIPEDLAB_FORBID_QT} ${BIPEDLAB_FORBID_NET} ${BIPEDLAB_FORBID_MUJOCO} ${BIPEDLAB_FORBID_DB}
+  USES
   ALLOW Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)
-
-add_library(bipedlab_learning STATIC
-  acer.cc
-  adam_kernel.cc
-  ip_policy.cc
-  mlp.cc
-  mlp_train.cc
-  replay.cc
-  rl_learner.cc
-  rl_policy.cc
-  step_size.cc
-)
-target_link_libraries(bipedlab_learning PUBLIC bipedlab_core)
-bipedlab_warnings(bipedlab_learning)
-# Adam's kernel: no fused multiply-add on its AVX paths (the same bits as the baseline), and a
-# std::sqrt that vectorises
-set_source_files_properties(adam_kernel.cc PROPERTIES COMPILE_OPTIONS
-  "-ffp-contract=off;-fno-math-errno")
-# the same folder and rules as bipedlab_core (its include check covers these sources); the link
-# check: nothing but core
-set_property(GLOBAL APPEND PROPERTY BIPEDLAB_LAYERS bipedlab_learning)
-set_property(TARGET bipedlab_learning PROPERTY BIPEDLAB_ALLOWED_LINKS bipedlab_core)

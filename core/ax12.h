@@ -1,4 +1,5 @@
-// ax12: Dynamixel AX-12+ register units and their conversions (Robotis e-Manual, facts.md §2).
+// ax12: Dynamixel AX-12+ register units and their conversions (Robotis e-Manual;
+// docs/hardware.md, "AX-12+ control table").
 #pragma once
 
 #include <cstdint>
@@ -23,7 +24,7 @@ constexpr double kNoLoadSpeedRpm = 59.0;
 constexpr double kGearRatio = 254.0;
 constexpr double kMassKg = 0.0535;
 
-// register addresses of the control table (facts.md §2)
+// register addresses of the control table (docs/hardware.md, "AX-12+ control table")
 enum Address : std::uint8_t {
   kModelNumber = 0,
   kFirmwareVersion = 2,

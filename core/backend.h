@@ -23,7 +23,7 @@ const char* result_name(Result r);
 
 constexpr double kControlPeriod = 0.01;  // one control step every 10 ms (100 Hz)
 
-// what one servo reports, in its own register units (facts.md §2)
+// what one servo reports, in its own register units (docs/hardware.md, "AX-12+ control table")
 struct ServoState {
   std::uint16_t present_position = 512;  // 0..1023
   std::uint16_t present_speed = 0;       // bits 0-9 magnitude, bit 10 direction (1 = CW)

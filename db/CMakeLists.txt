@@ -17,4 +17,5 @@ set_property(SOURCE experiment_db.cc APPEND PROPERTY COMPILE_DEFINITIONS
 bipedlab_warnings(bipedlab_db)
 bipedlab_layer(bipedlab_db DIR ${CMAKE_CURRENT_SOURCE_DIR}
   FORBID ${BIPEDLAB_FORBID_QT} ${BIPEDLAB_FORBID_NET} ${BIPEDLAB_FORBID_MUJOCO}
+  USES core
   ALLOW bipedlab_core SQLite::SQLite3)

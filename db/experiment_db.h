@@ -2,7 +2,7 @@
 // WAL mode holding the runs (config, seed, code version, machine, times, status), their
 // learning episodes and test episodes, and a checkpoint after every episode from which a run
 // continues after a crash. Plain C++17 + the SQLite3 C API + nlohmann-json; the rows are this
-// layer's own structs (app/experiment_store converts from the experiment's records).
+// layer's own structs (jobs/experiment_store converts from the experiment's records).
 //
 // Every failure is a DbError whose what() is one line naming the file. A truncated or
 // corrupted file opens or fails with that line; reads return the rows up to the damage and say

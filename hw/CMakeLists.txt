@@ -18,6 +18,7 @@ bipedlab_warnings(bipedlab_hw)
 bipedlab_layer(bipedlab_hw DIR ${CMAKE_CURRENT_SOURCE_DIR}
   FORBID ${BIPEDLAB_FORBID_QT} ${BIPEDLAB_FORBID_MUJOCO} ${BIPEDLAB_FORBID_DB}
          "<google/protobuf|<openssl/"
+  USES core
   ALLOW bipedlab_core Boost::boost PkgConfig::GPIOD Threads::Threads)
 
 # the servo-bus emulator (tests, benchmarks): AX-12+ servos on pseudo-terminals

@@ -83,7 +83,7 @@ bool Bus::open(std::string* error) {
 }
 
 // FTDI adapters buffer received bytes for the latency timer (default 16 ms) before sending
-// them over USB: a 10 ms cycle needs 1 ms (facts.md §3)
+// them over USB: a 10 ms cycle needs 1 ms (docs/hardware.md, "Dynamixel Protocol 1.0")
 void Bus::set_latency_timer() {
   latency_note_ = "no latency timer (not a USB serial adapter)";
   if (opt_.latency_timer_ms <= 0) {

@@ -51,7 +51,8 @@ struct ImuConfig {
   int stall_us = 50;  // spidev: chip select high between 16-bit words (register reads)
   std::array<int, 3> axis_map{{0, 1, 2}};            // head-frame axis k = device axis axis_map[k]
   std::array<double, 3> axis_sign{{1.0, 1.0, 1.0}};  // ... times axis_sign[k]
-  // used only where the directory has no scale file: the datasheet's (facts.md §3b)
+  // used only where the directory has no scale file: the datasheet's
+  // (docs/hardware.md, "ADIS16360")
   double gyro_scale = 0.05 * 3.14159265358979323846 / 180.0;  // rad/s per LSB (0.05 °/s)
   double accel_scale = 3.333e-3 * 9.80665;                    // m/s² per LSB (3.333 mg)
 };

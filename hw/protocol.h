@@ -1,5 +1,6 @@
-// protocol: Dynamixel Protocol 1.0 packets (facts.md §3) — instruction encoding, the checksum,
-// status parsing with the error byte decoded. Pure functions on byte vectors, no I/O.
+// protocol: Dynamixel Protocol 1.0 packets (docs/hardware.md, "Dynamixel Protocol 1.0") —
+// instruction encoding, the checksum, status parsing with the error byte decoded. Pure functions
+// on byte vectors, no I/O.
 //
 //   instruction  FF FF ID LEN INST P1..PN CHK     LEN = N + 2
 //   status       FF FF ID LEN ERR  P1..PN CHK     CHK = low byte of ~(ID + LEN + INST|ERR + ΣP)

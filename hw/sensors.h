@@ -26,7 +26,7 @@ class ImuDevice {
 
 // the adis16400-family IIO driver's sysfs attributes: in_anglvel_{x,y,z}_raw with
 // in_anglvel_scale (rad/s per LSB), in_accel_{x,y,z}_raw with in_accel_scale (m/s² per LSB);
-// a missing scale file falls back to the datasheet's (facts.md §3b)
+// a missing scale file falls back to the datasheet's (docs/hardware.md, "ADIS16360")
 class IioImu final : public ImuDevice {
  public:
   explicit IioImu(const ImuConfig& cfg);
@@ -41,9 +41,9 @@ class IioImu final : public ImuDevice {
   double gyro_scale_, accel_scale_;
 };
 
-// the ADIS16360's SPI register map and output format (datasheet; facts.md §3b): 16-bit
-// registers, MSB first, SPI mode 3. An output register holds ND (bit 15: new data since the
-// last read), EA (bit 14: an error/alarm, details in DIAG_STAT) and the value in bits 13..0:
+// the ADIS16360's SPI register map and output format (datasheet; docs/hardware.md, "ADIS16360"):
+// 16-bit registers, MSB first, SPI mode 3. An output register holds ND (bit 15: new data since
+// the last read), EA (bit 14: an error/alarm, details in DIAG_STAT) and the value in bits 13..0:
 // gyro and accelerometer as 14-bit two's complement (0.05 °/s, 3.333 mg per LSB), the supply as
 // 12-bit unsigned (2.418 mV per LSB)
 namespace adis16360 {

@@ -30,4 +30,5 @@ target_link_libraries(bipedlab_net PUBLIC bipedlab_core bipedlab_wire Boost::boo
 bipedlab_warnings(bipedlab_net)
 bipedlab_layer(bipedlab_net DIR ${CMAKE_CURRENT_SOURCE_DIR}
   FORBID ${BIPEDLAB_FORBID_QT} ${BIPEDLAB_FORBID_MUJOCO} ${BIPEDLAB_FORBID_DB}
+  USES core
   ALLOW bipedlab_core bipedlab_wire Boost::boost OpenSSL::Crypto Threads::Threads)

@@ -14,4 +14,5 @@ bipedlab_warnings(bipedlab_rec)
 bipedlab_layer(bipedlab_rec DIR ${CMAKE_CURRENT_SOURCE_DIR}
   FORBID ${BIPEDLAB_FORBID_QT} ${BIPEDLAB_FORBID_SOCKETS} ${BIPEDLAB_FORBID_MUJOCO}
          ${BIPEDLAB_FORBID_DB}
+  USES core USES_FILES net/bipedlab.pb.h
   ALLOW bipedlab_core bipedlab_wire ZLIB::ZLIB Threads::Threads)

@@ -10,4 +10,5 @@ target_link_libraries(bipedlab_sim PUBLIC bipedlab_core mujoco::mujoco)
 bipedlab_warnings(bipedlab_sim)
 bipedlab_layer(bipedlab_sim DIR ${CMAKE_CURRENT_SOURCE_DIR}
   FORBID ${BIPEDLAB_FORBID_QT} ${BIPEDLAB_FORBID_NET} ${BIPEDLAB_FORBID_DB}
+  USES core
   ALLOW bipedlab_core mujoco::mujoco)

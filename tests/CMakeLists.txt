@@ -28,9 +28,10 @@ bipedlab_test(test_core
           core/test_calibration_procedure.cc
   LIBS bipedlab_core LABELS unit)
 
-# the learning code of core: networks, trainer, policies, actor-critic
+# learn/: networks, trainer, policies, actor-critic
 bipedlab_test(test_learning
-  SOURCES core/test_mlp.cc core/test_ip_policy.cc core/test_rl.cc core/test_step_size.cc
+  SOURCES learn/test_mlp.cc learn/test_inverse_policy.cc learn/test_rl.cc learn/test_step_size.cc
+          learn/test_reward.cc
   LIBS bipedlab_learning LABELS unit)
 
 # the layering check must reject a forbidden include (a check that cannot fail is no check)
@@ -45,8 +46,7 @@ if(NOT BIPEDLAB_CORE_ONLY)
   add_subdirectory(rec)
   add_subdirectory(db)
   add_subdirectory(cli)
-  add_subdirectory(app)
-  add_subdirectory(sweep)
+  add_subdirectory(jobs)
   add_subdirectory(ui)
   add_subdirectory(hw)
 endif()

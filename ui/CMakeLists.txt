@@ -1,7 +1,8 @@
 # bipedlab_ui: the Qt widgets of the desktop app — main window, servo table, plots
 # (QCustomPlot), the 3D view (QOpenGLWidget + MuJoCo's renderer), the connection session, and
 # the session log's recording and replay (bipedlab_rec).
-# Only ui/ and app/ may use Qt (the other layers forbid its headers).
+# Only ui/ and app/ may use Qt (the other layers forbid its headers); ui/ uses jobs/ and below,
+# never app/.
 find_package(Qt5 5.15 REQUIRED COMPONENTS Widgets PrintSupport)
 find_package(QCustomPlot REQUIRED)
 
@@ -24,9 +25,10 @@ add_library(bipedlab_ui STATIC
 )
 set_target_properties(bipedlab_ui PROPERTIES AUTOMOC ON)
 # Qt's and QCustomPlot's headers come in as system headers (imported targets, /usr/include)
-target_link_libraries(bipedlab_ui PUBLIC bipedlab_app bipedlab_net bipedlab_sim bipedlab_rec
+target_link_libraries(bipedlab_ui PUBLIC bipedlab_jobs bipedlab_net bipedlab_sim bipedlab_rec
                       Qt5::Widgets QCustomPlot::QCustomPlot)
 bipedlab_warnings(bipedlab_ui)
 bipedlab_layer(bipedlab_ui DIR ${CMAKE_CURRENT_SOURCE_DIR}
   FORBID ${BIPEDLAB_FORBID_DB}
-  ALLOW bipedlab_app bipedlab_net bipedlab_sim bipedlab_rec Qt5::Widgets QCustomPlot::QCustomPlot)
+  USES core learn sim net rec jobs
+  ALLOW bipedlab_jobs bipedlab_net bipedlab_sim bipedlab_rec Qt5::Widgets QCustomPlot::QCustomPlot)

@@ -23,9 +23,10 @@
 #include <QVBoxLayout>
 #include <chrono>
 
-#include "app/control_link.h"
-#include "app/embedded_robot.h"
-#include "app/experiment_output.h"
+#include "jobs/control_link.h"
+#include "jobs/embedded_robot.h"
+#include "jobs/experiment_output.h"
+#include "jobs/open_robot.h"
 #include "net/auth.h"
 #include "ui/plot_png.h"
 #include "ui/policy_walker.h"
@@ -92,18 +93,19 @@ QString eval_text(const nlohmann::json& report, const WalkResult& first, const c
   return s + ")";
 }
 
-// the panel's robot: an embedded simulated robot in lockstep, with its link
+// the panel's robot: the embedded simulated robot in lockstep that `bipedlab --headless
+// experiment` opens for the same config (its seed and estimator; its IMU calibrated first unless
+// the experiment's own stage does it), with its link
 struct PanelRobot {
-  std::unique_ptr<EmbeddedRobot> sim;
-  std::unique_ptr<ControlLink> link;
-  explicit PanelRobot(std::uint64_t seed) {
-    const std::string key = net::load_or_create_key(net::default_key_path());
-    sim = std::make_unique<EmbeddedRobot>(key, true, seed);
-    net::ClientOptions o;
-    o.key = key;
-    o.port = sim->port();
-    o.name = "bipedlab-app-experiment";
-    link = connect_link(o, true);
+  RobotHandle robot;
+  std::unique_ptr<ControlLink>& link = robot.link;
+  PanelRobot(const ExperimentConfig& cfg, bool calibrate) {
+    RobotSpec spec;
+    spec.client_name = "bipedlab-app-experiment";
+    spec.seed = cfg.seed;
+    spec.estimator = cfg.estimator;
+    spec.calibrate = calibrate && !cfg.calibrate;
+    robot = open_robot(spec);
   }
 };
 }  // namespace
@@ -335,7 +337,7 @@ void ExperimentPanel::measure_initial_gait() {
     WalkResult a, b;
     QString err;
     try {
-      PanelRobot pr(cfg.seed);
+      PanelRobot pr(cfg, false);
       StoppableLink link(*pr.link, stop_, &pause_, false, &steps_);
       WalkConfig wc;
       wc.seed = cfg.seed;
@@ -420,7 +422,7 @@ bool ExperimentPanel::start(bool overwrite, QString* why) {
   worker_ = std::thread([this, cfg] {
     ExperimentResult r;
     try {
-      PanelRobot pr(cfg.seed);
+      PanelRobot pr(cfg, true);
       StoppableLink link(*pr.link, stop_, &pause_, false, &steps_);
       ExperimentHooks h;
       h.progress = [this](const std::string& l) {

@@ -7,9 +7,9 @@
 // gait's run figures, measured once on the panel's robot.
 //
 // The panel drives its own robot: an embedded simulated robot in lockstep, started for each
-// job (app/embedded_robot.h), never the robot of the main window's session. run_experiment
-// (app/experiment.h) runs on a worker thread; its callbacks come back to the GUI thread as
-// queued calls. A finished run writes the headless command's files (app/experiment_output.h).
+// job (jobs/embedded_robot.h), never the robot of the main window's session. run_experiment
+// (jobs/experiment.h) runs on a worker thread; its callbacks come back to the GUI thread as
+// queued calls. A finished run writes the headless command's files (jobs/experiment_output.h).
 #pragma once
 
 #include <QString>
@@ -18,8 +18,8 @@
 #include <memory>
 #include <thread>
 
-#include "app/experiment.h"
 #include "core/gait.h"
+#include "jobs/experiment.h"
 
 class QCPErrorBars;
 class QCPGraph;

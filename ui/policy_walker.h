@@ -1,8 +1,8 @@
 // policy_walker: "Walk (learned policy)" — the app as the robot's controller. A worker thread
-// walks the robot with a policy file (app/learned_policy.h) in MODE_EXTERNAL, one control step
+// walks the robot with a policy file (jobs/learned_policy.h) in MODE_EXTERNAL, one control step
 // per state frame: ū = π(x) (+ the learned actor's mean), u = PD(ū) (eq. 5.10), through
-// walk_policy (app/ip_jobs.h) on a real-time ControlLink over the session's own client. The GUI
-// thread never waits for it; stop() returns at once and the worker ends before its next step.
+// walk_policy (jobs/policy_jobs.h) on a real-time ControlLink over the session's own client. The
+// GUI thread never waits for it; stop() returns at once and the worker ends before its next step.
 // Also the StoppableLink both workers of the app (this one and the experiment panel) run on.
 #pragma once
 
@@ -12,9 +12,9 @@
 #include <memory>
 #include <thread>
 
-#include "app/control_link.h"
-#include "app/learned_policy.h"
 #include "core/gait.h"
+#include "jobs/control_link.h"
+#include "jobs/learned_policy.h"
 #include "ui/recording.h"
 
 namespace bipedlab::ui {

@@ -10,7 +10,7 @@
 #include <mutex>
 #include <string>
 
-#include "app/control_link.h"
+#include "jobs/control_link.h"
 #include "rec/session_recorder.h"
 
 namespace bipedlab::ui {
@@ -29,7 +29,7 @@ class RecorderSlot {
 
 // a ControlLink that records the commands a job sends — modes, simulator controls and external
 // targets (with the expiry the links send: the last frame's time + 0.1 s) — into whatever
-// recording runs; unlike RecordingLink (app/recording_link.h) it leaves the frames to the
+// recording runs; unlike RecordingLink (jobs/recording_link.h) it leaves the frames to the
 // session's client, which records every frame it receives
 class CommandRecordingLink : public ControlLink {
  public:

@@ -1,10 +1,10 @@
 // robot_view: the 3D view (QOpenGLWidget). MuJoCo's renderer draws the posed RobotScene into
 // its offscreen buffer in this widget's GL context (mjr_setBuffer(mjFB_OFFSCREEN)), the pixels
 // are read back and painted into the widget's framebuffer object — MuJoCo's window buffer is
-// framebuffer 0, which is not where a QOpenGLWidget draws (facts.md §5). Touching soles are
-// green, the support foot gets a yellow disc, the sim's ground truth can be shown as a
-// translucent ghost. Mouse: left-drag orbit, right-drag pan, wheel or middle-drag zoom,
-// double-click resets the camera.
+// framebuffer 0, which is not where a QOpenGLWidget draws (docs/sim.md, "MuJoCo notes").
+// Touching soles are green, the support foot gets a yellow disc, the sim's ground truth can be
+// shown as a translucent ghost. Mouse: left-drag orbit, right-drag pan, wheel or middle-drag
+// zoom, double-click resets the camera.
 #pragma once
 
 #include <mujoco/mujoco.h>

@@ -125,8 +125,12 @@ bool Session::open(const Endpoint& ep) {
     Opened r;
     if (start_robot) {
       try {
-        r.robot = std::make_unique<EmbeddedRobot>(opts.key, false);
-        opts.port = r.robot->port();
+        RobotSpec spec;  // the app's own robot: real time, seed 1, the default estimator
+        spec.key = opts.key;
+        spec.lockstep = false;
+        RobotHandle h = bipedlab::start_robot(spec);
+        r.robot = std::move(h.embedded);
+        opts.port = h.client.port;
       } catch (const std::exception& e) {
         r.error = std::string("the embedded robot did not start: ") + e.what();
         r.fatal = true;

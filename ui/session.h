@@ -15,8 +15,9 @@
 #include <thread>
 #include <vector>
 
-#include "app/embedded_robot.h"
 #include "core/robot.h"
+#include "jobs/embedded_robot.h"
+#include "jobs/open_robot.h"
 #include "net/client.h"
 #include "ui/feed.h"
 #include "ui/recording.h"

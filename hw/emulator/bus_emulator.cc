@@ -20,7 +20,7 @@ namespace bipedlab::hw {
 using Clock = std::chrono::steady_clock;
 namespace {
 constexpr double kPi = 3.14159265358979323846;
-// AX-12+ factory defaults of the control table (facts.md §2)
+// AX-12+ factory defaults of the control table (docs/hardware.md, "AX-12+ control table")
 std::array<std::uint8_t, 50> default_table(int id, int position) {
   std::array<std::uint8_t, 50> t{};
   t[ax12::kModelNumber] = 12;  // AX-12: model number 12 (0x000C)
@@ -230,7 +230,8 @@ void BusEmulator::apply_write(Servo& s, std::uint8_t address, const std::uint8_t
     if (a < ax12::kTorqueEnable) ++stats_.eeprom_writes;
     s.table[a] = data[i];
   }
-  // a nonzero torque limit after a shutdown re-arms the servo (facts.md §2)
+  // a nonzero torque limit after a shutdown re-arms the servo (docs/hardware.md,
+  // "AX-12+ control table")
   if (address <= ax12::kTorqueLimit + 1 && address + n > ax12::kTorqueLimit &&
       get16(s.table, ax12::kTorqueLimit) > 0)
     s.shutdown = false;

@@ -1,8 +1,9 @@
 // bus_emulator: AX-12+ servos on a pseudo-terminal, for tests and benchmarks without hardware.
-// Each emulated servo has the control table of facts.md §2 (EEPROM 0-23, RAM 24-49), answers
-// Protocol 1.0 instructions after its return delay (+ a configurable turnaround), follows the
-// broadcast rules (no status to 0xFE; SYNC_WRITE), moves first-order toward its goal, and can be
-// given faults: silence, bad checksums, error bits, overheating (→ shutdown), a closed pty.
+// Each emulated servo has the control table of docs/hardware.md, "AX-12+ control table"
+// (EEPROM 0-23, RAM 24-49), answers Protocol 1.0 instructions after its return delay (+ a
+// configurable turnaround), follows the broadcast rules (no status to 0xFE; SYNC_WRITE), moves
+// first-order toward its goal, and can be given faults: silence, bad checksums, error bits,
+// overheating (→ shutdown), a closed pty.
 #pragma once
 
 #include <array>

@@ -30,7 +30,7 @@
 
   <default>
     <joint type="hinge" armature="0.003" damping="0.02" frictionloss="0.03"/>
-    <!-- only soles, torso, head and arms collide (facts.md §6) -->
+    <!-- only soles, torso, head and arms collide (docs/sim.md, "MuJoCo notes") -->
     <geom contype="0" conaffinity="0" material="servo" density="0"/>
     <default class="body_collide">
       <geom contype="2" conaffinity="0" friction="0.8 0.02 0.01"/>

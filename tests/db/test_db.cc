@@ -1,7 +1,8 @@
 // the experiment database (db/experiment_db.h): round trips of runs, episodes, tests and
 // checkpoints; files truncated at random offsets and with random bytes overwritten open or fail
 // with one line naming the file, never crash; the replay database's serialization
-// (core/replay.h) and the Learner's checkpoint state (a restored learner goes on identically).
+// (learn/experience_replay.h) and the Learner's checkpoint state (a restored learner goes on
+// identically).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -11,9 +12,9 @@
 #include <string>
 
 #include "core/config.h"
-#include "core/replay.h"
-#include "core/rl_learner.h"
 #include "db/experiment_db.h"
+#include "learn/experience_replay.h"
+#include "learn/rl_learner.h"
 #include "tests/db/support.h"
 
 using namespace bipedlab;

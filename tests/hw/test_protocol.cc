@@ -1,5 +1,6 @@
-// Dynamixel Protocol 1.0 encodings byte by byte (facts.md §3), status parsing with every error
-// bit, and the transport results kept apart from the servo's error byte.
+// Dynamixel Protocol 1.0 encodings byte by byte (docs/hardware.md, "Dynamixel Protocol 1.0"),
+// status parsing with every error bit, and the transport results kept apart from the servo's
+// error byte.
 #include <gtest/gtest.h>
 
 #include "core/ax12.h"
@@ -38,7 +39,7 @@ TEST(DxlProtocol, SyncWriteEncoding) {
   // LEN = (L + 1)·N + 4 = 5·2 + 4 = 14
   EXPECT_EQ(p[3], (4 + 1) * 2 + 4);
   EXPECT_EQ(p.back(), checksum(want_body.data(), want_body.size()));
-  // facts.md §3: 4 bytes to 9 servos ≈ 53 bytes
+  // docs/hardware.md, "Dynamixel Protocol 1.0": 4 bytes to 9 servos ≈ 53 bytes
   EXPECT_EQ(sync_write_bytes(4, 9), 53u);
   std::vector<std::pair<std::uint8_t, Bytes>> nine;
   for (std::uint8_t id = 1; id <= 9; ++id) nine.push_back({id, {0, 2, 0, 0}});

@@ -1,7 +1,8 @@
 // The ADIS16360 on raw spidev without a device: the register decoding and scaling (14-bit two's
-// complement, ND/EA flags, 0.05 °/s and 3.333 mg per LSB, facts.md §3b), the burst read and the
-// pipelined register reads byte by byte, through an injected SPI transfer that answers as the
-// datasheet's SPI protocol does; the device errors (missing, not an SPI device, wrong product).
+// complement, ND/EA flags, 0.05 °/s and 3.333 mg per LSB; docs/hardware.md, "ADIS16360"), the burst
+// read and the pipelined register reads byte by byte, through an injected SPI transfer that
+// answers as the datasheet's SPI protocol does; the device errors (missing, not an SPI device,
+// wrong product).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -127,7 +128,7 @@ TEST(Adis16360, BurstReadDecodesAndScales) {
   EXPECT_EQ(dev.seen[0].size(), 24u);
   EXPECT_EQ(dev.seen[0][0], 0x3E);
   EXPECT_EQ(dev.seen[0][1], 0x00);
-  const double lsb_g = 0.05 * kPi / 180.0;  // 0.05 °/s per LSB (facts.md §3b)
+  const double lsb_g = 0.05 * kPi / 180.0;  // 0.05 °/s per LSB (docs/hardware.md, "ADIS16360")
   const double lsb_a = 3.333e-3 * 9.80665;  // 3.333 mg per LSB
   EXPECT_NEAR(g.x(), 100 * lsb_g, 1e-12);
   EXPECT_NEAR(g.y(), -100 * lsb_g, 1e-12);

@@ -17,8 +17,8 @@
 #include <thread>
 #include <vector>
 
-#include "app/embedded_robot.h"
 #include "core/calibration.h"
+#include "jobs/embedded_robot.h"
 #include "net/client.h"
 #include "tests/net/support.h"
 

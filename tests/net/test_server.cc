@@ -7,7 +7,7 @@
 #include <fstream>
 #include <thread>
 
-#include "app/embedded_robot.h"
+#include "jobs/embedded_robot.h"
 #include "net/auth.h"
 #include "net/client.h"
 #include "net/convert.h"

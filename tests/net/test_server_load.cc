@@ -6,7 +6,7 @@
 #include <mutex>
 #include <thread>
 
-#include "app/embedded_robot.h"
+#include "jobs/embedded_robot.h"
 #include "net/client.h"
 #include "tests/net/support.h"
 

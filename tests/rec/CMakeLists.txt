@@ -5,7 +5,7 @@ bipedlab_test(test_rec
   LIBS bipedlab_rec LABELS unit TIMEOUT 120)
 bipedlab_test(test_rec_sim
   SOURCES test_replay_sim.cc
-  LIBS bipedlab_app LABELS integration TIMEOUT 300)
+  LIBS bipedlab_jobs LABELS integration TIMEOUT 300)
 
 # an independent reading of an MCAP export (Python's zlib and json, no MCAP library)
 find_package(Python3 COMPONENTS Interpreter)

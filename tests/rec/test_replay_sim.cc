@@ -5,10 +5,10 @@
 
 #include <cstdio>
 
-#include "app/control_link.h"
-#include "app/embedded_robot.h"
-#include "app/recording_link.h"
 #include "core/estimator.h"
+#include "jobs/control_link.h"
+#include "jobs/embedded_robot.h"
+#include "jobs/recording_link.h"
 #include "rec/replay.h"
 #include "rec/session_recorder.h"
 #include "test_util.h"

@@ -10,9 +10,9 @@
 #include <cmath>
 #include <fstream>
 
-#include "app/experiment_output.h"
 #include "core/gait.h"
-#include "core/rl_policy.h"
+#include "jobs/experiment_output.h"
+#include "learn/rl_policy.h"
 #include "tests/ui/util.h"
 #include "ui/experiment_panel.h"
 #include "ui/policy_walker.h"

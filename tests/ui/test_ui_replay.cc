@@ -18,9 +18,9 @@
 #include <filesystem>
 #include <fstream>
 
-#include "app/control_link.h"
-#include "app/embedded_robot.h"
-#include "app/recording_link.h"
+#include "jobs/control_link.h"
+#include "jobs/embedded_robot.h"
+#include "jobs/recording_link.h"
 #include "rec/session_log.h"
 #include "rec/session_recorder.h"
 #include "tests/ui/util.h"

@@ -1,0 +1,46 @@
+// policy_commands: `bipedlab --headless fit-ip` and `bipedlab --headless walk` (usage in
+// bipedlab_main.cc), and the robot session every learning command opens: the embedded
+// lockstep simulator, or a resident given by --connect HOST:PORT.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "core/cli.h"
+#include "core/gait.h"
+#include "core/robot.h"
+#include "jobs/control_link.h"
+#include "rec/session_recorder.h"
+
+namespace bipedlab {
+
+class EmbeddedRobot;
+
+// the shared key from --key FILE (or the default key file); UsageError when unreadable
+std::string load_key_arg(const Args& args);
+// --estimator FILE of a command whose embedded robot it configures: the file made absolute and
+// checked (ConfigError); "" without it. UsageError with --connect (a resident reads its own)
+std::string estimator_arg(const Args& args);
+
+struct RobotSession {
+  // --connect HOST:PORT, else an embedded simulated robot in lockstep with `seed`, whose IMU is
+  // calibrated first unless the job calibrates it itself (a resident loads its own calibration
+  // file); --gait FILE; --record FILE records the session (docs/session-log.md) as `program`
+  // estimator: the embedded robot's estimator config (nullptr: --estimator, else the default)
+  RobotSession(const Args& args, std::uint64_t seed, bool truth, const std::string& program,
+               bool calibrate_embedded = true, const std::string* estimator = nullptr);
+  ~RobotSession();
+  // ends the recording; false (and the reason on stderr) if the log could not be written
+  bool finish_recording();
+  RobotDescription robot;
+  Gait gait;
+  std::unique_ptr<EmbeddedRobot> embedded;
+  std::unique_ptr<rec::SessionRecorder> recorder;  // declared before the link that uses it
+  std::unique_ptr<ControlLink> link;
+};
+
+int cmd_fit_ip(const Args& args);
+int cmd_walk(const Args& args);
+int cmd_experiment(const Args& args);
+
+}  // namespace bipedlab

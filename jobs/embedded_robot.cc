@@ -1,0 +1,36 @@
+#include "jobs/embedded_robot.h"
+
+#include <stdexcept>
+
+namespace bipedlab {
+
+EmbeddedRobot::EmbeddedRobot(const std::string& key, bool lockstep, std::uint64_t seed,
+                             std::uint16_t port, const std::string& estimator_path)
+    : robot_(RobotDescription::load(RobotDescription::default_path())),
+      gait_(Gait::load(Gait::default_path(), robot_)) {
+  auto model = sim::RobotModel::load(sim::RobotModel::default_path(), robot_);
+  backend_ = std::make_unique<sim::SimBackend>(
+      robot_, model, sim::SimConfig::load(sim::SimConfig::default_path()), seed,
+      lockstep ? sim::Clock::kLockstep : sim::Clock::kRealTime);
+  backend_->set_standing_posture(gait_.postures[0]);
+  if (backend_->configure() != Result::kOk) throw std::runtime_error(backend_->last_error());
+  loop_ = std::make_unique<ResidentLoop>(*backend_, robot_, gait_, SupervisorConfig{}, lockstep);
+  loop_->enable_estimator(EstimatorConfig::load(
+      estimator_path.empty() ? EstimatorConfig::default_path() : estimator_path));
+  net::ServerConfig cfg;
+  cfg.address = "127.0.0.1";
+  cfg.port = port;
+  cfg.key = key;
+  cfg.lockstep = lockstep;
+  server_ = std::make_unique<net::Server>(cfg, *loop_, robot_);
+  loop_->set_publisher([this](const LoopSnapshot& s) { server_->publish(s); });
+  server_->start();
+  if (loop_->start() != Result::kOk) throw std::runtime_error(backend_->last_error());
+}
+
+EmbeddedRobot::~EmbeddedRobot() {
+  server_->stop();
+  loop_->stop();
+}
+
+}  // namespace bipedlab

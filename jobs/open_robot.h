@@ -1,0 +1,53 @@
+// open_robot: the one way the headless jobs, the sweeps and the desktop app open the robot they
+// run on — an embedded simulated robot (an in-process resident on a free loopback port) or a
+// resident at HOST:PORT — with its key, its estimator and its seed, and a control link to it.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "jobs/control_link.h"
+#include "jobs/embedded_robot.h"
+#include "net/client.h"
+
+namespace bipedlab {
+
+// what robot to open, and how
+struct RobotSpec {
+  std::string connect;  // HOST:PORT of a resident; empty: the embedded simulated robot
+  std::string key;      // the shared key (empty: the default key file, created if missing)
+  std::string client_name = "bipedlab-learner";  // how the link introduces itself
+  bool ground_truth = true;  // subscribe to the simulator's truth where the robot has one
+  // the embedded robot only (a resident keeps its own clock, estimator and calibration)
+  bool lockstep = true;    // false: the robot keeps its own 100 Hz clock
+  std::uint64_t seed = 1;  // its start, servo strengths and IMU biases
+  std::string estimator;   // its estimator config file (empty: resources/robot/estimator.json)
+  // calibrate its IMU before the link is handed over (a job whose config calibrates in its own
+  // stage leaves this false)
+  bool calibrate = false;
+};
+
+// an opened robot; the link is declared last, so it closes before the robot it talks to
+struct RobotHandle {
+  std::unique_ptr<EmbeddedRobot> embedded;  // null for a resident
+  net::ClientOptions client;                // how to reach it (the embedded robot's port set)
+  std::string source;      // "embedded sim (lockstep, seed 3)" or the resident's HOST:PORT
+  std::string calibrated;  // the embedded IMU calibration's summary (empty: none ran)
+  std::unique_ptr<ControlLink> link;
+};
+
+// starts the embedded robot (spec.connect empty) or checks the address; no link yet. Throws
+// UsageError on a bad address, ConfigError on a bad estimator file, std::runtime_error when the
+// embedded robot does not start
+RobotHandle start_robot(const RobotSpec& spec);
+// connects h.link (throws std::runtime_error naming the address when it cannot) and runs the
+// embedded robot's IMU calibration when spec.calibrate
+void open_link(RobotHandle& h, const RobotSpec& spec);
+// the embedded robot's IMU calibration through h.link (nothing for a resident, which loads its
+// own calibration file); throws std::runtime_error when it fails
+void calibrate_embedded(RobotHandle& h, std::uint64_t seed);
+// both
+RobotHandle open_robot(const RobotSpec& spec);
+
+}  // namespace bipedlab

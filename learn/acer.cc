@@ -1,0 +1,132 @@
+#include "learn/acer.h"
+
+#include <cmath>
+
+namespace bipedlab {
+
+AcerConfig AcerConfig::from_config(const ConfigNode& n) {
+  n.expect_keys({"gamma", "lambda", "b", "k_min"});
+  AcerConfig c;
+  c.gamma = n.number_or("gamma", 0.0, 1.0, c.gamma);
+  if (c.gamma <= 0.0 || c.gamma >= 1.0) n.at("gamma").fail("expected γ in (0, 1)");
+  c.lambda = n.number_or("lambda", 0.0, 1.0, c.lambda);
+  if (c.lambda >= 1.0) n.at("lambda").fail("expected λ in [0, 1)");
+  c.b = n.number_or("b", 1.0, 1e12, c.b);
+  if (c.b <= 1.0) n.at("b").fail("expected b > 1");
+  c.k_min = int(n.integer_or("k_min", 0, 100000, c.k_min));
+  return c;
+}
+
+nlohmann::json AcerConfig::to_json() const {
+  return {{"gamma", gamma}, {"lambda", lambda}, {"b", b}, {"k_min", k_min}};
+}
+
+Acer::Acer(AcerConfig cfg) : cfg_(cfg) {}
+
+int Acer::draw_K(std::mt19937_64& rng) const {
+  // std::geometric_distribution(p): P(m) = p(1 − p)^m; p = 1 − λ gives (1 − λ)λ^m
+  return cfg_.k_min + std::geometric_distribution<int>(1.0 - cfg_.lambda)(rng);
+}
+
+void Acer::weights(const Eigen::VectorXd& logp, const Eigen::VectorXd& stored,
+                   Eigen::VectorXd& w) const {
+  w.resize(logp.size());
+  const double log_b = std::log(cfg_.b);
+  double cum = 0.0;  // ln Π_{j≤k} ρ_j
+  for (Eigen::Index k = 0; k < logp.size(); ++k) {
+    cum += logp[k] - stored[k];                    // ln ρ_j = ln π(·; θ) − ln π(·; θ_j)
+    w[k] = cum >= log_b ? cfg_.b : std::exp(cum);  // min(Π ρ_j, b)
+  }
+}
+
+void Acer::td(const Eigen::VectorXd& V, const ReplayBuffer::Window& win, Eigen::VectorXd& d) const {
+  const int L = win.length;
+  d.resize(L);
+  for (int k = 0; k < L; ++k) {
+    // only the window's last sample can be terminal (the window stops at episode ends)
+    const double next = (k == L - 1 && win.last_terminal) ? 0.0 : V[k + 1];
+    d[k] = win.r[k] + cfg_.gamma * next - V[k];  // eq. 2.12
+  }
+}
+
+double Acer::combine(const Eigen::VectorXd& d, const Eigen::VectorXd& w) const {
+  double D = 0.0, g = 1.0;
+  for (Eigen::Index k = 0; k < d.size(); ++k) {
+    D += g * d[k] * w[k];  // eqs 2.10-2.11: Σ γ^k d_{i+k} min(Π ρ, b)
+    g *= cfg_.gamma;
+  }
+  return D;
+}
+
+double Acer::estimate_D(const GaussianActor& actor, const Critic& critic,
+                        const ReplayBuffer::Window& win) {
+  const int L = win.length;
+  logp_ = actor.log_density_batch(win.X.leftCols(L), win.U, ws_actor_);
+  weights(logp_, win.log_density, w_);
+  V_ = critic.values(win.X, ws_critic_);
+  td(V_, win, d_);
+  return combine(d_, w_);
+}
+
+ReplayStepInfo Acer::step_window(GaussianActor& actor, Critic& critic,
+                                 const ReplayBuffer::Window& win, StepSize& actor_step,
+                                 StepSize& critic_step, bool update_actor) {
+  ReplayStepInfo info;
+  info.start = win.start;
+  info.K = win.K;
+  info.length = win.length;
+  const double D = estimate_D(actor, critic, win);  // leaves w_, d_ and both forward passes
+  info.D = D;
+  if (!std::isfinite(D)) {
+    info.finite = false;
+    return info;
+  }
+  const Eigen::VectorXd u0 = win.U.col(0);
+  g_actor_.setZero(actor.num_params());
+  actor.add_grad_log_density(ws_actor_, 0, u0, -D, g_actor_, scratch_);  // −D·∇ln π(u_i|x_i)
+  g_critic_.setZero(critic.num_params());
+  critic.add_grad_value(ws_critic_, 0, -D, g_critic_, scratch_);  // −D·∇V(x_i)
+
+  const int L = win.length;
+  // g(θ', ξ) of this window for the actor: the weights and ∇ln π at θ', d at the current v
+  GradientAt actor_at = [&](const Eigen::VectorXd& theta, Eigen::VectorXd& out) {
+    if (shadow_actor_.num_params() != actor.num_params() || shadow_actor_.sigma() != actor.sigma())
+      shadow_actor_ = actor;  // the structure once; then only the parameters
+    shadow_actor_.params() = theta;
+    const Eigen::VectorXd lp =
+        shadow_actor_.log_density_batch(win.X.leftCols(L), win.U, ws_shadow_);
+    weights(lp, win.log_density, w2_);
+    const double D2 = combine(d_, w2_);
+    out.setZero(theta.size());
+    shadow_actor_.add_grad_log_density(ws_shadow_, 0, u0, -D2, out, scratch_);
+  };
+  // for the critic: d and ∇V at v', the weights of the current θ (before the actor's step)
+  GradientAt critic_at = [&](const Eigen::VectorXd& v, Eigen::VectorXd& out) {
+    if (shadow_critic_.num_params() != critic.num_params()) shadow_critic_ = critic;
+    shadow_critic_.params() = v;
+    const Eigen::VectorXd V = shadow_critic_.values(win.X, ws_shadow_);
+    td(V, win, d2_);
+    const double D2 = combine(d2_, w_);
+    out.setZero(v.size());
+    shadow_critic_.add_grad_value(ws_shadow_, 0, -D2, out, scratch_);
+  };
+  // θ ← θ + β_θ·D·∇ln π (eq. 2.10), v ← v + β_v·D·∇V (eq. 2.11), via eq. 2.13's form
+  if (update_actor) actor_step.step(actor.params(), g_actor_, actor_at);
+  critic_step.step(critic.params(), g_critic_, critic_at);
+  return info;
+}
+
+ReplayStepInfo Acer::step_at(GaussianActor& actor, Critic& critic, const ReplayBuffer& db, int i,
+                             int K, StepSize& actor_step, StepSize& critic_step) {
+  db.window(i, K, window_);
+  return step_window(actor, critic, window_, actor_step, critic_step);
+}
+
+ReplayStepInfo Acer::step(GaussianActor& actor, Critic& critic, const ReplayBuffer& db,
+                          std::mt19937_64& rng, StepSize& actor_step, StepSize& critic_step) {
+  const int i = db.draw_start(rng);  // Algorithm 1, line 10
+  const int K = draw_K(rng);
+  return step_at(actor, critic, db, i, K, actor_step, critic_step);
+}
+
+}  // namespace bipedlab

@@ -1,0 +1,565 @@
+#include "learn/rl_learner.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+
+namespace bipedlab {
+
+namespace {
+// a stream of the config's seed: one seed sets every random stream
+std::uint64_t stream_seed(std::uint64_t seed, std::uint64_t stream) {
+  std::uint64_t z = seed + 0x9E3779B97F4A7C15ULL * (stream + 1);  // splitmix64
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+enum Stream : std::uint64_t { kActorInit = 1, kCriticInit = 2, kNoise = 3, kReplay = 4 };
+
+Eigen::VectorXd or_constant(const Eigen::VectorXd& v, int n, double c) {
+  return v.size() == 0 ? Eigen::VectorXd::Constant(n, c) : v;
+}
+
+// v(t) = min(ramp·t, cap)
+double intensity(const LearnerConfig& c, long long t) {
+  return std::min(c.ramp * double(t), c.cap);
+}
+}  // namespace
+
+LearnerConfig LearnerConfig::from_config(const ConfigNode& n) {
+  return from_config(n, LearnerConfig());
+}
+
+LearnerConfig LearnerConfig::from_config(const ConfigNode& n, LearnerConfig d) {
+  n.expect_keys({"actor_hidden",
+                 "critic_hidden",
+                 "actor_output_gain",
+                 "replay_capacity",
+                 "gamma",
+                 "lambda",
+                 "b",
+                 "ramp",
+                 "cap",
+                 "min_replay_size",
+                 "max_backlog",
+                 "publish_every",
+                 "backup_every",
+                 "actor_step",
+                 "critic_step",
+                 "seed",
+                 "actor_warmup",
+                 "noise_correlation",
+                 "critic_output_gain",
+                 "k_min",
+                 "sde_period",
+                 "overlap"});
+  d.overlap = n.boolean_or("overlap", d.overlap);
+  d.sde_period = int(n.integer_or("sde_period", 0, 1000000, d.sde_period));
+  d.acer.k_min = int(n.integer_or("k_min", 0, 100000, d.acer.k_min));
+  d.critic_output_gain = n.number_or("critic_output_gain", 0.0, 10.0, d.critic_output_gain);
+  d.noise_correlation = n.number_or("noise_correlation", 0.0, 1.0, d.noise_correlation);
+  if (d.noise_correlation >= 1.0) n.at("noise_correlation").fail("expected c in [0, 1)");
+  if (d.sde_period > 0 && d.noise_correlation > 0.0)
+    n.at(n.has("sde_period") ? "sde_period" : "noise_correlation")
+        .fail("state-dependent noise (sde_period) does not combine with noise_correlation");
+  d.actor_warmup = n.integer_or("actor_warmup", 0, 1LL << 50, d.actor_warmup);
+  d.actor_hidden = int(n.integer_or("actor_hidden", 0, 100000, d.actor_hidden));
+  d.critic_hidden = int(n.integer_or("critic_hidden", 1, 100000, d.critic_hidden));
+  d.actor_output_gain = n.number_or("actor_output_gain", 0.0, 10.0, d.actor_output_gain);
+  d.replay_capacity = int(n.integer_or("replay_capacity", 1, 100000000, d.replay_capacity));
+  d.acer.gamma = n.number_or("gamma", 0.0, 1.0, d.acer.gamma);
+  if (d.acer.gamma <= 0.0 || d.acer.gamma >= 1.0) n.at("gamma").fail("expected γ in (0, 1)");
+  d.acer.lambda = n.number_or("lambda", 0.0, 1.0, d.acer.lambda);
+  if (d.acer.lambda >= 1.0) n.at("lambda").fail("expected λ in [0, 1)");
+  d.acer.b = n.number_or("b", 1.0, 1e12, d.acer.b);
+  if (d.acer.b <= 1.0) n.at("b").fail("expected b > 1");
+  d.ramp = n.number_or("ramp", 0.0, 1e9, d.ramp);
+  d.cap = n.number_or("cap", 0.0, 1e9, d.cap);
+  d.min_replay_size = int(n.integer_or("min_replay_size", 1, 100000000, d.min_replay_size));
+  d.max_backlog = n.number_or("max_backlog", 0.0, 1e12, d.max_backlog);
+  d.publish_every = int(n.integer_or("publish_every", 1, 1000000, d.publish_every));
+  d.backup_every = int(n.integer_or("backup_every", 1, 1000000, d.backup_every));
+  if (n.has("actor_step")) d.actor_step = StepSizeConfig::from_config(n.at("actor_step"));
+  if (n.has("critic_step")) d.critic_step = StepSizeConfig::from_config(n.at("critic_step"));
+  if (n.has("seed")) d.seed = std::uint64_t(n.integer("seed", 0, (1LL << 53)));
+  return d;
+}
+
+nlohmann::json LearnerConfig::to_json() const {
+  auto vec = [](const Eigen::VectorXd& v) {
+    return std::vector<double>(v.data(), v.data() + v.size());
+  };
+  auto rows = [&](const Eigen::MatrixXd& m) {
+    std::vector<std::vector<double>> r;
+    for (Eigen::Index k = 0; k < m.rows(); ++k) r.push_back(vec(m.row(k).transpose()));
+    return r;
+  };
+  return {{"state_dim", state_dim},
+          {"action_dim", action_dim},
+          {"actor_hidden", actor_hidden},
+          {"critic_hidden", critic_hidden},
+          {"actor_output_gain", actor_output_gain},
+          {"a_min", vec(a_min)},
+          {"a_max", vec(a_max)},
+          {"sigma", vec(sigma)},
+          {"actor_input_mask", vec(actor_input_mask)},
+          {"actor_weight_mask", rows(actor_weight_mask)},
+          {"critic_input_mask", vec(critic_input_mask)},
+          {"replay_capacity", replay_capacity},
+          {"gamma", acer.gamma},
+          {"lambda", acer.lambda},
+          {"b", acer.b},
+          {"k_min", acer.k_min},
+          {"ramp", ramp},
+          {"cap", cap},
+          {"min_replay_size", min_replay_size},
+          {"actor_warmup", actor_warmup},
+          {"noise_correlation", noise_correlation},
+          {"sde_period", sde_period},
+          {"critic_output_gain", critic_output_gain},
+          {"max_backlog", max_backlog},
+          {"publish_every", publish_every},
+          {"backup_every", backup_every},
+          {"overlap", overlap},
+          {"actor_step", actor_step.to_json()},
+          {"critic_step", critic_step.to_json()},
+          {"seed", seed}};
+}
+
+Learner::Learner(LearnerConfig cfg, const Standardizer& state_scaler)
+    : cfg_(std::move(cfg)),
+      actor_(cfg_.state_dim, cfg_.actor_hidden, or_constant(cfg_.a_min, cfg_.action_dim, -1.0),
+             or_constant(cfg_.a_max, cfg_.action_dim, 1.0),
+             or_constant(cfg_.sigma, cfg_.action_dim, 0.1), state_scaler),
+      critic_(cfg_.state_dim, cfg_.critic_hidden, state_scaler),
+      actor_step_(make_step_size(cfg_.actor_step)),
+      critic_step_(make_step_size(cfg_.critic_step)),
+      acer_(cfg_.acer),
+      opt_rng_(stream_seed(cfg_.seed, kReplay)),
+      db_(cfg_.replay_capacity, cfg_.state_dim, cfg_.action_dim),
+      control_rng_(stream_seed(cfg_.seed, kNoise)) {
+  if (actor_.action_dim() != cfg_.action_dim)
+    throw std::invalid_argument("learner: a_min/a_max/sigma must have action_dim entries");
+  if (!(cfg_.acer.gamma > 0.0 && cfg_.acer.gamma < 1.0) ||
+      !(cfg_.acer.lambda >= 0.0 && cfg_.acer.lambda < 1.0) || !(cfg_.acer.b > 1.0))
+    throw std::invalid_argument("learner: expected γ ∈ (0,1), λ ∈ [0,1), b > 1");
+  actor_.set_input_mask(cfg_.actor_input_mask);
+  actor_.set_weight_mask(cfg_.actor_weight_mask);
+  critic_.set_input_mask(cfg_.critic_input_mask);
+  if (cfg_.sde_period > 0 && cfg_.noise_correlation > 0.0)
+    throw std::invalid_argument(
+        "learner: state-dependent noise does not combine with noise_correlation");
+  actor_.set_state_dependent_noise(cfg_.sde_period > 0);
+  actor_.init(stream_seed(cfg_.seed, kActorInit), cfg_.actor_output_gain);
+  critic_.init(stream_seed(cfg_.seed, kCriticInit), cfg_.critic_output_gain);
+  good_actor_ = actor_.params();
+  good_critic_ = critic_.params();
+  if (cfg_.max_backlog <= 0.0) cfg_.max_backlog = 100.0 * std::max(cfg_.cap, 1.0);
+  snapshot_ = actor_;
+  snapshot_version_ = 0;
+}
+
+Learner::~Learner() {
+  stop();
+  if (batch_thread_.joinable()) {
+    {
+      std::lock_guard<std::mutex> lk(batch_mu_);
+      batch_quit_ = true;
+    }
+    batch_cv_.notify_all();
+    batch_thread_.join();
+  }
+}
+
+Learner::Action Learner::act(const Eigen::VectorXd& x) {
+  {
+    std::lock_guard<std::mutex> lk(snap_mu_);
+    if (control_version_ != snapshot_version_) {
+      control_actor_ = snapshot_;
+      control_version_ = snapshot_version_;
+    }
+  }
+  if (cfg_.sde_period > 0) {  // Algorithm 1, line 2, with state-dependent noise
+    if (sde_eps_.size() == 0 || sde_acts_ >= cfg_.sde_period) {
+      std::normal_distribution<double> n01;
+      sde_eps_.resize(control_actor_.action_dim(), control_actor_.state_dim());
+      for (Eigen::Index i = 0; i < sde_eps_.size(); ++i) sde_eps_.data()[i] = n01(control_rng_);
+      sde_acts_ = 0;
+    }
+    ++sde_acts_;
+    GaussianActor::Sample s = control_actor_.sample(x, sde_eps_, control_rng_);
+    return {std::move(s.u), std::move(s.mean), s.log_density};
+  }
+  GaussianActor::Sample s = control_actor_.sample(x, control_rng_);  // Algorithm 1, line 2
+  const double c = cfg_.noise_correlation;
+  if (c > 0.0) {
+    const Eigen::VectorXd& sigma = control_actor_.sigma();
+    const Eigen::VectorXd xi = (s.u - s.mean).cwiseQuotient(sigma);  // the fresh N(0, I) draw
+    const Eigen::VectorXd z = noise_z_.size() == xi.size()
+                                  ? Eigen::VectorXd(c * noise_z_ + std::sqrt(1 - c * c) * xi)
+                                  : xi;
+    s.log_density += 0.5 * xi.squaredNorm() - 0.5 * z.squaredNorm();  // ln N(u; μ, diag σ²)
+    s.u = s.mean + sigma.cwiseProduct(z);                             // eq. 2.4, η = σ ⊙ z
+    noise_z_ = z;
+  }
+  return {std::move(s.u), std::move(s.mean), s.log_density};
+}
+
+void Learner::reset_noise() {
+  noise_z_.resize(0);
+  sde_eps_.resize(0, 0);
+}
+
+Eigen::VectorXd Learner::mean_action(const Eigen::VectorXd& x) {
+  std::lock_guard<std::mutex> lk(snap_mu_);
+  return snapshot_.mean(x);
+}
+
+void Learner::register_sample(const Transition& t) {
+  if (batch_requested_)
+    throw std::logic_error("learner: register_sample while a batch of replay steps runs");
+  if (!std::isfinite(t.r)) {
+    diverge("the reward is not finite at control step " + std::to_string(control_steps_ + 1));
+    return;
+  }
+  if (!t.x.allFinite() || !t.x_next.allFinite() || !t.u.allFinite() ||
+      !std::isfinite(t.log_density)) {
+    diverge("a sample (state, action or density) is not finite at control step " +
+            std::to_string(control_steps_ + 1));
+    return;
+  }
+  {
+    std::lock_guard<std::mutex> lk(db_mu_);
+    db_.add(t);  // Algorithm 1, line 3 (sizes checked; throws std::invalid_argument)
+    ++control_steps_;
+    if (db_.size() >= cfg_.min_replay_size && !diverged_) {
+      pending_ += intensity(cfg_, control_steps_);  // Algorithm 1, line 4: K += v(t)
+      if (running_ && pending_ > cfg_.max_backlog) {
+        dropped_ += pending_ - cfg_.max_backlog;
+        pending_ = cfg_.max_backlog;
+      }
+    }
+  }
+  cv_.notify_one();
+}
+
+void Learner::diverge(const std::string& why) {
+  {
+    std::lock_guard<std::mutex> lk(db_mu_);
+    if (diverged_) return;
+    message_ = why;
+    diverged_ = true;
+    pending_ = 0.0;
+  }
+  cv_.notify_all();
+}
+
+bool Learner::replay_one() {
+  std::lock_guard<std::mutex> learn(learn_mu_);
+  {
+    std::lock_guard<std::mutex> lk(db_mu_);
+    if (db_.size() == 0 || diverged_) return false;
+    const int i = db_.draw_start(opt_rng_);  // Algorithm 1, line 10
+    const int K = acer_.draw_K(opt_rng_);
+    db_.window(i, K, window_);  // copied: the control thread may add meanwhile
+  }
+  // Algorithm 1, lines 11-14
+  const bool actor_learns = replay_steps_ >= cfg_.actor_warmup;
+  const ReplayStepInfo info =
+      acer_.step_window(actor_, critic_, window_, *actor_step_, *critic_step_, actor_learns);
+  const long long n = ++replay_steps_;
+  last_D_ = info.D;
+  if (!info.finite || !actor_.params().allFinite() || !critic_.params().allFinite()) {
+    actor_.params() = good_actor_;
+    critic_.params() = good_critic_;
+    diverge(std::string(!info.finite ? "D is not finite" : "the weights are not finite") +
+            " at replay step " + std::to_string(n) + "; the last good parameters are kept");
+    publish();
+    return false;
+  }
+  mean_abs_D_ += (std::abs(info.D) - mean_abs_D_) / double(std::min<long long>(n, 1000));
+  if (n % cfg_.backup_every == 0) {
+    good_actor_ = actor_.params();
+    good_critic_ = critic_.params();
+  }
+  return true;
+}
+
+void Learner::publish() {
+  std::lock_guard<std::mutex> lk(snap_mu_);
+  snapshot_.params() = actor_.params();
+  ++snapshot_version_;
+}
+
+int Learner::run_pending(long long max) {
+  if (running_) throw std::logic_error("learner: run_pending while the optimisation thread runs");
+  int done = 0;
+  while (max < 0 || done < max) {
+    {
+      std::lock_guard<std::mutex> lk(db_mu_);
+      if (pending_ < 1.0 || diverged_) break;
+      pending_ -= 1.0;
+    }
+    if (!replay_one()) break;
+    ++done;
+  }
+  if (done > 0) {
+    std::lock_guard<std::mutex> learn(learn_mu_);
+    publish();
+  }
+  return done;
+}
+
+void Learner::begin_pending() {
+  if (running_) throw std::logic_error("learner: begin_pending while the optimisation thread runs");
+  if (batch_requested_) throw std::logic_error("learner: begin_pending twice without finish");
+  long long n = 0;
+  {
+    std::lock_guard<std::mutex> lk(db_mu_);
+    n = (pending_ >= 1.0 && !diverged_) ? (long long)(pending_) : 0;  // run_pending's whole steps
+  }
+  batch_requested_ = true;
+  if (!batch_thread_.joinable()) batch_thread_ = std::thread([this] { batch_main(); });
+  {
+    std::lock_guard<std::mutex> lk(batch_mu_);
+    batch_steps_ = n;
+    batch_busy_ = true;
+  }
+  batch_cv_.notify_all();
+}
+
+int Learner::finish_pending() {
+  if (!batch_requested_) return 0;
+  std::unique_lock<std::mutex> lk(batch_mu_);
+  batch_cv_.wait(lk, [this] { return !batch_busy_; });
+  batch_requested_ = false;
+  return batch_done_;
+}
+
+void Learner::batch_main() {
+  std::unique_lock<std::mutex> lk(batch_mu_);
+  for (;;) {
+    batch_cv_.wait(lk, [this] { return batch_quit_ || batch_busy_; });
+    if (batch_quit_) return;
+    const long long n = batch_steps_;
+    lk.unlock();
+    int done = 0;
+    try {
+      done = run_pending(n);
+    } catch (const std::exception& e) {  // sizes were checked at registration: not expected
+      diverge(std::string("replay step failed: ") + e.what());
+    }
+    lk.lock();
+    batch_done_ = done;
+    batch_busy_ = false;
+    batch_cv_.notify_all();
+  }
+}
+
+void Learner::start() {
+  if (running_) return;
+  stop_ = false;
+  running_ = true;
+  thread_ = std::thread([this] { thread_main(); });
+}
+
+void Learner::stop() {
+  if (!running_) return;
+  {
+    std::lock_guard<std::mutex> lk(db_mu_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  if (thread_.joinable()) thread_.join();
+  running_ = false;
+}
+
+void Learner::thread_main() {
+  long long since_publish = 0;
+  for (;;) {
+    {
+      std::unique_lock<std::mutex> lk(db_mu_);
+      if (pending_ < 1.0 && since_publish > 0) {
+        lk.unlock();
+        std::lock_guard<std::mutex> learn(learn_mu_);
+        publish();
+        since_publish = 0;
+        lk.lock();
+      }
+      cv_.wait(lk, [this] { return stop_ || (pending_ >= 1.0 && !diverged_); });
+      if (stop_) break;
+      pending_ -= 1.0;
+    }
+    if (!replay_one()) continue;
+    if (++since_publish >= cfg_.publish_every) {
+      std::lock_guard<std::mutex> learn(learn_mu_);
+      publish();
+      since_publish = 0;
+    }
+  }
+  if (since_publish > 0) {
+    std::lock_guard<std::mutex> learn(learn_mu_);
+    publish();
+  }
+}
+
+Learner::Stats Learner::stats() const {
+  Stats s;
+  {
+    std::lock_guard<std::mutex> lk(db_mu_);
+    s.control_steps = control_steps_;
+    s.pending = pending_;
+    s.dropped = dropped_;
+    s.database_size = db_.size();
+    s.discontinuities = db_.discontinuities();
+    s.diverged = diverged_;
+    s.message = message_;
+    s.target_steps_per_control_step = intensity(cfg_, control_steps_);
+  }
+  s.replay_steps = replay_steps_;
+  s.steps_per_control_step =
+      s.control_steps > 0 ? double(s.replay_steps) / double(s.control_steps) : 0.0;
+  std::lock_guard<std::mutex> learn(learn_mu_);
+  s.actor_rate = actor_step_->rate();
+  s.critic_rate = critic_step_->rate();
+  s.last_D = last_D_;
+  s.mean_abs_D = mean_abs_D_;
+  return s;
+}
+
+GaussianActor Learner::actor() const {
+  std::lock_guard<std::mutex> learn(learn_mu_);
+  return actor_;
+}
+
+void Learner::set_actor_params(const Eigen::VectorXd& params) {
+  if (params.size() != actor_.num_params())
+    throw std::invalid_argument("learner: an actor of " + std::to_string(params.size()) +
+                                " weights for one of " + std::to_string(actor_.num_params()));
+  if (!params.allFinite()) throw std::invalid_argument("learner: a non-finite actor weight");
+  std::lock_guard<std::mutex> learn(learn_mu_);
+  actor_.params() = params;
+  good_actor_ = params;
+  publish();
+}
+
+Critic Learner::critic() const {
+  std::lock_guard<std::mutex> learn(learn_mu_);
+  return critic_;
+}
+
+nlohmann::json Learner::to_json() const {
+  std::lock_guard<std::mutex> learn(learn_mu_);
+  long long cs;
+  {
+    std::lock_guard<std::mutex> lk(db_mu_);
+    cs = control_steps_;
+  }
+  return {{"format", "bipedlab-learner"},
+          {"version", 1},
+          {"config", cfg_.to_json()},
+          {"actor", actor_.to_json()},
+          {"critic", critic_.to_json()},
+          {"actor_step", actor_step_->state_json()},
+          {"critic_step", critic_step_->state_json()},
+          {"counters", {{"control_steps", cs}, {"replay_steps", replay_steps_.load()}}}};
+}
+
+void Learner::save(const std::string& path) const {
+  const std::string text = to_json().dump();
+  std::ofstream f(path);
+  if (!f) throw std::runtime_error(path + ": cannot write");
+  f << text << '\n';
+  if (!f) throw std::runtime_error(path + ": write failed");
+}
+
+void Learner::load(const ConfigNode& n) {
+  n.expect_keys(
+      {"format", "version", "config", "actor", "critic", "actor_step", "critic_step", "counters"});
+  if (n.string("format") != "bipedlab-learner")
+    n.at("format").fail("expected \"bipedlab-learner\"");
+  n.integer("version", 1, 1);
+  // everything is parsed before anything changes
+  GaussianActor a = GaussianActor::from_config(n.at("actor"), cfg_.state_dim, cfg_.action_dim);
+  Critic c = Critic::from_config(n.at("critic"), cfg_.state_dim);
+  a.set_state_dependent_noise(cfg_.sde_period > 0);  // the config's exploration
+  std::unique_ptr<StepSize> as = make_step_size(cfg_.actor_step);
+  std::unique_ptr<StepSize> cst = make_step_size(cfg_.critic_step);
+  as->load_state(n.at("actor_step"), a.num_params());
+  cst->load_state(n.at("critic_step"), c.num_params());
+  const ConfigNode cn = n.at("counters");
+  cn.expect_keys({"control_steps", "replay_steps"});
+  const long long control = cn.integer("control_steps", 0, 1LL << 62);
+  const long long replay = cn.integer("replay_steps", 0, 1LL << 62);
+  if (running_) throw std::logic_error("learner: load while the optimisation thread runs");
+  std::lock_guard<std::mutex> learn(learn_mu_);
+  actor_ = std::move(a);
+  critic_ = std::move(c);
+  actor_step_ = std::move(as);
+  critic_step_ = std::move(cst);
+  acer_ = Acer(cfg_.acer);  // drops scratch copies of the old networks (scalers may differ)
+  good_actor_ = actor_.params();
+  good_critic_ = critic_.params();
+  {
+    std::lock_guard<std::mutex> lk(db_mu_);
+    control_steps_ = control;
+  }
+  replay_steps_ = replay;
+  std::lock_guard<std::mutex> lk(snap_mu_);
+  snapshot_ = actor_;
+  ++snapshot_version_;
+}
+
+void Learner::load_file(const std::string& path) { load(ConfigNode::load_file(path)); }
+
+std::string Learner::database_bytes() const {
+  std::lock_guard<std::mutex> lk(db_mu_);
+  return db_.serialize();
+}
+
+nlohmann::json Learner::run_state() const {
+  std::lock_guard<std::mutex> learn(learn_mu_);
+  std::ostringstream opt, control;
+  opt << opt_rng_;
+  control << control_rng_;  // the control thread's: call between control steps
+  std::lock_guard<std::mutex> lk(db_mu_);
+  return {{"pending", pending_},  {"dropped", dropped_},
+          {"last_D", last_D_},    {"mean_abs_D", mean_abs_D_},
+          {"opt_rng", opt.str()}, {"control_rng", control.str()},
+          {"message", message_},  {"diverged", diverged_.load()}};
+}
+
+void Learner::restore(const std::string& database, const ConfigNode& n) {
+  n.expect_keys({"pending", "dropped", "last_D", "mean_abs_D", "opt_rng", "control_rng", "message",
+                 "diverged"});
+  const double pending = n.number("pending", 0.0, 1e15);
+  const double dropped = n.number("dropped", 0.0, 1e18);
+  const double last_D = n.number("last_D", -1e300, 1e300);
+  const double mean_abs_D = n.number("mean_abs_D", 0.0, 1e300);
+  std::mt19937_64 opt, control;
+  for (const auto& [key, rng] :
+       {std::pair<const char*, std::mt19937_64*>{"opt_rng", &opt}, {"control_rng", &control}}) {
+    std::istringstream in(n.string(key));
+    in >> *rng;
+    if (!in) n.at(key).fail("expected a random engine's state");
+  }
+  ReplayBuffer db(cfg_.replay_capacity, cfg_.state_dim, cfg_.action_dim);
+  db.deserialize(database);
+  if (running_) throw std::logic_error("learner: restore while the optimisation thread runs");
+  std::lock_guard<std::mutex> learn(learn_mu_);
+  opt_rng_ = opt;
+  last_D_ = last_D;
+  mean_abs_D_ = mean_abs_D;
+  std::lock_guard<std::mutex> lk(db_mu_);
+  db_ = std::move(db);
+  pending_ = pending;
+  dropped_ = dropped;
+  control_rng_ = control;
+  message_ = n.string("message");
+  diverged_ = n.boolean("diverged");
+}
+
+}  // namespace bipedlab

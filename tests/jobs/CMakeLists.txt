@@ -1,0 +1,22 @@
+# the learning pipeline's jobs on the embedded simulated robot (through the client library)
+bipedlab_test(test_policy_sim
+  SOURCES test_policy_sim.cc
+  LIBS bipedlab_jobs LABELS integration TIMEOUT 600)
+# the fit's training arrays (shared by the fit and bench_ip_fit)
+bipedlab_test(test_policy_fit_arrays
+  SOURCES test_policy_fit_arrays.cc
+  LIBS bipedlab_jobs LABELS unit)
+# the experiment's pure choices (the selection of the optimized policy); the small seeded
+# experiment on the simulated robot
+bipedlab_test(test_experiment
+  SOURCES test_experiment.cc
+  LIBS bipedlab_jobs LABELS unit)
+# the sweep command under mpirun (docs/sweep.md): runs the bipedlab binary as a user does
+# (MPIEXEC_EXECUTABLE: FindMPI in jobs/)
+bipedlab_test(test_sweep
+  SOURCES test_sweep.cc
+  LIBS bipedlab_db bipedlab_sweep nlohmann_json::nlohmann_json LABELS integration TIMEOUT 300)
+target_compile_definitions(test_sweep PRIVATE BIPEDLAB_BIN="$<TARGET_FILE:bipedlab>"
+                                              MPIEXEC="${MPIEXEC_EXECUTABLE}"
+                                              BIPEDLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_dependencies(test_sweep bipedlab)

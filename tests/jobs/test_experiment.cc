@@ -1,0 +1,138 @@
+// The experiment's choices that do not need a robot: the selection of the optimized policy among
+// the tested actors (jobs/experiment.h better_test), folded over scoring sequences the way the
+// learning stage folds its test episodes, and when the learning actor goes back to the best one
+// (should_roll_back).
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "jobs/experiment.h"
+#include "jobs/learned_policy.h"
+
+using namespace bipedlab;
+
+namespace {
+TestRecord test(int episode, double score, bool fell) {
+  TestRecord t;
+  t.episode = episode;
+  t.score = score;
+  t.fell = fell;
+  return t;
+}
+
+// the learning stage's fold: the first test is the best until a better one comes
+int selected(const std::vector<TestRecord>& tests) {
+  bool have = false;
+  TestRecord best;
+  for (const TestRecord& t : tests)
+    if (!have || better_test(t, best)) {
+      best = t;
+      have = true;
+    }
+  return have ? best.episode : -1;
+}
+}  // namespace
+
+TEST(ExperimentSelection, PicksTheBestScoringTestedActor) {
+  EXPECT_EQ(selected({test(0, 0.5, false), test(2, 0.3, false), test(4, 0.7, false),
+                      test(6, 0.6, false)}),
+            4);
+  // a later actor that only ties the fresh one does not replace it
+  EXPECT_EQ(selected({test(0, 0.5, false), test(2, 0.5, false)}), 0);
+  // nothing better than the fresh actor: the fresh actor
+  EXPECT_EQ(selected({test(0, 0.5, false), test(2, 0.1, false), test(4, -3.0, false)}), 0);
+}
+
+TEST(ExperimentSelection, NeverPrefersAnActorThatFellOverOneThatDidNot) {
+  // a dive: the highest score (fast, then the fall), still not selected
+  EXPECT_EQ(selected({test(0, 0.5, false), test(2, 1e6, true), test(4, 0.4, false)}), 0);
+  EXPECT_EQ(selected({test(0, 1e6, true), test(2, -1e6, false)}), 2);
+  // among falls only, the best score
+  EXPECT_EQ(selected({test(0, -5.0, true), test(2, -1.0, true), test(4, -2.0, true)}), 2);
+  // a fall after walks that did not fall never wins, whatever its order
+  for (int k = 0; k < 4; ++k) {
+    std::vector<TestRecord> ts;
+    for (int i = 0; i < 4; ++i) ts.push_back(test(2 * i, i == k ? 1e9 : 0.1 * i, i == k));
+    const int s = selected(ts);
+    EXPECT_NE(s, 2 * k) << "the fall at " << k << " was selected";
+    EXPECT_EQ(s, k == 3 ? 4 : 6);
+  }
+}
+
+namespace {
+// the learning stage's fold with learn.rollback_after: the episodes after whose test the actor
+// went back to the best
+std::vector<int> rollbacks(const std::vector<double>& scores, int after) {
+  std::vector<TestRecord> tests;
+  std::vector<int> at;
+  TestRecord best;
+  for (std::size_t i = 0; i < scores.size(); ++i) {
+    tests.push_back(test(int(2 * i), scores[i], false));
+    if (i == 0 || better_test(tests.back(), best)) best = tests.back();
+    if (should_roll_back(tests, best.episode, after)) {
+      tests.back().rolled_back = true;
+      at.push_back(tests.back().episode);
+    }
+  }
+  return at;
+}
+}  // namespace
+
+TEST(ExperimentSelection, TheActorGoesBackToTheBestAfterRollbackAfterWorseTestsInARow) {
+  // best at episode 2; three worse tests in a row → back after the third (episode 8); three more
+  // → back again (episode 14); a new best (16) restarts the count
+  EXPECT_EQ(rollbacks({0.1, 0.5, 0.4, 0.3, 0.2, 0.4, 0.3, 0.2, 0.9, 0.1, 0.1}, 3),
+            (std::vector<int>{8, 14}));
+  EXPECT_EQ(rollbacks({0.1, 0.5, 0.4, 0.3, 0.2, 0.4, 0.3, 0.2, 0.9, 0.1, 0.1, 0.1}, 3),
+            (std::vector<int>{8, 14, 22}));
+  // improving all along: never
+  EXPECT_TRUE(rollbacks({0.1, 0.2, 0.3, 0.4, 0.5}, 1).empty());
+  // after 1: every test below the best
+  EXPECT_EQ(rollbacks({0.5, 0.4, 0.6, 0.1, 0.2}, 1), (std::vector<int>{2, 6, 8}));
+  // off
+  EXPECT_TRUE(rollbacks({0.5, 0.1, 0.1, 0.1}, 0).empty());
+  // a checkpoint's test record keeps the flag (a resumed run counts from the same place)
+  TestRecord t = test(4, 0.2, false);
+  t.rolled_back = true;
+  EXPECT_TRUE(TestRecord::from_config(ConfigNode::parse(t.to_json().dump(), "t")).rolled_back);
+  nlohmann::json old = t.to_json();
+  old.erase("rolled_back");  // a record of an older version
+  EXPECT_FALSE(TestRecord::from_config(ConfigNode::parse(old.dump(), "t")).rolled_back);
+}
+
+TEST(ActorResidual, ReadsTheHeadingItTracksFromTheWalksFirstStepAndHoldsItForRepeatSteps) {
+  // a linear actor on the learner's state with the heading feature whose only weight is the
+  // heading's to output 0: μ_0 = half · w · ψ / kHeadingScale
+  const int n = learner_state_dim(true);
+  Standardizer sc = Standardizer::identity(n);
+  sc.scale[n - 1] = kHeadingScale;
+  GaussianActor a(n, 0, Eigen::VectorXd::Constant(8, -0.1), Eigen::VectorXd::Constant(8, 0.1),
+                  Eigen::VectorXd::Constant(8, 0.01), sc);
+  a.init(1, 0.0);
+  a.params().setZero();
+  a.params()[(n - 1) * 8 + 0] = 0.5;  // W(0, heading), column-major
+  const auto actor = std::make_shared<const GaussianActor>(a);
+  Observation o;
+  o.gravity = Eigen::Vector3d(0, 0, -9.81);
+  o.ang_vel = Eigen::Vector3d(0, 0, 0.2);  // turning left at 0.2 rad/s
+  const int repeat = 10;
+  const Residual r = actor_residual(actor, repeat, true);
+  for (int k = 0; k < 100; ++k) {
+    const JointVector got = r(o);
+    // the mean was last taken at call j, after j steps of turning (ψ = 0 at the first call's
+    // frame, as the learning's episodes and tests start)
+    const int j = k - k % repeat;
+    HeadingTracker h;
+    h.heading = 0.2 * 0.01 * j;
+    const JointVector want = expand_action(a.mean(learner_state(o, &h)));
+    ASSERT_LT((got - want).norm(), 1e-12) << "call " << k;
+    if (k == 99) {
+      EXPECT_NEAR(want.cwiseAbs().maxCoeff(), 0.1 * 0.2 * 0.90, 1e-9);
+    }
+  }
+  // a fresh residual (the next walk) starts from its own first step
+  const Residual next = actor_residual(actor, repeat, true);
+  const HeadingTracker h0;
+  EXPECT_LT((next(o) - expand_action(a.mean(learner_state(o, &h0)))).norm(), 1e-12);
+  EXPECT_EQ(next(o), expand_action(a.mean(learner_state(o, &h0))));  // held
+}
