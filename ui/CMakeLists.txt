@@ -1,27 +1,35 @@
-# bipedlab_ui: the Qt widgets of the desktop app — main window, servo table, plots
-# (QCustomPlot), the 3D view (QOpenGLWidget + MuJoCo's renderer), the connection session, and
-# the session log's recording and replay (bipedlab_rec).
+# bipedlab_ui: the Qt widgets of the desktop app — the main window and its controllers
+# (connection, modes, sim controls, recording, replay, state views, status bar), servo table,
+# plots (QCustomPlot), the 3D view (QOpenGLWidget + MuJoCo's renderer), the connection session,
+# and the session log's recording and replay (bipedlab_rec).
 # Only ui/ and app/ may use Qt (the other layers forbid its headers); ui/ uses jobs/ and below,
 # never app/.
 find_package(Qt5 5.15 REQUIRED COMPONENTS Widgets PrintSupport)
 find_package(QCustomPlot REQUIRED)
 
 add_library(bipedlab_ui STATIC
+  connection_controller.cc
   experiment_panel.cc
   feed.cc
   gait_editor.cc
   gui.cc
   main_window.cc
+  mode_controller.cc
   plot_panel.cc
   plot_png.cc
   policy_walker.cc
   recording.cc
+  recording_controller.cc
+  replay_controller.cc
   replay_log.cc
   replay_panel.cc
   robot_scene.cc
   robot_view.cc
   servo_table.cc
   session.cc
+  sim_controls.cc
+  state_views.cc
+  status_bar_controller.cc
 )
 set_target_properties(bipedlab_ui PROPERTIES AUTOMOC ON)
 # Qt's and QCustomPlot's headers come in as system headers (imported targets, /usr/include)

@@ -1,28 +1,30 @@
-// main_window: the desktop application's window — connection panel, mode buttons (STOP on Esc
-// from anywhere), servo table, live plots and the 3D view. A 20 ms timer (tick) drains the
-// state feed and refreshes what changed, so the GUI redraws at ≤ 50 Hz whatever the data rate;
-// nothing on the GUI thread waits for the network.
+// main_window: the desktop application's window — the composition of its panels (the robot
+// panel, the servo table, the live plots, the 3D view, the gait editor, the experiment and
+// replay panels) and of the controllers that run them: connection, modes, simulation
+// controls, recording, replay, the state views and the status bar. A 20 ms timer (tick) drains
+// the state feed and refreshes what changed, so the GUI redraws at ≤ 50 Hz whatever the data
+// rate; nothing on the GUI thread waits for the network.
 #pragma once
 
 #include <QMainWindow>
-#include <QPointer>
 #include <QTimer>
-#include <map>
+#include <chrono>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "ui/connection_controller.h"
 #include "ui/feed.h"
-#include "ui/recording.h"
+#include "ui/mode_controller.h"
+#include "ui/recording_controller.h"
+#include "ui/replay_controller.h"
 #include "ui/session.h"
+#include "ui/sim_controls.h"
+#include "ui/state_views.h"
+#include "ui/status_bar_controller.h"
 
-class QAction;
 class QCheckBox;
-class QComboBox;
 class QDockWidget;
-class QLabel;
-class QLineEdit;
-class QPushButton;
 class QSplitter;
 class QTabWidget;
 
@@ -61,137 +63,128 @@ class MainWindow : public QMainWindow {
   ExperimentPanel* experiment_panel() { return experiment_; }
   PolicyWalker* walker() { return walker_.get(); }
   QTabWidget* tabs() { return tabs_; }
+  // the controllers the window is made of
+  ConnectionController* connection_controller() { return connection_.get(); }
+  ModeController* mode_controller() { return modes_.get(); }
+  SimControls* sim_controls() { return sim_.get(); }
+  RecordingController* recording_controller() { return recording_.get(); }
+  ReplayController* replay_controller() { return replay_.get(); }
+  StatusBarController* status_bar_controller() { return status_.get(); }
+  StateViews* state_views() { return views_.get(); }
+
   // MODE_EXTERNAL: "Walk (learned policy)"
-  QPushButton* mode_button(wire::ModeKind m) { return mode_btn_.at(m); }
-  QPushButton* learn_button() { return learn_btn_; }
-  QLabel* bus_label() { return bus_lbl_; }
-  QLabel* fault_label() { return fault_lbl_; }
-  QLabel* policy_label() { return policy_lbl_; }
-  QLineEdit* address_edit() { return address_; }
-  QLineEdit* key_edit() { return key_; }
-  QComboBox* role_box() { return role_; }
-  QCheckBox* take_over_box() { return force_; }
-  QLabel* link_label() { return link_lbl_; }
-  // connect with what the connection panel says
+  QPushButton* mode_button(wire::ModeKind m) { return modes_->button(m); }
+  QPushButton* learn_button() { return modes_->learn_button(); }
+  QLabel* bus_label() { return connection_->bus_label(); }
+  QLabel* fault_label() { return connection_->fault_label(); }
+  QLabel* policy_label() { return modes_->policy_label(); }
+  QLineEdit* address_edit() { return connection_->address_edit(); }
+  QLineEdit* key_edit() { return connection_->key_edit(); }
+  QComboBox* role_box() { return connection_->role_box(); }
+  QCheckBox* take_over_box() { return connection_->take_over_box(); }
+  QLabel* link_label() { return connection_->link_label(); }
+  // connect with what the connection panel says (while replaying: back to live, which does)
   void connect_robot();
   // send a mode (controller only); STOP from any state
-  void send_mode(wire::ModeKind m);
-  void stop();
+  void send_mode(wire::ModeKind m) { modes_->send_mode(m); }
+  void stop() { modes_->stop(); }
   // load a policy file for "Walk (learned policy)"; false with the error naming the field
-  bool load_policy(const QString& path, QString* why);
+  bool load_policy(const QString& path, QString* why) { return modes_->load_policy(path, why); }
   // "Walk (learned policy)": walk with the loaded policy (controller only)
-  void walk_learned();
+  void walk_learned() { modes_->walk_learned(); }
   // "Learn": show the experiment panel and start its run
   void learn();
 
-  // recording (File → Record session, Ctrl+R): the live session into a session log — every
-  // frame the client receives, every command sent (modes, the learned walk's targets, posture,
-  // gait uploads, servo writes, sim controls), mode changes and the experiment panel's
-  // episodes. false with the reason (the log cannot be created, a replay is open, ...)
-  bool start_recording(const QString& path, QString* why);
+  // recording (File → Record session, Ctrl+R): the live session into a session log
+  // (ui/recording_controller.h); false with the reason (the log cannot be created, a replay
+  // is open, ...)
+  bool start_recording(const QString& path, QString* why) { return recording_->start(path, why); }
   // close the log cleanly (flush, sync); false if the log had failed
-  bool stop_recording();
+  bool stop_recording() { return recording_->stop(); }
   // the Record toggle: a file dialog (default name with the date and time), then record
-  void toggle_recording();
-  bool recording() const { return recorder_ != nullptr; }
-  QString recording_path() const { return rec_path_; }
+  void toggle_recording() { recording_->toggle(); }
+  bool recording() const { return recording_->recording(); }
+  QString recording_path() const { return recording_->path(); }
   // the last recording's failure ("" if none): shown at once in a dialog and the status bar
-  QString recording_error() const { return rec_error_; }
-  QLabel* recording_label() { return rec_lbl_; }
-  QPushButton* record_button() { return rec_btn_; }
-  QAction* record_action() { return rec_act_; }
+  QString recording_error() const { return recording_->error(); }
+  QLabel* recording_label() { return recording_->label(); }
+  QPushButton* record_button() { return recording_->button(); }
+  QAction* record_action() { return recording_->action(); }
 
   // replay (File → Open session log…, --replay FILE): the live connection is closed and the
   // log's frames drive the plots, the 3D view and the servo table at the scrub bar's position.
   // false with the reason (not a log, no frames); a dialog says so when `dialog`
-  bool open_replay(const QString& path, QString* why, bool dialog = false);
+  bool open_replay(const QString& path, QString* why, bool dialog = false) {
+    return replay_->open(path, why, dialog);
+  }
   // back to live (connects as the connection panel says)
-  void close_replay();
-  bool replaying() const { return replaying_; }
-  ReplayPanel* replay_panel() { return replay_; }
+  void close_replay() { replay_->close(); }
+  bool replaying() const { return replay_->replaying(); }
+  ReplayPanel* replay_panel() { return replay_panel_; }
   // wall time of the last log opened (reading its index) and of the last replayed position
   // shown (reading its frames, filling the plots, posing the view), ms
-  double replay_open_ms() const { return replay_open_ms_; }
-  double replay_show_ms() const { return replay_show_ms_; }
+  double replay_open_ms() const { return replay_->open_ms(); }
+  double replay_show_ms() const { return replay_->show_ms(); }
   // the text of the last error dialog the window opened (tests)
-  QString last_dialog() const { return last_dialog_; }
-  bool stale() const { return stale_; }
+  QString last_dialog() const { return status_->last_dialog(); }
+  bool stale() const { return views_->stale(); }
   const LinkStats& stats() const { return stats_; }
-  bool have_frame() const { return have_frame_; }
-  const wire::StateFrame& latest() const { return latest_; }
+  bool have_frame() const { return views_->have_frame(); }
+  const wire::StateFrame& latest() const { return views_->latest(); }
   // GUI-thread time spent in ticks and 3D paints is measured by the benchmark
   long ticks() const { return ticks_; }
   double tick_ms() const { return tick_ms_; }  // wall time in tick(), in total
 
  protected:
   void closeEvent(QCloseEvent* e) override;
-  bool eventFilter(QObject* obj, QEvent* e) override;
 
  private:
+  void make_centre();
+  void make_docks();
   QWidget* make_robot_panel();
+  QWidget* make_log_box();
+  QWidget* make_view_box();
   void make_menus();
+  void wire_controllers();
+  void wire_panels();
+  void wire_gait_editor();
+  void start();
   void tick();
   void update_status();
   void update_link();
-  void update_policy_label();
-  void update_bus();
   void load_settings();
   void save_settings();
-  void sim_fault(int joint, int kind, unsigned bits);
-  void sim_push(double fx, double fy);
-  void sim_reset();
-  void recording_failed(const QString& why);
-  void update_recording();
-  void show_replay(std::size_t index, bool jump);
-  void error_dialog(const QString& title, const QString& text);
 
   WindowOptions opts_;
+  // the session and the learned walk on it
   Session* session_ = nullptr;
+  std::unique_ptr<PolicyWalker> walker_;
+  // the panels
   ServoTable* table_ = nullptr;
   PlotPanel* plots_ = nullptr;
   RobotView* view_ = nullptr;
   GaitEditor* editor_ = nullptr;
   ExperimentPanel* experiment_ = nullptr;
-  std::unique_ptr<PolicyWalker> walker_;
+  ReplayPanel* replay_panel_ = nullptr;
   QTabWidget* tabs_ = nullptr;
   QSplitter* split_ = nullptr;
-  QLineEdit *address_ = nullptr, *key_ = nullptr;
-  QComboBox* role_ = nullptr;
-  QCheckBox* force_ = nullptr;
   QCheckBox* ghost_ = nullptr;
-  QPushButton *connect_btn_ = nullptr, *take_btn_ = nullptr;
-  QLabel *link_lbl_ = nullptr, *msg_lbl_ = nullptr;
-  QLabel *rate_lbl_ = nullptr, *lat_lbl_ = nullptr, *drop_lbl_ = nullptr, *time_lbl_ = nullptr;
-  QLabel *mode_lbl_ = nullptr, *status_lbl_ = nullptr, *robot_lbl_ = nullptr;
-  QLabel *bus_lbl_ = nullptr, *fault_lbl_ = nullptr, *policy_lbl_ = nullptr;
-  QPushButton* learn_btn_ = nullptr;
-  QLabel *sb_link_ = nullptr, *sb_fps_ = nullptr;
-  std::map<wire::ModeKind, QPushButton*> mode_btn_;
-  std::vector<QAction*> sim_actions_;
-  QDockWidget *robot_dock_ = nullptr, *replay_dock_ = nullptr;
-  ReplayPanel* replay_ = nullptr;
-  bool replaying_ = false;
-  std::size_t shown_index_ = 0;
-  bool shown_any_ = false;
-  double replay_open_ms_ = 0.0, replay_show_ms_ = 0.0;
-  std::chrono::steady_clock::time_point last_tick_{};
-  std::shared_ptr<rec::SessionRecorder> recorder_;
-  std::chrono::steady_clock::time_point rec_t0_{};
-  QString rec_path_, rec_error_, last_dialog_;
-  QLabel* rec_lbl_ = nullptr;
-  QPushButton* rec_btn_ = nullptr;
-  QAction *rec_act_ = nullptr, *open_log_act_ = nullptr, *close_log_act_ = nullptr;
+  QDockWidget *robot_dock_ = nullptr, *replay_dock_ = nullptr, *servo_dock_ = nullptr;
+  // the controllers (before the panels' widgets go: they point into them)
+  std::unique_ptr<StatusBarController> status_;
+  std::unique_ptr<ConnectionController> connection_;
+  std::unique_ptr<ModeController> modes_;
+  std::unique_ptr<SimControls> sim_;
+  std::unique_ptr<RecordingController> recording_;
+  std::unique_ptr<StateViews> views_;
+  std::unique_ptr<ReplayController> replay_;
+  // the tick
   QTimer timer_;
   std::vector<wire::StateFrame> frames_;
-  wire::StateFrame latest_;
   LinkStats stats_;
-  bool have_frame_ = false, stale_ = false;
-  int shown_mode_ = -1;
-  bool cal_seen_ = false;       // a frame's calibration status was looked at
-  std::string shown_cal_text_;  // the calibration's end last shown in the status bar
+  std::chrono::steady_clock::time_point last_tick_{};
   long ticks_ = 0;
   double tick_ms_ = 0.0;
-  std::chrono::steady_clock::time_point last_view_{}, last_stop_{};
 };
 
 }  // namespace bipedlab::ui

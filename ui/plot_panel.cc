@@ -37,8 +37,23 @@ const wire::Vec3& est_vec(const wire::Estimate& e, const std::string& which) {
 }  // namespace
 
 PlotPanel::PlotPanel(const RobotDescription& robot, QWidget* parent) : QWidget(parent) {
+  // the bar above the pages, the pages as tabs
   auto* top = new QVBoxLayout(this);
   top->setContentsMargins(0, 0, 0, 0);
+  top->addLayout(make_bar());
+  tabs_ = new QTabWidget();
+  top->addWidget(tabs_, 1);
+  connect(tabs_, &QTabWidget::currentChanged, this, [this] { refresh(); });
+  // the pages and their series
+  add_joint_page(robot);
+  add_imu_page();
+  add_touch_page();
+  add_estimate_page(false);
+  add_estimate_page(true);
+}
+
+QHBoxLayout* PlotPanel::make_bar() {
+  // Series (of the visible page), Pause, the window, and the live / stale note
   auto* bar = new QHBoxLayout();
   pause_ = new QCheckBox("Pause");
   pause_->setToolTip("freeze the plots (data keeps coming in)");
@@ -61,10 +76,8 @@ PlotPanel::PlotPanel(const RobotDescription& robot, QWidget* parent) : QWidget(p
   live_->setMargin(3);
   bar->addWidget(live_);
   set_stale(false);
-  top->addLayout(bar);
-  tabs_ = new QTabWidget();
-  top->addWidget(tabs_, 1);
   connect(series_btn_->menu(), &QMenu::aboutToShow, this, &PlotPanel::fill_menu);
+  // pausing, resuming or a new window redraws every page
   connect(pause_, &QCheckBox::toggled, this, [this] {
     for (auto& p : pages_) p.dirty = true;
   });
@@ -72,8 +85,10 @@ PlotPanel::PlotPanel(const RobotDescription& robot, QWidget* parent) : QWidget(p
     for (auto& p : pages_) p.dirty = true;
     refresh();
   });
-  connect(tabs_, &QTabWidget::currentChanged, this, [this] { refresh(); });
+  return bar;
+}
 
+void PlotPanel::add_joint_page(const RobotDescription& robot) {
   // joints: one rect, the leg joints shown by default
   const int pj = add_page("Joints", {"joint angle (°)"}, false);
   for (int i = 0; i < kNumJoints; ++i) {
@@ -102,6 +117,9 @@ PlotPanel::PlotPanel(const RobotDescription& robot, QWidget* parent) : QWidget(p
         },
         false, Qt::DotLine);
   }
+}
+
+void PlotPanel::add_imu_page() {
   // IMU: gyro and accelerometer
   const int pi = add_page("IMU", {"gyro (°/s)", "accelerometer (m/s²)"}, false);
   for (int a = 0; a < 3; ++a) {
@@ -120,6 +138,9 @@ PlotPanel::PlotPanel(const RobotDescription& robot, QWidget* parent) : QWidget(p
         },
         true);
   }
+}
+
+void PlotPanel::add_touch_page() {
   // touch sensors and the walking phase
   const int pt = add_page("Touch / phase", {"touch (on/off)", "walking phase (estimate)"}, false);
   pages_[static_cast<std::size_t>(pt)].fixed = {{-0.2, 2.6}, {-0.05, 1.05}};
@@ -145,52 +166,55 @@ PlotPanel::PlotPanel(const RobotDescription& robot, QWidget* parent) : QWidget(p
         return true;
       },
       true);
+}
+
+void PlotPanel::add_estimate_page(bool velocity) {
   // the estimates: one rect per axis, IMU-only / kinematic model / fused (/ truth)
-  for (int kind = 0; kind < 2; ++kind) {
-    const QString what = kind == 0 ? "gravity" : "velocity";
-    const QString unit = kind == 0 ? "m/s²" : "m/s";
-    const int pg = add_page(
-        kind == 0 ? "Gravity" : "Velocity",
-        {what + " x (" + unit + ")", what + " y (" + unit + ")", what + " z (" + unit + ")"}, true);
-    for (int a = 0; a < 3; ++a) {
-      const char* suffix[3] = {"_imu", "_km", ""};
-      const char* label[3] = {"IMU only", "kinematic model", "fused"};
-      const QColor col[3] = {kImuOnly, kModel, kFused};
-      for (int e = 0; e < 3; ++e) {
-        const std::string field = what.toStdString() + suffix[e];
-        add_series(
-            what + suffix[e] + "/" + kXyz[a], QString(label[e]) + " " + kXyz[a], pg, a, col[e],
-            [field, a](const wire::StateFrame& f, double& v) {
-              if (!f.estimate().valid()) return false;
-              v = comp(est_vec(f.estimate(), field), a);
-              return true;
-            },
-            true);
-      }
-      // the estimator re-run over a replayed log, over the recorded ones (off until a re-run)
-      for (int e = 0; e < 3; ++e) {
-        add_series(what + suffix[e] + "_re/" + kXyz[a],
-                   QString("re-est. ") + label[e] + " " + kXyz[a], pg, a,
-                   col[e].lighter(e == 2 ? 300 : 140), nullptr, false, Qt::DotLine);
-        series_.back().re_value = [kind, e, a](const Estimate& x, double& v) {
-          if (!x.valid) return false;
-          const NavEstimate& c = e == 0 ? x.imu : e == 1 ? x.model : x.fused;
-          v = (kind == 0 ? c.gravity : c.lin_vel)[a];
-          return true;
-        };
-        QPen pen = series_.back().graph->pen();
-        pen.setWidthF(2.2);
-        series_.back().graph->setPen(pen);
-      }
+  const int kind = velocity ? 1 : 0;
+  const QString what = velocity ? "velocity" : "gravity";
+  const QString unit = velocity ? "m/s" : "m/s²";
+  const int pg = add_page(
+      velocity ? "Velocity" : "Gravity",
+      {what + " x (" + unit + ")", what + " y (" + unit + ")", what + " z (" + unit + ")"}, true);
+  const char* suffix[3] = {"_imu", "_km", ""};
+  const char* label[3] = {"IMU only", "kinematic model", "fused"};
+  const QColor col[3] = {kImuOnly, kModel, kFused};
+  for (int a = 0; a < 3; ++a) {
+    for (int e = 0; e < 3; ++e) {
+      const std::string field = what.toStdString() + suffix[e];
       add_series(
-          what + "_truth/" + kXyz[a], QString("truth (sim) ") + kXyz[a], pg, a, kTruth,
-          [kind, a](const wire::StateFrame& f, double& v) {
-            if (!f.has_truth()) return false;
-            v = comp(kind == 0 ? f.truth().gravity_imu() : f.truth().imu_lin_vel(), a);
+          what + suffix[e] + "/" + kXyz[a], QString(label[e]) + " " + kXyz[a], pg, a, col[e],
+          [field, a](const wire::StateFrame& f, double& v) {
+            if (!f.estimate().valid()) return false;
+            v = comp(est_vec(f.estimate(), field), a);
             return true;
           },
-          true, Qt::DashLine);
+          true);
     }
+    // the estimator re-run over a replayed log, over the recorded ones (off until a re-run)
+    for (int e = 0; e < 3; ++e) {
+      add_series(what + suffix[e] + "_re/" + kXyz[a],
+                 QString("re-est. ") + label[e] + " " + kXyz[a], pg, a,
+                 col[e].lighter(e == 2 ? 300 : 140), nullptr, false, Qt::DotLine);
+      series_.back().re_value = [kind, e, a](const Estimate& x, double& v) {
+        if (!x.valid) return false;
+        const NavEstimate& c = e == 0 ? x.imu : e == 1 ? x.model : x.fused;
+        v = (kind == 0 ? c.gravity : c.lin_vel)[a];
+        return true;
+      };
+      QPen pen = series_.back().graph->pen();
+      pen.setWidthF(2.2);
+      series_.back().graph->setPen(pen);
+    }
+    // the sim's truth, dashed
+    add_series(
+        what + "_truth/" + kXyz[a], QString("truth (sim) ") + kXyz[a], pg, a, kTruth,
+        [kind, a](const wire::StateFrame& f, double& v) {
+          if (!f.has_truth()) return false;
+          v = comp(kind == 0 ? f.truth().gravity_imu() : f.truth().imu_lin_vel(), a);
+          return true;
+        },
+        true, Qt::DashLine);
   }
 }
 

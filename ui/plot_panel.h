@@ -21,6 +21,7 @@ class QCPAxisRect;
 class QCPItemText;
 class QCPLegend;
 class QCheckBox;
+class QHBoxLayout;
 class QLabel;
 class QSpinBox;
 class QTabWidget;
@@ -93,6 +94,11 @@ class PlotPanel : public QWidget {
     bool estimate = false;
     bool dirty = true;
   };
+  QHBoxLayout* make_bar();
+  void add_joint_page(const RobotDescription& robot);
+  void add_imu_page();
+  void add_touch_page();
+  void add_estimate_page(bool velocity);  // gravity, or velocity
   int add_page(const QString& title, const QStringList& rect_labels, bool estimate);
   void add_series(const QString& key, const QString& label, int page, int rect, const QColor& c,
                   std::function<bool(const wire::StateFrame&, double&)> value, bool on,
