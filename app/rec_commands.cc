@@ -81,6 +81,243 @@ void check_output(const std::string& opt, const std::string& path) {
   if (!f) throw UsageError("--" + opt + ": cannot create " + path);
 }
 
+// what `record` was asked for
+struct RecordRequest {
+  std::string out;
+  double duration = 10.0;  // s of robot time
+  std::uint64_t seed = 1;
+  bool remote = false;  // --connect: a resident, not the embedded robot
+  std::string mode;     // "none": observe only
+  std::string estimator;
+};
+
+// how a recording went: the robot time it spans and why it stopped early ("" when it did not)
+struct RecordRun {
+  double t_first = std::numeric_limits<double>::quiet_NaN();
+  double t_last = std::numeric_limits<double>::quiet_NaN();
+  std::string failure;
+};
+
+// the command line of `record`, checked; bad input (exit 2) when it does not fit
+RecordRequest record_request(const Args& args) {
+  RecordRequest rq;
+  rq.out = args.str("out", "");
+  if (rq.out.empty()) throw UsageError("record: --out FILE is required");
+  if (args.positional().size() > 1)
+    throw UsageError("record: unexpected argument '" + args.positional()[1] + "'");
+  rq.duration = args.number("duration", 10.0, 0.01, 7 * 86400.0);
+  rq.seed = std::uint64_t(args.integer("seed", 1, 0, 1LL << 62));
+  rq.remote = args.has("connect");
+  rq.mode = args.choice("mode", rq.remote ? "none" : "gait",
+                        {"none", "relax", "home", "stand", "gait", "stop", "calibrate"});
+  if (args.flag("realtime") && rq.remote)
+    throw UsageError("--realtime: only for the embedded robot (a resident keeps its own time)");
+  if (rq.mode == "none" && !rq.remote && !args.flag("realtime"))
+    throw UsageError(
+        "--mode none: the embedded lockstep robot only moves when stepped; observe it with "
+        "--realtime");
+  if (args.has("seed") && rq.remote) throw UsageError("--seed: only for the embedded robot");
+  rq.estimator = estimator_arg(args);  // refused with --connect
+  return rq;
+}
+
+// the robot to record: the resident of --connect or an embedded simulated robot
+RobotSpec record_robot_spec(const Args& args, const RecordRequest& rq) {
+  RobotSpec spec;
+  spec.connect = args.str("connect", "");
+  spec.key = load_key_arg(args);
+  spec.client_name = "bipedlab-record";
+  spec.lockstep = !args.flag("realtime");
+  spec.seed = rq.seed;
+  spec.estimator = rq.estimator;
+  return spec;
+}
+
+// what the robot is: a short observer connection; false when it cannot connect (said)
+bool probe_server_info(const net::ClientOptions& opts, wire::ServerInfo& info) {
+  net::ClientOptions p = opts;
+  p.controller = false;
+  p.state_stream = false;
+  p.ground_truth = false;
+  net::Client c(p);
+  if (!c.connect()) {
+    std::cerr << "bipedlab: record: cannot connect to the robot at " << opts.host << ":"
+              << opts.port << ": " << c.error() << std::endl;
+    return false;
+  }
+  info = c.server_info();
+  c.close();
+  return true;
+}
+
+// the log's header: the robot, where its frames come from and how they were recorded
+rec::SessionInfo record_session_info(const RobotDescription& robot, const wire::ServerInfo& info,
+                                     const RecordRequest& rq, const std::string& source) {
+  rec::SessionInfo si = rec::SessionInfo::for_robot(robot, "bipedlab record");
+  if (!info.robot_name().empty()) si.robot_name = info.robot_name();
+  if (!info.robot_hash().empty()) si.robot_hash = info.robot_hash();
+  si.source = source;
+  si.meta = {{"mode", rq.mode},
+             {"duration_s", rq.duration},
+             {"backend", info.backend()},
+             {"lockstep", info.lockstep()},
+             {"server_version", info.server_version()}};
+  if (!rq.remote) {
+    si.meta["seed"] = rq.seed;
+    // the estimator the recorded estimates came from (replay-estimator --estimator reproduces it)
+    si.meta["estimator_config"] = estimator_config_of(rq.estimator);
+  }
+  return si;
+}
+
+// the recorder writing --out; bad input when the file cannot be created
+std::unique_ptr<rec::SessionRecorder> open_recorder(const std::string& out,
+                                                    const rec::SessionInfo& si,
+                                                    const wire::ServerInfo& info) {
+  std::unique_ptr<rec::SessionRecorder> recorder;
+  try {
+    recorder = std::make_unique<rec::SessionRecorder>(out, si);
+  } catch (const rec::LogError& e) {
+    throw UsageError(std::string("--out: ") + e.what());
+  }
+  // a failing disk is said at once, not only at the end
+  recorder->writer().on_error(
+      [](const std::string& e) { std::cerr << "bipedlab: record: " << e << std::endl; });
+  recorder->server_info(info);
+  return recorder;
+}
+
+// lockstep: this client steps the robot; every step's frame is recorded. False when it cannot
+// connect (said)
+bool record_lockstep(const Args& args, const RecordRequest& rq, const net::ClientOptions& opts,
+                     rec::SessionRecorder& recorder, RecordRun& run) {
+  std::unique_ptr<ControlLink> inner;
+  try {
+    inner = connect_link(opts, true);
+  } catch (const std::exception& e) {
+    std::cerr << "bipedlab: record: cannot connect to the robot: " << e.what() << std::endl;
+    return false;
+  }
+  RecordingLink link(std::move(inner), recorder);
+  std::string why;
+  wire::StateFrame f;
+  if (!link.send_mode(mode_of(rq.mode), &why)) run.failure = why;
+  double next_say = 1.0;
+  while (run.failure.empty()) {
+    if (!link.step(nullptr, f, &why)) {
+      run.failure = why;
+      break;
+    }
+    if (std::isnan(run.t_first)) run.t_first = f.time();
+    run.t_last = f.time();
+    if (run.t_last - run.t_first >= next_say) {
+      say(args, "t = " + fmt(run.t_last - run.t_first, 1) + " s, " +
+                    std::to_string(recorder.frames()) + " frames, mode " +
+                    rec::mode_text(f.mode()));
+      next_say += 1.0;
+    }
+    if (run.t_last - run.t_first >= rq.duration - 1e-9) break;
+  }
+  return true;
+}
+
+// take the lease and command the mode; "" or why not
+std::string command_mode(net::Client& c, const RecordRequest& rq, rec::SessionRecorder& recorder) {
+  if (!c.is_controller())
+    return "another client holds the controller lease (record with --mode none to observe)";
+  recorder.mode_command(mode_of(rq.mode));
+  std::string why;
+  if (!c.wait_reply(c.send_mode(mode_of(rq.mode)), 2.0, &why))
+    return "the robot refused mode " + rq.mode + ": " + why;
+  return "";
+}
+
+// a stream: every StateFrame the client receives is recorded on its I/O thread. False when it
+// cannot connect (said)
+bool record_stream(const Args& args, const RecordRequest& rq, const net::ClientOptions& opts,
+                   rec::SessionRecorder& recorder, RecordRun& run) {
+  const bool command = rq.mode != "none";
+  net::ClientOptions o = opts;
+  o.controller = command;
+  // declared before the client: its I/O thread (the callback) never outlives them
+  std::mutex mu;
+  std::condition_variable cv;
+  std::uint64_t seen = 0;
+  net::Client c(o);
+  c.on_state([&](const wire::StateFrame& f, net::Clock::time_point) {
+    recorder.state(f);
+    std::lock_guard<std::mutex> lk(mu);
+    if (std::isnan(run.t_first)) run.t_first = f.time();
+    run.t_last = f.time();
+    ++seen;
+    cv.notify_all();
+  });
+  if (!c.connect()) {
+    std::cerr << "bipedlab: record: cannot connect to the robot at " << opts.host << ":"
+              << opts.port << ": " << c.error() << std::endl;
+    return false;
+  }
+  if (command) run.failure = command_mode(c, rq, recorder);
+  std::unique_lock<std::mutex> lk(mu);
+  double next_say = 1.0;
+  while (run.failure.empty()) {
+    const std::uint64_t before = seen;
+    cv.wait_for(lk, std::chrono::seconds(3), [&] {
+      const double span = run.t_last - run.t_first;
+      return seen > before && (span >= next_say || span >= rq.duration);
+    });
+    if (seen == before) {
+      run.failure = c.connected() ? "no state frames from the robot for 3 s" : "connection lost";
+      break;
+    }
+    const double span = run.t_last - run.t_first;
+    if (span >= rq.duration - 1e-9) break;
+    if (span >= next_say) {
+      lk.unlock();
+      say(args, "t = " + fmt(span, 1) + " s, " + std::to_string(recorder.frames()) + " frames");
+      lk.lock();
+      next_say += 1.0;
+    }
+  }
+  lk.unlock();
+  c.close();
+  return true;
+}
+
+// close the log, emit the report, say what was written; the exit status
+int finish_record(const Args& args, const RecordRequest& rq, const std::string& source,
+                  rec::SessionRecorder& recorder, const RecordRun& run,
+                  std::chrono::steady_clock::time_point wall0) {
+  const bool ok = recorder.close();
+  const rec::WriterStats st = recorder.stats();
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  nlohmann::json report = {{"command", "record"},
+                           {"out", rq.out},
+                           {"source", source},
+                           {"mode", rq.mode},
+                           {"frames", recorder.frames()},
+                           {"records", st.records},
+                           {"bytes", st.bytes_written},
+                           {"records_lost", st.lost},
+                           {"duration_s", std::isnan(run.t_first) ? 0.0 : run.t_last - run.t_first},
+                           {"wall_seconds", wall_s},
+                           {"ok", ok && run.failure.empty()}};
+  if (!ok) report["error"] = recorder.error();
+  if (!run.failure.empty()) report["failure"] = run.failure;
+  emit_report(report, args);
+  if (!ok) return 1;  // the error handler said why
+  say(args, "wrote " + rq.out + ": " + std::to_string(recorder.frames()) + " frames, " +
+                std::to_string(st.records) + " records, " + std::to_string(st.bytes_written) +
+                " bytes");
+  if (!run.failure.empty()) {
+    std::cerr << "bipedlab: record: " << run.failure << " (the log holds what came before)"
+              << std::endl;
+    return 1;
+  }
+  return 0;
+}
+
 }  // namespace
 
 const char* rec_commands_usage() {
@@ -103,193 +340,29 @@ Session logs (docs/session-log.md):
 }
 
 int cmd_record(const Args& args) {
-  const std::string out = args.str("out", "");
-  if (out.empty()) throw UsageError("record: --out FILE is required");
-  if (args.positional().size() > 1)
-    throw UsageError("record: unexpected argument '" + args.positional()[1] + "'");
-  const double duration = args.number("duration", 10.0, 0.01, 7 * 86400.0);
-  const auto seed = std::uint64_t(args.integer("seed", 1, 0, 1LL << 62));
-  const bool remote = args.has("connect");
-  const std::string mode_s =
-      args.choice("mode", remote ? "none" : "gait",
-                  {"none", "relax", "home", "stand", "gait", "stop", "calibrate"});
-  if (args.flag("realtime") && remote)
-    throw UsageError("--realtime: only for the embedded robot (a resident keeps its own time)");
-  if (mode_s == "none" && !remote && !args.flag("realtime"))
-    throw UsageError(
-        "--mode none: the embedded lockstep robot only moves when stepped; observe it with "
-        "--realtime");
-  if (args.has("seed") && remote) throw UsageError("--seed: only for the embedded robot");
-  const std::string estimator = estimator_arg(args);  // refused with --connect
-  RobotSpec spec;
-  spec.connect = args.str("connect", "");
-  spec.key = load_key_arg(args);
-  spec.client_name = "bipedlab-record";
-  spec.lockstep = !args.flag("realtime");
-  spec.seed = seed;
-  spec.estimator = estimator;
+  const RecordRequest rq = record_request(args);
+  const RobotSpec spec = record_robot_spec(args, rq);
+  // the robot, what it is, and the log it is recorded to
   const RobotDescription robot = RobotDescription::load(RobotDescription::default_path());
   RobotHandle h = start_robot(spec);
   net::ClientOptions opts = h.client;
   opts.ground_truth = true;
-  std::string source = h.source;
-  // what the robot is: a short observer connection
+  const std::string source = h.source;
   wire::ServerInfo info;
-  {
-    net::ClientOptions p = opts;
-    p.controller = false;
-    p.state_stream = false;
-    p.ground_truth = false;
-    net::Client c(p);
-    if (!c.connect()) {
-      std::cerr << "bipedlab: record: cannot connect to the robot at " << opts.host << ":"
-                << opts.port << ": " << c.error() << std::endl;
-      return 1;
-    }
-    info = c.server_info();
-    c.close();
-  }
-  rec::SessionInfo si = rec::SessionInfo::for_robot(robot, "bipedlab record");
-  if (!info.robot_name().empty()) si.robot_name = info.robot_name();
-  if (!info.robot_hash().empty()) si.robot_hash = info.robot_hash();
-  si.source = source;
-  si.meta = {{"mode", mode_s},
-             {"duration_s", duration},
-             {"backend", info.backend()},
-             {"lockstep", info.lockstep()},
-             {"server_version", info.server_version()}};
-  if (!remote) {
-    si.meta["seed"] = seed;
-    // the estimator the recorded estimates came from (replay-estimator --estimator reproduces it)
-    si.meta["estimator_config"] = estimator_config_of(estimator);
-  }
-  std::unique_ptr<rec::SessionRecorder> recorder;
-  try {
-    recorder = std::make_unique<rec::SessionRecorder>(out, si);
-  } catch (const rec::LogError& e) {
-    throw UsageError(std::string("--out: ") + e.what());
-  }
-  // a failing disk is said at once, not only at the end
-  recorder->writer().on_error(
-      [](const std::string& e) { std::cerr << "bipedlab: record: " << e << std::endl; });
-  recorder->server_info(info);
+  if (!probe_server_info(opts, info)) return 1;
+  std::unique_ptr<rec::SessionRecorder> recorder =
+      open_recorder(rq.out, record_session_info(robot, info, rq, source), info);
   const auto wall0 = std::chrono::steady_clock::now();
-  const bool command = mode_s != "none";
-  double t_first = std::numeric_limits<double>::quiet_NaN(), t_last = t_first;
-  std::string failure;
-  say(args, "recording " + fmt(duration, 1) + " s of " + source + " to " + out +
-                (command ? " (mode " + mode_s + ")" : " (observing)"));
-  if (info.lockstep() && command) {
-    // lockstep: this client steps the robot; every step's frame is recorded
-    std::unique_ptr<ControlLink> inner;
-    try {
-      inner = connect_link(opts, true);
-    } catch (const std::exception& e) {
-      std::cerr << "bipedlab: record: cannot connect to the robot: " << e.what() << std::endl;
-      return 1;
-    }
-    RecordingLink link(std::move(inner), *recorder);
-    std::string why;
-    wire::StateFrame f;
-    if (!link.send_mode(mode_of(mode_s), &why)) failure = why;
-    double next_say = 1.0;
-    while (failure.empty()) {
-      if (!link.step(nullptr, f, &why)) {
-        failure = why;
-        break;
-      }
-      if (std::isnan(t_first)) t_first = f.time();
-      t_last = f.time();
-      if (t_last - t_first >= next_say) {
-        say(args, "t = " + fmt(t_last - t_first, 1) + " s, " + std::to_string(recorder->frames()) +
-                      " frames, mode " + rec::mode_text(f.mode()));
-        next_say += 1.0;
-      }
-      if (t_last - t_first >= duration - 1e-9) break;
-    }
-  } else {
-    // a stream: every StateFrame the client receives is recorded on its I/O thread
-    net::ClientOptions o = opts;
-    o.controller = command;
-    // declared before the client: its I/O thread (the callback) never outlives them
-    std::mutex mu;
-    std::condition_variable cv;
-    std::uint64_t seen = 0;
-    net::Client c(o);
-    c.on_state([&](const wire::StateFrame& f, net::Clock::time_point) {
-      recorder->state(f);
-      std::lock_guard<std::mutex> lk(mu);
-      if (std::isnan(t_first)) t_first = f.time();
-      t_last = f.time();
-      ++seen;
-      cv.notify_all();
-    });
-    if (!c.connect()) {
-      std::cerr << "bipedlab: record: cannot connect to the robot at " << opts.host << ":"
-                << opts.port << ": " << c.error() << std::endl;
-      return 1;
-    }
-    if (command) {
-      if (!c.is_controller()) {
-        failure = "another client holds the controller lease (record with --mode none to observe)";
-      } else {
-        recorder->mode_command(mode_of(mode_s));
-        std::string why;
-        if (!c.wait_reply(c.send_mode(mode_of(mode_s)), 2.0, &why))
-          failure = "the robot refused mode " + mode_s + ": " + why;
-      }
-    }
-    std::unique_lock<std::mutex> lk(mu);
-    double next_say = 1.0;
-    while (failure.empty()) {
-      const std::uint64_t before = seen;
-      cv.wait_for(lk, std::chrono::seconds(3), [&] {
-        return seen > before && (t_last - t_first >= next_say || t_last - t_first >= duration);
-      });
-      if (seen == before) {
-        failure = c.connected() ? "no state frames from the robot for 3 s" : "connection lost";
-        break;
-      }
-      const double span = t_last - t_first;
-      if (span >= duration - 1e-9) break;
-      if (span >= next_say) {
-        lk.unlock();
-        say(args, "t = " + fmt(span, 1) + " s, " + std::to_string(recorder->frames()) + " frames");
-        lk.lock();
-        next_say += 1.0;
-      }
-    }
-    lk.unlock();
-    c.close();
-  }
-  const bool ok = recorder->close();
-  const rec::WriterStats st = recorder->stats();
-  const double wall_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  nlohmann::json report = {{"command", "record"},
-                           {"out", out},
-                           {"source", source},
-                           {"mode", mode_s},
-                           {"frames", recorder->frames()},
-                           {"records", st.records},
-                           {"bytes", st.bytes_written},
-                           {"records_lost", st.lost},
-                           {"duration_s", std::isnan(t_first) ? 0.0 : t_last - t_first},
-                           {"wall_seconds", wall_s},
-                           {"ok", ok && failure.empty()}};
-  if (!ok) report["error"] = recorder->error();
-  if (!failure.empty()) report["failure"] = failure;
-  emit_report(report, args);
-  if (!ok) return 1;  // the error handler said why
-  say(args, "wrote " + out + ": " + std::to_string(recorder->frames()) + " frames, " +
-                std::to_string(st.records) + " records, " + std::to_string(st.bytes_written) +
-                " bytes");
-  if (!failure.empty()) {
-    std::cerr << "bipedlab: record: " << failure << " (the log holds what came before)"
-              << std::endl;
-    return 1;
-  }
-  return 0;
+  const bool command = rq.mode != "none";
+  say(args, "recording " + fmt(rq.duration, 1) + " s of " + source + " to " + rq.out +
+                (command ? " (mode " + rq.mode + ")" : " (observing)"));
+  // lockstep: this client steps the robot; otherwise it records the stream
+  RecordRun run;
+  const bool connected = info.lockstep() && command
+                             ? record_lockstep(args, rq, opts, *recorder, run)
+                             : record_stream(args, rq, opts, *recorder, run);
+  if (!connected) return 1;
+  return finish_record(args, rq, source, *recorder, run, wall0);
 }
 
 int cmd_export(const Args& args) {

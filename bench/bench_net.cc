@@ -8,6 +8,8 @@
 #include "core/cli.h"
 #include "jobs/embedded_robot.h"
 #include "jobs/probe.h"
+#include "net/client.h"
+#include "net/lockstep_client.h"
 
 using namespace bipedlab;
 using Clk = std::chrono::steady_clock;

@@ -419,13 +419,8 @@ void DynamixelBackend::enter_fault(const std::string& why, double t) {
         last_.servos[static_cast<std::size_t>(j)].present_position;
 }
 
-Result DynamixelBackend::read(RawState& state) {
-  if (!active_) {
-    std::lock_guard<std::mutex> lk(text_mu_);
-    error_ = "dynamixel: read while not active";
-    return Result::kError;
-  }
-  // the 10 ms tick; a late cycle is counted and the schedule restarts from now
+// the 10 ms tick; a late cycle is counted and the schedule restarts from now. The robot time
+double DynamixelBackend::tick() {
   std::this_thread::sleep_until(next_tick_);
   const auto now = Clock::now();
   if (now - next_tick_ > std::chrono::duration<double>(kControlPeriod)) {
@@ -434,28 +429,12 @@ Result DynamixelBackend::read(RawState& state) {
   }
   next_tick_ +=
       std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(kControlPeriod));
-  const double t = std::chrono::duration<double>(now - t0_).count();
+  return std::chrono::duration<double>(now - t0_).count();
+}
 
-  // operator requests
-  if (clear_request_.exchange(false) && faulted_) {
-    faulted_ = false;
-    {
-      std::lock_guard<std::mutex> lk(text_mu_);
-      fault_.clear();
-    }
-    failures_.fill(0);
-    fade_t0_ = t;  // fade the torque in again from where the robot is
-    for (std::size_t j = 0; j < static_cast<std::size_t>(kNumJoints); ++j) servo_limit_[j] = 0;
-    // the measured posture, never a goal computed while faulted; torque enable and limits stay
-    // as the newest command has them (relax: off)
-    const ServoCommand newest = cmd_;
-    cmd_ = ServoCommand::hold(robot_, joint_angles(robot_, last_));
-    if (have_cmd_) {
-      cmd_.torque_enable = newest.torque_enable;
-      cmd_.torque_limit = newest.torque_limit;
-    }
-    prev_cmd_ = cmd_;
-  }
+// the operator's requests: leave the fault state, lift latched error actions
+void DynamixelBackend::take_requests(double t) {
+  if (clear_request_.exchange(false) && faulted_) leave_fault(t);
   const int rec = recover_request_.exchange(-2);
   if (rec != -2) {
     std::lock_guard<std::mutex> lk(text_mu_);
@@ -466,19 +445,46 @@ Result DynamixelBackend::read(RawState& state) {
       }
     if (rec == -1) relax_all_ = false;
   }
+}
 
-  // the command of this cycle, after the safety rules
-  ServoCommand eff = cmd_;
-  const bool relax_all = relax_all_;
-  if (faulted_) {
-    for (std::size_t j = 0; j < static_cast<std::size_t>(kNumJoints); ++j) {
-      eff.goal_position[j] = hold_goal_[j];
-      eff.moving_speed[j] = sent_speed_[j];
-      eff.torque_enable[j] = sent_enable_[j];
-    }
-    if (t - fault_t0_ >= cfg_.servo.fault_hold_s && cfg_.servo.fault_action == FaultAction::kRelax)
-      eff.torque_enable.fill(false);
+void DynamixelBackend::leave_fault(double t) {
+  faulted_ = false;
+  {
+    std::lock_guard<std::mutex> lk(text_mu_);
+    fault_.clear();
   }
+  failures_.fill(0);
+  fade_t0_ = t;  // fade the torque in again from where the robot is
+  for (std::size_t j = 0; j < static_cast<std::size_t>(kNumJoints); ++j) servo_limit_[j] = 0;
+  // the measured posture, never a goal computed while faulted; torque enable and limits stay
+  // as the newest command has them (relax: off)
+  const ServoCommand newest = cmd_;
+  cmd_ = ServoCommand::hold(robot_, joint_angles(robot_, last_));
+  if (have_cmd_) {
+    cmd_.torque_enable = newest.torque_enable;
+    cmd_.torque_limit = newest.torque_limit;
+  }
+  prev_cmd_ = cmd_;
+}
+
+// the command of this cycle, after the safety rules: faulted, hold the last measured posture,
+// then the fault action
+ServoCommand DynamixelBackend::safe_command(double t) const {
+  ServoCommand eff = cmd_;
+  if (!faulted_) return eff;
+  for (std::size_t j = 0; j < static_cast<std::size_t>(kNumJoints); ++j) {
+    eff.goal_position[j] = hold_goal_[j];
+    eff.moving_speed[j] = sent_speed_[j];
+    eff.torque_enable[j] = sent_enable_[j];
+  }
+  if (t - fault_t0_ >= cfg_.servo.fault_hold_s && cfg_.servo.fault_action == FaultAction::kRelax)
+    eff.torque_enable.fill(false);
+  return eff;
+}
+
+// each bus's job for this cycle: what changed of the goals, speeds, enables and (faded in)
+// torque limits
+void DynamixelBackend::prepare_jobs(const ServoCommand& eff, bool relax_all, double t) {
   const double fade = cfg_.servo.torque_fade_s > 0
                           ? std::clamp((t - fade_t0_) / cfg_.servo.torque_fade_s, 0.0, 1.0)
                           : 1.0;
@@ -509,11 +515,10 @@ Result DynamixelBackend::read(RawState& state) {
       }
     }
   }
-  prev_cmd_ = cmd_;
+}
 
-  // the buses run their cycle while this thread reads the IMU and the touch sensors
-  start_cycle();
-  RawState st = last_;
+// the IMU and the touch sensors into st; a failed read keeps the previous sample (counted)
+void DynamixelBackend::read_sensors(RawState& st) {
   if (imu_) {
     Eigen::Vector3d g, a;
     if (imu_->read(g, a, nullptr)) {
@@ -531,11 +536,11 @@ Result DynamixelBackend::read(RawState& state) {
     else
       ++touch_errors_;
   }
-  if (!wait_cycle()) {
-    std::lock_guard<std::mutex> lk(text_mu_);
-    error_ = "dynamixel: a bus thread did not finish its cycle within 2 s";
-    return Result::kError;
-  }
+}
+
+// the buses' readings into st, with the safety rules on what they say; the reason to enter the
+// fault state, or ""
+std::string DynamixelBackend::check_buses(RawState& st, double t) {
   std::string why;
   for (auto& w : workers_) {
     decode(*w, st, t);
@@ -565,6 +570,31 @@ Result DynamixelBackend::read(RawState& state) {
               " consecutive failed exchanges (last: " + comm_name(w->readings[k].comm) + ")";
     }
   }
+  return why;
+}
+
+Result DynamixelBackend::read(RawState& state) {
+  if (!active_) {
+    std::lock_guard<std::mutex> lk(text_mu_);
+    error_ = "dynamixel: read while not active";
+    return Result::kError;
+  }
+  const double t = tick();
+  take_requests(t);
+  // the command of this cycle, after the safety rules, becomes the buses' jobs
+  const ServoCommand eff = safe_command(t);
+  prepare_jobs(eff, relax_all_, t);
+  prev_cmd_ = cmd_;
+  // the buses run their cycle while this thread reads the IMU and the touch sensors
+  start_cycle();
+  RawState st = last_;
+  read_sensors(st);
+  if (!wait_cycle()) {
+    std::lock_guard<std::mutex> lk(text_mu_);
+    error_ = "dynamixel: a bus thread did not finish its cycle within 2 s";
+    return Result::kError;
+  }
+  const std::string why = check_buses(st, t);
   st.time = t;
   st.cycle = cycle_++;
   last_ = st;

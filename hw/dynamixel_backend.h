@@ -115,6 +115,14 @@ class DynamixelBackend final : public RobotBackend {
   // start one cycle on every bus / wait for all of them (the barrier); false if a bus is stuck
   void start_cycle();
   bool wait_cycle();
+  // the steps of read(), in order
+  double tick();
+  void take_requests(double t);
+  void leave_fault(double t);
+  ServoCommand safe_command(double t) const;
+  void prepare_jobs(const ServoCommand& eff, bool relax_all, double t);
+  void read_sensors(RawState& st);
+  std::string check_buses(RawState& st, double t);
   void decode(const Worker& w, RawState& st, double t);
   void enter_fault(const std::string& why, double t);
   double cycle_budget_ms(const Worker& w) const;

@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include "net/convert.h"
+#include "net/lockstep_client.h"
 
 namespace bipedlab {
 

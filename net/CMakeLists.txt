@@ -21,8 +21,10 @@ set_target_properties(bipedlab_wire PROPERTIES POSITION_INDEPENDENT_CODE ON)
 add_library(bipedlab_net STATIC
   auth.cc
   client.cc
+  command_messages.cc
   convert.cc
   frame.cc
+  lockstep_client.cc
   server.cc
 )
 target_link_libraries(bipedlab_net PUBLIC bipedlab_core bipedlab_wire Boost::boost

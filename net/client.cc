@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "net/auth.h"
+#include "net/command_messages.h"
 #include "net/frame.h"
 
 namespace bipedlab::net {
@@ -55,9 +56,6 @@ struct Client::Impl : std::enable_shared_from_this<Client::Impl> {
   bool have_state = false;
   wire::StateFrame state;
   std::map<std::uint32_t, std::pair<bool, std::string>> replies;  // seq → (ok, text)
-  std::uint32_t step_seq = 0;
-  bool step_done = false;
-  wire::StateFrame step_state;
   std::uint64_t received = 0, reconnects = 0;
   std::uint32_t seq = 0;
   std::uint32_t auth_seq = 0, sub_seq = 0;
@@ -260,10 +258,6 @@ struct Client::Impl : std::enable_shared_from_this<Client::Impl> {
         state = s;
         have_state = true;
         controller = s.controller();
-        if (step_seq && s.last_command_seq() >= step_seq) {
-          step_state = s;
-          step_done = true;
-        }
         cb = callback;
         cv.notify_all();
       }
@@ -272,7 +266,9 @@ struct Client::Impl : std::enable_shared_from_this<Client::Impl> {
     return true;
   }
 
+  // every heartbeat_s while ready (0: never)
   void heartbeat() {
+    if (opts.heartbeat_s <= 0) return;
     auto self = shared_from_this();
     hb_timer.expires_after(std::chrono::microseconds(static_cast<long>(opts.heartbeat_s * 1e6)));
     hb_timer.async_wait([self](const boost::system::error_code& ec) {
@@ -407,28 +403,19 @@ bool Client::wait_state(std::uint64_t after_cycle, wire::StateFrame& out, double
 }
 
 std::uint32_t Client::send_mode(wire::ModeKind mode) {
-  wire::ModeCommand m;
-  m.set_mode(mode);
-  return impl_->send(MsgType::kModeCommand, m);
+  return impl_->send(MsgType::kModeCommand, mode_command(mode));
 }
 
 std::uint32_t Client::send_targets(const JointVector& q, double expiry) {
-  wire::JointTargets t;
-  for (int i = 0; i < kNumJoints; ++i) t.add_q_rad(q[i]);
-  t.set_expiry(expiry);
-  return impl_->send(MsgType::kJointTargets, t);
+  return impl_->send(MsgType::kJointTargets, joint_targets(q, expiry));
 }
 
 std::uint32_t Client::send_posture(const JointVector& q) {
-  wire::PostureUpload p;
-  for (int i = 0; i < kNumJoints; ++i) p.add_q_rad(q[i]);
-  return impl_->send(MsgType::kPostureUpload, p);
+  return impl_->send(MsgType::kPostureUpload, posture_upload(q));
 }
 
 std::uint32_t Client::send_gait(const std::string& gait_json) {
-  wire::GaitUpload g;
-  g.set_json(gait_json);
-  return impl_->send(MsgType::kGaitUpload, g);
+  return impl_->send(MsgType::kGaitUpload, gait_upload(gait_json));
 }
 
 std::uint32_t Client::send_servo_write(const wire::ServoWrite& w) {
@@ -440,10 +427,7 @@ std::uint32_t Client::send_sim_control(const wire::SimControl& c) {
 }
 
 std::uint32_t Client::send_fault_recovery(int joint) {
-  wire::FaultRecovery r;
-  r.set_all_servos(joint < 0);
-  r.set_joint(joint < 0 ? 0u : static_cast<std::uint32_t>(joint));
-  return impl_->send(MsgType::kFaultRecovery, r);
+  return impl_->send(MsgType::kFaultRecovery, fault_recovery(joint));
 }
 
 bool Client::wait_reply(std::uint32_t seq, double timeout_s, std::string* why) {
@@ -467,49 +451,6 @@ bool Client::wait_reply(std::uint32_t seq, double timeout_s, std::string* why) {
   return ok;
 }
 
-bool Client::step(const JointVector* targets, double expiry, wire::StateFrame& out,
-                  double timeout_s) {
-  wire::LockstepStep st;
-  if (targets) {
-    for (int i = 0; i < kNumJoints; ++i) st.mutable_targets()->add_q_rad((*targets)[i]);
-    st.mutable_targets()->set_expiry(expiry);
-  }
-  st.set_steps(1);
-  std::uint32_t seq;
-  {
-    std::lock_guard<std::mutex> lk(impl_->mu);
-    impl_->step_done = false;
-    impl_->step_seq = 0;
-  }
-  // register the sequence number before the frame can be answered
-  {
-    std::lock_guard<std::mutex> lk(impl_->mu);
-    if (impl_->phase != Impl::Phase::kReady) return false;
-    seq = ++impl_->seq;
-    impl_->step_seq = seq;
-  }
-  auto im = impl_;
-  auto frame = std::make_shared<std::string>(
-      encode_frame(MsgType::kLockstepStep, seq, st.SerializeAsString()));
-  asio::post(im->io, [im, frame] { im->write(frame); });
-  std::unique_lock<std::mutex> lk(impl_->mu);
-  bool ok = impl_->cv.wait_for(lk, std::chrono::duration<double>(timeout_s), [&] {
-    return impl_->step_done || impl_->replies.count(seq) || impl_->phase == Impl::Phase::kFailed ||
-           impl_->phase == Impl::Phase::kClosed;
-  });
-  impl_->step_seq = 0;
-  if (!ok || !impl_->step_done) {
-    auto it = impl_->replies.find(seq);
-    if (it != impl_->replies.end()) {
-      impl_->err = it->second.second;
-      impl_->replies.erase(it);
-    }
-    return false;
-  }
-  out = impl_->step_state;
-  return true;
-}
-
 std::uint64_t Client::frames_received() const {
   std::lock_guard<std::mutex> lk(impl_->mu);
   return impl_->received;
@@ -518,178 +459,6 @@ std::uint64_t Client::frames_received() const {
 std::uint64_t Client::reconnects() const {
   std::lock_guard<std::mutex> lk(impl_->mu);
   return impl_->reconnects;
-}
-
-}  // namespace bipedlab::net
-
-namespace bipedlab::net {
-
-struct LockstepClient::Impl {
-  asio::io_context io;
-  tcp::socket sock{io};
-  FrameDecoder dec;
-  std::array<char, 65536> buf{};
-  std::uint32_t seq = 0;
-  std::string pending;  // frames to send with the next step
-  std::map<std::uint32_t, std::pair<bool, std::string>> replies;
-
-  std::string frame(MsgType t, const google::protobuf::MessageLite& m) {
-    return encode_frame(t, ++seq, m.SerializeAsString());
-  }
-  // the next frame, blocking up to the deadline
-  bool next(Frame& f, Clock::time_point deadline, std::string& err) {
-    while (!dec.next(f)) {
-      if (dec.error() != FrameError::kNone) {
-        err = std::string("bad frame from the server: ") + frame_error_text(dec.error());
-        return false;
-      }
-      if (Clock::now() > deadline) {
-        err = "timed out waiting for the server";
-        return false;
-      }
-      boost::system::error_code ec;
-      std::size_t n = sock.read_some(asio::buffer(buf), ec);
-      if (ec) {
-        err = "connection closed: " + ec.message();
-        return false;
-      }
-      dec.feed(buf.data(), n);
-    }
-    return true;
-  }
-};
-
-LockstepClient::LockstepClient(ClientOptions opts) : impl_(new Impl), opts_(std::move(opts)) {}
-
-LockstepClient::~LockstepClient() { close(); }
-
-void LockstepClient::close() {
-  boost::system::error_code ig;
-  impl_->sock.close(ig);
-}
-
-bool LockstepClient::connect(double timeout_s) {
-  Impl& im = *impl_;
-  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                           std::chrono::duration<double>(timeout_s));
-  boost::system::error_code ec;
-  tcp::resolver res(im.io);
-  auto eps = res.resolve(opts_.host, std::to_string(opts_.port), ec);
-  if (!ec) asio::connect(im.sock, eps, ec);
-  if (ec) {
-    error_ =
-        "cannot connect to " + opts_.host + ":" + std::to_string(opts_.port) + ": " + ec.message();
-    return false;
-  }
-  im.sock.set_option(tcp::no_delay(true), ec);
-  auto fail = [&](const std::string& why) {
-    error_ = why;
-    close();
-    return false;
-  };
-  auto expect = [&](MsgType want, Frame& f) {
-    if (!im.next(f, deadline, error_)) return false;
-    if (f.type == MsgType::kError) {
-      wire::Error e;
-      e.ParseFromString(f.payload);
-      error_ = "server: " + e.text();
-      return false;
-    }
-    if (f.type != want) {
-      error_ = std::string("expected ") + type_name(want) + ", got " + type_name(f.type);
-      return false;
-    }
-    return true;
-  };
-  wire::Hello h;
-  h.set_protocol_version(kProtocolVersion);
-  h.set_client_name(opts_.name);
-  asio::write(im.sock, asio::buffer(im.frame(MsgType::kHello, h)), ec);
-  Frame f;
-  if (ec || !expect(MsgType::kServerInfo, f) || !info_.ParseFromString(f.payload))
-    return fail(error_.empty() ? "handshake failed" : error_);
-  if (!info_.lockstep()) return fail("the resident does not run in lockstep (--lockstep)");
-  wire::AuthResponse r;
-  r.set_hmac(auth_hmac(opts_.key, info_.nonce(), info_.session_id()));
-  wire::Subscribe s;
-  s.set_role(wire::ROLE_CONTROLLER);
-  s.set_force(opts_.force);
-  s.set_ground_truth(opts_.ground_truth);
-  s.set_state_stream(false);
-  std::string out = im.frame(MsgType::kAuthResponse, r) + im.frame(MsgType::kSubscribe, s);
-  asio::write(im.sock, asio::buffer(out), ec);
-  if (ec || !expect(MsgType::kAck, f) || !expect(MsgType::kAck, f)) return fail(error_);
-  return true;
-}
-
-std::uint32_t LockstepClient::send_mode(wire::ModeKind mode) {
-  wire::ModeCommand m;
-  m.set_mode(mode);
-  impl_->pending += impl_->frame(MsgType::kModeCommand, m);
-  return impl_->seq;
-}
-
-std::uint32_t LockstepClient::send_sim_control(const wire::SimControl& c) {
-  impl_->pending += impl_->frame(MsgType::kSimControl, c);
-  return impl_->seq;
-}
-
-bool LockstepClient::step(const JointVector* targets, double expiry, wire::StateFrame& out,
-                          double timeout_s) {
-  Impl& im = *impl_;
-  wire::LockstepStep st;
-  if (targets) {
-    for (int i = 0; i < kNumJoints; ++i) st.mutable_targets()->add_q_rad((*targets)[i]);
-    st.mutable_targets()->set_expiry(expiry);
-  }
-  st.set_steps(1);
-  // a heartbeat keeps the watchdog content in steps without targets; all in one write
-  wire::Heartbeat hb;
-  std::string bytes = std::move(im.pending) + im.frame(MsgType::kHeartbeat, hb);
-  im.pending.clear();
-  bytes += im.frame(MsgType::kLockstepStep, st);
-  const std::uint32_t step_seq = im.seq;
-  boost::system::error_code ec;
-  asio::write(im.sock, asio::buffer(bytes), ec);
-  if (ec) {
-    error_ = "send failed: " + ec.message();
-    return false;
-  }
-  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                           std::chrono::duration<double>(timeout_s));
-  Frame f;
-  while (im.next(f, deadline, error_)) {
-    if (f.type == MsgType::kAck) {
-      wire::Ack a;
-      a.ParseFromString(f.payload);
-      im.replies[a.ack_seq()] = {true, a.text()};
-    } else if (f.type == MsgType::kError) {
-      wire::Error e;
-      e.ParseFromString(f.payload);
-      im.replies[e.ack_seq()] = {false, e.text()};
-      if (e.ack_seq() == step_seq || e.closing()) {
-        error_ = "server: " + e.text();
-        return false;
-      }
-    } else if (f.type == MsgType::kStateFrame) {
-      if (!out.ParseFromString(f.payload)) {
-        error_ = "a StateFrame does not parse";
-        return false;
-      }
-      if (out.last_command_seq() >= step_seq) return true;
-    }
-  }
-  return false;
-}
-
-bool LockstepClient::reply(std::uint32_t seq, std::string* why) const {
-  auto it = impl_->replies.find(seq);
-  if (it == impl_->replies.end()) {
-    if (why) *why = "no reply yet";
-    return false;
-  }
-  if (why) *why = it->second.second;
-  return it->second.first;
 }
 
 }  // namespace bipedlab::net

@@ -1,7 +1,8 @@
-// client: the client library of the wire protocol, for the app and the learner. It connects,
-// authenticates, subscribes, sends heartbeats on its own and (optionally) reconnects with
-// backoff. Every public method is thread-safe: call it from a GUI or a learning thread; the
-// state callback runs on the client's own I/O thread.
+// client: the streaming client library of the wire protocol, for the app and the learner. It
+// connects, authenticates, subscribes, sends heartbeats on its own and (optionally) reconnects
+// with backoff. Every public method is thread-safe: call it from a GUI or a learning thread; the
+// state callback runs on the client's own I/O thread. To step a lockstep resident, use
+// LockstepClient (net/lockstep_client.h).
 #pragma once
 
 #include <chrono>
@@ -15,23 +16,10 @@
 
 #include "core/robot.h"
 #include "net/bipedlab.pb.h"
+#include "net/client_options.h"
 
 namespace bipedlab::net {
 
-struct ClientOptions {
-  std::string host = "127.0.0.1";
-  std::uint16_t port = 7450;
-  std::string key;            // the shared key (raw bytes)
-  bool controller = false;    // ask for the controller lease
-  bool force = false;         // take the lease from a live controller
-  bool ground_truth = false;  // receive the simulator's ground truth
-  bool state_stream = true;   // receive a StateFrame every control step
-  bool reconnect = false;     // reconnect with backoff (0.1 s doubling to 5 s) when dropped
-  double heartbeat_s = 0.05;  // heartbeat period (the controller's watchdog needs < 0.1 s)
-  std::string name = "bipedlab-client";
-};
-
-using Clock = std::chrono::steady_clock;
 using StateCallback = std::function<void(const wire::StateFrame&, Clock::time_point received)>;
 
 class Client {
@@ -69,10 +57,6 @@ class Client {
   std::uint32_t send_fault_recovery(int joint = -1);
   // wait for the Ack (true) or Error (false, text in *why) of a command
   bool wait_reply(std::uint32_t seq, double timeout_s, std::string* why = nullptr);
-  // lockstep: advance the robot by one control step (external targets optional) and return
-  // the StateFrame that follows it
-  bool step(const JointVector* targets, double expiry, wire::StateFrame& out,
-            double timeout_s = 2.0);
 
   // statistics
   std::uint64_t frames_received() const;
@@ -85,41 +69,5 @@ class Client {
 
 // "HOST:PORT" → host, port; false if malformed
 bool parse_host_port(const std::string& s, std::string& host, std::uint16_t& port);
-
-}  // namespace bipedlab::net
-
-namespace bipedlab::net {
-
-// a synchronous client for lockstep experiments: no thread of its own, the caller's thread
-// writes each step and reads its reply (one round trip per control step). Not thread-safe:
-// one thread drives it. It takes the controller lease.
-class LockstepClient {
- public:
-  explicit LockstepClient(ClientOptions opts);
-  ~LockstepClient();
-  // connect, authenticate, subscribe as controller (no stream); false with error()
-  bool connect(double timeout_s = 5.0);
-  void close();
-  std::string error() const { return error_; }
-  const wire::ServerInfo& server_info() const { return info_; }
-
-  // queue a command; it is sent with the next step and applied before that step
-  std::uint32_t send_mode(wire::ModeKind mode);
-  std::uint32_t send_sim_control(const wire::SimControl& c);
-  // advance one control step (with external targets, if given) and read the StateFrame after
-  // it; replies to queued commands are collected on the way (reply())
-  bool step(const JointVector* targets, double expiry, wire::StateFrame& out,
-            double timeout_s = 2.0);
-  // the reply to a command sent before the last step: true Ack, false Error (text in *why) or
-  // no reply yet
-  bool reply(std::uint32_t seq, std::string* why = nullptr) const;
-
- private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
-  ClientOptions opts_;
-  wire::ServerInfo info_;
-  std::string error_;
-};
 
 }  // namespace bipedlab::net

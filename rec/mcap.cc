@@ -211,169 +211,257 @@ struct Cursor {
   }
 };
 
-}  // namespace
+// the Statistics record, as read
+struct Stats {
+  bool have = false;
+  std::uint64_t messages = 0, schemas = 0, channels = 0;
+  std::map<std::uint16_t, std::uint64_t> counts;
+};
 
-McapCheck check_mcap(const std::string& path) {
+// one check of one file: its bytes, what was found so far and the walk's state. Every step
+// returns "" or the first structural problem
+struct Checker {
+  std::string b;  // the whole file
   McapCheck r;
-  auto fail = [&](const std::string& why) {
-    r.ok = false;
-    r.error = why;
-    return r;
-  };
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return fail("cannot open " + path);
-  std::string b((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (b.size() < 16 + 9 + 29) return fail("too short for an MCAP file");
-  if (b.compare(0, 8, kMcapMagic, 8) != 0) return fail("no MCAP magic at the start");
-  if (b.compare(b.size() - 8, 8, kMcapMagic, 8) != 0) return fail("no MCAP magic at the end");
-  const std::size_t end = b.size() - 8;
-  // the Footer: the last record before the trailing magic (1 + 8 + 20 bytes)
-  const std::size_t footer_at = end - 29;
-  if (static_cast<std::uint8_t>(b[footer_at]) != mcap_op::kFooter)
-    return fail("no Footer record before the trailing magic");
-  Cursor fc{b, footer_at + 1, end};
-  if (fc.u(8) != 20) return fail("Footer length is not 20");
-  const std::uint64_t summary_start = fc.u(8), summary_offset_start = fc.u(8);
-  const auto summary_crc = static_cast<std::uint32_t>(fc.u(4));
-  // walk every record from the Header to the Footer
-  std::size_t p = 8;
-  bool first = true, in_summary = false;
+  // from the Footer
+  std::size_t footer_at = 0;
+  std::uint64_t summary_start = 0, summary_offset_start = 0;
+  std::uint32_t summary_crc = 0;
+  // the walk
+  bool in_summary = false;
   std::uint64_t data_end_at = 0;
   std::uint32_t data_end_crc = 0;
-  struct Stats {
-    bool have = false;
-    std::uint64_t messages = 0, schemas = 0, channels = 0;
-    std::map<std::uint16_t, std::uint64_t> counts;
-  } stats;
+  Stats stats;
   std::vector<std::tuple<std::uint8_t, std::uint64_t, std::uint64_t>> offsets;
   std::map<std::uint8_t, std::pair<std::uint64_t, std::uint64_t>>
       summary_groups;  // op → start, len
   std::uint8_t last_summary_op = 0;
-  while (p < footer_at) {
-    if (p + 9 > footer_at) return fail("record header cut at byte " + std::to_string(p));
-    const auto op = static_cast<std::uint8_t>(b[p]);
-    Cursor lc{b, p + 1, footer_at};
-    const std::uint64_t len = lc.u(8);
-    const std::size_t body = p + 9;
-    if (len > footer_at - body)
-      return fail("record at byte " + std::to_string(p) + " (opcode " + std::to_string(op) +
-                  ") has length " + std::to_string(len) + " past the Footer");
-    if (first && op != mcap_op::kHeader) return fail("the first record is not a Header");
-    first = false;
-    ++r.records[op];
-    Cursor c{b, body, body + static_cast<std::size_t>(len)};
-    if (op == mcap_op::kDataEnd) {
-      if (in_summary) return fail("a second Data End");
-      data_end_at = p;
-      data_end_crc = static_cast<std::uint32_t>(c.u(4));
-      in_summary = true;
-      if (summary_start != 0 && summary_start != body + len)
-        return fail("Footer summary_start does not follow Data End");
-    } else if (op == mcap_op::kSchema) {
-      const auto id = static_cast<std::uint16_t>(c.u(2));
-      c.str();
-      const std::string enc = c.str(), data = c.str();
-      if (!c.ok || id == 0) return fail("bad Schema record at byte " + std::to_string(p));
-      if (!in_summary) {
-        r.schemas[id] = data;
-      } else if (!r.schemas.count(id) || r.schemas[id] != data) {
-        return fail("summary Schema " + std::to_string(id) + " differs from the data section's");
-      }
-    } else if (op == mcap_op::kChannel) {
-      const auto id = static_cast<std::uint16_t>(c.u(2));
-      const auto schema = static_cast<std::uint16_t>(c.u(2));
-      const std::string topic = c.str();
-      c.str();
-      const std::string map = c.str();
-      if (!c.ok) return fail("bad Channel record at byte " + std::to_string(p));
-      if (schema != 0 && !r.schemas.count(schema))
-        return fail("Channel " + topic + " refers to an unknown schema " + std::to_string(schema));
-      if (!in_summary) {
-        r.topics[id] = topic;
-        r.channel_schema[id] = schema;
-      } else if (!r.topics.count(id) || r.topics[id] != topic) {
-        return fail("summary Channel " + std::to_string(id) + " differs from the data section's");
-      }
-    } else if (op == mcap_op::kMessage) {
-      if (in_summary) return fail("a Message in the summary section");
-      const auto ch = static_cast<std::uint16_t>(c.u(2));
-      c.u(4);
-      c.u(8);
-      c.u(8);
-      if (!c.ok) return fail("short Message record at byte " + std::to_string(p));
-      if (!r.topics.count(ch))
-        return fail("a Message on unknown channel " + std::to_string(ch) + " at byte " +
-                    std::to_string(p));
-      const std::string data = b.substr(c.p, c.end - c.p);
-      if (nlohmann::json::parse(data, nullptr, false).is_discarded())
-        return fail("Message at byte " + std::to_string(p) + " on " + r.topics[ch] +
-                    " is not JSON");
-      ++r.messages[ch];
-      ++r.message_count;
-    } else if (op == mcap_op::kStatistics) {
-      stats.have = true;
-      stats.messages = c.u(8);
-      stats.schemas = c.u(2);
-      stats.channels = c.u(4);
-      c.u(4);
-      c.u(4);
-      c.u(4);
-      c.u(8);
-      c.u(8);
-      const std::uint64_t mlen = c.u(4);
-      const std::size_t mend = c.p + mlen;
-      if (!c.ok || mend > c.end) return fail("bad Statistics record");
-      while (c.p < mend) {
-        const auto id = static_cast<std::uint16_t>(c.u(2));
-        stats.counts[id] = c.u(8);
-      }
-      if (!c.ok || c.p != mend) return fail("bad Statistics channel_message_counts");
-    } else if (op == mcap_op::kSummaryOffset) {
-      const auto gop = static_cast<std::uint8_t>(c.u(1));
-      const std::uint64_t gs = c.u(8), gl = c.u(8);
-      if (!c.ok) return fail("bad Summary Offset record");
-      if (summary_offset_start == 0 || p < summary_offset_start)
-        return fail("a Summary Offset before Footer summary_offset_start");
-      offsets.emplace_back(gop, gs, gl);
-    } else if (op == mcap_op::kFooter) {
-      return fail("a Footer before the end");
+
+  std::string load(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) return "cannot open " + path;
+    b.assign((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    return "";
+  }
+
+  // the magic at both ends and the Footer: the last record before the trailing magic
+  std::string footer() {
+    if (b.size() < 16 + 9 + 29) return "too short for an MCAP file";
+    if (b.compare(0, 8, kMcapMagic, 8) != 0) return "no MCAP magic at the start";
+    if (b.compare(b.size() - 8, 8, kMcapMagic, 8) != 0) return "no MCAP magic at the end";
+    const std::size_t end = b.size() - 8;
+    footer_at = end - 29;  // 1 + 8 + 20 bytes
+    if (static_cast<std::uint8_t>(b[footer_at]) != mcap_op::kFooter)
+      return "no Footer record before the trailing magic";
+    Cursor fc{b, footer_at + 1, end};
+    if (fc.u(8) != 20) return "Footer length is not 20";
+    summary_start = fc.u(8);
+    summary_offset_start = fc.u(8);
+    summary_crc = static_cast<std::uint32_t>(fc.u(4));
+    return "";
+  }
+
+  // every record from the Header to the Footer
+  std::string walk() {
+    std::size_t p = 8;
+    bool first = true;
+    while (p < footer_at) {
+      if (p + 9 > footer_at) return "record header cut at byte " + std::to_string(p);
+      const auto op = static_cast<std::uint8_t>(b[p]);
+      Cursor lc{b, p + 1, footer_at};
+      const std::uint64_t len = lc.u(8);
+      const std::size_t body = p + 9;
+      if (len > footer_at - body)
+        return "record at byte " + std::to_string(p) + " (opcode " + std::to_string(op) +
+               ") has length " + std::to_string(len) + " past the Footer";
+      if (first && op != mcap_op::kHeader) return "the first record is not a Header";
+      first = false;
+      ++r.records[op];
+      Cursor c{b, body, body + static_cast<std::size_t>(len)};
+      std::string why = record(op, c, p);
+      if (why.empty() && in_summary && op != mcap_op::kDataEnd && op != mcap_op::kSummaryOffset)
+        why = group(op, p, body + len);
+      if (!why.empty()) return why;
+      p = body + static_cast<std::size_t>(len);
     }
-    if (in_summary && op != mcap_op::kDataEnd && op != mcap_op::kSummaryOffset) {
-      if (op != last_summary_op && summary_groups.count(op))
-        return fail("summary records of opcode " + std::to_string(op) + " are not grouped");
-      auto& g = summary_groups[op];
-      if (op != last_summary_op) g.first = p;
-      g.second = body + len - g.first;
-      last_summary_op = op;
+    if (p != footer_at) return "records do not end at the Footer";
+    if (data_end_at == 0) return "no Data End record";
+    return "";
+  }
+
+  // one record at byte p, its body in c
+  std::string record(std::uint8_t op, Cursor& c, std::size_t p) {
+    switch (op) {
+      case mcap_op::kDataEnd:
+        return data_end(c, p);
+      case mcap_op::kSchema:
+        return schema(c, p);
+      case mcap_op::kChannel:
+        return channel(c, p);
+      case mcap_op::kMessage:
+        return message(c, p);
+      case mcap_op::kStatistics:
+        return statistics(c);
+      case mcap_op::kSummaryOffset:
+        return summary_offset(c, p);
+      case mcap_op::kFooter:
+        return "a Footer before the end";
+      default:
+        return "";
     }
-    p = body + static_cast<std::size_t>(len);
   }
-  if (p != footer_at) return fail("records do not end at the Footer");
-  if (data_end_at == 0) return fail("no Data End record");
-  if (data_end_crc != 0) {
-    if (crc32(b.data(), data_end_at) != data_end_crc) return fail("Data End CRC mismatch");
-    r.data_crc_checked = true;
+
+  // Data End: the data section's CRC; the summary section follows it
+  std::string data_end(Cursor& c, std::size_t p) {
+    if (in_summary) return "a second Data End";
+    data_end_at = p;
+    data_end_crc = static_cast<std::uint32_t>(c.u(4));
+    in_summary = true;
+    if (summary_start != 0 && summary_start != c.end)
+      return "Footer summary_start does not follow Data End";
+    return "";
   }
-  if (summary_start != 0 && summary_crc != 0) {
-    if (crc32(b.data() + summary_start, footer_at + 1 + 8 + 16 - summary_start) != summary_crc)
-      return fail("Footer summary CRC mismatch");
-    r.summary_crc_checked = true;
+
+  // a Schema: new in the data section, repeated unchanged in the summary
+  std::string schema(Cursor& c, std::size_t p) {
+    const auto id = static_cast<std::uint16_t>(c.u(2));
+    c.str();
+    const std::string enc = c.str(), data = c.str();
+    if (!c.ok || id == 0) return "bad Schema record at byte " + std::to_string(p);
+    if (!in_summary) {
+      r.schemas[id] = data;
+    } else if (!r.schemas.count(id) || r.schemas[id] != data) {
+      return "summary Schema " + std::to_string(id) + " differs from the data section's";
+    }
+    return "";
   }
-  for (const auto& [op, gs, gl] : offsets) {
-    const auto it = summary_groups.find(op);
-    if (it == summary_groups.end() || it->second.first != gs || it->second.second != gl)
-      return fail("Summary Offset of opcode " + std::to_string(op) + " does not match its group");
+
+  // a Channel on a known schema: new in the data section, repeated unchanged in the summary
+  std::string channel(Cursor& c, std::size_t p) {
+    const auto id = static_cast<std::uint16_t>(c.u(2));
+    const auto schema = static_cast<std::uint16_t>(c.u(2));
+    const std::string topic = c.str();
+    c.str();
+    const std::string map = c.str();
+    if (!c.ok) return "bad Channel record at byte " + std::to_string(p);
+    if (schema != 0 && !r.schemas.count(schema))
+      return "Channel " + topic + " refers to an unknown schema " + std::to_string(schema);
+    if (!in_summary) {
+      r.topics[id] = topic;
+      r.channel_schema[id] = schema;
+    } else if (!r.topics.count(id) || r.topics[id] != topic) {
+      return "summary Channel " + std::to_string(id) + " differs from the data section's";
+    }
+    return "";
   }
-  if (offsets.size() != summary_groups.size())
-    return fail("not every summary group has a Summary Offset");
-  if (stats.have) {
-    if (stats.messages != r.message_count) return fail("Statistics message_count is wrong");
-    if (stats.schemas != r.schemas.size()) return fail("Statistics schema_count is wrong");
-    if (stats.channels != r.topics.size()) return fail("Statistics channel_count is wrong");
-    if (stats.counts != r.messages) return fail("Statistics channel_message_counts are wrong");
+
+  // a Message: in the data section, on a known channel, a JSON document
+  std::string message(Cursor& c, std::size_t p) {
+    if (in_summary) return "a Message in the summary section";
+    const auto ch = static_cast<std::uint16_t>(c.u(2));
+    c.u(4);
+    c.u(8);
+    c.u(8);
+    if (!c.ok) return "short Message record at byte " + std::to_string(p);
+    if (!r.topics.count(ch))
+      return "a Message on unknown channel " + std::to_string(ch) + " at byte " + std::to_string(p);
+    const std::string data = b.substr(c.p, c.end - c.p);
+    if (nlohmann::json::parse(data, nullptr, false).is_discarded())
+      return "Message at byte " + std::to_string(p) + " on " + r.topics[ch] + " is not JSON";
+    ++r.messages[ch];
+    ++r.message_count;
+    return "";
   }
-  r.ok = true;
-  return r;
+
+  // Statistics: the counts, checked against what the walk found at the end
+  std::string statistics(Cursor& c) {
+    stats.have = true;
+    stats.messages = c.u(8);
+    stats.schemas = c.u(2);
+    stats.channels = c.u(4);
+    c.u(4);
+    c.u(4);
+    c.u(4);
+    c.u(8);
+    c.u(8);
+    const std::uint64_t mlen = c.u(4);
+    const std::size_t mend = c.p + mlen;
+    if (!c.ok || mend > c.end) return "bad Statistics record";
+    while (c.p < mend) {
+      const auto id = static_cast<std::uint16_t>(c.u(2));
+      stats.counts[id] = c.u(8);
+    }
+    if (!c.ok || c.p != mend) return "bad Statistics channel_message_counts";
+    return "";
+  }
+
+  // a Summary Offset, after Footer summary_offset_start; matched to its group at the end
+  std::string summary_offset(Cursor& c, std::size_t p) {
+    const auto gop = static_cast<std::uint8_t>(c.u(1));
+    const std::uint64_t gs = c.u(8), gl = c.u(8);
+    if (!c.ok) return "bad Summary Offset record";
+    if (summary_offset_start == 0 || p < summary_offset_start)
+      return "a Summary Offset before Footer summary_offset_start";
+    offsets.emplace_back(gop, gs, gl);
+    return "";
+  }
+
+  // a summary record from byte p to `end`: records of one opcode stand together
+  std::string group(std::uint8_t op, std::size_t p, std::uint64_t end) {
+    if (op != last_summary_op && summary_groups.count(op))
+      return "summary records of opcode " + std::to_string(op) + " are not grouped";
+    auto& g = summary_groups[op];
+    if (op != last_summary_op) g.first = p;
+    g.second = end - g.first;
+    last_summary_op = op;
+    return "";
+  }
+
+  // Data End's CRC and the Footer's summary CRC, where the writer gave them
+  std::string crcs() {
+    if (data_end_crc != 0) {
+      if (crc32(b.data(), data_end_at) != data_end_crc) return "Data End CRC mismatch";
+      r.data_crc_checked = true;
+    }
+    if (summary_start != 0 && summary_crc != 0) {
+      if (crc32(b.data() + summary_start, footer_at + 1 + 8 + 16 - summary_start) != summary_crc)
+        return "Footer summary CRC mismatch";
+      r.summary_crc_checked = true;
+    }
+    return "";
+  }
+
+  // every Summary Offset points at its group, and the Statistics count what is there
+  std::string summary() {
+    for (const auto& [op, gs, gl] : offsets) {
+      const auto it = summary_groups.find(op);
+      if (it == summary_groups.end() || it->second.first != gs || it->second.second != gl)
+        return "Summary Offset of opcode " + std::to_string(op) + " does not match its group";
+    }
+    if (offsets.size() != summary_groups.size())
+      return "not every summary group has a Summary Offset";
+    if (stats.have) {
+      if (stats.messages != r.message_count) return "Statistics message_count is wrong";
+      if (stats.schemas != r.schemas.size()) return "Statistics schema_count is wrong";
+      if (stats.channels != r.topics.size()) return "Statistics channel_count is wrong";
+      if (stats.counts != r.messages) return "Statistics channel_message_counts are wrong";
+    }
+    return "";
+  }
+};
+
+}  // namespace
+
+McapCheck check_mcap(const std::string& path) {
+  Checker c;
+  std::string why = c.load(path);
+  if (why.empty()) why = c.footer();
+  if (why.empty()) why = c.walk();
+  if (why.empty()) why = c.crcs();
+  if (why.empty()) why = c.summary();
+  c.r.ok = why.empty();
+  c.r.error = why;
+  return c.r;
 }
 
 }  // namespace bipedlab::rec

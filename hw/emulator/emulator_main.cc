@@ -58,17 +58,23 @@ bool parse_ids(const std::string& s, std::vector<int>& out) {
     if (id < 0 || id > 253) return false;
   return !out.empty();
 }
-}  // namespace
 
-int main(int argc, char** argv) {
-  std::vector<std::vector<int>> buses;
-  EmulatorOptions base;
+// what the command line asks for
+struct Options {
+  std::vector<std::vector<int>> buses;  // servo IDs per bus
+  EmulatorOptions base;                 // shared by every bus
   std::string pty_file, link;
-  double duration = 0;
-  auto bad = [](const std::string& m) {
-    std::cerr << "bipedlab-bus-emulator: " << m << std::endl;
-    return 2;
-  };
+  double duration = 0;  // s; 0: until stopped
+};
+
+// bad arguments: say why, exit status 2
+int bad(const std::string& m) {
+  std::cerr << "bipedlab-bus-emulator: " << m << std::endl;
+  return 2;
+}
+
+// the options; -1 to go on, else the exit status (--help, bad arguments)
+int parse_args(int argc, char** argv, Options& o) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&](std::string& v) {
@@ -84,29 +90,29 @@ int main(int argc, char** argv) {
       } else if (a == "--bus") {
         std::vector<int> ids;
         if (!value(v) || !parse_ids(v, ids)) return bad("--bus: expected IDs like 1,3,5 or 1-9");
-        buses.push_back(ids);
+        o.buses.push_back(ids);
       } else if (a == "--bioloid") {
-        buses.push_back({1, 3, 5, 7, 9, 11, 13, 15, 17});
-        buses.push_back({2, 4, 6, 8, 10, 12, 14, 16, 18});
+        o.buses.push_back({1, 3, 5, 7, 9, 11, 13, 15, 17});
+        o.buses.push_back({2, 4, 6, 8, 10, 12, 14, 16, 18});
       } else if (a == "--turnaround-us") {
         if (!value(v)) return bad("--turnaround-us: expected a number");
-        base.turnaround_us = std::stod(v);
-        if (base.turnaround_us < 0 || base.turnaround_us > 1e6)
+        o.base.turnaround_us = std::stod(v);
+        if (o.base.turnaround_us < 0 || o.base.turnaround_us > 1e6)
           return bad("--turnaround-us: expected 0..1000000");
       } else if (a == "--no-wire-time") {
-        base.wire_time = false;
+        o.base.wire_time = false;
       } else if (a == "--position") {
         if (!value(v)) return bad("--position: expected 0..1023");
-        base.initial_position = std::stoi(v);
-        if (base.initial_position < 0 || base.initial_position > 1023)
+        o.base.initial_position = std::stoi(v);
+        if (o.base.initial_position < 0 || o.base.initial_position > 1023)
           return bad("--position: expected 0..1023");
       } else if (a == "--link") {
-        if (!value(link)) return bad("--link: expected a path prefix");
+        if (!value(o.link)) return bad("--link: expected a path prefix");
       } else if (a == "--pty-file") {
-        if (!value(pty_file)) return bad("--pty-file: expected a file");
+        if (!value(o.pty_file)) return bad("--pty-file: expected a file");
       } else if (a == "--duration") {
         if (!value(v)) return bad("--duration: expected seconds");
-        duration = std::stod(v);
+        o.duration = std::stod(v);
       } else {
         return bad("unknown option '" + a + "' (see --help)");
       }
@@ -114,36 +120,117 @@ int main(int argc, char** argv) {
       return bad(a + ": bad value '" + v + "'");
     }
   }
-  if (buses.empty()) return bad("no bus: give --bus IDS or --bioloid");
-  std::vector<std::unique_ptr<BusEmulator>> emus;
-  std::ostringstream lines;
-  for (std::size_t b = 0; b < buses.size(); ++b) {
-    EmulatorOptions o = base;
-    o.ids = buses[b];
-    if (!link.empty()) o.symlink = link + std::to_string(b + 1);
+  if (o.buses.empty()) return bad("no bus: give --bus IDS or --bioloid");
+  return -1;
+}
+
+using Emulators = std::vector<std::unique_ptr<BusEmulator>>;
+
+// one emulator per bus on its pty; false when a pty cannot be opened (said). `lines`: the
+// "bus N PATH" lines
+bool start_buses(const Options& opt, Emulators& emus, std::string& lines) {
+  std::ostringstream out;
+  for (std::size_t b = 0; b < opt.buses.size(); ++b) {
+    EmulatorOptions o = opt.base;
+    o.ids = opt.buses[b];
+    if (!opt.link.empty()) o.symlink = opt.link + std::to_string(b + 1);
     auto e = std::make_unique<BusEmulator>(o);
     std::string err;
     if (!e->start(&err)) {
       std::cerr << err << std::endl;
-      return 1;
+      return false;
     }
-    lines << "bus " << (b + 1) << " " << e->path() << "\n";
+    out << "bus " << (b + 1) << " " << e->path() << "\n";
     emus.push_back(std::move(e));
   }
-  std::cout << lines.str() << std::flush;
-  if (!pty_file.empty()) {
-    std::ofstream tmp(pty_file + ".tmp");
-    tmp << lines.str();
-    tmp.close();
-    std::rename((pty_file + ".tmp").c_str(), pty_file.c_str());
+  lines = out.str();
+  return true;
+}
+
+// the "bus N PATH" lines on stdout and, written atomically, to --pty-file
+void publish(const std::string& lines, const std::string& pty_file) {
+  std::cout << lines << std::flush;
+  if (pty_file.empty()) return;
+  std::ofstream tmp(pty_file + ".tmp");
+  tmp << lines;
+  tmp.close();
+  std::rename((pty_file + ".tmp").c_str(), pty_file.c_str());
+}
+
+// the emulator of the bus that holds servo `id`, or null
+BusEmulator* bus_of(const Emulators& emus, int id) {
+  for (auto& e : emus)
+    if (e->has(id)) return e.get();
+  return nullptr;
+}
+
+// every bus's counters, one line each
+void print_stats(const Emulators& emus) {
+  for (std::size_t b = 0; b < emus.size(); ++b) {
+    auto s = emus[b]->stats();
+    std::cout << "bus " << b + 1 << " packets " << s.packets << " bad " << s.bad_packets
+              << " replies " << s.replies << " sync_writes " << s.sync_writes << std::endl;
   }
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
-  auto find = [&](int id) -> BusEmulator* {
-    for (auto& e : emus)
-      if (e->has(id)) return e.get();
-    return nullptr;
-  };
+}
+
+// a fault command on servo `id` with value `val`; false if `cmd` is unknown
+bool set_fault(BusEmulator& e, const std::string& cmd, int id, int val) {
+  if (cmd == "silent")
+    e.set_silent(id, val != 0);
+  else if (cmd == "checksum")
+    e.set_bad_checksum(id, val);
+  else if (cmd == "error")
+    e.set_error_bits(id, static_cast<std::uint8_t>(val));
+  else if (cmd == "temp")
+    e.set_temperature(id, val);
+  else if (cmd == "voltage")
+    e.set_voltage(id, val);
+  else if (cmd == "truncate")
+    e.set_truncate(id, val);
+  else
+    return false;
+  return true;
+}
+
+// one command line from stdin; false on 'quit'
+bool run_command(const std::string& line, const Emulators& emus) {
+  std::istringstream in(line);
+  std::string cmd;
+  long x = 0, y = 0;
+  in >> cmd;
+  if (cmd.empty()) return true;
+  if (cmd == "quit") return false;
+  if (cmd == "stats") {
+    print_stats(emus);
+    return true;
+  }
+  if (!(in >> x)) {
+    std::cerr << "bipedlab-bus-emulator: '" << cmd << "': expected a number" << std::endl;
+    return true;
+  }
+  if (cmd == "close") {
+    if (x >= 1 && static_cast<std::size_t>(x) <= emus.size())
+      emus[static_cast<std::size_t>(x - 1)]->close_pty();
+    std::cout << "closed bus " << x << std::endl;
+    return true;
+  }
+  in >> y;
+  BusEmulator* e = bus_of(emus, static_cast<int>(x));
+  if (!e) {
+    std::cerr << "bipedlab-bus-emulator: no servo ID " << x << std::endl;
+    return true;
+  }
+  const int id = static_cast<int>(x), val = static_cast<int>(y);
+  if (!set_fault(*e, cmd, id, val)) {
+    std::cerr << "bipedlab-bus-emulator: unknown command '" << cmd << "'" << std::endl;
+    return true;
+  }
+  std::cout << "ok " << cmd << " " << id << std::endl;
+  return true;
+}
+
+// serve until a signal, 'quit' or the duration; commands from stdin while it is open
+void serve(const Emulators& emus, double duration) {
   const auto t0 = std::chrono::steady_clock::now();
   bool stdin_open = true;
   std::string buf;
@@ -166,60 +253,29 @@ int main(int argc, char** argv) {
     buf.append(c, static_cast<std::size_t>(n));
     std::size_t nl;
     while ((nl = buf.find('\n')) != std::string::npos) {
-      std::istringstream in(buf.substr(0, nl));
+      const std::string line = buf.substr(0, nl);
       buf.erase(0, nl + 1);
-      std::string cmd;
-      long x = 0, y = 0;
-      in >> cmd;
-      if (cmd.empty()) continue;
-      if (cmd == "quit") {
+      if (!run_command(line, emus)) {
         g_stop = true;
         break;
       }
-      if (cmd == "stats") {
-        for (std::size_t b = 0; b < emus.size(); ++b) {
-          auto s = emus[b]->stats();
-          std::cout << "bus " << b + 1 << " packets " << s.packets << " bad " << s.bad_packets
-                    << " replies " << s.replies << " sync_writes " << s.sync_writes << std::endl;
-        }
-        continue;
-      }
-      if (!(in >> x)) {
-        std::cerr << "bipedlab-bus-emulator: '" << cmd << "': expected a number" << std::endl;
-        continue;
-      }
-      if (cmd == "close") {
-        if (x >= 1 && static_cast<std::size_t>(x) <= emus.size())
-          emus[static_cast<std::size_t>(x - 1)]->close_pty();
-        std::cout << "closed bus " << x << std::endl;
-        continue;
-      }
-      in >> y;
-      BusEmulator* e = find(static_cast<int>(x));
-      if (!e) {
-        std::cerr << "bipedlab-bus-emulator: no servo ID " << x << std::endl;
-        continue;
-      }
-      const int id = static_cast<int>(x), val = static_cast<int>(y);
-      if (cmd == "silent")
-        e->set_silent(id, val != 0);
-      else if (cmd == "checksum")
-        e->set_bad_checksum(id, val);
-      else if (cmd == "error")
-        e->set_error_bits(id, static_cast<std::uint8_t>(val));
-      else if (cmd == "temp")
-        e->set_temperature(id, val);
-      else if (cmd == "voltage")
-        e->set_voltage(id, val);
-      else if (cmd == "truncate")
-        e->set_truncate(id, val);
-      else {
-        std::cerr << "bipedlab-bus-emulator: unknown command '" << cmd << "'" << std::endl;
-        continue;
-      }
-      std::cout << "ok " << cmd << " " << id << std::endl;
     }
   }
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options opt;
+  const int status = parse_args(argc, argv, opt);
+  if (status >= 0) return status;
+  // the buses on their ptys, announced; then serve until stopped
+  Emulators emus;
+  std::string lines;
+  if (!start_buses(opt, emus, lines)) return 1;
+  publish(lines, opt.pty_file);
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  serve(emus, opt.duration);
   for (auto& e : emus) e->stop();
   return 0;
 }

@@ -3,7 +3,7 @@
 
 #include <string>
 
-#include "net/client.h"
+#include "net/client_options.h"
 
 namespace bipedlab::net::test {
 

@@ -19,7 +19,7 @@
 
 #include "core/calibration.h"
 #include "jobs/embedded_robot.h"
-#include "net/client.h"
+#include "net/lockstep_client.h"
 #include "tests/net/support.h"
 
 using namespace bipedlab;

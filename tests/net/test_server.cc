@@ -12,6 +12,7 @@
 #include "net/client.h"
 #include "net/convert.h"
 #include "net/frame.h"
+#include "net/lockstep_client.h"
 #include "tests/net/support.h"
 
 using namespace bipedlab;
@@ -261,8 +262,7 @@ TEST(Server, ModeCommandsChangeTheRobotsBehaviour) {
   EmbeddedRobot robot(kKey, true);  // lockstep: the sim clock only moves when stepped
   ClientOptions o = opts(robot.port(), true);
   o.ground_truth = true;
-  o.state_stream = false;
-  Client c(o);
+  LockstepClient c(o);
   ASSERT_TRUE(c.connect()) << c.error();
   std::string why;
   wire::StateFrame s;
@@ -270,14 +270,14 @@ TEST(Server, ModeCommandsChangeTheRobotsBehaviour) {
   const double x0 = s.truth().base_pos().x();
   std::uint32_t q = c.send_mode(wire::MODE_GAIT);
   ASSERT_TRUE(c.step(nullptr, 0, s));
-  EXPECT_TRUE(c.wait_reply(q, 2.0, &why)) << why;
+  EXPECT_TRUE(c.reply(q, &why)) << why;
   for (int k = 0; k < 1500; ++k) ASSERT_TRUE(c.step(nullptr, 0, s)) << c.error();
   EXPECT_EQ(s.mode(), wire::MODE_GAIT);
   EXPECT_GT(s.truth().base_pos().x() - x0, 0.15) << "the gait walks forward";
   EXPECT_FALSE(s.truth().fallen());
   q = c.send_mode(wire::MODE_RELAX);
   for (int k = 0; k < 200; ++k) ASSERT_TRUE(c.step(nullptr, 0, s));
-  EXPECT_TRUE(c.wait_reply(q, 2.0, &why)) << why;
+  EXPECT_TRUE(c.reply(q, &why)) << why;
   EXPECT_LT(s.truth().base_pos().z(), 0.15) << "relaxed, the robot collapses";
   for (const auto& sv : s.servos()) EXPECT_FALSE(sv.torque_enabled());
 }
@@ -285,9 +285,8 @@ TEST(Server, ModeCommandsChangeTheRobotsBehaviour) {
 TEST(Server, WatchdogHoldsThenActsOnTheSimClock) {
   EmbeddedRobot robot(kKey, true);
   ClientOptions o = opts(robot.port(), true);
-  o.state_stream = false;
-  o.heartbeat_s = 3600;  // no heartbeats: only the targets keep the controller alive
-  Client c(o);
+  o.heartbeat_s = 0;  // no heartbeats: only the targets keep the controller alive
+  LockstepClient c(o);
   ASSERT_TRUE(c.connect()) << c.error();
   wire::StateFrame s;
   ASSERT_TRUE(c.step(nullptr, 0, s));
@@ -357,9 +356,7 @@ TEST(Server, ControllerDisconnectTriggersTheWatchdog) {
 
 TEST(Server, LockstepStepsAreConsecutiveControlSteps) {
   EmbeddedRobot robot(kKey, true);
-  ClientOptions o = opts(robot.port(), true);
-  o.state_stream = false;
-  Client c(o);
+  LockstepClient c(opts(robot.port(), true));
   ASSERT_TRUE(c.connect()) << c.error();
   EXPECT_TRUE(c.server_info().lockstep());
   wire::StateFrame s;
@@ -375,9 +372,8 @@ TEST(Server, LockstepStepsAreConsecutiveControlSteps) {
 TEST(Server, SimControlsOverTheWire) {
   EmbeddedRobot robot(kKey, true);
   ClientOptions o = opts(robot.port(), true);
-  o.state_stream = false;
   o.ground_truth = true;
-  Client c(o);
+  LockstepClient c(o);
   ASSERT_TRUE(c.connect()) << c.error();
   wire::StateFrame s;
   ASSERT_TRUE(c.step(nullptr, 0, s));
@@ -392,19 +388,19 @@ TEST(Server, SimControlsOverTheWire) {
     fell = fell || s.truth().fallen();
   }
   std::string why;
-  EXPECT_TRUE(c.wait_reply(seq, 2.0, &why)) << why;
+  EXPECT_TRUE(c.reply(seq, &why)) << why;
   EXPECT_TRUE(fell);
   wire::SimControl bad;
   bad.mutable_force()->set_body("tail");
   seq = c.send_sim_control(bad);
   ASSERT_TRUE(c.step(nullptr, 0, s));
-  EXPECT_FALSE(c.wait_reply(seq, 2.0, &why));
+  EXPECT_FALSE(c.reply(seq, &why));
   EXPECT_NE(why.find("tail"), std::string::npos) << why;
   wire::SimControl reset;
   reset.mutable_reset()->set_seed(3);
   seq = c.send_sim_control(reset);
   ASSERT_TRUE(c.step(nullptr, 0, s));
-  EXPECT_TRUE(c.wait_reply(seq, 2.0, &why)) << why;
+  EXPECT_TRUE(c.reply(seq, &why)) << why;
   EXPECT_FALSE(s.truth().fallen());
 }
 
@@ -493,9 +489,7 @@ TEST(Server, StateFramesCarryTheEstimatorsOutputs) {
 
 TEST(Server, PostureGaitAndServoWritesOverTheWire) {
   EmbeddedRobot robot(kKey, true);
-  ClientOptions o = opts(robot.port(), true);
-  o.state_stream = false;
-  Client c(o);
+  LockstepClient c(opts(robot.port(), true));
   ASSERT_TRUE(c.connect()) << c.error();
   wire::StateFrame s;
   ASSERT_TRUE(c.step(nullptr, 0, s));
@@ -506,8 +500,8 @@ TEST(Server, PostureGaitAndServoWritesOverTheWire) {
   p[kLElbow] = p[kRElbow] = 40 * M_PI / 180;
   std::uint32_t q1 = c.send_posture(p), q2 = c.send_mode(wire::MODE_POSTURE);
   for (int k = 0; k < 150; ++k) ASSERT_TRUE(c.step(nullptr, 0, s));
-  EXPECT_TRUE(c.wait_reply(q1, 2.0, &why)) << why;
-  EXPECT_TRUE(c.wait_reply(q2, 2.0, &why)) << why;
+  EXPECT_TRUE(c.reply(q1, &why)) << why;
+  EXPECT_TRUE(c.reply(q2, &why)) << why;
   EXPECT_NEAR(s.servos(kLElbow).angle_rad(), p[kLElbow], 2 * M_PI / 180);
   EXPECT_NEAR(s.servos(kRElbow).angle_rad(), p[kRElbow], 2 * M_PI / 180);
   // a gait with a posture outside a joint's limits is refused, naming the joint
@@ -517,11 +511,11 @@ TEST(Server, PostureGaitAndServoWritesOverTheWire) {
   bad.replace(bad.find("\"r_knee\": 60"), 12, "\"r_knee\": 160");
   std::uint32_t q3 = c.send_gait(bad);
   ASSERT_TRUE(c.step(nullptr, 0, s));
-  EXPECT_FALSE(c.wait_reply(q3, 2.0, &why));
+  EXPECT_FALSE(c.reply(q3, &why));
   EXPECT_NE(why.find("r_knee"), std::string::npos) << why;
   std::uint32_t q4 = c.send_gait(text);
   ASSERT_TRUE(c.step(nullptr, 0, s));
-  EXPECT_TRUE(c.wait_reply(q4, 2.0, &why)) << why;
+  EXPECT_TRUE(c.reply(q4, &why)) << why;
   // an operator's torque-off on one servo holds across modes
   wire::ServoWrite w;
   w.set_joint(kLElbow);
@@ -530,20 +524,19 @@ TEST(Server, PostureGaitAndServoWritesOverTheWire) {
   std::uint32_t q5 = c.send_servo_write(w);
   c.send_mode(wire::MODE_STAND);
   for (int k = 0; k < 5; ++k) ASSERT_TRUE(c.step(nullptr, 0, s));
-  EXPECT_TRUE(c.wait_reply(q5, 2.0, &why)) << why;
+  EXPECT_TRUE(c.reply(q5, &why)) << why;
   EXPECT_FALSE(s.servos(kLElbow).torque_enabled());
   EXPECT_TRUE(s.servos(kRElbow).torque_enabled());
   // a malformed ServoWrite is bad input: Error and disconnect
   w.set_joint(40);
   c.send_servo_write(w);
+  EXPECT_FALSE(c.step(nullptr, 0, s));  // it goes with the step: the server closes at once
   EXPECT_TRUE(eventually([&] { return !c.connected(); }, 2.0));
 }
 
 TEST(Server, FaultRecoveryRewritesAShutdownOnlyInASafeMode) {
   EmbeddedRobot robot(kKey, true);
-  ClientOptions o = opts(robot.port(), true);
-  o.state_stream = false;
-  Client c(o);
+  LockstepClient c(opts(robot.port(), true));
   ASSERT_TRUE(c.connect()) << c.error();
   bool advertised = false;
   const wire::ServerInfo info = c.server_info();
@@ -553,7 +546,7 @@ TEST(Server, FaultRecoveryRewritesAShutdownOnlyInASafeMode) {
   std::string why;
   std::uint32_t seq = c.send_mode(wire::MODE_STAND);
   for (int k = 0; k < 20; ++k) ASSERT_TRUE(c.step(nullptr, 0, s));
-  EXPECT_TRUE(c.wait_reply(seq, 2.0, &why)) << why;
+  EXPECT_TRUE(c.reply(seq, &why)) << why;
   // an overload on r_knee: the simulated servo shuts down (torque limit 0) and stays so after
   // the cause is gone, until the operator rewrites it
   wire::SimControl fault;
@@ -571,7 +564,7 @@ TEST(Server, FaultRecoveryRewritesAShutdownOnlyInASafeMode) {
   // standing is not a safe mode for a recovery
   seq = c.send_fault_recovery(kRKnee);
   ASSERT_TRUE(c.step(nullptr, 0, s));
-  EXPECT_FALSE(c.wait_reply(seq, 2.0, &why));
+  EXPECT_FALSE(c.reply(seq, &why));
   EXPECT_NE(why.find("fault recovery refused: the robot is in stand mode"), std::string::npos)
       << why;
   EXPECT_EQ(s.servos(kRKnee).torque_limit(), 0u);
@@ -579,10 +572,11 @@ TEST(Server, FaultRecoveryRewritesAShutdownOnlyInASafeMode) {
   c.send_mode(wire::MODE_STOP);
   seq = c.send_fault_recovery(kRKnee);
   for (int k = 0; k < 3; ++k) ASSERT_TRUE(c.step(nullptr, 0, s));
-  EXPECT_TRUE(c.wait_reply(seq, 2.0, &why)) << why;
+  EXPECT_TRUE(c.reply(seq, &why)) << why;
   EXPECT_EQ(s.servos(kRKnee).torque_limit(), 1023u);
   EXPECT_EQ(s.mode(), wire::MODE_STOP);
   // a joint out of range is bad input: Error and disconnect
   c.send_fault_recovery(40);
+  EXPECT_FALSE(c.step(nullptr, 0, s));  // it goes with the step: the server closes at once
   EXPECT_TRUE(eventually([&] { return !c.connected(); }, 2.0));
 }
