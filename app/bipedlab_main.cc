@@ -7,7 +7,8 @@
 #include "app/rec_commands.h"
 #include "core/cli.h"
 #include "core/config.h"
-#include "jobs/embedded_robot.h"
+#include "jobs/experiment_config.h"
+#include "jobs/open_robot.h"
 #include "jobs/probe.h"
 #include "jobs/sweep.h"
 #include "net/auth.h"
@@ -63,6 +64,8 @@ Commands:
                       (runs, episodes, a checkpoint after every episode: docs/experiment-db.md);
                       configs: resources/experiments/*.json; --force overwrites a previous run
                       in DIR, --seed N overrides the config's
+  config-keys         every key of an experiment config with its type, range, default and
+                      meaning, as a Markdown table (--json: as a report)
   experiment --resume DIR [FILE]   continue DIR's interrupted run from its last checkpoint on
                       a fresh robot (at most the interrupted episode is lost); FILE and --seed,
                       when given, must equal the stored ones
@@ -81,24 +84,43 @@ Options of every command:
 Exit status: 0 done, 1 runtime failure, 2 bad input.
 )";
 
+int cmd_config_keys(const Args& args) {
+  if (args.positional().size() > 1)
+    throw UsageError("config-keys: unexpected argument '" + args.positional()[1] + "'");
+  const std::vector<ConfigKeyDoc> keys = ExperimentConfig::keys();
+  if (!args.flag("json")) std::cout << config_keys_markdown(keys);
+  nlohmann::json report = {{"command", "config-keys"}, {"keys", nlohmann::json::array()}};
+  for (const ConfigKeyDoc& k : keys)
+    report["keys"].push_back({{"key", k.key},
+                              {"type", k.type},
+                              {"range", k.range},
+                              {"default", k.fallback},
+                              {"doc", k.doc}});
+  emit_report(report, args);
+  return 0;
+}
+
 int cmd_probe(const Args& args) {
   if (args.has("connect")) throw UsageError("probe: give the address as probe HOST:PORT");
   if (args.has("estimator"))
     throw UsageError("--estimator: not for probe (walk, fit-ip, experiment and record take it)");
   const double seconds = args.number("seconds", 5.0, 0.1, 86400.0);
-  net::ClientOptions opts;
-  opts.key = load_key_arg(args);
-  opts.name = "bipedlab-probe";
-  std::unique_ptr<EmbeddedRobot> embedded;
+  RobotSpec spec;
+  spec.key = load_key_arg(args);
+  spec.client_name = "bipedlab-probe";
+  spec.lockstep = false;
   if (args.positional().size() >= 2) {
-    if (!net::parse_host_port(args.positional()[1], opts.host, opts.port))
-      throw UsageError("probe: expected HOST:PORT, got '" + args.positional()[1] + "'");
-  } else {
-    embedded = std::make_unique<EmbeddedRobot>(opts.key, false);
-    opts.port = embedded->port();
+    spec.connect = args.positional()[1];
+    std::string host;
+    std::uint16_t port = 0;
+    if (!net::parse_host_port(spec.connect, host, port))
+      throw UsageError("probe: expected HOST:PORT, got '" + spec.connect + "'");
+  }
+  RobotHandle robot = start_robot(spec);
+  const net::ClientOptions& opts = robot.client;
+  if (robot.embedded)
     std::cerr << "probe: started an embedded simulated robot on 127.0.0.1:" << opts.port
               << std::endl;
-  }
   std::cerr << "probe: observing " << opts.host << ":" << opts.port << " for " << seconds << " s"
             << std::endl;
   ProbeResult r = probe(opts, seconds);
@@ -192,6 +214,7 @@ int main(int argc, char** argv) {
     if (cmd == "export") return cmd_export(args);
     if (cmd == "replay-estimator") return cmd_replay_estimator(args);
     if (cmd == "log-info") return cmd_log_info(args);
+    if (cmd == "config-keys") return cmd_config_keys(args);
     if (cmd == "sweep")
       return cmd_sweep(args, [](const PlotSpec& spec, const std::string& path, std::string* why) {
         return ui::save_plot_png(spec, path, why);

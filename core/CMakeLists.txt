@@ -10,6 +10,7 @@ add_library(bipedlab_core STATIC
   gait.cc
   cli.cc
   config.cc
+  config_schema.cc
   kinematics.cc
   observation.cc
   resident_loop.cc

@@ -7,13 +7,11 @@
 
 namespace bipedlab {
 
-namespace {
 std::string format_number(double v) {
   std::ostringstream s;
   s << v;
   return s.str();
 }
-}  // namespace
 
 ConfigNode::ConfigNode(std::shared_ptr<const nlohmann::json> root, const nlohmann::json* node,
                        std::string file, std::string path)
@@ -141,10 +139,15 @@ bool ConfigNode::boolean(const std::string& key) const { return at(key).as_bool(
 
 std::string ConfigNode::choice(const std::string& key,
                                std::initializer_list<const char*> options) const {
+  return choice(key, std::vector<std::string>(options.begin(), options.end()));
+}
+
+std::string ConfigNode::choice(const std::string& key,
+                               const std::vector<std::string>& options) const {
   ConfigNode n = at(key);
   std::string v = n.as_string();
   std::string list;
-  for (const char* o : options) {
+  for (const std::string& o : options) {
     if (v == o) return v;
     list += (list.empty() ? "" : ", ") + std::string("'") + o + "'";
   }
@@ -165,13 +168,17 @@ bool ConfigNode::boolean_or(const std::string& key, bool fallback) const {
 }
 
 void ConfigNode::expect_keys(std::initializer_list<const char*> keys) const {
+  expect_keys(std::vector<std::string>(keys.begin(), keys.end()));
+}
+
+void ConfigNode::expect_keys(const std::vector<std::string>& keys) const {
   expect_object();
   for (auto it = node_->begin(); it != node_->end(); ++it) {
     bool known = false;
-    for (const char* k : keys) known = known || it.key() == k;
+    for (const std::string& k : keys) known = known || it.key() == k;
     if (!known) {
       std::string list;
-      for (const char* k : keys) list += (list.empty() ? "" : ", ") + std::string(k);
+      for (const std::string& k : keys) list += (list.empty() ? "" : ", ") + k;
       ConfigNode(root_, &it.value(), file_, child_path(it.key()))
           .fail("unknown field (known: " + list + ")");
     }

@@ -17,6 +17,9 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// a number as the error messages write it (shortest of the stream's default format: 3600, 1e+06)
+std::string format_number(double v);
+
 // a node of a parsed JSON file that knows its file and path, so every error names both
 class ConfigNode {
  public:
@@ -46,6 +49,7 @@ class ConfigNode {
   std::string string(const std::string& key) const;
   bool boolean(const std::string& key) const;
   std::string choice(const std::string& key, std::initializer_list<const char*> options) const;
+  std::string choice(const std::string& key, const std::vector<std::string>& options) const;
 
   // optional members with a default
   double number_or(const std::string& key, double lo, double hi, double fallback) const;
@@ -55,6 +59,7 @@ class ConfigNode {
 
   // this node must be an object with only these keys (catches typos)
   void expect_keys(std::initializer_list<const char*> keys) const;
+  void expect_keys(const std::vector<std::string>& keys) const;
   // this node must be an object / an array
   void expect_object() const;
   void expect_array() const;

@@ -12,6 +12,7 @@ bipedlab_warnings(bipedlab_robot)
 # the learning pipeline's jobs: record/fit/walk, the experiment, its outputs and its database
 add_library(bipedlab_jobs STATIC
   experiment.cc
+  experiment_config.cc
   experiment_run.cc
   experiment_output.cc
   experiment_store.cc

@@ -4,21 +4,38 @@
 
 namespace bipedlab {
 
+const ConfigSection<AcerConfig>& AcerConfig::schema() {
+  static const ConfigSection<AcerConfig> t =
+      ConfigSection<AcerConfig>()
+          .number(
+              "gamma", [](auto& c) -> auto& { return c.gamma; }, 0.0, 1.0, "discount γ (eq. 2.12)")
+          .refuse([](const AcerConfig& c) { return c.gamma <= 0.0 || c.gamma >= 1.0; },
+                  "expected γ in (0, 1)", "(0, 1)")
+          .number(
+              "lambda", [](auto& c) -> auto& { return c.lambda; }, 0.0, 1.0,
+              "window length parameter λ of the replay step (eq. 2.11)")
+          .refuse([](const AcerConfig& c) { return c.lambda >= 1.0; }, "expected λ in [0, 1)",
+                  "[0, 1)")
+          .number(
+              "b", [](auto& c) -> auto& { return c.b; }, 1.0, 1e12,
+              "cap of the truncated importance weights (eq. 2.10)")
+          .refuse([](const AcerConfig& c) { return c.b <= 1.0; }, "expected b > 1", "(1, 1e+12]")
+          .integer(
+              "k_min", [](auto& c) -> auto& { return c.k_min; }, 0, 100000,
+              "ours: D sums at least k_min + 1 rewards before it bootstraps (0: the thesis)");
+  return t;
+}
+
 AcerConfig AcerConfig::from_config(const ConfigNode& n) {
-  n.expect_keys({"gamma", "lambda", "b", "k_min"});
   AcerConfig c;
-  c.gamma = n.number_or("gamma", 0.0, 1.0, c.gamma);
-  if (c.gamma <= 0.0 || c.gamma >= 1.0) n.at("gamma").fail("expected γ in (0, 1)");
-  c.lambda = n.number_or("lambda", 0.0, 1.0, c.lambda);
-  if (c.lambda >= 1.0) n.at("lambda").fail("expected λ in [0, 1)");
-  c.b = n.number_or("b", 1.0, 1e12, c.b);
-  if (c.b <= 1.0) n.at("b").fail("expected b > 1");
-  c.k_min = int(n.integer_or("k_min", 0, 100000, c.k_min));
+  schema().read(n, c);
   return c;
 }
 
 nlohmann::json AcerConfig::to_json() const {
-  return {{"gamma", gamma}, {"lambda", lambda}, {"b", b}, {"k_min", k_min}};
+  nlohmann::json j = nlohmann::json::object();
+  schema().write(*this, j);
+  return j;
 }
 
 Acer::Acer(AcerConfig cfg) : cfg_(cfg) {}

@@ -16,6 +16,7 @@
 #include <random>
 
 #include "core/config.h"
+#include "core/config_schema.h"
 #include "learn/experience_replay.h"
 #include "learn/rl_policy.h"
 #include "learn/step_size.h"
@@ -35,6 +36,8 @@ struct AcerConfig {
   // the key
   static AcerConfig from_config(const ConfigNode& n);
   nlohmann::json to_json() const;
+  // the keys' table (core/config_schema.h)
+  static const ConfigSection<AcerConfig>& schema();
 };
 
 struct ReplayStepInfo {

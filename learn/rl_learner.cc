@@ -29,62 +29,77 @@ double intensity(const LearnerConfig& c, long long t) {
 }
 }  // namespace
 
+const ConfigSection<LearnerConfig>& LearnerConfig::schema() {
+  using T = ConfigSection<LearnerConfig>;
+  static const T t =
+      T().integer(
+             "actor_hidden", [](auto& c) -> auto& { return c.actor_hidden; }, 0, 100000,
+             "N_A, the actor's hidden units (0: a linear actor)")
+          .integer(
+              "critic_hidden", [](auto& c) -> auto& { return c.critic_hidden; }, 1, 100000,
+              "N_C, the critic's hidden units")
+          .number(
+              "actor_output_gain", [](auto& c) -> auto& { return c.actor_output_gain; }, 0.0, 10.0,
+              "a fresh actor's output weights × this (μ ≈ 0)")
+          .number(
+              "critic_output_gain", [](auto& c) -> auto& { return c.critic_output_gain; }, 0.0,
+              10.0, "a fresh critic's output weights × this (small: V ≈ 0 and flat)")
+          .integer(
+              "replay_capacity", [](auto& c) -> auto& { return c.replay_capacity; }, 1, 100000000,
+              "N, the replay database's samples")
+          .merge(
+              AcerConfig::schema(), [](auto& c) -> auto& { return c.acer; })
+          .number(
+              "ramp", [](auto& c) -> auto& { return c.ramp; }, 0.0, 1e9,
+              "v(t) = min(ramp·t, cap) replay steps per control step")
+          .number(
+              "cap", [](auto& c) -> auto& { return c.cap; }, 0.0, 1e9, "v(t)'s cap")
+          .integer(
+              "min_replay_size", [](auto& c) -> auto& { return c.min_replay_size; }, 1, 100000000,
+              "no replay steps while the database is smaller")
+          .integer(
+              "actor_warmup", [](auto& c) -> auto& { return c.actor_warmup; }, 0, 1LL << 50,
+              "replay steps in which only the critic learns")
+          .number(
+              "noise_correlation", [](auto& c) -> auto& { return c.noise_correlation; }, 0.0, 1.0,
+              "c of the exploration noise z_t = c·z_{t−1} + √(1 − c²)·ξ_t (0: off)")
+          .refuse([](const LearnerConfig& c) { return c.noise_correlation >= 1.0; },
+                  "expected c in [0, 1)", "[0, 1)")
+          .integer(
+              "sde_period", [](auto& c) -> auto& { return c.sde_period; }, 0, 1000000,
+              "state-dependent exploration: ε drawn afresh every this many acts (0: off)")
+          .number(
+              "max_backlog", [](auto& c) -> auto& { return c.max_backlog; }, 0.0, 1e12,
+              "real time: pending replay steps beyond are dropped (0: 100·cap)")
+          .boolean(
+              "overlap", [](auto& c) -> auto& { return c.overlap; },
+              "lockstep: the replay steps run beside the robot's next learner step")
+          .integer(
+              "publish_every", [](auto& c) -> auto& { return c.publish_every; }, 1, 1000000,
+              "real time: the acting actor is refreshed every this many replay steps")
+          .integer(
+              "backup_every", [](auto& c) -> auto& { return c.backup_every; }, 1, 1000000,
+              "last-good copies (divergence) every this many replay steps")
+          .other("actor_step", "object",
+                 "the actor's step sizes (method, rate, fixed-point keys; docs/learning.md)")
+          .other("critic_step", "object", "the critic's step sizes, as actor_step")
+          .integer(
+              "seed", [](auto& c) -> auto& { return c.seed; }, 0, 1LL << 53,
+              "every random stream (an experiment sets it to its own seed)");
+  return t;
+}
+
 LearnerConfig LearnerConfig::from_config(const ConfigNode& n) {
   return from_config(n, LearnerConfig());
 }
 
 LearnerConfig LearnerConfig::from_config(const ConfigNode& n, LearnerConfig d) {
-  n.expect_keys({"actor_hidden",
-                 "critic_hidden",
-                 "actor_output_gain",
-                 "replay_capacity",
-                 "gamma",
-                 "lambda",
-                 "b",
-                 "ramp",
-                 "cap",
-                 "min_replay_size",
-                 "max_backlog",
-                 "publish_every",
-                 "backup_every",
-                 "actor_step",
-                 "critic_step",
-                 "seed",
-                 "actor_warmup",
-                 "noise_correlation",
-                 "critic_output_gain",
-                 "k_min",
-                 "sde_period",
-                 "overlap"});
-  d.overlap = n.boolean_or("overlap", d.overlap);
-  d.sde_period = int(n.integer_or("sde_period", 0, 1000000, d.sde_period));
-  d.acer.k_min = int(n.integer_or("k_min", 0, 100000, d.acer.k_min));
-  d.critic_output_gain = n.number_or("critic_output_gain", 0.0, 10.0, d.critic_output_gain);
-  d.noise_correlation = n.number_or("noise_correlation", 0.0, 1.0, d.noise_correlation);
-  if (d.noise_correlation >= 1.0) n.at("noise_correlation").fail("expected c in [0, 1)");
+  schema().read(n, d);
   if (d.sde_period > 0 && d.noise_correlation > 0.0)
     n.at(n.has("sde_period") ? "sde_period" : "noise_correlation")
         .fail("state-dependent noise (sde_period) does not combine with noise_correlation");
-  d.actor_warmup = n.integer_or("actor_warmup", 0, 1LL << 50, d.actor_warmup);
-  d.actor_hidden = int(n.integer_or("actor_hidden", 0, 100000, d.actor_hidden));
-  d.critic_hidden = int(n.integer_or("critic_hidden", 1, 100000, d.critic_hidden));
-  d.actor_output_gain = n.number_or("actor_output_gain", 0.0, 10.0, d.actor_output_gain);
-  d.replay_capacity = int(n.integer_or("replay_capacity", 1, 100000000, d.replay_capacity));
-  d.acer.gamma = n.number_or("gamma", 0.0, 1.0, d.acer.gamma);
-  if (d.acer.gamma <= 0.0 || d.acer.gamma >= 1.0) n.at("gamma").fail("expected γ in (0, 1)");
-  d.acer.lambda = n.number_or("lambda", 0.0, 1.0, d.acer.lambda);
-  if (d.acer.lambda >= 1.0) n.at("lambda").fail("expected λ in [0, 1)");
-  d.acer.b = n.number_or("b", 1.0, 1e12, d.acer.b);
-  if (d.acer.b <= 1.0) n.at("b").fail("expected b > 1");
-  d.ramp = n.number_or("ramp", 0.0, 1e9, d.ramp);
-  d.cap = n.number_or("cap", 0.0, 1e9, d.cap);
-  d.min_replay_size = int(n.integer_or("min_replay_size", 1, 100000000, d.min_replay_size));
-  d.max_backlog = n.number_or("max_backlog", 0.0, 1e12, d.max_backlog);
-  d.publish_every = int(n.integer_or("publish_every", 1, 1000000, d.publish_every));
-  d.backup_every = int(n.integer_or("backup_every", 1, 1000000, d.backup_every));
   if (n.has("actor_step")) d.actor_step = StepSizeConfig::from_config(n.at("actor_step"));
   if (n.has("critic_step")) d.critic_step = StepSizeConfig::from_config(n.at("critic_step"));
-  if (n.has("seed")) d.seed = std::uint64_t(n.integer("seed", 0, (1LL << 53)));
   return d;
 }
 
@@ -97,36 +112,19 @@ nlohmann::json LearnerConfig::to_json() const {
     for (Eigen::Index k = 0; k < m.rows(); ++k) r.push_back(vec(m.row(k).transpose()));
     return r;
   };
-  return {{"state_dim", state_dim},
-          {"action_dim", action_dim},
-          {"actor_hidden", actor_hidden},
-          {"critic_hidden", critic_hidden},
-          {"actor_output_gain", actor_output_gain},
-          {"a_min", vec(a_min)},
-          {"a_max", vec(a_max)},
-          {"sigma", vec(sigma)},
-          {"actor_input_mask", vec(actor_input_mask)},
-          {"actor_weight_mask", rows(actor_weight_mask)},
-          {"critic_input_mask", vec(critic_input_mask)},
-          {"replay_capacity", replay_capacity},
-          {"gamma", acer.gamma},
-          {"lambda", acer.lambda},
-          {"b", acer.b},
-          {"k_min", acer.k_min},
-          {"ramp", ramp},
-          {"cap", cap},
-          {"min_replay_size", min_replay_size},
-          {"actor_warmup", actor_warmup},
-          {"noise_correlation", noise_correlation},
-          {"sde_period", sde_period},
-          {"critic_output_gain", critic_output_gain},
-          {"max_backlog", max_backlog},
-          {"publish_every", publish_every},
-          {"backup_every", backup_every},
-          {"overlap", overlap},
-          {"actor_step", actor_step.to_json()},
-          {"critic_step", critic_step.to_json()},
-          {"seed", seed}};
+  // the keys of the table, and what the caller sets (dimensions, intervals, masks)
+  nlohmann::json j = {{"state_dim", state_dim},
+                      {"action_dim", action_dim},
+                      {"a_min", vec(a_min)},
+                      {"a_max", vec(a_max)},
+                      {"sigma", vec(sigma)},
+                      {"actor_input_mask", vec(actor_input_mask)},
+                      {"actor_weight_mask", rows(actor_weight_mask)},
+                      {"critic_input_mask", vec(critic_input_mask)},
+                      {"actor_step", actor_step.to_json()},
+                      {"critic_step", critic_step.to_json()}};
+  schema().write(*this, j);
+  return j;
 }
 
 Learner::Learner(LearnerConfig cfg, const Standardizer& state_scaler)

@@ -85,6 +85,8 @@ struct LearnerConfig {
   static LearnerConfig from_config(const ConfigNode& n);
   static LearnerConfig from_config(const ConfigNode& n, LearnerConfig defaults);
   nlohmann::json to_json() const;
+  // the keys' table (core/config_schema.h)
+  static const ConfigSection<LearnerConfig>& schema();
 };
 
 class Learner {

@@ -533,6 +533,7 @@ void ExperimentPanel::run_done(ExperimentResult r) {
   nlohmann::json report = r.report;
   report["command"] = "experiment";
   report["host"] = "bipedlab app (experiment panel)";
+  report["estimator_config"] = estimator_config_of(cfg_.estimator);  // as the headless run's
   report["config"] = config_path_.toStdString();
   report["out"] = out.toStdString();
   std::vector<std::string> problems;

@@ -39,7 +39,12 @@ bipedlab_qtest(test_ui_widgets CASES
   estimatePlots unreachableRobot refusedKey lostConnection observerAndTakeOver
   gaitEditor preferencesPersist calibrateButton)
 bipedlab_qtest(test_ui_experiment CASES
-  learnedPolicyWalk badPolicyFile experimentRuns experimentStopAndPause badExperimentConfig busHealth)
+  learnedPolicyWalk badPolicyFile experimentRuns experimentMatchesHeadless experimentStopAndPause
+  badExperimentConfig busHealth)
+# experimentMatchesHeadless runs the program's headless experiment beside the panel's
+target_compile_definitions(test_ui_experiment PRIVATE BIPEDLAB_BIN="$<TARGET_FILE:bipedlab>"
+                                                      BIPEDLAB_SOURCE_RESOURCES="${BIPEDLAB_RESOURCES}")
+add_dependencies(test_ui_experiment bipedlab)
 bipedlab_qtest(test_ui_replay CASES recordFromApp commandRecordingLink recordUnwritable truncatedLog notALog
   GL_CASES replayScrub)
 bipedlab_qtest(test_ui_gl GL CASES viewRendersPose contactsGhostCamera windowWalking)

@@ -4,6 +4,7 @@
 #include <QDir>
 #include <QFile>
 #include <QLabel>
+#include <QProcess>
 #include <QPushButton>
 #include <QTabWidget>
 #include <QTemporaryDir>
@@ -262,6 +263,50 @@ class ExperimentTests : public QObject {
   }
 
   // stop mid-run ends it with the message (nothing written); pause holds the panel's robot
+  void experimentMatchesHeadless() {
+    // the panel opens the robot `bipedlab --headless experiment` opens for the same config and
+    // seed (open_robot: its estimator, seed and calibration), so both give the same figures; the
+    // config names the rolling-contact estimator, which the panel once ignored
+    auto w = test::make_window(false);
+    ui::ExperimentPanel* panel = w->experiment_panel();
+    QTemporaryDir dir;
+    std::string text = kTinyConfig;
+    const std::string est =
+        std::string(BIPEDLAB_SOURCE_RESOURCES) + "/robot/estimator-rolling.json";
+    text.replace(text.find("  \"seed\""), 0, "  \"estimator\": \"" + est + "\",\n");
+    const QString file = write_file(dir, "rolling.json", text);
+    QString why;
+    QVERIFY2(panel->set_config(file, &why), qPrintable(why));
+    panel->set_out_dir(dir.filePath("gui"));
+    QVERIFY2(panel->start(false, &why), qPrintable(why));
+    QVERIFY(wait_until([&] { return !panel->running(); }, 120));
+    QVERIFY2(panel->done(), qPrintable(panel->status()));
+    const nlohmann::json gui = panel->result().report;
+    QProcess p;
+    p.start(BIPEDLAB_BIN, {"--headless", "experiment", file, "--out", dir.filePath("headless"),
+                           "--quiet", "--json"});
+    QVERIFY(p.waitForFinished(300000));
+    QCOMPARE(p.exitCode(), 0);
+    const QList<QByteArray> lines = p.readAllStandardOutput().trimmed().split('\n');
+    const nlohmann::json headless = nlohmann::json::parse(lines.back().toStdString());
+    QFile rep(dir.filePath("gui/report.json"));
+    QVERIFY(rep.open(QIODevice::ReadOnly));
+    const nlohmann::json written = nlohmann::json::parse(rep.readAll().toStdString());
+    QCOMPARE(QString::fromStdString(written["estimator_config"].get<std::string>()),
+             QString::fromStdString(est));
+    QCOMPARE(QString::fromStdString(headless["estimator_config"].get<std::string>()),
+             QString::fromStdString(est));
+    for (const char* k :
+         {"speed_initial_cm_s", "speed_optimized_cm_s", "improvement_pct", "speed_initial_60s_cm_s",
+          "speed_optimized_60s_cm_s", "episodes", "falls_learning", "falls_eval", "replay_steps",
+          "fit_mse", "learning_sim_minutes", "speed_check_cm_s", "tests"})
+      QVERIFY2(gui[k] == headless[k],
+               qPrintable(QString("%1: the panel's %2, headless %3")
+                              .arg(k)
+                              .arg(QString::fromStdString(gui[k].dump()))
+                              .arg(QString::fromStdString(headless[k].dump()))));
+  }
+
   void experimentStopAndPause() {
     auto w = test::make_window(false);
     ui::ExperimentPanel* panel = w->experiment_panel();
