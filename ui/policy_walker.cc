@@ -5,45 +5,6 @@
 
 namespace bipedlab::ui {
 
-namespace {
-const char* kStopped = "stopped by the operator";
-}
-
-bool StoppableLink::stopped(std::string* why) const {
-  if (!stop_.load()) return false;
-  if (why) *why = kStopped;
-  return true;
-}
-
-bool StoppableLink::send_mode(wire::ModeKind m, std::string* why) {
-  if (stopped(why)) return false;
-  external_ = false;
-  return inner_.send_mode(m, why);
-}
-
-bool StoppableLink::sim_control(const wire::SimControl& c, std::string* why) {
-  if (stopped(why)) return false;
-  return inner_.sim_control(c, why);
-}
-
-bool StoppableLink::step(const JointVector* targets, wire::StateFrame& out, std::string* why) {
-  while (pause_ && pause_->load() && !stop_.load())
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  if (stopped(why)) return false;
-  if (!inner_.step(targets, out, why)) return false;
-  ++steps_;
-  if (counter_) ++*counter_;
-  if (follow_) {
-    if (out.mode() == wire::MODE_EXTERNAL) {
-      external_ = true;
-    } else if (external_) {
-      if (why) *why = "the robot left external mode (" + out.status() + ")";
-      return false;
-    }
-  }
-  return true;
-}
-
 PolicyWalker::PolicyWalker(const RobotDescription& robot, QObject* parent)
     : QObject(parent), robot_(robot), gait_(Gait::load(Gait::default_path(), robot_)) {}
 
@@ -114,7 +75,7 @@ bool PolicyWalker::start(std::shared_ptr<net::Client> client, QString* why) {
                           .arg(r.distance_m, 0, 'f', 2)
                           .arg(r.speed_cm_s, 0, 'f', 2)
                           .arg(QString::fromStdString(r.speed_source));
-    const bool by_operator = r.error.find(kStopped) != std::string::npos;
+    const bool by_operator = r.error.find(kStoppedByOperator) != std::string::npos;
     if (!r.error.empty()) summary += QString(" — %1").arg(QString::fromStdString(r.error));
     const bool ok = r.error.empty() || by_operator;
     running_.store(false);

@@ -3,7 +3,6 @@
 // per state frame: ū = π(x) (+ the learned actor's mean), u = PD(ū) (eq. 5.10), through
 // walk_policy (jobs/policy_jobs.h) on a real-time ControlLink over the session's own client. The
 // GUI thread never waits for it; stop() returns at once and the worker ends before its next step.
-// Also the StoppableLink both workers of the app (this one and the experiment panel) run on.
 #pragma once
 
 #include <QObject>
@@ -15,38 +14,10 @@
 #include "core/gait.h"
 #include "jobs/control_link.h"
 #include "jobs/learned_policy.h"
+#include "jobs/stoppable_link.h"
 #include "ui/recording.h"
 
 namespace bipedlab::ui {
-
-// a ControlLink that ends a job at the operator's word: once `stop` is set, step() and
-// send_mode() fail with "stopped by the operator"; while `pause` is set, step() waits (in
-// lockstep the robot waits with it). It counts the steps taken (also into `counter`, if given,
-// which may be read from any thread). With `follow_external`, a robot that leaves external mode
-// after entering it (another client, a safe action) ends the job too.
-class StoppableLink : public ControlLink {
- public:
-  StoppableLink(ControlLink& inner, const std::atomic<bool>& stop,
-                const std::atomic<bool>* pause = nullptr, bool follow_external = false,
-                std::atomic<long long>* counter = nullptr)
-      : inner_(inner), stop_(stop), pause_(pause), follow_(follow_external), counter_(counter) {}
-  bool send_mode(wire::ModeKind m, std::string* why) override;
-  bool sim_control(const wire::SimControl& c, std::string* why) override;
-  bool step(const JointVector* targets, wire::StateFrame& out, std::string* why) override;
-  bool lockstep() const override { return inner_.lockstep(); }
-  bool has_truth() const override { return inner_.has_truth(); }
-  long long steps() const { return steps_.load(); }
-
- private:
-  bool stopped(std::string* why) const;
-  ControlLink& inner_;
-  const std::atomic<bool>& stop_;
-  const std::atomic<bool>* pause_;
-  bool follow_;
-  std::atomic<long long>* counter_;
-  bool external_ = false;  // the robot was seen in external mode since the last mode sent
-  std::atomic<long long> steps_{0};
-};
 
 class PolicyWalker : public QObject {
   Q_OBJECT

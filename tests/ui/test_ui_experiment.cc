@@ -278,8 +278,11 @@ class ExperimentTests : public QObject {
     QString why;
     QVERIFY2(panel->set_config(file, &why), qPrintable(why));
     panel->set_out_dir(dir.filePath("gui"));
+    bool finished = false;  // the run's end reaches the GUI thread after the worker is done
+    connect(panel, &ui::ExperimentPanel::finished, this,
+            [&](bool, const QString&) { finished = true; });
     QVERIFY2(panel->start(false, &why), qPrintable(why));
-    QVERIFY(wait_until([&] { return !panel->running(); }, 120));
+    QVERIFY(wait_until([&] { return finished; }, 120));
     QVERIFY2(panel->done(), qPrintable(panel->status()));
     const nlohmann::json gui = panel->result().report;
     QProcess p;
