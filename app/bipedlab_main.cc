@@ -57,6 +57,17 @@ Commands:
                       is the mean over the walks, speed_sd_cm_s their spread, falls and
                       distance_m summed, walks[] each walk
       --hold BODY     sim: hold BODY (e.g. l_foot) for --hold-for S (1) at --hold-at S (10)
+      a policy walks with the estimator it learned with (kept in the file); --estimator FILE
+      with another is refused unless --override-estimator
+  evaluate --policy FILE | --gait-mode   walk over simulated robots × an evaluation suite's
+                      conditions (sim config overlays: friction, masses, servos, battery,
+                      calibration offsets, IMU biases, pushes; walks of 10, 60, 300 s) and
+                      report per condition speed ± s.e., falls per walking hour, walks without
+                      a fall, time to first fall, heading and lateral drift, cost of transport
+      --suite FILE    the suite (default resources/eval/robustness.json)
+      --robots N      robots (seeds --seed, --seed + 1, ...; default: the suite's)
+      --threads N     walks at once (default 2)   --no-baseline: not the initial gait beside
+      --out DIR       DIR/evaluation.json, evaluation.csv, evaluation.png
   experiment FILE --out DIR   the whole pipeline (thesis §5.2-5.5): record, fit, check, learn
                       (actor-critic with experience replay), evaluate 10 s and 60 s walks; writes
                       DIR/report.json, episodes.csv, learning_curve.png, before_after.png,
@@ -188,14 +199,15 @@ int gui(const Args& args, int argc, char** argv) {
 int main(int argc, char** argv) {
   try {
     Args args(argc, argv,
-              {"headless", "json", "help", "stats", "quiet", "gait-mode", "force", "realtime"},
+              {"headless", "json", "help", "stats", "quiet", "gait-mode", "force", "realtime",
+               "override-estimator", "no-baseline"},
               {"key",     "report",     "seconds", "screenshot", "after",       "connect",
                "series",  "experiment", "out",     "cycles",     "state",       "dataset",
                "method",  "hidden",     "mse",     "max-epochs", "max-seconds", "lr",
                "kp",      "kv",         "policy",  "duration",   "seed",        "hold",
                "hold-at", "hold-for",   "gait",    "horizon",    "runs",        "augment",
                "noise",   "csv",        "mcap",    "mode",       "estimator",   "record",
-               "resume",  "replay"});
+               "resume",  "replay",     "suite",   "robots",     "threads"});
     if (args.flag("help")) {
       std::cout << kUsage << rec_commands_usage() << sweep_usage();
       return 0;
@@ -209,6 +221,7 @@ int main(int argc, char** argv) {
     if (cmd == "probe") return cmd_probe(args);
     if (cmd == "fit-ip") return cmd_fit_ip(args);
     if (cmd == "walk") return cmd_walk(args);
+    if (cmd == "evaluate") return cmd_evaluate(args);
     if (cmd == "experiment") return cmd_experiment(args);
     if (cmd == "record") return cmd_record(args);
     if (cmd == "export") return cmd_export(args);

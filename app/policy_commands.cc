@@ -11,6 +11,7 @@
 
 #include "core/config.h"
 #include "jobs/embedded_robot.h"
+#include "jobs/evaluate.h"
 #include "jobs/experiment.h"
 #include "jobs/experiment_output.h"
 #include "jobs/experiment_store.h"
@@ -82,7 +83,7 @@ void add_estimator_config(nlohmann::json& report, const Args& args) {
 
 RobotSession::RobotSession(const Args& args, std::uint64_t seed, bool truth,
                            const std::string& program, bool calibrate_embedded,
-                           const std::string* estimator)
+                           const std::string* estimator, const nlohmann::json* estimator_json)
     : robot(RobotDescription::load(RobotDescription::default_path())),
       gait(Gait::load(args.str("gait", Gait::default_path()), robot)) {
   if (args.has("connect") && args.flag("realtime"))
@@ -103,6 +104,7 @@ RobotSession::RobotSession(const Args& args, std::uint64_t seed, bool truth,
                  "--estimator FILE)"
               << std::endl;
   if (!spec.connect.empty()) spec.estimator.clear();
+  if (estimator_json && spec.connect.empty()) spec.estimator_json = *estimator_json;
   RobotHandle h = start_robot(spec);
   open_link(h, spec);  // calibrated below, into the recording
   embedded = std::move(h.embedded);
@@ -289,6 +291,116 @@ static nlohmann::json walks_summary(const std::vector<WalkResult>& walks, std::u
   return j;
 }
 
+PolicyEstimator policy_estimator(const Args& args, const LearnedPolicy& lp) {
+  const std::string given = estimator_arg(args);  // refused with --connect
+  if (lp.estimator.is_null()) return {given, nullptr};
+  const std::string own = lp.estimator["file"].get<std::string>();
+  if (!given.empty() && ConfigNode::load_file(given).json() != lp.estimator["config"]) {
+    if (!args.flag("override-estimator"))
+      throw UsageError("--estimator " + given + ": the policy learned with another estimator (" +
+                       own +
+                       "), which it walks with by default; --override-estimator walks it "
+                       "with " +
+                       given + " anyway");
+    return {given, nullptr};
+  }
+  return {given.empty() ? own : given, lp.estimator["config"]};
+}
+
+namespace {
+// the subject of an evaluation from --policy FILE or --gait-mode
+EvalSubject eval_subject(const Args& args) {
+  EvalSubject e;
+  e.gait_mode = args.flag("gait-mode");
+  if (e.gait_mode == args.has("policy"))
+    throw UsageError("evaluate: give --policy FILE or --gait-mode (the initial gait)");
+  if (e.gait_mode) {
+    e.estimator = estimator_arg(args);
+    return e;
+  }
+  e.policy = LearnedPolicy::load(args.str("policy", ""));  // ConfigError: exit 2
+  const PolicyEstimator est = policy_estimator(args, e.policy);
+  e.estimator = est.file;
+  e.estimator_json = est.config;
+  e.name = e.policy.controller_name();
+  return e;
+}
+
+// the baseline's figures beside the subject's: per condition the speed's change in per cent
+void add_baseline(nlohmann::json& report, const nlohmann::json& baseline) {
+  nlohmann::json b = baseline;
+  b.erase("walks");
+  for (std::size_t i = 0; i < report["conditions"].size(); ++i) {
+    const double v0 = baseline["conditions"][i]["speed_cm_s"].get<double>();
+    const double v1 = report["conditions"][i]["speed_cm_s"].get<double>();
+    report["conditions"][i]["speed_vs_baseline_pct"] =
+        v0 != 0.0 ? 100.0 * (v1 - v0) / std::abs(v0) : 0.0;
+  }
+  report["baseline"] = b;
+}
+
+// DIR/evaluation.json, evaluation.csv (a row per condition and length) and evaluation.png
+void write_evaluation(const std::string& dir, const nlohmann::json& report, const Args& args) {
+  make_dir(dir);
+  write_file_atomic(dir + "/evaluation.json", report.dump(2) + "\n");
+  std::string csv =
+      "condition,duration_s,walks,speed_cm_s,speed_se_cm_s,falls,falls_per_hour,"
+      "share_without_fall,first_fall_s,heading_drift_deg_min,lateral_drift_cm_min,"
+      "cost_of_transport\n";
+  auto num = [](const nlohmann::json& v) { return v.is_null() ? std::string() : v.dump(); };
+  for (const nlohmann::json& c : report["conditions"])
+    for (const nlohmann::json& l : c["lengths"])
+      csv += c["name"].get<std::string>() + "," + num(l["duration_s"]) + "," + num(l["walks"]) +
+             "," + num(l["speed_cm_s"]) + "," + num(l["speed_se_cm_s"]) + "," + num(l["falls"]) +
+             "," + num(l["falls_per_hour"]) + "," + num(l["share_without_fall"]) + "," +
+             num(l["first_fall_s"]) + "," + num(l["heading_drift_deg_min"]) + "," +
+             num(l["lateral_drift_cm_min"]) + "," + num(l["cost_of_transport"]) + "\n";
+  write_file_atomic(dir + "/evaluation.csv", csv);
+  const nlohmann::json* base = report.contains("baseline") ? &report["baseline"] : nullptr;
+  write_plot(evaluation_plot(report, base), dir + "/evaluation.png", args);
+}
+}  // namespace
+
+int cmd_evaluate(const Args& args) {
+  if (args.has("connect"))
+    throw UsageError(
+        "evaluate: only on embedded simulated robots (the suite changes their physics)");
+  if (args.positional().size() > 1)
+    throw UsageError("evaluate: unexpected argument '" + args.positional()[1] + "'");
+  const EvalSubject subject = eval_subject(args);
+  const EvalSuite suite = EvalSuite::load(args.str("suite", EvalSuite::default_path()));
+  EvalOptions o;
+  o.robots = int(args.integer("robots", suite.robots, 1, 1000));
+  o.seed = std::uint64_t(args.integer("seed", (long long)suite.seed, 0, 1LL << 62));
+  o.threads = int(args.integer("threads", 2, 1, 64));
+  o.progress = [&](const std::string& l) { progress_line(args, l); };
+  progress_line(args, "evaluate: " + subject.name + " on " + std::to_string(o.robots) +
+                          " robots × " + std::to_string(suite.conditions.size()) +
+                          " conditions of " + suite.origin + ", " + std::to_string(o.threads) +
+                          " threads");
+  nlohmann::json report = evaluate(subject, suite, o);
+  if (!subject.gait_mode && !args.flag("no-baseline")) {
+    EvalSubject gait;
+    gait.gait_mode = true;
+    gait.estimator = subject.estimator;
+    gait.estimator_json = subject.estimator_json;
+    progress_line(args, "evaluate: the baseline, the initial gait on the same robots");
+    add_baseline(report, evaluate(gait, suite, o));
+  }
+  if (!subject.gait_mode) report["policy"] = args.str("policy", "");
+  report["estimator_config"] = estimator_config_of(subject.estimator);
+  if (args.has("out")) write_evaluation(args.str("out", ""), report, args);
+  const nlohmann::json& all = report["overall"];
+  progress_line(args, "evaluated " + std::to_string(all["walks"].get<int>()) +
+                          " walks: " + std::to_string(all["speed_cm_s"].get<double>()) + " cm/s, " +
+                          std::to_string(all["falls_per_hour"].get<double>()) +
+                          " falls per walking hour, " +
+                          std::to_string(int(100 * all["share_without_fall"].get<double>())) +
+                          " % of the walks without a fall");
+  emit_report(report, args);
+  return 0;
+}
+
 int cmd_walk(const Args& args) {
   const bool gait_only = args.flag("gait-mode");
   if (!gait_only && !args.has("policy"))
@@ -304,9 +416,13 @@ int cmd_walk(const Args& args) {
     wc.hold_at_s = args.number("hold-at", 10.0, 0.0, wc.duration_s);
     wc.hold_s = args.number("hold-for", 1.0, 0.01, 60.0);
   }
-  // a policy with a learned actor walks with the actor's mean added (no exploration noise)
+  // a policy with a learned actor walks with the actor's mean added (no exploration noise), on
+  // the estimator it learned with
   const ResidualFactory residual = lp.residuals();
-  RobotSession s(args, wc.seed, true, "bipedlab walk");
+  const PolicyEstimator est =
+      gait_only ? PolicyEstimator{estimator_arg(args), nullptr} : policy_estimator(args, lp);
+  RobotSession s(args, wc.seed, true, "bipedlab walk", true, &est.file,
+                 est.config.is_null() ? nullptr : &est.config);
   if (!wc.hold_body.empty() && !s.link->lockstep())
     throw UsageError("--hold: only on a simulated robot in lockstep");
   auto progress = [&](const std::string& l) { progress_line(args, l); };
@@ -329,7 +445,7 @@ int cmd_walk(const Args& args) {
   report["controller"] = gait_only ? "initial_gait" : lp.controller_name();
   if (!gait_only) report["policy"] = args.str("policy", "");
   report["seed"] = wc.seed;
-  add_estimator_config(report, args);
+  if (!args.has("connect")) report["estimator_config"] = estimator_config_of(est.file);
   progress_line(
       args, "walked " + std::to_string(report["duration_s"].get<double>()) + " s at " +
                 std::to_string(report["speed_cm_s"].get<double>()) + " cm/s (" + r.speed_source +
@@ -413,16 +529,7 @@ int cmd_experiment(const Args& args) {
   ExperimentHooks hooks;
   hooks.progress = [&](const std::string& l) { progress_line(args, l); };
   if (s.recorder)
-    hooks.episode = [&](const EpisodeRecord& e) {
-      rec::EpisodeMarker m;
-      m.episode = e.episode;
-      m.reward = e.reward_sum;
-      m.steps = e.steps;
-      m.fall = e.fell;
-      m.speed_cm_s = e.speed_cm_s;
-      m.extra = {{"reward_mean", e.reward_mean}, {"sim_s", e.sim_s}};
-      s.recorder->episode(m);
-    };
+    hooks.episode = [&](const EpisodeRecord& e) { s.recorder->episode(episode_marker(e)); };
   int checkpoints = 0;
   double checkpoint_s = 0.0;  // wall time of the database writes
   hooks.checkpoint = [&](const ExperimentCheckpoint& c, std::string* why) {

@@ -10,6 +10,7 @@
 #include "core/gait.h"
 #include "core/robot.h"
 #include "jobs/control_link.h"
+#include "jobs/learned_policy.h"
 #include "rec/session_recorder.h"
 
 namespace bipedlab {
@@ -27,8 +28,10 @@ struct RobotSession {
   // calibrated first unless the job calibrates it itself (a resident loads its own calibration
   // file); --gait FILE; --record FILE records the session (docs/session-log.md) as `program`
   // estimator: the embedded robot's estimator config (nullptr: --estimator, else the default)
+  // estimator_json: the estimator config itself (a policy's own), before `estimator`
   RobotSession(const Args& args, std::uint64_t seed, bool truth, const std::string& program,
-               bool calibrate_embedded = true, const std::string* estimator = nullptr);
+               bool calibrate_embedded = true, const std::string* estimator = nullptr,
+               const nlohmann::json* estimator_json = nullptr);
   ~RobotSession();
   // ends the recording; false (and the reason on stderr) if the log could not be written
   bool finish_recording();
@@ -39,7 +42,17 @@ struct RobotSession {
   std::unique_ptr<ControlLink> link;
 };
 
+// the estimator a policy walks with on the embedded robot: the policy's own by default; an
+// --estimator FILE whose config differs from it is refused (UsageError) unless
+// --override-estimator; a policy without one takes --estimator or the default
+struct PolicyEstimator {
+  std::string file;       // what the report names
+  nlohmann::json config;  // the config itself (null: the file)
+};
+PolicyEstimator policy_estimator(const Args& args, const LearnedPolicy& lp);
+
 int cmd_fit_ip(const Args& args);
+int cmd_evaluate(const Args& args);
 int cmd_walk(const Args& args);
 int cmd_experiment(const Args& args);
 

@@ -5,7 +5,7 @@
 
 # the embedded robot and the links to a robot: what the server tests need (and build again under
 # the sanitizers), without the learning jobs
-add_library(bipedlab_robot STATIC embedded_robot.cc probe.cc control_link.cc)
+add_library(bipedlab_robot STATIC embedded_robot.cc probe.cc control_link.cc stoppable_link.cc)
 target_link_libraries(bipedlab_robot PUBLIC bipedlab_core bipedlab_sim bipedlab_net)
 bipedlab_warnings(bipedlab_robot)
 
@@ -15,6 +15,7 @@ add_library(bipedlab_jobs STATIC
   experiment_config.cc
   experiment_run.cc
   experiment_output.cc
+  evaluate.cc
   experiment_store.cc
   learned_policy.cc
   open_robot.cc

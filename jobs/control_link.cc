@@ -141,6 +141,15 @@ bool ControlLink::hold(const std::string& body, double duration_s, std::string* 
   return sim_control(sc, why);
 }
 
+bool ControlLink::push(const std::string& body, const Eigen::Vector3d& force, double duration_s,
+                       std::string* why) {
+  wire::SimControl sc;
+  sc.mutable_force()->set_body(body);
+  net::set_vec(sc.mutable_force()->mutable_force(), force);
+  sc.mutable_force()->set_duration_s(duration_s);
+  return sim_control(sc, why);
+}
+
 std::unique_ptr<ControlLink> connect_link(const net::ClientOptions& opts, bool truth) {
   // ask the resident what it is: a short observer connection
   net::ClientOptions probe = opts;

@@ -27,6 +27,9 @@ class ControlLink {
   bool reset(std::uint64_t seed, std::string* why);
   // sim only: hold a body in place for a while (tests of time-independence)
   bool hold(const std::string& body, double duration_s, std::string* why);
+  // sim only: push a body with a world-frame force (N) for a while (the evaluation's pushes)
+  bool push(const std::string& body, const Eigen::Vector3d& force, double duration_s,
+            std::string* why);
   // one control step: external targets (if given) for this step, then the frame after it
   virtual bool step(const JointVector* targets, wire::StateFrame& out, std::string* why) = 0;
   virtual bool lockstep() const = 0;

@@ -5,18 +5,23 @@
 namespace bipedlab {
 
 EmbeddedRobot::EmbeddedRobot(const std::string& key, bool lockstep, std::uint64_t seed,
-                             std::uint16_t port, const std::string& estimator_path)
+                             std::uint16_t port, const std::string& estimator_path,
+                             const nlohmann::json& sim_overlay,
+                             const nlohmann::json& estimator_json)
     : robot_(RobotDescription::load(RobotDescription::default_path())),
       gait_(Gait::load(Gait::default_path(), robot_)) {
   auto model = sim::RobotModel::load(sim::RobotModel::default_path(), robot_);
   backend_ = std::make_unique<sim::SimBackend>(
-      robot_, model, sim::SimConfig::load(sim::SimConfig::default_path()), seed,
+      robot_, model, sim::SimConfig::load(sim::SimConfig::default_path(), sim_overlay), seed,
       lockstep ? sim::Clock::kLockstep : sim::Clock::kRealTime);
   backend_->set_standing_posture(gait_.postures[0]);
   if (backend_->configure() != Result::kOk) throw std::runtime_error(backend_->last_error());
   loop_ = std::make_unique<ResidentLoop>(*backend_, robot_, gait_, SupervisorConfig{}, lockstep);
-  loop_->enable_estimator(EstimatorConfig::load(
-      estimator_path.empty() ? EstimatorConfig::default_path() : estimator_path));
+  loop_->enable_estimator(
+      !estimator_json.is_null()
+          ? EstimatorConfig::parse(estimator_json.dump(), "the policy's estimator config")
+          : EstimatorConfig::load(estimator_path.empty() ? EstimatorConfig::default_path()
+                                                         : estimator_path));
   net::ServerConfig cfg;
   cfg.address = "127.0.0.1";
   cfg.port = port;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "core/gait.h"
@@ -15,15 +16,21 @@ namespace bipedlab {
 class EmbeddedRobot {
  public:
   // starts at once; throws ConfigError / std::runtime_error on bad files or a failed start;
-  // estimator_path: the resident's estimator config (empty: resources/robot/estimator.json)
+  // estimator_path: the resident's estimator config (empty: resources/robot/estimator.json);
+  // sim_overlay: a merge patch on resources/robot/sim.json (sim::SimConfig::load), e.g. a
+  // condition of the evaluation suite; estimator_json: the estimator config itself (a policy's
+  // own), instead of estimator_path (null: the file)
   EmbeddedRobot(const std::string& key, bool lockstep, std::uint64_t seed = 1,
-                std::uint16_t port = 0, const std::string& estimator_path = "");
+                std::uint16_t port = 0, const std::string& estimator_path = "",
+                const nlohmann::json& sim_overlay = nlohmann::json::object(),
+                const nlohmann::json& estimator_json = nullptr);
   ~EmbeddedRobot();
   std::uint16_t port() const { return server_->port(); }
   sim::SimBackend& backend() { return *backend_; }
   ResidentLoop& loop() { return *loop_; }
   net::Server& server() { return *server_; }
   const RobotDescription& robot() const { return robot_; }
+  const Gait& gait() const { return gait_; }
 
  private:
   RobotDescription robot_;

@@ -347,4 +347,9 @@ std::string estimator_config_of(const std::string& path) {
   return path.empty() ? EstimatorConfig::default_path() : path;
 }
 
+nlohmann::json estimator_record(const std::string& path) {
+  const std::string file = estimator_config_of(path);
+  return {{"file", file}, {"config", ConfigNode::load_file(file).json()}};
+}
+
 }  // namespace bipedlab

@@ -99,5 +99,8 @@ struct ExperimentConfig {
 std::string resolve_estimator_path(const std::string& path, const std::string& dir);
 // a report's estimator_config: the file the embedded robot's estimator read (empty: the default)
 std::string estimator_config_of(const std::string& path);
+// what a saved policy carries of the estimator it learned with: {"file": its path, "config": the
+// file's JSON} (empty path: the default file)
+nlohmann::json estimator_record(const std::string& path);
 
 }  // namespace bipedlab

@@ -9,6 +9,17 @@
 
 namespace bipedlab {
 
+rec::EpisodeMarker episode_marker(const EpisodeRecord& e) {
+  rec::EpisodeMarker m;
+  m.episode = e.episode;
+  m.reward = e.reward_sum;
+  m.steps = e.steps;
+  m.fall = e.fell;
+  m.speed_cm_s = e.speed_cm_s;
+  m.extra = {{"reward_mean", e.reward_mean}, {"sim_s", e.sim_s}};
+  return m;
+}
+
 bool holds_previous_run(const std::string& dir) {
   struct stat st {};
   return ::stat((dir + "/report.json").c_str(), &st) == 0;

@@ -11,8 +11,13 @@
 
 #include "core/plot_spec.h"
 #include "jobs/experiment.h"
+#include "rec/session_recorder.h"
 
 namespace bipedlab {
+
+// a learning episode's end as a session log's marker (docs/session-log.md): its return, steps,
+// fall and speed, its mean reward and learning time in `extra`
+rec::EpisodeMarker episode_marker(const EpisodeRecord& e);
 
 // `dir` holds a previous run (its report.json)
 bool holds_previous_run(const std::string& dir);

@@ -13,6 +13,7 @@
 
 #include "jobs/experiment.h"
 #include "jobs/learned_policy.h"
+#include "jobs/stoppable_link.h"
 #include "learn/action_space.h"
 #include "learn/reward.h"
 
@@ -24,7 +25,7 @@ constexpr double kDeg = M_PI / 180.0;
 // the re-tests' standing starts: test_actor's episode numbers from here on (a run's episodes
 // stay far below)
 constexpr int kRetestStart = 1 << 24;
-const char* const kStopped = "stopped by the operator";
+const char* const kStopped = kStoppedByOperator;
 
 // the critic against an episode's Monte-Carlo discounted returns (EpisodeRecord::critic_*):
 // G_t = r_t + γ G_{t+1} (eq. 2.12's discounting), G_T = V(x_T) after a time limit, 0 after a fall
@@ -188,11 +189,7 @@ ExperimentResult ExperimentRun::run() {
   return std::move(res_);
 }
 
-bool ExperimentRun::stopped() const {
-  while (hooks_.pause && hooks_.pause->load() && !(hooks_.stop && hooks_.stop->load()))
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  return hooks_.stop && hooks_.stop->load();
-}
+bool ExperimentRun::stopped() const { return OperatorSignals{hooks_.stop, hooks_.pause}.stopped(); }
 
 // stage 0: the IMU calibration (the resident's procedure, docs/estimator.md): the fused velocity
 // in the reward is only as good as the gyro and accelerometer biases it removes
@@ -779,6 +776,15 @@ std::string ExperimentRun::evaluate() {
   res_.policy.actor["actor"] = actor.to_json();  // the selected checkpoint
   res_.policy.actor["action_repeat"] = cfg_.action_repeat;
   if (cfg_.state_heading) res_.policy.actor["state_heading"] = true;
+  // what the policy needs to walk as it learned: its state and action definitions, and the
+  // estimator whose estimates it read (walk and evaluate use it by default)
+  res_.policy.actor["state"] = {{"actor_inputs", cfg_.actor_inputs},
+                                {"heading", cfg_.state_heading},
+                                {"dim", cfg_.state_dim()}};
+  res_.policy.actor["action"] = {{"output_joints", output_joints()},
+                                 {"range_deg", cfg_.action_range_deg},
+                                 {"repeat", cfg_.action_repeat}};
+  res_.policy.meta["estimator"] = estimator_record(cfg_.estimator);
   return "";
 }
 

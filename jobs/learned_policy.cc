@@ -19,6 +19,15 @@ LearnedPolicy LearnedPolicy::load(const std::string& path) {
                         std::to_string(learner_state_dim(lp.state_heading)) + " inputs)");
     }
     if (n.has("action_repeat")) lp.action_repeat = int(n.integer_or("action_repeat", 1, 1000, 1));
+    if (n.has("action") && n.at("action").json().value("output_joints", nlohmann::json()) !=
+                               nlohmann::json(output_joints()))
+      n.at("action").at("output_joints").fail("not this program's action space (§5.4.1)");
+  }
+  if (lp.policy.meta.is_object() && lp.policy.meta.contains("estimator")) {
+    const ConfigNode e = ConfigNode::parse(lp.policy.meta["estimator"].dump(), path + ": meta");
+    e.expect_keys({"file", "config"});
+    e.at("config").expect_object();
+    lp.estimator = e.json();
   }
   return lp;
 }

@@ -23,13 +23,15 @@ struct LearnedPolicy {
   std::shared_ptr<const GaussianActor> actor;  // null: the policy alone
   int action_repeat = 1;  // control steps the actor's output is held (the file's action_repeat)
   bool state_heading = false;  // the actor reads the heading feature (the file's state_heading)
+  // the estimator it learned with ({"file", "config"}; null: a file from before it was kept)
+  nlohmann::json estimator;
 
   // actor_residual of the file's actor, a fresh one per standing start; empty without one
   ResidualFactory residuals() const;
   // "inverse_prediction" or "inverse_prediction+actor"
   const char* controller_name() const;
   // throws ConfigError naming the file and the field (wrong format, shape, an actor of the
-  // wrong size)
+  // wrong size, an action space other than this program's)
   static LearnedPolicy load(const std::string& path);
 };
 

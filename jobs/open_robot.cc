@@ -18,8 +18,8 @@ RobotHandle start_robot(const RobotSpec& spec) {
     h.source = spec.connect;
     return h;
   }
-  h.embedded =
-      std::make_unique<EmbeddedRobot>(h.client.key, spec.lockstep, spec.seed, 0, spec.estimator);
+  h.embedded = std::make_unique<EmbeddedRobot>(h.client.key, spec.lockstep, spec.seed, 0,
+                                               spec.estimator, spec.sim_overlay);
   h.client.port = h.embedded->port();
   h.source = std::string("embedded sim (") + (spec.lockstep ? "lockstep" : "real time") +
              ", seed " + std::to_string(spec.seed) + ")";

@@ -23,6 +23,9 @@ struct RobotSpec {
   bool lockstep = true;    // false: the robot keeps its own 100 Hz clock
   std::uint64_t seed = 1;  // its start, servo strengths and IMU biases
   std::string estimator;   // its estimator config file (empty: resources/robot/estimator.json)
+  nlohmann::json estimator_json;  // or the config itself (a policy's own; null: the file)
+  // a merge patch on its sim config (resources/robot/sim.json): friction, masses, servos ...
+  nlohmann::json sim_overlay = nlohmann::json::object();
   // calibrate its IMU before the link is handed over (a job whose config calibrates in its own
   // stage leaves this false)
   bool calibrate = false;

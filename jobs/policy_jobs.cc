@@ -26,6 +26,19 @@ bool fell(const ControlLink& link, const wire::StateFrame& f) {
   return link.has_truth() && f.has_truth() ? f.truth().fallen() : f.estimate().falling();
 }
 
+// the servos' mechanical power Σ |τ·ω| (W): τ from the present load (a fraction of the stall
+// torque at the frame's voltage), ω the present speed
+double servo_power_w(const wire::StateFrame& f) {
+  double p = 0.0;
+  for (const wire::ServoFrame& s : f.servos()) {
+    const double volts = s.voltage_dv() > 0 ? 0.1 * s.voltage_dv() : 12.0;
+    const double tau = ax12::load_fraction_from_raw(std::uint16_t(s.present_load())) *
+                       ax12::kStallTorqueNm * volts / 12.0;
+    p += std::abs(tau * s.velocity_rad_s());
+  }
+  return p;
+}
+
 // RMS over the 12 leg joints (indices 6..17) of a − b, in degrees
 double leg_gap_deg(const JointVector& a, const JointVector& b) {
   return std::sqrt((a - b).tail(12).squaredNorm() / 12.0) * 180.0 / M_PI;
@@ -59,6 +72,7 @@ struct WalkMeter {
   // one walking frame at walk time t with the command that produced it
   void frame(const wire::StateFrame& f, double t, const JointVector& cmd, const JointVector& q) {
     r.duration_s += kControlPeriod;
+    r.mech_energy_j += servo_power_w(f) * kControlPeriod;
     // the fused velocity in the head frame: its forward component (x), for hardware
     Observation o;
     o.gravity = net::from_vec(f.estimate().gravity());
@@ -92,6 +106,10 @@ struct WalkMeter {
   void end_episode(const wire::StateFrame& f) {
     r.distance_m += moved(f);
     est_total += est_dist;
+    if (link.has_truth()) {
+      r.heading_turned_deg += std::abs(yaw_turned) * 180.0 / M_PI;
+      r.lateral_m += std::abs((net::from_vec(f.truth().base_pos()) - start).y());
+    }
   }
   void finish() {
     r.speed_cm_s = r.duration_s > 0 ? 100.0 * r.distance_m / r.duration_s : 0.0;
@@ -123,9 +141,17 @@ WalkResult run_walk(ControlLink& link, const WalkConfig& cfg, const JobProgress&
   const long long steps = std::llround(cfg.duration_s / kControlPeriod);
   double t = 0.0;  // walking time of this episode
   bool held = false;
+  std::size_t next_push = 0;
   for (long long k = 0; k < steps; ++k) {
     JointVector cmd;
     const bool own = control(f, cmd);
+    // the pushes due by this walk time (the walk's, over its stretches)
+    for (; next_push < cfg.pushes.size() && cfg.pushes[next_push].t_s <= m.r.duration_s;
+         ++next_push) {
+      const WalkConfig::Push& p = cfg.pushes[next_push];
+      if (!link.push("torso", p.force, p.duration_s, &why)) return fail("walk: push: " + why);
+      ++m.r.pushes;
+    }
     if (!held && cfg.hold_at_s >= 0 && t >= cfg.hold_at_s && !cfg.hold_body.empty()) {
       std::stringstream bodies(cfg.hold_body);  // comma-separated
       for (std::string body; std::getline(bodies, body, ',');)
@@ -414,6 +440,10 @@ nlohmann::json WalkResult::to_json() const {
                       {"falls", falls},
                       {"heading_change_deg", heading_change_deg},
                       {"heading_change_estimate_deg", heading_change_estimate_deg},
+                      {"heading_turned_deg", heading_turned_deg},
+                      {"lateral_m", lateral_m},
+                      {"mech_energy_j", mech_energy_j},
+                      {"pushes", pushes},
                       {"command_gap_deg", gap_deg}};
   if (hold_gap_deg >= 0) j["hold_command_gap_deg"] = hold_gap_deg;
   nlohmann::json falls_j = nlohmann::json::array();

@@ -1,5 +1,5 @@
-// policy_jobs: the inverse-prediction stage of the pipeline (thesis §5.3) as jobs on a ControlLink —
-// record the initial gait's (x_t, u_{t+1}) pairs, fit the policy, walk a policy (or the gait
+// policy_jobs: the inverse-prediction stage of the pipeline (thesis §5.3) as jobs on a ControlLink
+// — record the initial gait's (x_t, u_{t+1}) pairs, fit the policy, walk a policy (or the gait
 // itself, for comparison) and measure it. The learner's path reads only the StateFrame's raw
 // sensors and estimates; the ground truth, where the link has it, only measures the walk.
 #pragma once
@@ -85,6 +85,14 @@ struct WalkConfig {
   // (time-independence test)
   std::string hold_body;
   double hold_at_s = -1.0, hold_s = 1.0;
+  // sim only: pushes of the torso during the walk, at walk times (counted over the whole walk,
+  // its standing starts after falls excluded): a world-frame force for a duration
+  struct Push {
+    double t_s = 0.0;
+    Eigen::Vector3d force = Eigen::Vector3d::Zero();  // N
+    double duration_s = 0.1;
+  };
+  std::vector<Push> pushes;
 };
 
 // the seed of walk k of a series that starts from `seed` (experiment's eval.runs and check_runs,
@@ -102,7 +110,15 @@ struct WalkResult {
   // ground truth measures; in the sim its difference to speed_cm_s is the estimate's bias)
   double speed_estimate_cm_s = 0.0;
   int falls = 0;
-  double heading_change_deg = 0.0;           // the ground truth's (sim)
+  double heading_change_deg = 0.0;  // the ground truth's (sim)
+  // the drifts, summed over the walk's stretches between falls (sim: the ground truth): how far
+  // the heading turned (|Δψ| of each stretch, degrees) and how far the robot went sideways of
+  // its start heading (|Δy| of each stretch, m)
+  double heading_turned_deg = 0.0, lateral_m = 0.0;
+  // the servos' mechanical energy Σ |τ·ω| Δt over every joint (J; τ from the present load,
+  // ω the present speed): the numerator of the cost of transport
+  double mech_energy_j = 0.0;
+  int pushes = 0;                            // pushes applied
   double heading_change_estimate_deg = 0.0;  // the fused yaw rate integrated (HeadingTracker)
   // while holding: RMS over the leg joints of (command − measured), mean over the hold (deg)
   double hold_gap_deg = -1.0;

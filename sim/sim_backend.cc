@@ -78,6 +78,22 @@ int SimBackend::body_id(const std::string& name) const {
   return id;
 }
 
+double SimBackend::total_mass_kg() const {
+  double kg = 0.0;
+  for (int b = 0; b < model_->nbody; ++b) kg += model_->body_mass[b];
+  return kg;
+}
+
+// each servo's horn calibration error, uniform in ± calibration_offset_deg, from a stream of its
+// own: without offsets no draw is made, so every other random stream is the same
+void SimBackend::draw_calibration_offsets(std::uint64_t seed) {
+  if (cfg_.calibration_offset_deg <= 0.0) return;
+  std::mt19937_64 rng(seed ^ 0x6a09e667f3bcc908ULL);
+  std::uniform_real_distribution<double> u(-cfg_.calibration_offset_deg * kDeg,
+                                           cfg_.calibration_offset_deg * kDeg);
+  for (Servo& s : servos_) s.offset = u(rng);
+}
+
 void SimBackend::reset(std::uint64_t seed, double settle_s) {
   seed_ = seed;
   rng_.seed(seed);
@@ -120,6 +136,7 @@ void SimBackend::reset(std::uint64_t seed, double settle_s) {
     const double loss = m->dof_frictionloss[dof] + m->dof_damping[dof] * kNoLoadRadS;
     s.motor_no_load = kNoLoadRadS * stall / std::max(0.2 * stall, stall - loss);
   }
+  draw_calibration_offsets(seed);
   for (auto& r : speed_ring_) r.fill(0.0);
   ring_pos_ = 0;
   // start-up biases of the IMU, drawn from the seed at power-up (the first reset): placing the
@@ -164,7 +181,7 @@ void SimBackend::servo_torques(double dt) {
       s.saturated_s = 0.0;
     } else {
       // the servo's profile moves towards the goal no faster than the moving-speed register
-      const double goal = j.angle_from_position(s.goal);
+      const double goal = j.angle_from_position(s.goal) + s.offset;  // the horn's error
       const double cap = ax12::rad_s_from_moving_speed(s.moving_speed);
       const double step = std::isinf(cap) ? 1e9 : cap * dt;
       s.setpoint += std::clamp(goal - s.setpoint, -step, step);
@@ -323,7 +340,7 @@ void SimBackend::sample_sensors(RawState& st) {
     }
     ServoState& o = st.servos[k];
     o.present_position =
-        static_cast<std::uint16_t>(j.position_from_angle(d->qpos[rm_->qpos_adr(i)]));
+        static_cast<std::uint16_t>(j.position_from_angle(d->qpos[rm_->qpos_adr(i)] - s.offset));
     o.present_speed = ax12::raw_from_speed_rad_s(j.servo_velocity(lagged[k]));
     o.present_load =
         ax12::raw_from_load_fraction(j.servo_velocity(s.torque) / (ax12::kStallTorqueNm * vscale));

@@ -71,10 +71,13 @@ class SimBackend final : public RobotBackend, public SimControls {
   double sim_time() const { return time_; }
   std::uint64_t overruns() const { return overruns_; }
   const SimConfig& config() const { return cfg_; }
+  // the model's mass (its bodies', mass_scale applied), kg
+  double total_mass_kg() const;
   // motor torque applied to a joint in the last physics step (N·m)
   double joint_torque(int joint) const { return servos_[static_cast<std::size_t>(joint)].torque; }
 
  private:
+  void draw_calibration_offsets(std::uint64_t seed);
   struct Servo {
     std::uint16_t goal = 512, moving_speed = 0, torque_limit = 1023;
     std::uint16_t last_written_limit = 1023;
@@ -82,6 +85,9 @@ class SimBackend final : public RobotBackend, public SimControls {
     double motor_no_load =
         6.2;                // motor's ideal no-load speed (rad/s) so that the output's is 59 rpm
     double strength = 1.0;  // this unit's strength factor (unit-to-unit variation)
+    // the horn's calibration error (rad): the servo drives and reports an angle this far from
+    // the joint's (SimConfig::calibration_offset_deg)
+    double offset = 0.0;
     double setpoint = 0.0;  // joint angle the servo's profile heads for (rad)
     double torque = 0.0;
     double temperature = 25.0;

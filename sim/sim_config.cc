@@ -9,8 +9,17 @@ namespace bipedlab::sim {
 
 std::string SimConfig::default_path() { return resource_path("robot/sim.json"); }
 
-SimConfig SimConfig::load(const std::string& path) {
-  ConfigNode root = ConfigNode::load_file(path);
+SimConfig SimConfig::load(const std::string& path) { return load(path, nlohmann::json::object()); }
+
+SimConfig SimConfig::load(const std::string& path, const nlohmann::json& overlay) {
+  nlohmann::json j = ConfigNode::load_file(path).json();
+  if (!overlay.is_object()) throw ConfigError(path + ": the overlay must be an object");
+  j.merge_patch(overlay);
+  return parse(j.dump(), overlay.empty() ? path : path + " (with an overlay)");
+}
+
+SimConfig SimConfig::parse(const std::string& text, const std::string& origin) {
+  ConfigNode root = ConfigNode::parse(text, origin);
   root.expect_keys({"format", "version", "physics", "servo", "imu", "touch", "fall", "comment"});
   if (root.string("format") != "bipedlab-sim") root.at("format").fail("expected \"bipedlab-sim\"");
   root.integer("version", 1, 1);
@@ -26,7 +35,8 @@ SimConfig SimConfig::load(const std::string& path) {
   ConfigNode s = root.at("servo");
   s.expect_keys({"strength_scale", "compliance_margin", "compliance_slope", "punch", "speed_lag_s",
                  "voltage", "ambient_c", "thermal_resistance_c_per_w", "thermal_time_constant_s",
-                 "overload_time_s", "unit_variation", "reset_posture_noise_deg"});
+                 "overload_time_s", "unit_variation", "reset_posture_noise_deg",
+                 "calibration_offset_deg"});
   c.strength_scale = s.number("strength_scale", 0.1, 5.0);
   c.compliance_margin = static_cast<int>(s.integer("compliance_margin", 0, 255));
   c.compliance_slope = static_cast<int>(s.integer("compliance_slope", 1, 254));
@@ -39,6 +49,7 @@ SimConfig SimConfig::load(const std::string& path) {
   c.overload_time_s = s.number("overload_time_s", 0.01, 100.0);
   c.unit_variation = s.number("unit_variation", 0.0, 0.3);
   c.reset_posture_noise_deg = s.number("reset_posture_noise_deg", 0.0, 5.0);
+  c.calibration_offset_deg = s.number_or("calibration_offset_deg", 0.0, 10.0, 0.0);
   ConfigNode i = root.at("imu");
   i.expect_keys({"gyro_noise_deg_s", "gyro_bias_deg_s", "gyro_drift_deg_s_per_sqrt_s",
                  "accel_noise_mg", "accel_bias_mg", "accel_drift_mg_per_sqrt_s",

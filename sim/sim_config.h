@@ -2,6 +2,7 @@
 // later work can randomise them.
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <string>
 
 namespace bipedlab::sim {
@@ -24,6 +25,8 @@ struct SimConfig {
   double overload_time_s = 1.0;          // continuous saturation that raises the overload error
   double unit_variation = 0.03;          // std of each servo's strength factor, drawn per seed
   double reset_posture_noise_deg = 0.3;  // std of the joint angles' deviation at a reset
+  // each servo's horn calibration error, uniform in ± this, drawn per seed (0: none)
+  double calibration_offset_deg = 0.0;
   // ADIS16360-like IMU
   double gyro_noise_deg_s = 0.8;               // white noise std per sample
   double gyro_bias_deg_s = 1.0;                // std of the start-up bias per axis
@@ -40,6 +43,10 @@ struct SimConfig {
 
   // load and validate; throws ConfigError naming the file and field
   static SimConfig load(const std::string& path);
+  // the file with an overlay (a JSON merge patch, RFC 7386: {"physics": {"friction_scale":
+  // 0.6}}) applied before it is validated; errors name the file and the field
+  static SimConfig load(const std::string& path, const nlohmann::json& overlay);
+  static SimConfig parse(const std::string& text, const std::string& origin);
   static std::string default_path();
 };
 

@@ -9,6 +9,7 @@ find_package(QCustomPlot REQUIRED)
 
 add_library(bipedlab_ui STATIC
   connection_controller.cc
+  evaluation_panel.cc
   experiment_panel.cc
   feed.cc
   gait_editor.cc

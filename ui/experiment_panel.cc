@@ -28,6 +28,7 @@
 #include "jobs/experiment_output.h"
 #include "jobs/open_robot.h"
 #include "net/auth.h"
+#include "ui/evaluation_panel.h"
 #include "ui/plot_png.h"
 #include "ui/policy_walker.h"
 
@@ -209,6 +210,10 @@ ExperimentPanel::ExperimentPanel(const RobotDescription& robot, QWidget* parent)
   auto* st = new QLabel("<b>Speed before / after</b>");
   sv->addWidget(st);
   sv->addWidget(speeds_, 1);
+  // the robustness of the optimized policy against the initial gait (jobs/evaluate.h)
+  sv->addWidget(new QLabel("<b>Robustness: the evaluation suite</b>"));
+  evaluation_ = new EvaluationPanel();
+  sv->addWidget(evaluation_, 2);
   grid->addWidget(curve_, 0, 0);
   grid->addWidget(dist_, 0, 1);
   grid->addWidget(pca_, 1, 0);
@@ -547,6 +552,7 @@ void ExperimentPanel::run_done(ExperimentResult r) {
   for (const std::string& p : problems) log(QString("not written: %1").arg(p.c_str()));
   result_ = std::move(r);
   have_result_ = true;
+  evaluation_->set_policy(QDir(out).filePath("policy_optimized.json"));
   // the PCA of the recorded dataset
   if (result_.dataset.size() > 2) {
     const PcaResult pca = pca_of(result_.dataset);

@@ -35,6 +35,8 @@ class QTableWidget;
 
 namespace bipedlab::ui {
 
+class EvaluationPanel;
+
 class ExperimentPanel : public QWidget {
   Q_OBJECT
 
@@ -76,6 +78,10 @@ class ExperimentPanel : public QWidget {
   QString speed_cell(int row, int col) const;
   // measure the initial gait's run figures now (else at the first show)
   void measure_initial_gait();
+  // the robustness table of the last run's optimized policy
+  EvaluationPanel* evaluation() const {
+    return evaluation_;
+  }
 
  signals:
   // a run started (after start() returned true); an episode of its learning stage ended
@@ -114,6 +120,7 @@ class ExperimentPanel : public QWidget {
   QCPErrorBars* curve_bars_ = nullptr;
   QCPCurve* pca_curve_ = nullptr;
   QTableWidget* speeds_ = nullptr;
+  EvaluationPanel* evaluation_ = nullptr;
 
   std::thread worker_;
   std::atomic<bool> busy_{false}, stop_{false}, pause_{false};  // busy_: a worker runs

@@ -11,6 +11,7 @@
 #include <QSettings>
 #include <QStatusBar>
 
+#include "jobs/experiment_output.h"
 #include "ui/experiment_panel.h"
 #include "ui/policy_walker.h"
 #include "ui/recording.h"
@@ -209,16 +210,9 @@ void RecordingController::mark(ExperimentPanel* panel) {
   });
   connect(panel, &ExperimentPanel::episode_finished, this, [this, panel](const EpisodeRecord& e) {
     if (!recorder_) return;
-    rec::EpisodeMarker m;
-    m.episode = e.episode;
-    m.reward = e.reward_sum;
-    m.steps = e.steps;
-    m.fall = e.fell;
-    m.speed_cm_s = e.speed_cm_s;
-    m.extra = {{"reward_mean", e.reward_mean},
-               {"sim_s", e.sim_s},
-               {"source", "experiment panel"},
-               {"config", panel->config_path().toStdString()}};
+    rec::EpisodeMarker m = episode_marker(e);
+    m.extra["source"] = "experiment panel";
+    m.extra["config"] = panel->config_path().toStdString();
     recorder_->episode(m);
   });
 }

@@ -20,3 +20,10 @@ target_compile_definitions(test_sweep PRIVATE BIPEDLAB_BIN="$<TARGET_FILE:bipedl
                                               MPIEXEC="${MPIEXEC_EXECUTABLE}"
                                               BIPEDLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(test_sweep bipedlab)
+# the evaluation suite (jobs/evaluate.h): against `walk` of the same seeds (the program), the
+# overlays and the pushes in the simulated robot
+bipedlab_test(test_evaluate
+  SOURCES test_evaluate.cc
+  LIBS bipedlab_jobs LABELS integration TIMEOUT 300)
+target_compile_definitions(test_evaluate PRIVATE BIPEDLAB_BIN="$<TARGET_FILE:bipedlab>")
+add_dependencies(test_evaluate bipedlab)

@@ -39,8 +39,8 @@ bipedlab_qtest(test_ui_widgets CASES
   estimatePlots unreachableRobot refusedKey lostConnection observerAndTakeOver
   gaitEditor preferencesPersist calibrateButton)
 bipedlab_qtest(test_ui_experiment CASES
-  learnedPolicyWalk badPolicyFile experimentRuns experimentMatchesHeadless experimentStopAndPause
-  badExperimentConfig busHealth)
+  learnedPolicyWalk badPolicyFile experimentRuns experimentMatchesHeadless evaluationTable
+  experimentStopAndPause badExperimentConfig busHealth)
 # experimentMatchesHeadless runs the program's headless experiment beside the panel's
 target_compile_definitions(test_ui_experiment PRIVATE BIPEDLAB_BIN="$<TARGET_FILE:bipedlab>"
                                                       BIPEDLAB_SOURCE_RESOURCES="${BIPEDLAB_RESOURCES}")

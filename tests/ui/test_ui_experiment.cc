@@ -15,6 +15,7 @@
 #include "jobs/experiment_output.h"
 #include "learn/rl_policy.h"
 #include "tests/ui/util.h"
+#include "ui/evaluation_panel.h"
 #include "ui/experiment_panel.h"
 #include "ui/policy_walker.h"
 #include "ui/servo_table.h"
@@ -308,6 +309,53 @@ class ExperimentTests : public QObject {
                               .arg(k)
                               .arg(QString::fromStdString(gui[k].dump()))
                               .arg(QString::fromStdString(headless[k].dump()))));
+  }
+
+  void evaluationTable() {
+    // the Experiment tab's robustness table: a run's optimized policy and the initial gait over
+    // a suite, a row per condition with the report's figures
+    QTemporaryDir dir;
+    QProcess p;
+    p.start(BIPEDLAB_BIN, {"--headless", "experiment", write_file(dir, "tiny.json", kTinyConfig),
+                           "--out", dir.filePath("run"), "--quiet"});
+    QVERIFY(p.waitForFinished(300000));
+    QCOMPARE(p.exitCode(), 0);
+    const QString suite = write_file(dir, "suite.json", R"({"conditions": [
+        {"name": "nominal", "durations_s": [2]},
+        {"name": "slippery", "sim": {"physics": {"friction_scale": 0.6}}, "durations_s": [2]}]})");
+    ui::EvaluationPanel panel;
+    QString why;
+    QVERIFY(!panel.start(&why));
+    QVERIFY2(why.contains("no policy"), qPrintable(why));
+    panel.set_policy(dir.filePath("run/policy_optimized.json"));
+    panel.set_suite(suite);
+    panel.set_robots(2);
+    bool finished = false, ok = false;
+    connect(&panel, &ui::EvaluationPanel::finished, this, [&](bool o, const QString&) {
+      finished = true;
+      ok = o;
+    });
+    QVERIFY2(panel.start(&why), qPrintable(why));
+    QVERIFY(panel.running());
+    QVERIFY(wait_until([&] { return finished; }, 120));
+    QVERIFY2(ok, qPrintable(panel.status()));
+    const nlohmann::json& r = panel.report();
+    QCOMPARE(r["overall"]["walks"].get<int>(), 4);  // 2 robots × 2 conditions
+    QCOMPARE(panel.rows(), 2);
+    QCOMPARE(panel.cell(1, 0), QString("slippery"));
+    for (int row : {0, 1}) {
+      const nlohmann::json& c = r["conditions"][std::size_t(row)];
+      const nlohmann::json& b = r["baseline"]["conditions"][std::size_t(row)];
+      QCOMPARE(panel.cell(row, 1), QString("%1 ± %2")
+                                       .arg(c["speed_cm_s"].get<double>(), 0, 'f', 2)
+                                       .arg(c["speed_se_cm_s"].get<double>(), 0, 'f', 2));
+      QCOMPARE(panel.cell(row, 2), QString("%1 ± %2")
+                                       .arg(b["speed_cm_s"].get<double>(), 0, 'f', 2)
+                                       .arg(b["speed_se_cm_s"].get<double>(), 0, 'f', 2));
+      QCOMPARE(panel.cell(row, 5),
+               QString("%1 %").arg(100.0 * c["share_without_fall"].get<double>(), 0, 'f', 0));
+    }
+    QVERIFY2(panel.status().startsWith("4 walks: "), qPrintable(panel.status()));
   }
 
   void experimentStopAndPause() {
