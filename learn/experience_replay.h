@@ -1,7 +1,7 @@
-// experience_replay: the database of the actor-critic with experience replay (thesis §2.4, Algorithm 1):
-// a ring of the N most recent samples ⟨x_t, u_t, ln π(u_t | x_t; θ_t) at sampling, r_t, x_{t+1},
-// terminal, time limit⟩ with episode boundaries. Columns of preallocated matrices: adding a
-// sample never allocates, and a replay window is a block copy.
+// experience_replay: the database of the actor-critic with experience replay (thesis §2.4,
+// Algorithm 1): a ring of the N most recent samples ⟨x_t, u_t, ln π(u_t | x_t; θ_t) at sampling,
+// r_t, x_{t+1}, terminal, time limit⟩ with episode boundaries. Columns of preallocated matrices:
+// adding a sample never allocates, and a replay window is a block copy.
 #pragma once
 
 #include <Eigen/Core>

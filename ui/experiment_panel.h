@@ -79,9 +79,7 @@ class ExperimentPanel : public QWidget {
   // measure the initial gait's run figures now (else at the first show)
   void measure_initial_gait();
   // the robustness table of the last run's optimized policy
-  EvaluationPanel* evaluation() const {
-    return evaluation_;
-  }
+  EvaluationPanel* evaluation() const { return evaluation_; }
 
  signals:
   // a run started (after start() returned true); an episode of its learning stage ended
