@@ -11,6 +11,7 @@
 
 #include "core/config.h"
 #include "jobs/open_robot.h"
+#include "jobs/stoppable_link.h"
 #include "sim/sim_config.h"
 
 namespace bipedlab {
@@ -234,6 +235,11 @@ nlohmann::json evaluate(const EvalSubject& subject, const EvalSuite& suite,
   std::size_t finished = 0;
   auto worker = [&] {
     for (std::size_t i = next++; i < jobs.size(); i = next++) {
+      if (options.stop && options.stop->load()) {
+        std::lock_guard<std::mutex> lock(mu);
+        if (error.empty()) error = kStoppedByOperator;
+        return;
+      }
       try {
         done[i] = run_job(subject, suite, jobs[i], options.seed);
       } catch (const std::exception& e) {
@@ -253,6 +259,7 @@ nlohmann::json evaluate(const EvalSubject& subject, const EvalSuite& suite,
   std::vector<std::thread> pool;
   for (int t = 0; t < std::max(1, options.threads); ++t) pool.emplace_back(worker);
   for (std::thread& t : pool) t.join();
+  if (error == kStoppedByOperator) throw std::runtime_error(error);
   if (!error.empty()) throw std::runtime_error("evaluate: " + error);
   std::vector<nlohmann::json> walks;
   for (auto& d : done)

@@ -6,6 +6,7 @@
 // lockstep robot, and the figures do not depend on which core ran which.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <nlohmann/json.hpp>
@@ -53,7 +54,9 @@ struct EvalOptions {
   int robots = 10;
   std::uint64_t seed = 1;
   int threads = 2;
-  std::function<void(const std::string&)> progress;  // a line per walk done
+  std::function<void(const std::string&)> progress;  // a line per robot and condition done
+  // set: no further robot × condition starts, and evaluate throws "stopped by the operator"
+  const std::atomic<bool>* stop = nullptr;
 };
 
 // the push times of a walk: uniform in each push_every_s interval of [0, duration), seeded

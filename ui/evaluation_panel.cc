@@ -23,7 +23,8 @@ QString num(const nlohmann::json& v, int digits) {
 }
 
 // the subject and the baseline, on the same robots, as `evaluate` does
-nlohmann::json run_evaluation(const std::string& policy, const std::string& suite, int robots) {
+nlohmann::json run_evaluation(const std::string& policy, const std::string& suite, int robots,
+                              const std::atomic<bool>* stop) {
   const EvalSuite s = EvalSuite::load(suite);
   EvalSubject subject;
   subject.policy = LearnedPolicy::load(policy);
@@ -35,6 +36,7 @@ nlohmann::json run_evaluation(const std::string& policy, const std::string& suit
   EvalOptions o;
   o.robots = robots;
   o.seed = s.seed;
+  o.stop = stop;
   nlohmann::json report = evaluate(subject, s, o);
   EvalSubject gait = subject;
   gait.gait_mode = true;
@@ -77,6 +79,7 @@ EvaluationPanel::EvaluationPanel(QWidget* parent)
 }
 
 EvaluationPanel::~EvaluationPanel() {
+  stop_.store(true);
   if (worker_.joinable()) worker_.join();
 }
 
@@ -102,7 +105,7 @@ bool EvaluationPanel::start(QString* why) {
         nlohmann::json report;
         QString error;
         try {
-          report = run_evaluation(p, s, n);
+          report = run_evaluation(p, s, n, &stop_);
         } catch (const std::exception& e) {
           error = e.what();
         }

@@ -24,7 +24,7 @@ class EvaluationPanel : public QWidget {
 
  public:
   explicit EvaluationPanel(QWidget* parent = nullptr);
-  ~EvaluationPanel() override;  // waits for a running evaluation
+  ~EvaluationPanel() override;  // stops a running evaluation after its robot in progress
 
   // the policy file to evaluate (an experiment's policy_optimized.json); empty: none
   void set_policy(const QString& path);
@@ -52,7 +52,7 @@ class EvaluationPanel : public QWidget {
   QLabel* status_ = nullptr;
   QTableWidget* table_ = nullptr;
   std::thread worker_;
-  std::atomic<bool> busy_{false};
+  std::atomic<bool> busy_{false}, stop_{false};
   nlohmann::json report_;
 };
 
