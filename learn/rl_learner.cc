@@ -41,6 +41,9 @@ const ConfigSection<LearnerConfig>& LearnerConfig::schema() {
           .number(
               "actor_output_gain", [](auto& c) -> auto& { return c.actor_output_gain; }, 0.0, 10.0,
               "a fresh actor's output weights × this (μ ≈ 0)")
+          .choice(
+              "actor_output", [](auto& c) -> auto& { return c.actor_output; }, {"linear", "tanh"},
+              "the actor's mean μ = c + h ⊙ y (unbounded) or c + h ⊙ tanh(y) (in [a_min, a_max])")
           .number(
               "critic_output_gain", [](auto& c) -> auto& { return c.critic_output_gain; }, 0.0,
               10.0, "a fresh critic's output weights × this (small: V ≈ 0 and flat)")
@@ -151,6 +154,7 @@ Learner::Learner(LearnerConfig cfg, const Standardizer& state_scaler)
     throw std::invalid_argument(
         "learner: state-dependent noise does not combine with noise_correlation");
   actor_.set_state_dependent_noise(cfg_.sde_period > 0);
+  actor_.set_output(parse_actor_output(cfg_.actor_output));
   actor_.init(stream_seed(cfg_.seed, kActorInit), cfg_.actor_output_gain);
   critic_.init(stream_seed(cfg_.seed, kCriticInit), cfg_.critic_output_gain);
   good_actor_ = actor_.params();
@@ -484,6 +488,10 @@ void Learner::load(const ConfigNode& n) {
   GaussianActor a = GaussianActor::from_config(n.at("actor"), cfg_.state_dim, cfg_.action_dim);
   Critic c = Critic::from_config(n.at("critic"), cfg_.state_dim);
   a.set_state_dependent_noise(cfg_.sde_period > 0);  // the config's exploration
+  // the weights mean another μ under another output: a file of the other one is refused
+  if (actor_output_name(a.output()) != cfg_.actor_output)
+    n.at("actor").fail(std::string("an actor with output '") + actor_output_name(a.output()) +
+                       "', the config's actor_output is '" + cfg_.actor_output + "'");
   std::unique_ptr<StepSize> as = make_step_size(cfg_.actor_step);
   std::unique_ptr<StepSize> cst = make_step_size(cfg_.critic_step);
   as->load_state(n.at("actor_step"), a.num_params());

@@ -36,6 +36,9 @@ struct LearnerConfig {
   int actor_hidden = 240;           // N_A
   int critic_hidden = 480;          // N_C
   double actor_output_gain = 0.01;  // fresh actor: μ ≈ 0
+  // φ of the actor's mean μ = c + h ⊙ φ(y) (GaussianActor): "linear" (y unbounded) or "tanh"
+  // (μ ∈ [a_min, a_max], the thesis's "scaled to cover [a_min, a_max]", §5.4)
+  std::string actor_output = "linear";
   // fresh critic: its output weights × this (1: uniform ±1/√fan_in; small: V ≈ 0 and flat, so
   // the actor does not climb the slopes of a random critic through V(x_{t+1}) in D)
   double critic_output_gain = 1.0;
@@ -79,9 +82,10 @@ struct LearnerConfig {
   std::uint64_t seed = 1;  // every random stream (initial weights, noise, i, K)
 
   // the scalar keys (not the dimensions or a_min/a_max/σ, which the caller sets):
-  // actor_hidden, critic_hidden, actor_output_gain, replay_capacity, gamma, lambda, b, ramp, cap,
-  // min_replay_size, max_backlog, publish_every, backup_every, actor_step {..}, critic_step {..},
-  // seed, actor_warmup. Unknown keys or impossible values throw ConfigError naming the key.
+  // actor_hidden, critic_hidden, actor_output_gain, actor_output, replay_capacity, gamma, lambda,
+  // b, ramp, cap, min_replay_size, max_backlog, publish_every, backup_every, actor_step {..},
+  // critic_step {..}, seed, actor_warmup. Unknown keys or impossible values throw ConfigError
+  // naming the key.
   static LearnerConfig from_config(const ConfigNode& n);
   static LearnerConfig from_config(const ConfigNode& n, LearnerConfig defaults);
   nlohmann::json to_json() const;

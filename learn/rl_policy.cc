@@ -55,6 +55,14 @@ Eigen::VectorXd input_mask_from_config(const ConfigNode& n, int state_dim) {
 }
 }  // namespace
 
+const char* actor_output_name(ActorOutput o) { return o == ActorOutput::kTanh ? "tanh" : "linear"; }
+
+ActorOutput parse_actor_output(const std::string& name) {
+  if (name == "linear") return ActorOutput::kLinear;
+  if (name == "tanh") return ActorOutput::kTanh;
+  throw std::invalid_argument("actor: unknown output '" + name + "' (linear, tanh)");
+}
+
 void backward_column(const Mlp& net, const Mlp::Workspace& ws, Eigen::Index col,
                      const Eigen::VectorXd& dy, Eigen::Ref<Eigen::VectorXd> grad,
                      Mlp::Workspace& scratch) {
@@ -172,14 +180,28 @@ void GaussianActor::init(std::uint64_t seed, double output_gain) {
 
 void GaussianActor::init(std::uint64_t seed, double output_gain,
                          const Eigen::VectorXd& initial_mean) {
+  const Eigen::VectorXd y0 = (initial_mean - center_).cwiseQuotient(half_);  // φ(b) = y0
+  if (output_ == ActorOutput::kTanh && !(y0.array().abs() < 1.0).all())
+    throw std::invalid_argument(
+        "actor: a tanh output's initial mean must lie inside (a_min, a_max)");
   net_.init(seed, output_gain);
   apply_weight_mask(net_.params());
-  // the output biases are the last entries of the parameter vector: μ = c + h ⊙ b = initial_mean
-  net_.params().tail(action_dim()) = (initial_mean - center_).cwiseQuotient(half_);
+  // the output biases are the last entries of the parameter vector: μ = c + h ⊙ φ(b) = initial_mean
+  net_.params().tail(action_dim()) =
+      output_ == ActorOutput::kTanh ? Eigen::VectorXd(y0.array().atanh().matrix()) : y0;
+}
+
+// §5.4: the actor's output "is scaled to cover [a_min, a_max]"
+Eigen::VectorXd GaussianActor::mean_of(const Eigen::Ref<const Eigen::VectorXd>& y) const {
+  if (output_ == ActorOutput::kLinear) return center_ + half_.cwiseProduct(y);
+  // tanh: μ ∈ [a_min, a_max] for any y; the clamp only catches c ± h rounding past a bound
+  return (center_ + half_.cwiseProduct(y.array().tanh().matrix()))
+      .cwiseMax(a_min_)
+      .cwiseMin(a_max_);
 }
 
 Eigen::VectorXd GaussianActor::mean(const Eigen::VectorXd& x) const {
-  return center_ + half_.cwiseProduct(net_.forward(inputs(x)));
+  return mean_of(net_.forward(inputs(x)));
 }
 
 GaussianActor::Sample GaussianActor::sample(const Eigen::VectorXd& x, std::mt19937_64& rng) const {
@@ -206,7 +228,7 @@ GaussianActor::Sample GaussianActor::sample(const Eigen::VectorXd& x, const Eige
     throw std::invalid_argument("actor: ε must be action_dim × state_dim");
   const Eigen::VectorXd z = inputs(x);
   Sample s;
-  s.mean = center_ + half_.cwiseProduct(net_.forward(z));
+  s.mean = mean_of(net_.forward(z));
   std::normal_distribution<double> n01;
   Eigen::VectorXd xi(action_dim());
   for (Eigen::Index k = 0; k < xi.size(); ++k) xi[k] = n01(rng);
@@ -238,8 +260,14 @@ Eigen::VectorXd GaussianActor::log_density_batch(const Eigen::MatrixXd& X, const
   Eigen::VectorXd out(X.cols());
   if (sde_) {  // ws.act[0]: the standardised, masked inputs
     for (Eigen::Index c = 0; c < X.cols(); ++c)
-      out[c] = log_density_of(U.col(c), center_ + half_.cwiseProduct(Y.col(c)),
-                              noise_std_of_inputs(ws.act.front().col(c)));
+      out[c] =
+          log_density_of(U.col(c), mean_of(Y.col(c)), noise_std_of_inputs(ws.act.front().col(c)));
+    return out;
+  }
+  if (output_ == ActorOutput::kTanh) {
+    for (Eigen::Index c = 0; c < X.cols(); ++c)
+      out[c] = -0.5 * (U.col(c) - mean_of(Y.col(c))).cwiseQuotient(sigma_).squaredNorm() -
+               log_norm_;  // ln N(u; μ, diag σ²)
     return out;
   }
   for (Eigen::Index c = 0; c < X.cols(); ++c)
@@ -254,10 +282,16 @@ void GaussianActor::add_grad_log_density(const Mlp::Workspace& ws, Eigen::Index 
                                          const Eigen::VectorXd& u, double weight,
                                          Eigen::Ref<Eigen::VectorXd> grad,
                                          Mlp::Workspace& scratch) const {
-  // ∂ln π/∂y = h ⊙ (u − μ)/s² (s does not depend on θ)
-  const Eigen::VectorXd mu = center_ + half_.cwiseProduct(ws.act.back().col(col));
+  // ∂ln π/∂y = ∂μ/∂y ⊙ (u − μ)/s² (s does not depend on θ); ∂μ/∂y = h (linear) or
+  // h ⊙ (1 − tanh² y) (tanh)
+  const auto y = ws.act.back().col(col);
+  const Eigen::VectorXd mu = mean_of(y);
   const Eigen::VectorXd s = noise_std_of_inputs(ws.act.front().col(col));
-  const Eigen::VectorXd dy = weight * half_.cwiseProduct((u - mu).cwiseQuotient(s.cwiseAbs2()));
+  const Eigen::VectorXd dmu =
+      output_ == ActorOutput::kLinear
+          ? half_
+          : Eigen::VectorXd(half_.array() * (1.0 - y.array().tanh().square()));
+  const Eigen::VectorXd dy = weight * dmu.cwiseProduct((u - mu).cwiseQuotient(s.cwiseAbs2()));
   backward_column(net_, ws, col, dy, grad, scratch);
   apply_weight_mask(grad);  // every term added to grad is masked, so masking the sum is exact
 }
@@ -270,7 +304,8 @@ nlohmann::json GaussianActor::to_json() const {
                       {"sigma", to_vec(sigma_)}};
   input_mask_to_json(mask_, j);
   if (sde_) j["noise"] = "state_dependent";  // absent: independent
-  if (weight_mask_.size() > 0) {             // absent: every weight
+  if (output_ != ActorOutput::kLinear) j["output"] = actor_output_name(output_);  // absent: linear
+  if (weight_mask_.size() > 0) {  // absent: every weight
     nlohmann::json rows = nlohmann::json::array();
     for (Eigen::Index k = 0; k < weight_mask_.rows(); ++k)
       rows.push_back(to_vec(weight_mask_.row(k).transpose()));
@@ -280,7 +315,8 @@ nlohmann::json GaussianActor::to_json() const {
 }
 
 GaussianActor GaussianActor::from_config(const ConfigNode& n, int state_dim, int action_dim) {
-  n.expect_keys({"net", "scaler", "a_min", "a_max", "sigma", "input_mask", "weight_mask", "noise"});
+  n.expect_keys(
+      {"net", "scaler", "a_min", "a_max", "sigma", "input_mask", "weight_mask", "noise", "output"});
   Mlp net = Mlp::from_config(n.at("net"));
   if (net.layers() < 1 || net.layers() > 2 || net.inputs() != state_dim ||
       net.outputs() != action_dim)
@@ -297,6 +333,7 @@ GaussianActor GaussianActor::from_config(const ConfigNode& n, int state_dim, int
   GaussianActor a(state_dim, net.layers() == 2 ? net.sizes()[1] : 0, lo, hi, sigma, sc);
   a.net_ = std::move(net);
   a.set_input_mask(input_mask_from_config(n, state_dim));
+  if (n.has("output")) a.output_ = parse_actor_output(n.choice("output", {"linear", "tanh"}));
   if (n.has("noise"))
     a.set_state_dependent_noise(n.choice("noise", {"independent", "state_dependent"}) ==
                                 "state_dependent");

@@ -1,9 +1,11 @@
 // rl_policy: the actor and the critic of the real-time actor-critic (thesis §2.4, §5.4).
 //  - GaussianActor: u = μ(x; θ) + η, η ~ N(0, diag σ²) (eq. 2.4). μ is an MLP (N_A sigmoid hidden
-//    units, linear outputs) of the standardised state, mapped affinely per output:
-//    μ = c + h ⊙ y with c = (a_max + a_min)/2, h = (a_max − a_min)/2, so the net output y ∈ [−1, 1]
-//    covers [a_min, a_max] (§5.4). The map is not clamped (a clamp would zero the gradient); σ is
-//    in the action's units (the pipeline converts its degrees to radians).
+//    units, linear outputs y) of the standardised state, mapped per output to
+//    μ = c + h ⊙ φ(y) with c = (a_max + a_min)/2, h = (a_max − a_min)/2 (§5.4: the actor's output
+//    "is scaled to cover [a_min, a_max]"). φ is the identity (ActorOutput::kLinear: y ∈ [−1, 1]
+//    covers the interval, μ unbounded beyond it) or tanh (kTanh: μ ∈ [a_min, a_max] for any
+//    weights; c ± h's rounding is clamped to the bounds, nothing more). Neither clamps y (a clamp
+//    would zero the gradient); σ is in the action's units (radians in the robot).
 //  - Critic: V(x; v), an MLP (N_C sigmoid hidden units, one linear output) of the standardised
 //    state (§5.4).
 // Both offer batched forward passes (one column per sample) and the gradient of one column from
@@ -14,6 +16,7 @@
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <string>
 
 #include "core/config.h"
 #include "learn/mlp.h"
@@ -26,6 +29,12 @@ void backward_column(const Mlp& net, const Mlp::Workspace& ws, Eigen::Index col,
                      const Eigen::VectorXd& dy, Eigen::Ref<Eigen::VectorXd> grad,
                      Mlp::Workspace& scratch);
 
+// φ of the actor's mean μ = c + h ⊙ φ(y)
+enum class ActorOutput { kLinear, kTanh };
+const char* actor_output_name(ActorOutput o);  // "linear", "tanh"
+// throws std::invalid_argument on another name
+ActorOutput parse_actor_output(const std::string& name);
+
 class GaussianActor {
  public:
   GaussianActor() = default;
@@ -35,7 +44,8 @@ class GaussianActor {
 
   // hidden weights uniform ±1/√fan_in, output weights scaled by `output_gain`, output biases set
   // so that μ = `initial_mean` (default 0) for every x when output_gain = 0: a fresh actor adds
-  // ≈ 0 to the inverse-prediction policy
+  // ≈ 0 to the inverse-prediction policy. With tanh the initial mean must lie inside
+  // (a_min, a_max) (std::invalid_argument otherwise); set the output before init.
   void init(std::uint64_t seed, double output_gain = 0.01);
   void init(std::uint64_t seed, double output_gain, const Eigen::VectorXd& initial_mean);
 
@@ -46,6 +56,9 @@ class GaussianActor {
   const Eigen::VectorXd& a_min() const { return a_min_; }
   const Eigen::VectorXd& a_max() const { return a_max_; }
   const Standardizer& scaler() const { return scaler_; }
+  // φ of μ = c + h ⊙ φ(y); changing it keeps the weights (their μ changes)
+  void set_output(ActorOutput o) { output_ = o; }
+  ActorOutput output() const { return output_; }
   // inputs the actor sees: 1 keeps a standardised feature, 0 holds it at 0 (its mean); empty:
   // every input. Throws std::invalid_argument on a wrong size or a value other than 0 or 1.
   void set_input_mask(const Eigen::VectorXd& mask);
@@ -101,7 +114,7 @@ class GaussianActor {
                             Mlp::Workspace& scratch) const;
 
   // {"net":..., "scaler":..., "a_min":[..], "a_max":[..], "sigma":[..]} (+ "input_mask": [..],
-  // "weight_mask": [[..] per output], "noise": "state_dependent" when set)
+  // "weight_mask": [[..] per output], "noise": "state_dependent", "output": "tanh" when set)
   nlohmann::json to_json() const;
   // throws ConfigError naming the field on a wrong shape (state_dim, action_dim as expected)
   static GaussianActor from_config(const ConfigNode& n, int state_dim, int action_dim);
@@ -120,7 +133,10 @@ class GaussianActor {
   double log_density_of(const Eigen::VectorXd& u, const Eigen::VectorXd& mu,
                         const Eigen::VectorXd& s) const;
   void apply_weight_mask(Eigen::Ref<Eigen::VectorXd> params) const;
-  Eigen::VectorXd center_, half_;                          // μ = center + half ⊙ y
+  ActorOutput output_ = ActorOutput::kLinear;
+  Eigen::VectorXd center_, half_;  // μ = center + half ⊙ φ(y)
+  // μ = c + h ⊙ φ(y) of the net's output y
+  Eigen::VectorXd mean_of(const Eigen::Ref<const Eigen::VectorXd>& y) const;
   Eigen::VectorXd inputs(const Eigen::VectorXd& x) const;  // standardised, masked
   Eigen::MatrixXd inputs(const Eigen::MatrixXd& X) const;
   double log_norm_ = 0.0;  // Σ ln σ + (m/2) ln 2π
@@ -131,9 +147,9 @@ class GaussianActor {
 // the plain mean of the first `window` vectors added, then an exponential average that weights
 // each new vector 1/window. A constant-rate optimiser's iterates wander about the optimum; their
 // average is nearer it (for the walk45 learning, still climbing, it walked slower:
-// docs/learning.md, the twelfth round). For an actor with linear outputs and no hidden layer, μ is
-// affine in the weights, so the averaged actor's mean action is the average of the iterates' mean
-// actions.
+// docs/learning.md, the twelfth round). For an actor with linear outputs (ActorOutput::kLinear)
+// and no hidden layer, μ is affine in the weights, so the averaged actor's mean action is the
+// average of the iterates' mean actions.
 class ParameterAverage {
  public:
   // throws std::invalid_argument on a window < 1

@@ -23,7 +23,7 @@ Eigen::VectorXd read_vec(const ConfigNode& n, Eigen::Index size) {
 StepSizeConfig StepSizeConfig::from_config(const ConfigNode& n) {
   n.expect_keys({"method", "rate", "adam_beta1", "adam_beta2", "adam_eps", "n_initial", "n_min",
                  "n_max", "n_growth", "q_increase", "q_decrease", "q_return", "increase",
-                 "increase_max", "decrease", "return_factor", "rate_min", "rate_max"});
+                 "increase_max", "decrease", "return_factor", "vanish", "rate_min", "rate_max"});
   StepSizeConfig c;
   if (n.has("method")) c.method = n.choice("method", {"constant", "adam", "fixed_point"});
   c.rate = n.number_or("rate", 1e-300, 1e6, c.rate);
@@ -44,6 +44,7 @@ StepSizeConfig StepSizeConfig::from_config(const ConfigNode& n) {
       n.number_or("increase_max", f.increase, 1000.0, std::max(f.increase_max, f.increase));
   f.decrease = n.number_or("decrease", 1e-6, 1.0, f.decrease);
   f.return_factor = n.number_or("return_factor", 1e-6, 1.0, f.return_factor);
+  f.vanish = n.number_or("vanish", 0.0, 1.0, f.vanish);
   f.rate_min = n.number_or("rate_min", 0.0, 1e6, f.rate_min);
   f.rate_max = n.number_or("rate_max", f.rate_min, 1e12, std::max(f.rate_max, f.rate_min));
   return c;
@@ -66,6 +67,7 @@ nlohmann::json StepSizeConfig::to_json() const {
           {"increase_max", fp.increase_max},
           {"decrease", fp.decrease},
           {"return_factor", fp.return_factor},
+          {"vanish", fp.vanish},
           {"rate_min", fp.rate_min},
           {"rate_max", fp.rate_max}};
 }
@@ -193,12 +195,25 @@ void FixedPointStep::end_window(Eigen::Ref<Eigen::VectorXd> params) {
   const double q = gp2 > 0.0 ? diff2 / gp2 : (diff2 > 0.0 ? INFINITY : 0.0);  // eq. 2.15
   last_q_ = q;
   ++windows_;
+  // the scale of the gradients met: eq. 2.16's E‖g(θ_t, ξ)‖² of this window against the largest.
+  // While β is small, G − G' ≈ −β Σ_i ∇g (θ_{t+i} − θ_t) (eqs 2.13-2.14), so q (eq. 2.15) grows
+  // like β² times the size of the window's own gradients: a window whose gradients vanish (a
+  // saturated tanh or sigmoid, a flat stretch, D ≈ 0) shows q ≈ 0 at any β — curvature "played no
+  // role" because nothing moved. Such a q cannot say that β suits the gradients that will come
+  // back, and increasing on it (×4 per window) sets up the next real gradient for a step orders of
+  // magnitude too long. A small q from a small β (the thesis's case for an increase) is not
+  // refused: at the first windows of the noisy-quadratic test q is 2e-11 with gradients at their
+  // usual scale, so no floor on q itself can tell the two apart.
+  const double g2_mean = i_ > 0 ? sq_sum_ / double(i_) : 0.0;  // eq. 2.16's E‖g‖²
+  if (std::isfinite(g2_mean)) scale_ = std::max(scale_, g2_mean);
+  const bool vanishing = !(g2_mean >= cfg_.vanish * scale_) || (gp2 == 0.0 && diff2 == 0.0);
   if (!std::isfinite(q) || q > cfg_.q_return || !params.allFinite()) {
     params = theta_t_;  // the path turned back: return to θ_t and decrease β
     rate_ *= cfg_.return_factor;
     ++returns_;
-  } else if (gp2 == 0.0 && diff2 == 0.0) {
-    // no gradient in the whole window: nothing to learn about β
+  } else if (q < cfg_.q_increase && vanishing) {
+    // no gradient, or gradients vanishing against the scale met: nothing to learn about β
+    ++vanishing_;
   } else if (q < cfg_.q_increase) {
     // q grows like β² while β is small: a factor √(q_increase / q) would land on the threshold;
     // it is bounded by [increase, increase_max]
@@ -232,11 +247,12 @@ void FixedPointStep::end_window(Eigen::Ref<Eigen::VectorXd> params) {
 nlohmann::json FixedPointStep::state_json() const {
   return {{"method", method()},  {"rate", rate_},           {"n", n_},
           {"windows", windows_}, {"increases", increases_}, {"decreases", decreases_},
-          {"returns", returns_}};
+          {"returns", returns_}, {"vanishing", vanishing_}, {"gradient_scale", scale_}};
 }
 
 void FixedPointStep::load_state(const ConfigNode& n, Eigen::Index) {
-  n.expect_keys({"method", "rate", "n", "windows", "increases", "decreases", "returns"});
+  n.expect_keys({"method", "rate", "n", "windows", "increases", "decreases", "returns", "vanishing",
+                 "gradient_scale"});
   if (n.string("method") != method()) n.at("method").fail("expected \"fixed_point\"");
   rate_ = n.number("rate", 0.0, 1e12);
   n_ = int(n.integer("n", cfg_.n_min, cfg_.n_max));
@@ -244,6 +260,9 @@ void FixedPointStep::load_state(const ConfigNode& n, Eigen::Index) {
   increases_ = n.integer("increases", 0, 1LL << 62);
   decreases_ = n.integer("decreases", 0, 1LL << 62);
   returns_ = n.integer("returns", 0, 1LL << 62);
+  // absent in a state saved before `vanish`: no scale met yet
+  vanishing_ = n.has("vanishing") ? n.integer("vanishing", 0, 1LL << 62) : 0;
+  scale_ = n.has("gradient_scale") ? n.number("gradient_scale", 0.0, 1e300) : 0.0;
   i_ = 0;
 }
 

@@ -38,6 +38,11 @@ struct FixedPointConfig {
   double increase_max = 4.0;  // the largest (when q ≪ q_increase)
   double decrease = 0.7;
   double return_factor = 0.25;
+  // a window whose E‖g(θ_t, ξ)‖² (eq. 2.16's numerator) is below vanish × the largest one met
+  // since the start is a vanishing-gradient window: its q (∝ β²‖g‖², eq. 2.15) speaks for steps
+  // of its own tiny gradients only, so it never increases β (decrease and return still apply);
+  // 0: off (every small q increases, as before this key)
+  double vanish = 1e-6;
   double rate_min = 1e-12, rate_max = 1e6;
 };
 
@@ -110,7 +115,7 @@ class FixedPointStep : public StepSize {
   double rate() const override { return rate_; }
   const char* method() const override { return "fixed_point"; }
   nlohmann::json state_json() const override;
-  // restores β, n and the counters; a window in progress restarts
+  // restores β, n, the gradient scale and the counters; a window in progress restarts
   void load_state(const ConfigNode& n, Eigen::Index num_params) override;
 
   int window_length() const { return n_; }
@@ -119,7 +124,11 @@ class FixedPointStep : public StepSize {
   long long increases() const { return increases_; }
   long long decreases() const { return decreases_; }
   long long returns() const { return returns_; }
+  // windows whose q called for an increase that `vanish` refused
+  long long vanishing() const { return vanishing_; }
   double last_q() const { return last_q_; }
+  // the largest E‖g(θ_t, ξ)‖² of a window so far (the scale `vanish` compares with)
+  double gradient_scale() const { return scale_; }
 
  private:
   void end_window(Eigen::Ref<Eigen::VectorXd> params);
@@ -130,8 +139,9 @@ class FixedPointStep : public StepSize {
   int i_ = 0;  // steps done in the current window
   Eigen::VectorXd theta_t_, G_, Gp_, S_, gp_;
   double pair_sum_ = 0.0, sq_sum_ = 0.0;
-  long long windows_ = 0, increases_ = 0, decreases_ = 0, returns_ = 0;
+  long long windows_ = 0, increases_ = 0, decreases_ = 0, returns_ = 0, vanishing_ = 0;
   double last_q_ = 0.0;
+  double scale_ = 0.0;
 };
 
 std::unique_ptr<StepSize> make_step_size(const StepSizeConfig& cfg);

@@ -238,6 +238,115 @@ TEST(RlPolicy, ALinearMaskedActorHasExactGradientsIgnoresMaskedInputsAndRoundTri
   EXPECT_THROW(a.set_input_mask(Eigen::VectorXd::Ones(5)), std::invalid_argument);
 }
 
+// ---- the bounded mean (learn.learner.actor_output "tanh": μ = c + h ⊙ tanh(y), §5.4) ----
+
+namespace {
+// small_actor's interval (asymmetric) with a tanh output; `hidden` 0: a linear actor
+GaussianActor tanh_actor(std::uint64_t seed, int hidden, double gain = 1.0) {
+  GaussianActor a(5, hidden, Eigen::VectorXd::LinSpaced(3, -1.0, -0.5),
+                  Eigen::VectorXd::LinSpaced(3, 0.5, 2.0), Eigen::VectorXd::LinSpaced(3, 0.2, 0.4),
+                  Standardizer{Eigen::VectorXd::LinSpaced(5, -0.5, 0.5),
+                               Eigen::VectorXd::LinSpaced(5, 0.5, 2)});
+  a.set_output(ActorOutput::kTanh);
+  a.init(seed, gain);
+  return a;
+}
+}  // namespace
+
+TEST(RlPolicy, ATanhActorsMeanStaysInItsIntervalForAnyWeights) {
+  // random big weights (σ 30: most outputs saturate) and far states: μ never leaves
+  // [a_min, a_max]; the same weights with a linear output do (so the check can fail)
+  std::mt19937_64 rng(41);
+  for (int hidden : {7, 0}) {
+    GaussianActor a = tanh_actor(1, hidden);
+    GaussianActor lin = a;
+    lin.set_output(ActorOutput::kLinear);
+    int outside_linear = 0;
+    for (int trial = 0; trial < 200; ++trial) {
+      a.params() = randn(int(a.num_params()), rng, 30.0);
+      lin.params() = a.params();
+      const Eigen::VectorXd x = randn(5, rng, 10.0);
+      const Eigen::VectorXd mu = a.mean(x);
+      ASSERT_TRUE(((mu.array() >= a.a_min().array()) && (mu.array() <= a.a_max().array())).all())
+          << "hidden " << hidden << ", trial " << trial << ": " << mu.transpose();
+      const GaussianActor::Sample s = a.sample(x, rng);  // the sampled mean is the same μ
+      EXPECT_EQ((s.mean - mu).norm(), 0.0);
+      const Eigen::VectorXd m2 = lin.mean(x);
+      outside_linear +=
+          ((m2.array() < lin.a_min().array()) || (m2.array() > lin.a_max().array())).any();
+    }
+    EXPECT_GT(outside_linear, 100) << "hidden " << hidden;
+  }
+}
+
+TEST(RlPolicy, ATanhActorsGradientOfLnPiMatchesCentralDifferences) {
+  // ∂μ/∂y = h ⊙ (1 − tanh² y): weights of σ 1 put outputs on the curve's bend (|y| ~ 1-3), where
+  // a linear ∂μ/∂y would be off by up to 1/(1 − tanh² 3) ≈ 100×; independent and
+  // state-dependent noise, an MLP and a linear actor
+  std::mt19937_64 rng(43);
+  for (int hidden : {7, 0})
+    for (bool sde : {false, true}) {
+      GaussianActor a = tanh_actor(3, hidden);
+      a.set_state_dependent_noise(sde);
+      for (int trial = 0; trial < 3; ++trial) {
+        a.params() = randn(int(a.num_params()), rng, 1.0);
+        const Eigen::VectorXd x = randn(5, rng), u = a.mean(x) + randn(3, rng, 0.3);
+        ASSERT_NO_FATAL_FAILURE(expect_log_density_gradient_matches_fd(a, x, u, 1e-6))
+            << "hidden " << hidden << ", sde " << sde;
+      }
+      // the batch's gradient (the replay step's) is the single one, with its weight
+      Mlp::Workspace ws, scratch;
+      std::normal_distribution<double> n01;
+      const Eigen::MatrixXd X = Eigen::MatrixXd::NullaryExpr(5, 4, [&] { return n01(rng); });
+      Eigen::MatrixXd U(3, 4);
+      for (int c = 0; c < 4; ++c) U.col(c) = a.mean(X.col(c)) + randn(3, rng, 0.3);
+      const Eigen::VectorXd lp = a.log_density_batch(X, U, ws);
+      for (int c = 0; c < 4; ++c) EXPECT_NEAR(lp[c], a.log_density(X.col(c), U.col(c)), 1e-12);
+      Eigen::VectorXd g = Eigen::VectorXd::Zero(a.num_params());
+      a.add_grad_log_density(ws, 2, U.col(2), -0.5, g, scratch);
+      EXPECT_LT((g + 0.5 * a.grad_log_density(X.col(2), U.col(2))).norm(), 1e-12 * (1 + g.norm()));
+    }
+}
+
+TEST(RlPolicy, ATanhActorStartsAtItsInitialMeanAndRoundTripsItsOutput) {
+  std::mt19937_64 rng(47);
+  // output gain 0: μ ≡ 0 inside the asymmetric interval (the biases are atanh of it)
+  GaussianActor a = tanh_actor(5, 7, 0.0);
+  for (int t = 0; t < 5; ++t) EXPECT_LT(a.mean(randn(5, rng, 3.0)).norm(), 1e-12);
+  Eigen::VectorXd m0(3);
+  m0 << 0.4, -0.2, 1.9;
+  a.init(6, 0.0, m0);
+  EXPECT_LT((a.mean(randn(5, rng)) - m0).norm(), 1e-12);
+  Eigen::VectorXd out = m0;
+  out[2] = 2.0;  // a_max: tanh never reaches it
+  EXPECT_THROW(a.init(6, 0.0, out), std::invalid_argument);
+  // the file says "output": "tanh"; loaded, the same μ and gradient bit for bit
+  a = tanh_actor(7, 7);
+  a.params() = randn(int(a.num_params()), rng, 2.0);
+  const nlohmann::json j = a.to_json();
+  EXPECT_EQ(j.at("output"), "tanh");
+  const GaussianActor b = GaussianActor::from_config(ConfigNode::parse(j.dump(), "a.json"), 5, 3);
+  EXPECT_EQ(b.output(), ActorOutput::kTanh);
+  const Eigen::VectorXd x = randn(5, rng), u = a.mean(x) + randn(3, rng, 0.3);
+  EXPECT_EQ((b.mean(x) - a.mean(x)).norm(), 0.0);
+  EXPECT_EQ((b.grad_log_density(x, u) - a.grad_log_density(x, u)).norm(), 0.0);
+  // a linear actor's file has no "output" (the files of before read as they did)
+  EXPECT_FALSE(small_actor(7).to_json().contains("output"));
+  EXPECT_EQ(
+      GaussianActor::from_config(ConfigNode::parse(small_actor(7).to_json().dump(), "a.json"), 5, 3)
+          .output(),
+      ActorOutput::kLinear);
+  nlohmann::json bad = j;
+  bad["output"] = "sigmoid";
+  try {
+    GaussianActor::from_config(ConfigNode::parse(bad.dump(), "a.json"), 5, 3);
+    FAIL() << "output 'sigmoid' taken";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("output"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(parse_actor_output("relu"), std::invalid_argument);
+}
+
 TEST(RlPolicy, AWeightMaskedLinearActorHoldsItsMaskedWeightsAtZeroAndRoundTrips) {
   std::mt19937_64 rng(23);
   Standardizer sc{Eigen::VectorXd::LinSpaced(4, -0.5, 0.5), Eigen::VectorXd::LinSpaced(4, 0.5, 2)};
@@ -1035,11 +1144,47 @@ TEST(Learner, SaveLoadRoundTripAndShapeChecks) {
   EXPECT_THROW(b.load(ConfigNode::parse(bad.dump(), "learner.json")), ConfigError);
 }
 
+TEST(Learner, ATanhActorLearnsTheToyTaskAndItsFileNeedsTheSameOutput) {
+  // learn.learner.actor_output "tanh": μ ∈ [−3, 3] however the weights go; the toy task is still
+  // learned with both step-size methods, and a saved learner loads only into a tanh config
+  for (const char* method : {"fixed_point", "adam"}) {
+    LearnerConfig cfg = LearnerConfig::from_config(
+        ConfigNode::parse(R"({"actor_output": "tanh"})", "e.json"), toy_config(5));
+    ASSERT_EQ(cfg.actor_output, "tanh");
+    cfg.actor_step.method = cfg.critic_step.method = method;
+    Learner l(cfg, toy_scaler());
+    EXPECT_EQ(l.actor().output(), ActorOutput::kTanh);
+    const double before = evaluate(l);
+    const double after = train(l, 300, 9);
+    const Learner::Stats s = l.stats();
+    std::printf("toy task, tanh actor (%s): return %.3f -> %.3f, rates %.3g %.3g\n", method, before,
+                after, s.actor_rate, s.critic_rate);
+    EXPECT_FALSE(s.diverged) << s.message;
+    EXPECT_LT(before, -6.0);
+    EXPECT_GT(after, before + 0.6 * (0.0 - before)) << method;
+    const std::string text = l.to_json().dump();
+    Learner b(cfg, toy_scaler());
+    b.load(ConfigNode::parse(text, "learner.json"));
+    const Eigen::VectorXd x = Eigen::VectorXd::Constant(1, 1.3);
+    EXPECT_EQ((b.mean_action(x) - l.mean_action(x)).norm(), 0.0);
+    EXPECT_EQ(b.config().to_json().at("actor_output"), "tanh");
+    Learner lin(toy_config(5), toy_scaler());
+    try {
+      lin.load(ConfigNode::parse(text, "learner.json"));
+      FAIL() << "a tanh actor loaded into a linear config";
+    } catch (const ConfigError& e) {
+      const std::string w = e.what();
+      EXPECT_NE(w.find("learner.json"), std::string::npos) << w;
+      EXPECT_NE(w.find("actor_output"), std::string::npos) << w;
+    }
+  }
+}
+
 TEST(Learner, ConfigRefusesImpossibleValuesNamingTheKey) {
   for (const char* text :
        {R"({"gamma": 1.0})", R"({"lambda": 1})", R"({"b": 1.0})", R"({"replay_capacity": 0})",
         R"({"gama": 0.9})", R"({"noise_correlation": 1.0})", R"({"noise_correlation": "x"})",
-        R"({"critic_output_gain": -1})", R"({"k_min": -1})"}) {
+        R"({"critic_output_gain": -1})", R"({"k_min": -1})", R"({"actor_output": "relu"})"}) {
     try {
       LearnerConfig::from_config(ConfigNode::parse(text, "exp.json"));
       FAIL() << text;

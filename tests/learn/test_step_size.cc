@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "core/config.h"
@@ -206,5 +207,101 @@ TEST(StepSize, StateRoundTripAndConfigErrors) {
     EXPECT_NE(std::string(e.what()).find("q_inc"), std::string::npos) << e.what();
   }
   EXPECT_THROW(StepSizeConfig::from_config(ConfigNode::parse(R"({"method":"sgd"})", "s.json")),
+               ConfigError);
+}
+
+namespace {
+// `steps` steps of the noisy quadratic (h ∈ [0.1, 1], σ 1) whose gradients are scaled by `gain`
+// (gain ≪ 1: a saturated unit's vanishing gradients, same curvature pattern and noise)
+void walk(FixedPointStep& f, Eigen::VectorXd& th, double gain, int steps, std::mt19937_64& rng) {
+  std::normal_distribution<double> n01;
+  const Eigen::VectorXd h = Eigen::VectorXd::LinSpaced(th.size(), 0.1, 1.0);
+  Eigen::VectorXd xi(th.size()), g;
+  const GradientAt at = [&](const Eigen::VectorXd& p, Eigen::VectorXd& out) {
+    out = gain * (h.cwiseProduct(p) + xi);
+  };
+  for (int t = 0; t < steps; ++t) {
+    for (Eigen::Index j = 0; j < xi.size(); ++j) xi[j] = n01(rng);
+    g = gain * (h.cwiseProduct(th) + xi);
+    f.step(th, g, at);
+  }
+}
+}  // namespace
+
+TEST(StepSize, FixedPointRefusesToIncreaseOnVanishingGradientWindows) {
+  // 3000 steps at the gradients' usual scale, then 3000 with gradients 10⁻⁶ of it (10⁻¹² in
+  // ‖g‖²): q (eq. 2.15) falls to ≈ 10⁻¹⁵ at the β the real gradients left, which the estimator
+  // once read as "increase" (×4 per window, up to rate_max). With `vanish` (default 1e-6) β
+  // stays; with 0 (off) the same windows blow it up — the case the check exists for
+  for (double vanish : {1e-6, 0.0}) {
+    FixedPointConfig cfg;
+    cfg.vanish = vanish;
+    cfg.n_max = 50;  // ≥ 60 windows per phase
+    FixedPointStep f(1e-4, cfg);
+    std::mt19937_64 rng(7);
+    Eigen::VectorXd th = Eigen::VectorXd::Ones(10);
+    walk(f, th, 1.0, 3000, rng);
+    while (f.window_position() != 0) walk(f, th, 1.0, 1, rng);  // the phase ends with its window
+    const double rate = f.rate();
+    const long long increases = f.increases();
+    EXPECT_GT(rate, 1e-3) << "the estimator climbed from 1e-4 on the real gradients";
+    EXPECT_GT(f.gradient_scale(), 1.0);
+    walk(f, th, 1e-6, 3000, rng);
+    std::printf("vanish %g: rate %.3g -> %.3g, q %.3g, %lld vanishing windows\n", vanish, rate,
+                f.rate(), f.last_q(), f.vanishing());
+    if (vanish > 0.0) {
+      EXPECT_LT(f.last_q(), 1e-8) << "the windows are vanishing ones";
+      EXPECT_LE(f.rate(), rate) << "β grew on vanishing gradients";
+      EXPECT_EQ(f.increases(), increases);
+      EXPECT_GT(f.vanishing(), 30);
+      // the gradients back at their scale: the estimator decides as before
+      const long long before = f.increases() + f.decreases();
+      walk(f, th, 1.0, 3000, rng);
+      EXPECT_GT(f.increases() + f.decreases(), before);
+      EXPECT_LT(f.rate(), 10.0);
+    } else {
+      EXPECT_GT(f.rate(), 1e4 * rate) << "without the check the same windows increase";
+      EXPECT_EQ(f.vanishing(), 0);
+    }
+  }
+}
+
+TEST(StepSize, FixedPointStillIncreasesOnAGenuineSmallQWindow) {
+  // the noisy quadratic at gradient scale 10⁻² from β = 1e-4: the first window's q is ≈ 2e-11,
+  // from a β 10⁴× too small with gradients at their usual scale — the thesis's case for an
+  // increase (eq. 2.15: curvature played no role), taken at the largest factor
+  FixedPointStep f(1e-4, FixedPointConfig{});
+  std::mt19937_64 rng(3);
+  Eigen::VectorXd th = Eigen::VectorXd::Ones(10);
+  walk(f, th, 1e-2, 10, rng);  // n_initial = 10: one window
+  ASSERT_EQ(f.windows(), 1);
+  EXPECT_LT(f.last_q(), 1e-8);
+  EXPECT_EQ(f.increases(), 1);
+  EXPECT_DOUBLE_EQ(f.rate(), 4e-4);
+  walk(f, th, 1e-2, 100, rng);  // and on: ×4 per window while q stays tiny
+  EXPECT_GE(f.increases(), 5);
+  EXPECT_EQ(f.vanishing(), 0);
+  EXPECT_GT(f.rate(), 0.1);
+}
+
+TEST(StepSize, FixedPointStateKeepsTheGradientScaleAndReadsStatesSavedBeforeIt) {
+  FixedPointStep f(1e-4, FixedPointConfig{});
+  std::mt19937_64 rng(5);
+  Eigen::VectorXd th = Eigen::VectorXd::Ones(10);
+  walk(f, th, 1.0, 500, rng);
+  FixedPointStep g(1e-4, FixedPointConfig{});
+  g.load_state(ConfigNode::parse(f.state_json().dump(), "fp.json"), 10);
+  EXPECT_EQ(g.gradient_scale(), f.gradient_scale());
+  EXPECT_EQ(g.rate(), f.rate());
+  nlohmann::json old = f.state_json();
+  old.erase("vanishing");
+  old.erase("gradient_scale");
+  FixedPointStep h(1e-4, FixedPointConfig{});
+  h.load_state(ConfigNode::parse(old.dump(), "fp.json"), 10);
+  EXPECT_EQ(h.gradient_scale(), 0.0);
+  EXPECT_EQ(h.rate(), f.rate());
+  EXPECT_DOUBLE_EQ(
+      StepSizeConfig::from_config(ConfigNode::parse(R"({"vanish": 0})", "s.json")).fp.vanish, 0.0);
+  EXPECT_THROW(StepSizeConfig::from_config(ConfigNode::parse(R"({"vanish": 2})", "s.json")),
                ConfigError);
 }
