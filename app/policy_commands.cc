@@ -318,25 +318,11 @@ EvalSubject eval_subject(const Args& args) {
     e.estimator = estimator_arg(args);
     return e;
   }
-  e.policy = LearnedPolicy::load(args.str("policy", ""));  // ConfigError: exit 2
+  e = policy_subject(args.str("policy", ""));  // ConfigError: exit 2
   const PolicyEstimator est = policy_estimator(args, e.policy);
   e.estimator = est.file;
   e.estimator_json = est.config;
-  e.name = e.policy.controller_name();
   return e;
-}
-
-// the baseline's figures beside the subject's: per condition the speed's change in per cent
-void add_baseline(nlohmann::json& report, const nlohmann::json& baseline) {
-  nlohmann::json b = baseline;
-  b.erase("walks");
-  for (std::size_t i = 0; i < report["conditions"].size(); ++i) {
-    const double v0 = baseline["conditions"][i]["speed_cm_s"].get<double>();
-    const double v1 = report["conditions"][i]["speed_cm_s"].get<double>();
-    report["conditions"][i]["speed_vs_baseline_pct"] =
-        v0 != 0.0 ? 100.0 * (v1 - v0) / std::abs(v0) : 0.0;
-  }
-  report["baseline"] = b;
 }
 
 // DIR/evaluation.json, evaluation.csv (a row per condition and length) and evaluation.png
@@ -378,15 +364,9 @@ int cmd_evaluate(const Args& args) {
                           " robots × " + std::to_string(suite.conditions.size()) +
                           " conditions of " + suite.origin + ", " + std::to_string(o.threads) +
                           " threads");
-  nlohmann::json report = evaluate(subject, suite, o);
-  if (!subject.gait_mode && !args.flag("no-baseline")) {
-    EvalSubject gait;
-    gait.gait_mode = true;
-    gait.estimator = subject.estimator;
-    gait.estimator_json = subject.estimator_json;
-    progress_line(args, "evaluate: the baseline, the initial gait on the same robots");
-    add_baseline(report, evaluate(gait, suite, o));
-  }
+  const bool baseline = !subject.gait_mode && !args.flag("no-baseline");
+  nlohmann::json report =
+      baseline ? evaluate_with_baseline(subject, suite, o) : evaluate(subject, suite, o);
   if (!subject.gait_mode) report["policy"] = args.str("policy", "");
   report["estimator_config"] = estimator_config_of(subject.estimator);
   if (args.has("out")) write_evaluation(args.str("out", ""), report, args);

@@ -114,7 +114,7 @@ std::vector<nlohmann::json> run_job(const EvalSubject& subject, const EvalSuite&
                                     const EvalJob& job, std::uint64_t seed0) {
   const EvalCondition& c = suite.conditions[job.condition];
   RobotSpec spec;
-  spec.key = "bipedlab-evaluate";  // in-process robots only
+  spec.key = private_key();  // in-process robots only
   spec.seed = seed0 + std::uint64_t(job.robot);
   spec.estimator = subject.estimator;
   spec.estimator_json = subject.estimator_json;
@@ -274,6 +274,37 @@ nlohmann::json evaluate(const EvalSubject& subject, const EvalSuite& suite,
   report["walks"] = walks;
   report["wall_seconds"] =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return report;
+}
+
+EvalSubject policy_subject(const std::string& path) {
+  EvalSubject e;
+  e.policy = LearnedPolicy::load(path);
+  if (!e.policy.estimator.is_null()) {
+    e.estimator = e.policy.estimator["file"].get<std::string>();
+    e.estimator_json = e.policy.estimator["config"];
+  }
+  e.name = e.policy.controller_name();
+  return e;
+}
+
+nlohmann::json evaluate_with_baseline(const EvalSubject& subject, const EvalSuite& suite,
+                                      const EvalOptions& options) {
+  nlohmann::json report = evaluate(subject, suite, options);
+  EvalSubject gait = subject;
+  gait.gait_mode = true;
+  gait.name = "initial_gait";
+  if (options.progress)
+    options.progress("evaluate: the baseline, the initial gait on the same robots");
+  nlohmann::json base = evaluate(gait, suite, options);
+  base.erase("walks");
+  for (std::size_t i = 0; i < report["conditions"].size(); ++i) {
+    const double v0 = base["conditions"][i]["speed_cm_s"].get<double>();
+    const double v1 = report["conditions"][i]["speed_cm_s"].get<double>();
+    report["conditions"][i]["speed_vs_baseline_pct"] =
+        v0 != 0.0 ? 100.0 * (v1 - v0) / std::abs(v0) : 0.0;
+  }
+  report["baseline"] = base;
   return report;
 }
 

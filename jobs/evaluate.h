@@ -68,6 +68,15 @@ std::vector<WalkConfig::Push> push_schedule(const EvalCondition& c, double durat
 nlohmann::json evaluate(const EvalSubject& subject, const EvalSuite& suite,
                         const EvalOptions& options);
 
+// a policy file as the subject: its actor, and the estimator it learned with when the file keeps
+// one (ConfigError naming the file and the field)
+EvalSubject policy_subject(const std::string& path);
+
+// evaluate, then the initial gait on the same robots and conditions beside it: report["baseline"]
+// holds its figures (without its walks) and each condition its speed_vs_baseline_pct
+nlohmann::json evaluate_with_baseline(const EvalSubject& subject, const EvalSuite& suite,
+                                      const EvalOptions& options);
+
 // the report's speeds per condition (mean ± s.e.) of the subject and, when given, a baseline's
 PlotSpec evaluation_plot(const nlohmann::json& report, const nlohmann::json* baseline = nullptr);
 

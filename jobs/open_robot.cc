@@ -1,5 +1,6 @@
 #include "jobs/open_robot.h"
 
+#include <random>
 #include <stdexcept>
 
 #include "core/cli.h"
@@ -7,6 +8,13 @@
 #include "net/auth.h"
 
 namespace bipedlab {
+
+std::string private_key() {
+  std::random_device rd;
+  std::string k(32, '\0');
+  for (char& c : k) c = static_cast<char>(rd() & 0xff);
+  return k;
+}
 
 RobotHandle start_robot(const RobotSpec& spec) {
   RobotHandle h;

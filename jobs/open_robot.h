@@ -40,6 +40,10 @@ struct RobotHandle {
   std::unique_ptr<ControlLink> link;
 };
 
+// 32 random bytes: the shared key of an in-process robot and its own client (never stored, so
+// jobs running at once never race to create a key file, and no other local process can guess it)
+std::string private_key();
+
 // starts the embedded robot (spec.connect empty) or checks the address; no link yet. Throws
 // UsageError on a bad address, ConfigError on a bad estimator file, std::runtime_error when the
 // embedded robot does not start

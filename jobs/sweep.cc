@@ -102,15 +102,6 @@ std::string dirname_of(const std::string& path) {
   return slash == 0 ? "/" : path.substr(0, slash);
 }
 
-// 32 random bytes: the shared key of a worker's in-process robot and its client (never stored:
-// ranks on one machine would otherwise race to create the same key file)
-std::string random_key() {
-  std::random_device rd;
-  std::string k(32, '\0');
-  for (char& c : k) c = static_cast<char>(rd() & 0xff);
-  return k;
-}
-
 std::string host_name() {
   char h[256] = {};
   if (::gethostname(h, sizeof h - 1) != 0) return "";
@@ -426,7 +417,7 @@ SweepOutcome run_sweep_job(const SweepSpec& spec, const SweepJob& job, int rank)
     // what `bipedlab --headless experiment` does (RobotSession): an embedded lockstep robot
     // with the job's seed, its IMU calibrated first unless the experiment's own stage does it
     RobotSpec rs;
-    rs.key = random_key();
+    rs.key = private_key();
     rs.seed = cfg.seed;
     rs.estimator = cfg.estimator;
     rs.calibrate = !cfg.calibrate;

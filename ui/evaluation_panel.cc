@@ -22,29 +22,15 @@ QString num(const nlohmann::json& v, int digits) {
   return v.is_null() ? QString("–") : QString::number(v.get<double>(), 'f', digits);
 }
 
-// the subject and the baseline, on the same robots, as `evaluate` does
+// the policy and its baseline on the same robots, as `evaluate` does
 nlohmann::json run_evaluation(const std::string& policy, const std::string& suite, int robots,
                               const std::atomic<bool>* stop) {
   const EvalSuite s = EvalSuite::load(suite);
-  EvalSubject subject;
-  subject.policy = LearnedPolicy::load(policy);
-  if (!subject.policy.estimator.is_null()) {  // the estimator it learned with
-    subject.estimator = subject.policy.estimator["file"].get<std::string>();
-    subject.estimator_json = subject.policy.estimator["config"];
-  }
-  subject.name = subject.policy.controller_name();
   EvalOptions o;
   o.robots = robots;
   o.seed = s.seed;
   o.stop = stop;
-  nlohmann::json report = evaluate(subject, s, o);
-  EvalSubject gait = subject;
-  gait.gait_mode = true;
-  gait.name = "initial_gait";
-  nlohmann::json base = evaluate(gait, s, o);
-  base.erase("walks");
-  report["baseline"] = base;
-  return report;
+  return evaluate_with_baseline(policy_subject(policy), s, o);
 }
 }  // namespace
 
