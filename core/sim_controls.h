@@ -40,11 +40,30 @@ struct ServoFault {
   std::uint8_t bits = 0;  // for kErrorBits
 };
 
+// a reset's physics against the sim config's (domain randomisation): multipliers of its friction,
+// masses and servo strength, and the battery's voltage (0: the config's)
+struct PhysicsVariation {
+  double friction_scale = 1.0, mass_scale = 1.0, strength_scale = 1.0;
+  double voltage = 0.0;
+  // the first field outside its range ([0.2, 5]; volts 0 or [6, 14]), or "" when all are in it
+  std::string invalid() const {
+    auto out = [](double v, double lo, double hi) { return !(v >= lo && v <= hi); };
+    if (out(friction_scale, 0.2, 5.0)) return "friction_scale";
+    if (out(mass_scale, 0.2, 5.0)) return "mass_scale";
+    if (out(strength_scale, 0.2, 5.0)) return "strength_scale";
+    if (voltage != 0.0 && out(voltage, 6.0, 14.0)) return "voltage";
+    return "";
+  }
+};
+
 class SimControls {
  public:
   virtual ~SimControls() = default;
-  // stand the robot on the floor in its standing posture with a new seed
-  virtual void reset(std::uint64_t seed, double settle_s = 0.5) = 0;
+  // stand the robot on the floor in its standing posture with a new seed (and the physics given,
+  // until the next reset; the config's when none). Throws ConfigError on a variation outside its
+  // range (PhysicsVariation::invalid), before anything changes
+  virtual void reset(std::uint64_t seed, double settle_s = 0.5,
+                     const PhysicsVariation& physics = {}) = 0;
   virtual void set_standing_posture(const JointVector& q) = 0;
   // apply a force (world frame, at the body's centre of mass) for a duration of sim time;
   // throws ConfigError on an unknown body

@@ -13,6 +13,7 @@ bipedlab_warnings(bipedlab_robot)
 add_library(bipedlab_jobs STATIC
   experiment.cc
   experiment_config.cc
+  robot_variation.cc
   experiment_run.cc
   experiment_output.cc
   evaluate.cc

@@ -128,9 +128,21 @@ class RealtimeLink : public ControlLink {
 
 }  // namespace
 
-bool ControlLink::reset(std::uint64_t seed, std::string* why) {
+bool ControlLink::reset(std::uint64_t seed, std::string* why, const PhysicsVariation* physics) {
   wire::SimControl sc;
   sc.mutable_reset()->set_seed(seed);
+  if (physics) {
+    const std::string bad = physics->invalid();
+    if (!bad.empty()) {
+      if (why) *why = "reset: physics." + bad + " out of its range";
+      return false;
+    }
+    wire::SimPhysics* p = sc.mutable_reset()->mutable_physics();
+    p->set_friction_scale(physics->friction_scale);
+    p->set_mass_scale(physics->mass_scale);
+    p->set_strength_scale(physics->strength_scale);
+    p->set_voltage(physics->voltage);
+  }
   return sim_control(sc, why);
 }
 

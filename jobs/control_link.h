@@ -10,6 +10,7 @@
 
 #include "core/observation.h"
 #include "core/robot.h"
+#include "core/sim_controls.h"
 #include "net/bipedlab.pb.h"
 #include "net/client.h"
 
@@ -23,8 +24,9 @@ class ControlLink {
   // sim only: a simulator control (reset, push, hold, fault, bias), applied before the next
   // step; false with the reason (a real robot refuses)
   virtual bool sim_control(const wire::SimControl& c, std::string* why) = 0;
-  // sim only: reset the robot standing on the floor
-  bool reset(std::uint64_t seed, std::string* why);
+  // sim only: reset the robot standing on the floor (with other physics until the next reset:
+  // domain randomisation; null: the sim config's)
+  bool reset(std::uint64_t seed, std::string* why, const PhysicsVariation* physics = nullptr);
   // sim only: hold a body in place for a while (tests of time-independence)
   bool hold(const std::string& body, double duration_s, std::string* why);
   // sim only: push a body with a world-frame force (N) for a while (the evaluation's pushes)

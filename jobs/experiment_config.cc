@@ -115,6 +115,7 @@ const Section& learn_keys() {
               "rollback_after", [](auto& c) -> auto& { return c.rollback_after; }, 0, 100000,
               "after this many tests below the best, back to the best actor (0: off)")
           .other("retest", "object", "the re-test of the best tested actors")
+          .other("randomize", "object", "the robots the learning walks (domain randomisation)")
           .other("critic_inputs", "list of state groups",
                  "the state groups the critic sees (default: all)")
           .boolean(
@@ -139,8 +140,47 @@ const Section& retest_keys() {
               "s", [](auto& c) -> auto& { return c.retest_s; }, 0, 3600,
               "a re-test's walk (0: test_s)")
           .refuse([](const ExperimentConfig& c) { return c.retest_s > 0.0 && c.retest_s < 0.5; },
-                  "expected 0 (the tests' test_s) or at least 0.5 s", "0 or [0.5, 3600]");
+                  "expected 0 (the tests' test_s) or at least 0.5 s", "0 or [0.5, 3600]")
+          .boolean(
+              "initial", [](auto& c) -> auto& { return c.retest_initial; },
+              "the initial policy is re-tested too: chosen when every finalist falls and it not");
   return t;
+}
+
+const Section& randomize_keys() {
+  static const Section t =
+      Section()
+          .number(
+              "friction", [](auto& c) -> auto& { return c.randomize.friction; }, 0, 0.8,
+              "friction × U[1 − x, 1 + x] per episode (0: fixed)")
+          .number(
+              "mass", [](auto& c) -> auto& { return c.randomize.mass; }, 0, 0.5,
+              "masses × U[1 − x, 1 + x] per episode (0: fixed)")
+          .number(
+              "strength", [](auto& c) -> auto& { return c.randomize.strength; }, 0, 0.5,
+              "servo strength × U[1 − x, 1 + x] per episode (0: fixed)")
+          .number(
+              "voltage_min", [](auto& c) -> auto& { return c.randomize.voltage_min; }, 0, 14,
+              "the battery's lowest voltage (0 with voltage_max 0: the sim config's)")
+          .number(
+              "voltage_max", [](auto& c) -> auto& { return c.randomize.voltage_max; }, 0, 14,
+              "the battery's highest voltage, uniform between them")
+          .boolean(
+              "tests", [](auto& c) -> auto& { return c.randomize.tests; },
+              "the tests after episodes walk drawn robots too")
+          .boolean(
+              "retests", [](auto& c) -> auto& { return c.randomize.retests; },
+              "the finalists' re-tests walk drawn robots");
+  return t;
+}
+
+// learn.randomize's voltages: both 0, or 6 <= min <= max <= 14
+void check_randomize(const ConfigNode& r, const RobotVariation& v) {
+  if (v.voltage_min == 0.0 && v.voltage_max == 0.0) return;
+  if (v.voltage_min < 6.0) r.at("voltage_min").fail("expected a battery of 6 to 14 V");
+  if (v.voltage_max < v.voltage_min)
+    r.at("voltage_max").fail("expected at least voltage_min (" + format_number(v.voltage_min) +
+                             " V)");
 }
 
 const Section& reward_keys() {
@@ -258,6 +298,10 @@ void read_learn(const ConfigNode& l, ExperimentConfig& c) {
   read_groups(l, "actor_inputs", c.state_heading, c.actor_inputs);
   read_groups(l, "critic_inputs", c.state_heading, c.critic_inputs);
   if (l.has("retest")) retest_keys().read(l.at("retest"), c);
+  if (l.has("randomize")) {
+    randomize_keys().read(l.at("randomize"), c);
+    check_randomize(l.at("randomize"), c.randomize);
+  }
   if (l.has("reward")) reward_keys().read(l.at("reward"), c);
   if (l.has("learner")) c.learner = LearnerConfig::from_config(l.at("learner"), c.learner);
   c.learner.seed = c.seed;
@@ -300,18 +344,20 @@ ExperimentConfig ExperimentConfig::load(const std::string& path) {
 }
 
 nlohmann::json ExperimentConfig::to_json() const {
-  nlohmann::json j = nlohmann::json::object(), learn = j, retest = j, reward_j = j;
+  nlohmann::json j = nlohmann::json::object(), learn = j, retest = j, reward_j = j, rnd = j;
   nlohmann::json record_j = j, fit_j = j, eval_j = j;
   top_keys().write(*this, j);
   record_keys().write(*this, record_j);
   fit_keys().write(*this, fit_j);
   learn_keys().write(*this, learn);
   retest_keys().write(*this, retest);
+  randomize_keys().write(*this, rnd);
   reward_keys().write(*this, reward_j);
   eval_keys().write(*this, eval_j);
   learn["actor_inputs"] = actor_inputs;
   learn["critic_inputs"] = critic_inputs;
   learn["retest"] = retest;
+  learn["randomize"] = rnd;
   learn["reward"] = reward_j;
   learn["learner"] = learner.to_json();
   j["record"] = record_j;
@@ -329,6 +375,7 @@ std::vector<ConfigKeyDoc> ExperimentConfig::keys() {
   fit_keys().document(d, "fit.", k);
   learn_keys().document(d, "learn.", k);
   retest_keys().document(d, "learn.retest.", k);
+  randomize_keys().document(d, "learn.randomize.", k);
   reward_keys().document(d, "learn.reward.", k);
   LearnerConfig::schema().document(d.learner, "learn.learner.", k);
   eval_keys().document(d, "eval.", k);

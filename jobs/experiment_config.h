@@ -12,6 +12,7 @@
 #include "core/config_schema.h"
 #include "core/observation.h"
 #include "jobs/policy_jobs.h"
+#include "jobs/robot_variation.h"
 #include "learn/reward.h"
 #include "learn/rl_learner.h"
 
@@ -69,7 +70,13 @@ struct ExperimentConfig {
   // the length of each re-test walk (0: test_s); a longer re-test sees the falls and the turning
   // a 10 s test misses
   double retest_s = 0.0;
+  // the initial policy (u_θ ≡ 0) is re-tested beside the finalists: when every learned finalist
+  // falls in its re-tests and it does not, the optimized policy is the initial one — a run never
+  // ships a gait that falls where the one it started from did not
+  bool retest_initial = false;
   double retest_walk_s() const { return retest_s > 0.0 ? retest_s : test_s; }
+  // learn.randomize: the robots the learning walks (domain randomisation; default: none)
+  RobotVariation randomize;
   // after this many tests in a row below the best test (0: never), the learning actor goes back
   // to the best tested actor's weights and learns on from there (docs/learning.md)
   int rollback_after = 0;
@@ -78,7 +85,9 @@ struct ExperimentConfig {
   // that window) instead of its latest weights; the learning goes on from its own (0: off;
   // docs/learning.md)
   int average_episodes = 0;
-  double retest_reserve_s() const { return double(finalists) * retest_runs * retest_walk_s(); }
+  double retest_reserve_s() const {
+    return double(finalists + (retest_initial ? 1 : 0)) * retest_runs * retest_walk_s();
+  }
   RewardConfig reward;
   LearnerConfig learner;
   // evaluation: each policy walks eval_runs times each length, run k from its own seed (run 0's

@@ -132,6 +132,13 @@ class ExperimentRun {
   std::string checkpoint(int episode_no);
   // the operator's stop and pause, polled between control steps
   bool stopped() const;
+  // the physics of the standing start `seed` (learn.randomize): drawn into buf when `drawn` and
+  // the config randomises, else null (the sim config's robot)
+  const PhysicsVariation* robot_of(std::uint64_t seed, bool drawn, PhysicsVariation& buf) const {
+    if (!drawn || !cfg_.randomize.any()) return nullptr;
+    buf = draw_physics(cfg_.randomize, seed);
+    return &buf;
+  }
   void say(const std::string& s) const {
     if (hooks_.progress) hooks_.progress(s);
   }
@@ -170,6 +177,7 @@ class ExperimentRun {
   double learn_s_ = 0.0, learn_end_ = 0.0;
   // the selection (select) and the evaluation's walks (evaluate)
   std::size_t chosen_ = 0;  // in ranked_
+  bool chosen_initial_ = false;  // learn.retest.initial: the initial policy was selected
   std::vector<EvalKind> kinds_;
 };
 
@@ -420,7 +428,12 @@ std::string ExperimentRun::restore_learner() {
 bool ExperimentRun::test_actor(const GaussianActor& actor, int episode_no, double seconds,
                                TestRecord& tr, std::string* why) {
   wire::StateFrame f;
-  if (!stand_up(link_, cfg_.seed + 104729ULL * std::uint64_t(episode_no + 1), 1.0, f, why) ||
+  const std::uint64_t seed = cfg_.seed + 104729ULL * std::uint64_t(episode_no + 1);
+  const bool retest = episode_no >= kRetestStart;
+  PhysicsVariation pv;
+  const PhysicsVariation* physics =
+      robot_of(seed, retest ? cfg_.randomize.retests : cfg_.randomize.tests, pv);
+  if (!stand_up(link_, seed, 1.0, f, why, physics) ||
       !link_.send_mode(wire::MODE_EXTERNAL, why))
     return false;
   PolicyController control(robot_, fit_.policy);
@@ -566,7 +579,9 @@ std::string ExperimentRun::run_episode(EpisodeRecord& er) {
   Learner& learner = *learner_;
   wire::StateFrame f;
   std::string why;
-  if (!stand_up(link_, cfg_.seed + 7919ULL * std::uint64_t(episode_), 1.0, f, &why) ||
+  const std::uint64_t seed = cfg_.seed + 7919ULL * std::uint64_t(episode_);
+  PhysicsVariation pv;
+  if (!stand_up(link_, seed, 1.0, f, &why, robot_of(seed, true, pv)) ||
       !link_.send_mode(wire::MODE_EXTERNAL, &why))
     return "learn: " + why;
   PolicyController control(robot_, fit_.policy);
@@ -676,8 +691,19 @@ std::string ExperimentRun::select() {
   say(h.str());
   nlohmann::json rj = nlohmann::json::array();
   TestRecord chosen_mean;
-  for (std::size_t i = 0; i < ranked_.size(); ++i) {
-    TestRecord mean = ranked_[i].test;
+  // learn.retest.initial: the initial policy (every actor weight 0: u_θ ≡ 0 at every state),
+  // re-tested last, chosen only when it beats every finalist (a tie keeps the learned one)
+  std::vector<Ranked> candidates = ranked_;
+  if (cfg_.retest_initial) {
+    GaussianActor zero = ranked_.front().actor;
+    zero.params().setZero();
+    TestRecord t;
+    t.episode = -1;
+    candidates.push_back({t, zero});
+  }
+  for (std::size_t i = 0; i < candidates.size(); ++i) {
+    const Ranked& c = candidates[i];
+    TestRecord mean = c.test;
     mean.fell = false;
     mean.score = 0.0;
     nlohmann::json scores = nlohmann::json::array(), est = scores, truth = scores;
@@ -685,7 +711,7 @@ std::string ExperimentRun::select() {
       TestRecord tr;
       std::string why;
       if (stopped()) return kStopped;
-      if (!test_actor(ranked_[i].actor, kRetestStart + r, cfg_.retest_walk_s(), tr, &why))
+      if (!test_actor(c.actor, kRetestStart + r, cfg_.retest_walk_s(), tr, &why))
         return "retest: " + why;
       mean.fell = mean.fell || tr.fell;
       mean.score += tr.score / cfg_.retest_runs;
@@ -693,8 +719,9 @@ std::string ExperimentRun::select() {
       est.push_back(tr.speed_est_cm_s);
       if (link_.has_truth()) truth.push_back(tr.speed_cm_s);
     }
-    rj.push_back({{"episode", ranked_[i].test.episode},
-                  {"test_score", ranked_[i].test.score},
+    rj.push_back({{"episode", c.test.episode},
+                  {"initial", c.test.episode < 0},
+                  {"test_score", c.test.score},
                   {"scores", scores},
                   {"mean_score", mean.score},
                   {"fell", mean.fell},
@@ -703,15 +730,24 @@ std::string ExperimentRun::select() {
                   {"sim_s", learned_s_}});
     std::ostringstream m;
     m.precision(3);
-    m << "retest: the actor tested after episode " << mean.episode << ": score "
-      << ranked_[i].test.score << " in its test, " << mean.score << " re-tested"
-      << (mean.fell ? " (fell)" : "");
+    if (c.test.episode < 0)
+      m << "retest: the initial policy: " << mean.score << " re-tested";
+    else
+      m << "retest: the actor tested after episode " << mean.episode << ": score "
+        << c.test.score << " in its test, " << mean.score << " re-tested";
+    m << (mean.fell ? " (fell)" : "");
     say(m.str());
     if (i == 0 || better_test(mean, chosen_mean)) chosen_ = i, chosen_mean = mean;
     stage("learn", std::min(1.0, learned_s_ / learn_s_));
   }
   res_.report["retest"] = rj;
   res_.report["selected_by"] = "retest";
+  chosen_initial_ = chosen_ >= ranked_.size();
+  res_.report["selected_initial"] = chosen_initial_;
+  if (chosen_initial_) {
+    ranked_.push_back(candidates.back());  // evaluate's optimized policy: u_θ ≡ 0
+    say("retest: every finalist fell and the initial policy did not: it is the optimized one");
+  }
   return "";
 }
 
@@ -727,8 +763,9 @@ std::string ExperimentRun::evaluate() {
   if (!ranked_.empty()) {
     const int episode_no = ranked_[chosen_].test.episode;
     res_.report["selected_test_episode"] = episode_no;
-    say("stage evaluate: the optimized policy is the actor tested after episode " +
-        std::to_string(episode_no));
+    say(episode_no < 0 ? std::string("stage evaluate: the optimized policy is the initial one")
+                       : "stage evaluate: the optimized policy is the actor tested after episode " +
+                             std::to_string(episode_no));
   }
   // the actor's mean, held for action_repeat control steps as in learning (a residual per
   // standing start: its heading starts where the robot does)

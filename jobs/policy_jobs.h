@@ -157,9 +157,10 @@ WalkResult walk_policy(ControlLink& link, const RobotDescription& robot, const G
 bool calibrate_imu(ControlLink& link, std::uint64_t seed, std::string* text, std::string* why,
                    const std::function<bool(double)>& progress = {});
 
-// reset (sim) and stand in p0 for stand_s; false with the reason
+// reset (sim; with `physics` until the next reset, null: the sim config's) and stand in p0 for
+// stand_s; false with the reason
 bool stand_up(ControlLink& link, std::uint64_t seed, double stand_s, wire::StateFrame& f,
-              std::string* why);
+              std::string* why, const PhysicsVariation* physics = nullptr);
 // the same measurement of the time-indexed initial gait (the resident's gait mode)
 WalkResult walk_gait(ControlLink& link, const RobotDescription& robot, const Gait& gait,
                      const WalkConfig& cfg, const JobProgress& progress = {});

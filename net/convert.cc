@@ -58,6 +58,18 @@ wire::Vec3* set_vec(wire::Vec3* v, const Eigen::Vector3d& x) {
 
 Eigen::Vector3d from_vec(const wire::Vec3& v) { return {v.x(), v.y(), v.z()}; }
 
+PhysicsVariation physics_of(const wire::SimReset& r) {
+  PhysicsVariation v;
+  if (!r.has_physics()) return v;
+  const wire::SimPhysics& p = r.physics();
+  auto or_one = [](double x) { return x == 0.0 ? 1.0 : x; };
+  v.friction_scale = or_one(p.friction_scale());
+  v.mass_scale = or_one(p.mass_scale());
+  v.strength_scale = or_one(p.strength_scale());
+  v.voltage = p.voltage();
+  return v;
+}
+
 void fill_state(const LoopSnapshot& s, const RobotDescription& robot, bool with_truth,
                 wire::StateFrame* out) {
   out->Clear();

@@ -5,6 +5,7 @@
 
 #include "core/resident_loop.h"
 #include "core/robot.h"
+#include "core/sim_controls.h"
 #include "core/supervisor.h"
 #include "net/bipedlab.pb.h"
 
@@ -14,6 +15,8 @@ wire::ModeKind to_wire(Mode m);
 Mode from_wire(wire::ModeKind m);
 wire::Vec3* set_vec(wire::Vec3* v, const Eigen::Vector3d& x);
 Eigen::Vector3d from_vec(const wire::Vec3& v);
+// a SimReset's physics (each field 0: the config's, multiplier 1 or its voltage)
+PhysicsVariation physics_of(const wire::SimReset& r);
 
 // fill a StateFrame from a loop snapshot; the ground truth only when `with_truth`
 void fill_state(const LoopSnapshot& s, const RobotDescription& robot, bool with_truth,

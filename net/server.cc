@@ -381,11 +381,19 @@ class Server::Session : public std::enable_shared_from_this<Server::Session> {
     if (!sc.ParseFromString(f.payload)) return bad_message(f, "SimControl does not parse");
     if (srv_.cfg_.backend != "sim")
       return send_error(f.seq, wire::ERR_NOT_SIM, "sim controls on a real robot", false);
+    if (sc.has_reset()) {
+      const std::string bad = physics_of(sc.reset()).invalid();
+      if (!bad.empty()) {
+        ++srv_.stats_.refused;
+        return send_error(f.seq, wire::ERR_REFUSED,
+                          "SimReset: physics." + bad + " out of its range", false);
+      }
+    }
     return post_command(f, [sc](LoopContext& c) -> std::string {
       if (!c.sim) return "not a simulated robot";
       switch (sc.action_case()) {
         case wire::SimControl::kReset:
-          c.sim->reset(sc.reset().seed());
+          c.sim->reset(sc.reset().seed(), 0.5, physics_of(sc.reset()));
           // the robot was stood up: the estimate starts again from the new standing state, and
           // the supervisor from the new measured posture (not the one before the reset)
           if (c.estimator) c.estimator->reset();

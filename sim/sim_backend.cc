@@ -29,7 +29,13 @@ double quantise(double v, double lsb, double range) {
 
 SimBackend::SimBackend(const RobotDescription& robot, std::shared_ptr<const RobotModel> model,
                        const SimConfig& config, std::uint64_t seed, Clock clock)
-    : robot_(robot), rm_(std::move(model)), cfg_(config), clock_(clock), seed_(seed), rng_(seed) {}
+    : robot_(robot),
+      rm_(std::move(model)),
+      nominal_(config),
+      cfg_(config),
+      clock_(clock),
+      seed_(seed),
+      rng_(seed) {}
 
 SimBackend::~SimBackend() = default;
 
@@ -43,11 +49,7 @@ Result SimBackend::configure() {
   mjModel* m = model_.get();
   m->opt.timestep = cfg_.timestep_s;
   substeps_ = static_cast<int>(std::lround(kControlPeriod / cfg_.timestep_s));
-  for (int g = 0; g < m->ngeom; ++g) m->geom_friction[3 * g] *= cfg_.friction_scale;
-  for (int b = 0; b < m->nbody; ++b) {
-    m->body_mass[b] *= cfg_.mass_scale;
-    for (int k = 0; k < 3; ++k) m->body_inertia[3 * b + k] *= cfg_.mass_scale;
-  }
+  scale_model();
   data_.reset(mj_makeData(m));
   speed_ring_.assign(static_cast<std::size_t>(std::lround(cfg_.speed_lag_s / kControlPeriod)) + 1,
                      std::array<double, kNumJoints>{});
@@ -72,6 +74,18 @@ Result SimBackend::deactivate() {
   return Result::kOk;
 }
 
+void SimBackend::scale_model() {
+  const mjModel* base = rm_->model();
+  mjModel* m = model_.get();
+  for (int g = 0; g < m->ngeom; ++g)
+    m->geom_friction[3 * g] = base->geom_friction[3 * g] * cfg_.friction_scale;
+  for (int b = 0; b < m->nbody; ++b) {
+    m->body_mass[b] = base->body_mass[b] * cfg_.mass_scale;
+    for (int k = 0; k < 3; ++k)
+      m->body_inertia[3 * b + k] = base->body_inertia[3 * b + k] * cfg_.mass_scale;
+  }
+}
+
 int SimBackend::body_id(const std::string& name) const {
   int id = mj_name2id(model_.get(), mjOBJ_BODY, name.c_str());
   if (id < 0) throw ConfigError("sim: no body named '" + name + "'");
@@ -94,7 +108,15 @@ void SimBackend::draw_calibration_offsets(std::uint64_t seed) {
   for (Servo& s : servos_) s.offset = u(rng);
 }
 
-void SimBackend::reset(std::uint64_t seed, double settle_s) {
+void SimBackend::reset(std::uint64_t seed, double settle_s, const PhysicsVariation& physics) {
+  const std::string bad = physics.invalid();
+  if (!bad.empty()) throw ConfigError("sim reset: physics." + bad + " out of its range");
+  cfg_ = nominal_;
+  cfg_.friction_scale *= physics.friction_scale;
+  cfg_.mass_scale *= physics.mass_scale;
+  cfg_.strength_scale *= physics.strength_scale;
+  if (physics.voltage > 0.0) cfg_.voltage = physics.voltage;
+  if (model_) scale_model();
   seed_ = seed;
   rng_.seed(seed);
   const mjModel* m = model_.get();

@@ -51,7 +51,8 @@ class SimBackend final : public RobotBackend, public SimControls {
   void set_standing_posture(const JointVector& q) override { standing_ = q; }
   // stand the robot on the floor in the standing posture, servos holding it, settled for
   // `settle_s` of sim time; re-seeds every random source; sim time restarts at 0
-  void reset(std::uint64_t seed, double settle_s = 0.5) override;
+  void reset(std::uint64_t seed, double settle_s = 0.5,
+             const PhysicsVariation& physics = {}) override;
   // apply a force (world frame, at the body's centre of mass) for a duration of sim time
   void apply_force(const std::string& body, const Eigen::Vector3d& force,
                    double duration_s) override;
@@ -111,6 +112,8 @@ class SimBackend final : public RobotBackend, public SimControls {
     std::vector<double> angles;              // and their angles at the start of the hold
   };
 
+  // the model's friction, masses and inertias from the original model, scaled by cfg_
+  void scale_model();
   void physics_step();
   void servo_torques(double dt);
   void sample_sensors(RawState& s);
@@ -120,7 +123,8 @@ class SimBackend final : public RobotBackend, public SimControls {
 
   RobotDescription robot_;
   std::shared_ptr<const RobotModel> rm_;
-  SimConfig cfg_;
+  SimConfig nominal_;  // the sim config as given
+  SimConfig cfg_;      // the robot's now: nominal_ with the last reset's PhysicsVariation
   ModelPtr model_;  // a private copy, scaled by the sim config
   DataPtr data_;
   Clock clock_;

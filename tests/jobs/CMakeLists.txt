@@ -27,3 +27,7 @@ bipedlab_test(test_evaluate
   LIBS bipedlab_jobs LABELS integration TIMEOUT 300)
 target_compile_definitions(test_evaluate PRIVATE BIPEDLAB_BIN="$<TARGET_FILE:bipedlab>")
 add_dependencies(test_evaluate bipedlab)
+# domain randomisation (learn.randomize): a reset's physics through the protocol, the draws
+bipedlab_test(test_robot_variation
+  SOURCES test_robot_variation.cc
+  LIBS bipedlab_jobs LABELS integration TIMEOUT 120)

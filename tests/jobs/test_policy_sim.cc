@@ -645,6 +645,56 @@ TEST(Experiment, TheTestsWalkThePolyakAverageOfTheActorsAtTheEpisodeEnds) {
     EXPECT_EQ(r.report["retest"][i]["episode"].get<int>(), finalists[i].first);
 }
 
+TEST(Experiment, TheInitialPolicyIsReTestedOnDrawnRobotsBesideTheFinalists) {
+  // learn.retest.initial with learn.randomize: the re-test walks the finalists and then the
+  // initial policy (u_θ ≡ 0), each on the same drawn robots; the initial one is chosen exactly
+  // when every finalist fell in its re-tests and it did not (better_test), and the learning's
+  // episodes stood up robots of other physics (their speeds differ from a fixed robot's run)
+  const std::string base = R"({
+    "seed": 4,
+    "record": {"cycles": 2, "runs": 1},
+    "fit": {"augment": 0, "mse": 3},
+    "check_s": 3,
+    "learn": {"minutes": 0.4, "episode_s": 3, "action_repeat": 10, "actor_inputs": ["qdot"],
+              "test_every": 1, "test_s": 0.5,
+              "retest": {"finalists": 2, "runs": 2, "s": 1.5, "initial": true},
+              "learner": {"cap": 5, "ramp": 1, "actor_hidden": 0, "critic_hidden": 40}RANDOMIZE},
+    "eval": {"short_s": 1, "long_s": 1}})";
+  auto run = [&](const std::string& randomize) {
+    std::string text = base;
+    text.replace(text.find("RANDOMIZE"), 9, randomize);
+    const ExperimentConfig cfg = ExperimentConfig::parse(text, "initial.json");
+    Sim s(cfg.seed);
+    const RobotDescription robot = s.robot->robot();
+    const Gait gait = Gait::load(Gait::default_path(), robot);
+    ExperimentResult r = run_experiment(*s.link, robot, gait, cfg);
+    EXPECT_TRUE(r.ok) << r.error;
+    return r;
+  };
+  const ExperimentResult r = run(
+      R"(, "randomize": {"friction": 0.4, "mass": 0.1, "strength": 0.3, "voltage_min": 11,
+                          "voltage_max": 12.6})");
+  const nlohmann::json& rt = r.report["retest"];
+  ASSERT_EQ(rt.size(), 3u);
+  EXPECT_FALSE(rt[0]["initial"].get<bool>());
+  EXPECT_TRUE(rt[2]["initial"].get<bool>());
+  EXPECT_EQ(rt[2]["episode"], -1);
+  ASSERT_EQ(rt[2]["speeds_cm_s"].size(), 2u);
+  // two drawn robots: the same policy walks them at different speeds
+  EXPECT_NE(rt[2]["speeds_cm_s"][0].get<double>(), rt[2]["speeds_cm_s"][1].get<double>());
+  const bool all_fell = rt[0]["fell"].get<bool>() && rt[1]["fell"].get<bool>();
+  EXPECT_EQ(r.report["selected_initial"].get<bool>(), all_fell && !rt[2]["fell"].get<bool>());
+  if (r.report["selected_initial"].get<bool>()) {  // the optimized walks are the initial's
+    EXPECT_EQ(r.report["selected_test_episode"], -1);
+    EXPECT_EQ(r.report["speed_optimized_cm_s"], r.report["speed_initial_cm_s"]);
+  }
+  // the same run on the fixed robot: the learning episodes walked other robots
+  const ExperimentResult fixed = run("");
+  ASSERT_FALSE(r.episodes.empty());
+  ASSERT_FALSE(fixed.episodes.empty());
+  EXPECT_NE(r.episodes[0].speed_cm_s, fixed.episodes[0].speed_cm_s);
+}
+
 TEST(Experiment, RealTimeModeOptimisesInItsOwnThreadBesideTheControlLoop) {
   // a real-time embedded robot (100 Hz on its own clock): the learner's optimisation thread
   // performs the replay steps while the control loop only registers samples (Algorithm 1); the
