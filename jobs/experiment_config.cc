@@ -141,9 +141,11 @@ const Section& retest_keys() {
               "a re-test's walk (0: test_s)")
           .refuse([](const ExperimentConfig& c) { return c.retest_s > 0.0 && c.retest_s < 0.5; },
                   "expected 0 (the tests' test_s) or at least 0.5 s", "0 or [0.5, 3600]")
+          .other("scales", "list of numbers in (0, 1)",
+                 "the best tested actor re-tested with its residual × each (a linear actor)")
           .boolean(
               "initial", [](auto& c) -> auto& { return c.retest_initial; },
-              "the initial policy is re-tested too: chosen when every finalist falls and it not");
+              "the initial policy is re-tested too, and chosen when it beats every finalist");
   return t;
 }
 
@@ -264,6 +266,24 @@ void read_groups(const ConfigNode& l, const char* key, bool heading,
   }
 }
 
+// learn.retest.scales: factors in (0, 1), for a linear actor with a linear output (whose μ is
+// then exactly scaled)
+void read_scales(const ConfigNode& r, ExperimentConfig& c) {
+  if (!r.has("scales")) return;
+  const ConfigNode a = r.at("scales");
+  a.expect_array();
+  c.retest_scales.clear();
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const double k = a.at(i).as_number(0.0, 1.0);
+    if (k == 0.0 || k == 1.0) a.at(i).fail("expected a factor in (0, 1)");
+    c.retest_scales.push_back(k);
+  }
+  if (!c.retest_scales.empty() &&
+      (c.learner.actor_hidden != 0 || c.learner.actor_output != "linear"))
+    a.fail("a scaled residual needs a linear actor (learn.learner.actor_hidden 0, actor_output "
+           "linear)");
+}
+
 // what one key alone cannot say: the keys that need another
 void check_learn(const ConfigNode& l, const ExperimentConfig& c) {
   if (c.retest_s > 0.0 && c.finalists == 0)
@@ -304,6 +324,7 @@ void read_learn(const ConfigNode& l, ExperimentConfig& c) {
   }
   if (l.has("reward")) reward_keys().read(l.at("reward"), c);
   if (l.has("learner")) c.learner = LearnerConfig::from_config(l.at("learner"), c.learner);
+  if (l.has("retest")) read_scales(l.at("retest"), c);
   c.learner.seed = c.seed;
   c.learner.state_dim = c.state_dim();  // as the run builds its learner (stored with it)
   check_learn(l, c);
@@ -356,6 +377,7 @@ nlohmann::json ExperimentConfig::to_json() const {
   eval_keys().write(*this, eval_j);
   learn["actor_inputs"] = actor_inputs;
   learn["critic_inputs"] = critic_inputs;
+  retest["scales"] = retest_scales;
   learn["retest"] = retest;
   learn["randomize"] = rnd;
   learn["reward"] = reward_j;

@@ -70,10 +70,16 @@ struct ExperimentConfig {
   // the length of each re-test walk (0: test_s); a longer re-test sees the falls and the turning
   // a 10 s test misses
   double retest_s = 0.0;
-  // the initial policy (u_θ ≡ 0) is re-tested beside the finalists: when every learned finalist
-  // falls in its re-tests and it does not, the optimized policy is the initial one — a run never
-  // ships a gait that falls where the one it started from did not
+  // the initial policy (u_θ ≡ 0) is re-tested beside the finalists and ranked by the same rule
+  // (better_test): when every learned finalist falls in its re-tests and it does not, or none
+  // falls and it scores best, the optimized policy is the initial one — a run never ships a gait
+  // that falls where the one it started from did not
   bool retest_initial = false;
+  // the best tested actor is re-tested again with its residual scaled by each of these (in
+  // (0, 1); a linear actor only: u_θ × s): a gait between the learned one and the initial one,
+  // chosen when it beats every finalist (a slower gait that does not fall beats a faster one
+  // that does)
+  std::vector<double> retest_scales;
   double retest_walk_s() const { return retest_s > 0.0 ? retest_s : test_s; }
   // learn.randomize: the robots the learning walks (domain randomisation; default: none)
   RobotVariation randomize;
@@ -86,7 +92,8 @@ struct ExperimentConfig {
   // docs/learning.md)
   int average_episodes = 0;
   double retest_reserve_s() const {
-    return double(finalists + (retest_initial ? 1 : 0)) * retest_runs * retest_walk_s();
+    const std::size_t extra = retest_scales.size() + (retest_initial ? 1 : 0);
+    return double(std::size_t(finalists) + extra) * retest_runs * retest_walk_s();
   }
   RewardConfig reward;
   LearnerConfig learner;

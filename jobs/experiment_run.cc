@@ -65,10 +65,12 @@ FitResult resumed_fit(const ExperimentCheckpoint& c) {
   return f;
 }
 
-// a tested actor: a candidate of the selection
+// a tested actor: a candidate of the selection (scale: its residual's factor in the re-test,
+// learn.retest.scales; 0 the initial policy)
 struct Ranked {
   TestRecord test;
   GaussianActor actor;
+  double scale = 1.0;
 };
 
 // one fit of the fit & check stage and its check walks
@@ -118,6 +120,8 @@ class ExperimentRun {
   std::string prepare_learner();
   std::string learn();
   std::string select();
+  std::vector<Ranked> retest_candidates() const;
+  std::string retest(const Ranked& c, TestRecord& mean, nlohmann::json& entry);
   std::string evaluate();
   void report();
   // the pieces of the stages
@@ -177,7 +181,6 @@ class ExperimentRun {
   double learn_s_ = 0.0, learn_end_ = 0.0;
   // the selection (select) and the evaluation's walks (evaluate)
   std::size_t chosen_ = 0;  // in ranked_
-  bool chosen_initial_ = false;  // learn.retest.initial: the initial policy was selected
   std::vector<EvalKind> kinds_;
 };
 
@@ -684,70 +687,90 @@ std::string ExperimentRun::select() {
   res_.report["selected_by"] = ranked_.empty() ? "last" : "test";
   chosen_ = 0;
   if (cfg_.finalists == 0 || ranked_.empty()) return "";
+  const std::vector<Ranked> candidates = retest_candidates();
   // part of the learning stage: its walking is reserved from the learning time
   std::ostringstream h;
-  h << "learn: re-testing " << ranked_.size() << " finalists, " << cfg_.retest_runs << " tests of "
-    << cfg_.retest_walk_s() << " s each";
+  h << "learn: re-testing " << candidates.size() << " candidates, " << cfg_.retest_runs
+    << " tests of " << cfg_.retest_walk_s() << " s each";
   say(h.str());
   nlohmann::json rj = nlohmann::json::array();
   TestRecord chosen_mean;
-  // learn.retest.initial: the initial policy (every actor weight 0: u_θ ≡ 0 at every state),
-  // re-tested last, chosen only when it beats every finalist (a tie keeps the learned one)
-  std::vector<Ranked> candidates = ranked_;
-  if (cfg_.retest_initial) {
-    GaussianActor zero = ranked_.front().actor;
-    zero.params().setZero();
-    TestRecord t;
-    t.episode = -1;
-    candidates.push_back({t, zero});
-  }
   for (std::size_t i = 0; i < candidates.size(); ++i) {
-    const Ranked& c = candidates[i];
-    TestRecord mean = c.test;
-    mean.fell = false;
-    mean.score = 0.0;
-    nlohmann::json scores = nlohmann::json::array(), est = scores, truth = scores;
-    for (int r = 0; r < cfg_.retest_runs; ++r) {
-      TestRecord tr;
-      std::string why;
-      if (stopped()) return kStopped;
-      if (!test_actor(c.actor, kRetestStart + r, cfg_.retest_walk_s(), tr, &why))
-        return "retest: " + why;
-      mean.fell = mean.fell || tr.fell;
-      mean.score += tr.score / cfg_.retest_runs;
-      scores.push_back(tr.score);
-      est.push_back(tr.speed_est_cm_s);
-      if (link_.has_truth()) truth.push_back(tr.speed_cm_s);
-    }
-    rj.push_back({{"episode", c.test.episode},
-                  {"initial", c.test.episode < 0},
-                  {"test_score", c.test.score},
-                  {"scores", scores},
-                  {"mean_score", mean.score},
-                  {"fell", mean.fell},
-                  {"speeds_estimate_cm_s", est},
-                  {"speeds_cm_s", truth},
-                  {"sim_s", learned_s_}});
-    std::ostringstream m;
-    m.precision(3);
-    if (c.test.episode < 0)
-      m << "retest: the initial policy: " << mean.score << " re-tested";
-    else
-      m << "retest: the actor tested after episode " << mean.episode << ": score "
-        << c.test.score << " in its test, " << mean.score << " re-tested";
-    m << (mean.fell ? " (fell)" : "");
-    say(m.str());
+    TestRecord mean;
+    nlohmann::json entry;
+    const std::string e = retest(candidates[i], mean, entry);
+    if (!e.empty()) return e;
+    rj.push_back(std::move(entry));
     if (i == 0 || better_test(mean, chosen_mean)) chosen_ = i, chosen_mean = mean;
     stage("learn", std::min(1.0, learned_s_ / learn_s_));
   }
   res_.report["retest"] = rj;
   res_.report["selected_by"] = "retest";
-  chosen_initial_ = chosen_ >= ranked_.size();
-  res_.report["selected_initial"] = chosen_initial_;
-  if (chosen_initial_) {
-    ranked_.push_back(candidates.back());  // evaluate's optimized policy: u_θ ≡ 0
-    say("retest: every finalist fell and the initial policy did not: it is the optimized one");
+  const Ranked& c = candidates[chosen_];
+  res_.report["selected_initial"] = c.scale == 0.0;
+  res_.report["selected_scale"] = c.scale;
+  if (chosen_ >= ranked_.size()) {  // a scaled actor or the initial policy: evaluate's optimized
+    ranked_.push_back(c);
+    chosen_ = ranked_.size() - 1;
+    say(c.scale == 0.0 ? std::string("retest: the initial policy beat every finalist: it is the "
+                                     "optimized one")
+                       : "retest: the best tested actor's residual × " + format_number(c.scale) +
+                             " beat every finalist: it is the optimized one");
   }
+  return "";
+}
+
+// the re-test's candidates: the finalists, best first; the best tested actor's residual scaled
+// by each of learn.retest.scales (a linear actor: u_θ × s, every weight × s); last, with
+// learn.retest.initial, the initial policy (every actor weight 0: u_θ ≡ 0 at every state)
+std::vector<Ranked> ExperimentRun::retest_candidates() const {
+  std::vector<Ranked> out = ranked_;
+  std::vector<double> scales = cfg_.retest_scales;
+  if (cfg_.retest_initial) scales.push_back(0.0);
+  for (double k : scales) {
+    Ranked c = ranked_.front();
+    c.actor.params() *= k;
+    c.scale = k;
+    if (k == 0.0) c.test = TestRecord(), c.test.episode = -1;
+    out.push_back(c);
+  }
+  return out;
+}
+
+// one candidate's re-tests: retest_runs walks from the same standing starts as every other
+// candidate's; `mean` their mean score (fell: any fell), `entry` the report's record of them
+std::string ExperimentRun::retest(const Ranked& c, TestRecord& mean, nlohmann::json& entry) {
+  mean = c.test;
+  mean.fell = false;
+  mean.score = 0.0;
+  nlohmann::json scores = nlohmann::json::array(), est = scores, truth = scores;
+  for (int r = 0; r < cfg_.retest_runs; ++r) {
+    TestRecord tr;
+    std::string why;
+    if (stopped()) return kStopped;
+    if (!test_actor(c.actor, kRetestStart + r, cfg_.retest_walk_s(), tr, &why))
+      return "retest: " + why;
+    mean.fell = mean.fell || tr.fell;
+    mean.score += tr.score / cfg_.retest_runs;
+    scores.push_back(tr.score);
+    est.push_back(tr.speed_est_cm_s);
+    if (link_.has_truth()) truth.push_back(tr.speed_cm_s);
+  }
+  entry = {{"episode", c.test.episode},      {"initial", c.scale == 0.0},
+           {"scale", c.scale},               {"test_score", c.test.score},
+           {"scores", scores},               {"mean_score", mean.score},
+           {"fell", mean.fell},              {"speeds_estimate_cm_s", est},
+           {"speeds_cm_s", truth},           {"sim_s", learned_s_}};
+  std::ostringstream m;
+  m.precision(3);
+  if (c.scale == 0.0)
+    m << "retest: the initial policy: " << mean.score << " re-tested";
+  else
+    m << "retest: the actor tested after episode " << mean.episode
+      << (c.scale != 1.0 ? ", its residual × " + format_number(c.scale) : std::string())
+      << ": score " << c.test.score << " in its test, " << mean.score << " re-tested";
+  m << (mean.fell ? " (fell)" : "");
+  say(m.str());
   return "";
 }
 

@@ -646,9 +646,10 @@ TEST(Experiment, TheTestsWalkThePolyakAverageOfTheActorsAtTheEpisodeEnds) {
 }
 
 TEST(Experiment, TheInitialPolicyIsReTestedOnDrawnRobotsBesideTheFinalists) {
-  // learn.retest.initial with learn.randomize: the re-test walks the finalists and then the
-  // initial policy (u_θ ≡ 0), each on the same drawn robots; the initial one is chosen exactly
-  // when every finalist fell in its re-tests and it did not (better_test), and the learning's
+  // learn.retest.initial and scales with learn.randomize: the re-test walks the finalists, the
+  // best one's residual × 0.5 and the initial policy (u_θ ≡ 0), each on the same drawn robots,
+  // ranked by the same rule
+  // (better_test) so the initial one is chosen when it beats every finalist; the learning's
   // episodes stood up robots of other physics (their speeds differ from a fixed robot's run)
   const std::string base = R"({
     "seed": 4,
@@ -657,7 +658,7 @@ TEST(Experiment, TheInitialPolicyIsReTestedOnDrawnRobotsBesideTheFinalists) {
     "check_s": 3,
     "learn": {"minutes": 0.4, "episode_s": 3, "action_repeat": 10, "actor_inputs": ["qdot"],
               "test_every": 1, "test_s": 0.5,
-              "retest": {"finalists": 2, "runs": 2, "s": 1.5, "initial": true},
+              "retest": {"finalists": 2, "runs": 2, "s": 1.5, "initial": true, "scales": [0.5]},
               "learner": {"cap": 5, "ramp": 1, "actor_hidden": 0, "critic_hidden": 40}RANDOMIZE},
     "eval": {"short_s": 1, "long_s": 1}})";
   auto run = [&](const std::string& randomize) {
@@ -674,16 +675,29 @@ TEST(Experiment, TheInitialPolicyIsReTestedOnDrawnRobotsBesideTheFinalists) {
   const ExperimentResult r = run(
       R"(, "randomize": {"friction": 0.4, "mass": 0.1, "strength": 0.3, "voltage_min": 11,
                           "voltage_max": 12.6})");
+  // the finalists, the best one's residual × 0.5, the initial policy
   const nlohmann::json& rt = r.report["retest"];
-  ASSERT_EQ(rt.size(), 3u);
+  ASSERT_EQ(rt.size(), 4u);
   EXPECT_FALSE(rt[0]["initial"].get<bool>());
-  EXPECT_TRUE(rt[2]["initial"].get<bool>());
-  EXPECT_EQ(rt[2]["episode"], -1);
-  ASSERT_EQ(rt[2]["speeds_cm_s"].size(), 2u);
+  EXPECT_EQ(rt[2]["scale"], 0.5);
+  EXPECT_EQ(rt[2]["episode"], rt[0]["episode"]);
+  EXPECT_TRUE(rt[3]["initial"].get<bool>());
+  EXPECT_EQ(rt[3]["episode"], -1);
+  ASSERT_EQ(rt[3]["speeds_cm_s"].size(), 2u);
   // two drawn robots: the same policy walks them at different speeds
-  EXPECT_NE(rt[2]["speeds_cm_s"][0].get<double>(), rt[2]["speeds_cm_s"][1].get<double>());
-  const bool all_fell = rt[0]["fell"].get<bool>() && rt[1]["fell"].get<bool>();
-  EXPECT_EQ(r.report["selected_initial"].get<bool>(), all_fell && !rt[2]["fell"].get<bool>());
+  EXPECT_NE(rt[3]["speeds_cm_s"][0].get<double>(), rt[3]["speeds_cm_s"][1].get<double>());
+  // the selection by better_test over the re-tests' means, as the report lists them
+  std::size_t best = 0;
+  auto mean_of = [&](std::size_t i) {
+    TestRecord t;
+    t.fell = rt[i]["fell"].get<bool>();
+    t.score = rt[i]["mean_score"].get<double>();
+    return t;
+  };
+  for (std::size_t i = 1; i < rt.size(); ++i)
+    if (better_test(mean_of(i), mean_of(best))) best = i;
+  EXPECT_EQ(r.report["selected_initial"].get<bool>(), best == 3);
+  EXPECT_EQ(r.report["selected_scale"].get<double>(), best == 3 ? 0.0 : best == 2 ? 0.5 : 1.0);
   if (r.report["selected_initial"].get<bool>()) {  // the optimized walks are the initial's
     EXPECT_EQ(r.report["selected_test_episode"], -1);
     EXPECT_EQ(r.report["speed_optimized_cm_s"], r.report["speed_initial_cm_s"]);
@@ -777,6 +791,13 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   refused(R"({"learn": {"test_every": 1, "retest": {"s": 30}}})",
           "retest.s: a re-test length needs finalists");
   refused(R"({"learn": {"learner": {"actor_hidden": -1}}})", "actor_hidden");
+  refused(R"({"learn": {"test_every": 1, "retest": {"finalists": 2, "scales": [1.0]}}})",
+          "retest.scales[0]: expected a factor in (0, 1)");
+  refused(R"({"learn": {"test_every": 1, "retest": {"finalists": 2, "scales": 0.5}}})",
+          "retest.scales");
+  refused(R"({"learn": {"test_every": 1, "learner": {"actor_hidden": 10},
+                        "retest": {"finalists": 2, "scales": [0.5]}}})",
+          "a scaled residual needs a linear actor");
   refused(R"({"check_runs": 0})", "check_runs");
   refused(R"({"check_fits": 21})", "check_fits");
   refused(R"({"check_min_speed_cm_s": -1})", "check_min_speed_cm_s");
