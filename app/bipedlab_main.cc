@@ -3,6 +3,7 @@
 #include <iostream>
 #include <memory>
 
+#include "app/command_help.h"
 #include "app/policy_commands.h"
 #include "app/rec_commands.h"
 #include "core/cli.h"
@@ -19,81 +20,27 @@
 using namespace bipedlab;
 
 namespace {
-const char* kUsage = R"(usage: bipedlab [--connect HOST:PORT] [--key FILE]     the desktop window
-       bipedlab --screenshot FILE.png [--after S]          a PNG of the window, then exit
-       bipedlab --screenshot FILE.png --experiment CONFIG [--out DIR]
-                                                           the experiment panel after a run
-       bipedlab --replay FILE.blog [--screenshot F.png [--after S]]
-                                                           replay a session log (S s into it)
-       bipedlab --headless COMMAND [options]               jobs without a display
 
-The desktop window operates the robot in a supervised session: connection, modes (F5 relax,
-F6 home, F7 stand, F8 walk, Esc STOP from anywhere), servo table, live plots and a 3D view.
-Without --connect it uses the saved address; an empty address starts the embedded simulated
-robot. --screenshot starts the embedded robot, walks it for --after seconds (default 3) and
-writes the whole window to FILE.png (needs a display: e.g. xvfb-run -a); with --stats it
-prints the GUI thread's figures as JSON on stdout (CPU share, 3D frame rate, replot rate),
---series KEY,KEY,... chooses the plotted series (e.g. q/l_knee,gyro/x).
+// "unknown command 'X' (expected one of: probe, fit-ip, ...)"
+std::string unknown_command(const std::string& cmd) {
+  std::string list;
+  for (const CommandHelp& c : headless_commands())
+    list += (list.empty() ? "" : ", ") + std::string(c.name);
+  return "unknown command '" + cmd + "' (expected one of: " + list + ")";
+}
 
-Commands:
-  probe [HOST:PORT]   observe a resident's state stream: rate, period jitter, dropped frames,
-                      latency; without HOST:PORT, an embedded simulated robot is started
-      --seconds N     how long to observe (default 5)
-  fit-ip --out DIR    record the initial gait, fit the inverse-prediction policy (thesis §5.3)
-                      and write DIR/dataset.json, policy.json, fit.json, mse.csv/png,
-                      pca.csv/png; a policy that misses the MSE target never replaces one
-                      already in DIR (it goes to policy.unconverged.json)
-      --cycles N      walking cycles recorded per run (default 3)  --runs N (3)   --state reduced|full (default
-      reduced: x_r of eq. 5.4, 21 features; full: the 47-dim state)
-      --dataset FILE  fit on a recorded dataset instead of recording
-      --horizon K     fit u_{t+K} = g(x_t) (τ of thesis §3.2; default 2; 1: eq. 5.4)
-      --augment N --noise S  N noisy copies of each state, noise S × the feature's std (4, 0.1)
-      --method rprop|adam  --hidden N (100)  --mse X (1 servo unit²)  --max-epochs N
-      --max-seconds S --lr X (adam)  --kp X --kv X (PD attractor of eq. 5.10; 0: off)
-  walk --policy FILE  walk with a policy in external mode and measure the speed
-      --gait-mode     walk the initial gait instead (the resident's gait mode)
-      --duration S    seconds of walking (default 60)
-      --runs N        walk N times (1-100), walk k from --seed + k·2^32: the report's speed_cm_s
-                      is the mean over the walks, speed_sd_cm_s their spread, falls and
-                      distance_m summed, walks[] each walk
-      --hold BODY     sim: hold BODY (e.g. l_foot) for --hold-for S (1) at --hold-at S (10)
-      a policy walks with the estimator it learned with (kept in the file); --estimator FILE
-      with another is refused unless --override-estimator
-  evaluate --policy FILE | --gait-mode   walk over simulated robots × an evaluation suite's
-                      conditions (sim config overlays: friction, masses, servos, battery,
-                      calibration offsets, IMU biases, pushes; walks of 10, 60, 300 s) and
-                      report per condition speed ± s.e., falls per walking hour, walks without
-                      a fall, time to first fall, heading and lateral drift, cost of transport
-      --suite FILE    the suite (default resources/eval/robustness.json)
-      --robots N      robots (seeds --seed, --seed + 1, ...; default: the suite's)
-      --threads N     walks at once (default 2)   --no-baseline: not the initial gait beside
-      --out DIR       DIR/evaluation.json, evaluation.csv, evaluation.png
-  experiment FILE --out DIR   the whole pipeline (thesis §5.2-5.5): record, fit, check, learn
-                      (actor-critic with experience replay), evaluate 10 s and 60 s walks; writes
-                      DIR/report.json, episodes.csv, learning_curve.png, before_after.png,
-                      pca.png, policy_initial.json, policy_optimized.json and DIR/experiment.db
-                      (runs, episodes, a checkpoint after every episode: docs/experiment-db.md);
-                      configs: resources/experiments/*.json; --force overwrites a previous run
-                      in DIR, --seed N overrides the config's
-  config-keys         every key of an experiment config with its type, range, default and
-                      meaning, as a Markdown table (--json: as a report)
-  experiment --resume DIR [FILE]   continue DIR's interrupted run from its last checkpoint on
-                      a fresh robot (at most the interrupted episode is lost); FILE and --seed,
-                      when given, must equal the stored ones
-  fit-ip, walk and experiment use an embedded simulated robot in lockstep (--seed N, default 1;
-  --estimator FILE: its estimator config, default resources/robot/estimator.json;
-  --realtime: in real time at 100 Hz, where the experiment's learner optimises in its own
-  thread beside the control loop), or the resident at --connect HOST:PORT (real time unless it
-  runs --lockstep); --gait FILE, --quiet;
-  the embedded robot's IMU is calibrated first (54 s of robot time); --record FILE.blog records
-  the session (frames, commands, episode markers: docs/session-log.md)
-
-Options of every command:
-  --key FILE          shared key file (default: ~/.config/bipedlab/key, created if missing)
-  --report FILE       write the JSON report to FILE
-  --json              print the JSON report on stdout as the last line
-Exit status: 0 done, 1 runtime failure, 2 bad input.
-)";
+// --help: the program's, or with --headless COMMAND that command's; an unknown command is bad
+// input whatever follows it
+int help(const Args& args) {
+  if (!args.flag("headless") || args.positional().empty()) {
+    std::cout << program_usage();
+    return 0;
+  }
+  const CommandHelp* c = find_command(args.positional()[0]);
+  if (!c) throw UsageError(unknown_command(args.positional()[0]));
+  std::cout << command_usage(*c);
+  return 0;
+}
 
 int cmd_config_keys(const Args& args) {
   if (args.positional().size() > 1)
@@ -208,10 +155,7 @@ int main(int argc, char** argv) {
                "hold-at", "hold-for",   "gait",    "horizon",    "runs",        "augment",
                "noise",   "csv",        "mcap",    "mode",       "estimator",   "record",
                "resume",  "replay",     "suite",   "robots",     "threads"});
-    if (args.flag("help")) {
-      std::cout << kUsage << rec_commands_usage() << sweep_usage();
-      return 0;
-    }
+    if (args.flag("help")) return help(args);
     if (!args.flag("headless")) return gui(args, argc, argv);
     if (args.flag("stats")) throw UsageError("--stats: only with --screenshot");
     for (const char* o : {"screenshot", "after", "series", "experiment", "replay"})
@@ -232,7 +176,7 @@ int main(int argc, char** argv) {
       return cmd_sweep(args, [](const PlotSpec& spec, const std::string& path, std::string* why) {
         return ui::save_plot_png(spec, path, why);
       });
-    throw UsageError("unknown command '" + cmd + "' (see --help)");
+    throw UsageError(unknown_command(cmd));
   } catch (const UsageError& e) {
     std::cerr << "bipedlab: " << e.what() << std::endl;
     return kExitBadInput;

@@ -320,25 +320,6 @@ int finish_record(const Args& args, const RecordRequest& rq, const std::string& 
 
 }  // namespace
 
-const char* rec_commands_usage() {
-  return R"(
-Session logs (docs/session-log.md):
-  record --out FILE.blog  record a session: every StateFrame, the commands sent, mode changes
-      --duration S    seconds of robot time (default 10)
-      --mode M        none|relax|home|stand|gait|stop|calibrate: the mode to command (default
-                      gait on the embedded robot; none with --connect: observe only)
-      --connect HOST:PORT  a resident (default: an embedded simulated robot, lockstep, --seed N)
-      --realtime      the embedded robot in real time instead of lockstep
-  export LOG --csv FILE.csv | --mcap FILE.mcap   CSV (one row per frame, PlotJuggler column
-                      names) and/or MCAP (JSON-schema channels for Foxglove)
-  replay-estimator LOG  re-run the estimator over the log's raw sensor data and compare with the
-                      recorded estimates (and the ground truth if logged); --estimator FILE
-  log-info LOG        the log's header, record counts and where it ends
-  A log cut short by a crash is read to its last whole record: one warning line says where it
-  stops, and the command goes on with the valid part (exit 0).
-)";
-}
-
 int cmd_record(const Args& args) {
   const RecordRequest rq = record_request(args);
   const RobotSpec spec = record_robot_spec(args, rq);

@@ -17,7 +17,4 @@ int cmd_export(const Args& args);
 int cmd_replay_estimator(const Args& args);
 int cmd_log_info(const Args& args);
 
-// the commands' part of `bipedlab --help`
-const char* rec_commands_usage();
-
 }  // namespace bipedlab

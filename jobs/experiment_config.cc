@@ -181,8 +181,8 @@ void check_randomize(const ConfigNode& r, const RobotVariation& v) {
   if (v.voltage_min == 0.0 && v.voltage_max == 0.0) return;
   if (v.voltage_min < 6.0) r.at("voltage_min").fail("expected a battery of 6 to 14 V");
   if (v.voltage_max < v.voltage_min)
-    r.at("voltage_max").fail("expected at least voltage_min (" + format_number(v.voltage_min) +
-                             " V)");
+    r.at("voltage_max")
+        .fail("expected at least voltage_min (" + format_number(v.voltage_min) + " V)");
 }
 
 const Section& reward_keys() {
@@ -280,8 +280,9 @@ void read_scales(const ConfigNode& r, ExperimentConfig& c) {
   }
   if (!c.retest_scales.empty() &&
       (c.learner.actor_hidden != 0 || c.learner.actor_output != "linear"))
-    a.fail("a scaled residual needs a linear actor (learn.learner.actor_hidden 0, actor_output "
-           "linear)");
+    a.fail(
+        "a scaled residual needs a linear actor (learn.learner.actor_hidden 0, actor_output "
+        "linear)");
 }
 
 // what one key alone cannot say: the keys that need another

@@ -436,8 +436,7 @@ bool ExperimentRun::test_actor(const GaussianActor& actor, int episode_no, doubl
   PhysicsVariation pv;
   const PhysicsVariation* physics =
       robot_of(seed, retest ? cfg_.randomize.retests : cfg_.randomize.tests, pv);
-  if (!stand_up(link_, seed, 1.0, f, why, physics) ||
-      !link_.send_mode(wire::MODE_EXTERNAL, why))
+  if (!stand_up(link_, seed, 1.0, f, why, physics) || !link_.send_mode(wire::MODE_EXTERNAL, why))
     return false;
   PolicyController control(robot_, fit_.policy);
   Observation o = observation_from(f, robot_);
@@ -756,11 +755,11 @@ std::string ExperimentRun::retest(const Ranked& c, TestRecord& mean, nlohmann::j
     est.push_back(tr.speed_est_cm_s);
     if (link_.has_truth()) truth.push_back(tr.speed_cm_s);
   }
-  entry = {{"episode", c.test.episode},      {"initial", c.scale == 0.0},
-           {"scale", c.scale},               {"test_score", c.test.score},
-           {"scores", scores},               {"mean_score", mean.score},
-           {"fell", mean.fell},              {"speeds_estimate_cm_s", est},
-           {"speeds_cm_s", truth},           {"sim_s", learned_s_}};
+  entry = {{"episode", c.test.episode}, {"initial", c.scale == 0.0},
+           {"scale", c.scale},          {"test_score", c.test.score},
+           {"scores", scores},          {"mean_score", mean.score},
+           {"fell", mean.fell},         {"speeds_estimate_cm_s", est},
+           {"speeds_cm_s", truth},      {"sim_s", learned_s_}};
   std::ostringstream m;
   m.precision(3);
   if (c.scale == 0.0)

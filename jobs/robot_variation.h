@@ -17,9 +17,7 @@ struct RobotVariation {
   double voltage_min = 0.0, voltage_max = 0.0;
   bool tests = false;   // the tests after episodes walk drawn robots too (false: the config's)
   bool retests = true;  // the finalists' re-tests walk drawn robots
-  bool any() const {
-    return friction > 0.0 || mass > 0.0 || strength > 0.0 || voltage_max > 0.0;
-  }
+  bool any() const { return friction > 0.0 || mass > 0.0 || strength > 0.0 || voltage_max > 0.0; }
 };
 
 // the robot of a standing start's seed: a stream of its own, so the same seed gives the same

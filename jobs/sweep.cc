@@ -922,16 +922,4 @@ int cmd_sweep(const Args& args, const PlotWriter& png) {
   return rc;
 }
 
-std::string sweep_usage() {
-  return R"(
-Sweeps (docs/sweep.md):
-  sweep FILE --out DIR  the configurations × seeds of a sweep file, as experiments, across the
-                      Open MPI ranks: mpirun -np N bipedlab --headless sweep FILE --out DIR
-                      (as root add --allow-run-as-root); rank 0 hands out the jobs and writes
-                      DIR/runs/CONFIG/seed-K/ (an experiment's files), DIR/sweep.json (mean ±
-                      std per configuration) and DIR/sweep.png, sweep_improvement.png;
-                      --force overwrites a previous sweep in DIR, --quiet
-)";
-}
-
 }  // namespace bipedlab

@@ -85,10 +85,9 @@ nlohmann::json sweep_summary(const SweepSpec& spec, const std::vector<SweepOutco
 PlotSpec sweep_speed_plot(const nlohmann::json& summary);
 PlotSpec sweep_improvement_plot(const nlohmann::json& summary);
 
-// the headless command (usage: sweep_usage()); under an MPI launcher it calls MPI_Init and
+// the headless command (its help: app/command_help.cc); under an MPI launcher it calls MPI_Init and
 // MPI_Finalize itself, without one it runs the jobs in this process and never starts MPI. Rank
 // 0 draws the runs' and the sweep's plots with png (the program's renderer; empty: no plots)
 int cmd_sweep(const Args& args, const PlotWriter& png);
-std::string sweep_usage();
 
 }  // namespace bipedlab

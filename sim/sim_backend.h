@@ -125,7 +125,7 @@ class SimBackend final : public RobotBackend, public SimControls {
   std::shared_ptr<const RobotModel> rm_;
   SimConfig nominal_;  // the sim config as given
   SimConfig cfg_;      // the robot's now: nominal_ with the last reset's PhysicsVariation
-  ModelPtr model_;  // a private copy, scaled by the sim config
+  ModelPtr model_;     // a private copy, scaled by the sim config
   DataPtr data_;
   Clock clock_;
   std::uint64_t seed_;

@@ -23,3 +23,8 @@ set_tests_properties(cli.rec_bad_input PROPERTIES LABELS integration TIMEOUT 120
 add_test(NAME cli.eval_bad_input
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/eval_bad_input.sh $<TARGET_FILE:bipedlab> ${BIPEDLAB_RESOURCES})
 set_tests_properties(cli.eval_bad_input PROPERTIES LABELS integration TIMEOUT 300)
+
+# each headless command's own --help; an unknown command is an error whatever follows it
+add_test(NAME cli.command_help
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/command_help.sh $<TARGET_FILE:bipedlab>)
+set_tests_properties(cli.command_help PROPERTIES LABELS unit TIMEOUT 60)

@@ -3,7 +3,6 @@
 // sim config's, a variation out of range is refused with the field named; learn.randomize's
 // draws stay in their ranges and depend on the seed only
 #include <gtest/gtest.h>
-
 #include <mujoco/mujoco.h>
 
 #include "jobs/control_link.h"
