@@ -12,6 +12,7 @@
 #include <QPushButton>
 #include <QScrollArea>
 #include <QSettings>
+#include <QShowEvent>
 #include <QSplitter>
 #include <QTabWidget>
 #include <QVBoxLayout>
@@ -393,6 +394,16 @@ void MainWindow::save_settings() {
   s.setValue("window/geometry", saveGeometry());
   s.setValue("window/state", saveState());
   s.setValue("window/split", split_->saveState());
+}
+
+void MainWindow::showEvent(QShowEvent* e) {
+  QMainWindow::showEvent(e);
+  if (e->spontaneous()) return;  // the window system's (de-iconified): it decides the focus
+  // without a window manager (a kiosk-style robot laptop, a test's Xvfb) nobody else gives the
+  // window the focus, and keys go nowhere until a click; Qt's xcb plugin turns this into
+  // XSetInputFocus once the window is mapped (with a manager: a request to activate it)
+  raise();
+  activateWindow();
 }
 
 void MainWindow::closeEvent(QCloseEvent* e) {

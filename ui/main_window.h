@@ -137,6 +137,8 @@ class MainWindow : public QMainWindow {
 
  protected:
   void closeEvent(QCloseEvent* e) override;
+  // shown: the window takes the keyboard focus (Esc stops the robot before any click)
+  void showEvent(QShowEvent* e) override;
 
  private:
   void make_centre();

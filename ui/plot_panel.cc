@@ -17,7 +17,8 @@ namespace bipedlab::ui {
 
 namespace {
 constexpr double kDeg = 180.0 / M_PI;
-constexpr double kKeepS = 60.5;  // data kept per series: the largest window
+constexpr double kKeepS = 60.5;   // data kept per series: the largest window
+constexpr double kMinPad = 0.05;  // value axis margin of a flat series (in its unit: °, m/s, ...)
 const QColor kAxis[3] = {QColor(210, 50, 50), QColor(40, 150, 60), QColor(40, 90, 210)};
 const QColor kImuOnly(40, 110, 220), kModel(235, 130, 20), kFused(20, 20, 20),
     kTruth(150, 150, 150);
@@ -143,7 +144,11 @@ void PlotPanel::add_imu_page() {
 void PlotPanel::add_touch_page() {
   // touch sensors and the walking phase
   const int pt = add_page("Touch / phase", {"touch (on/off)", "walking phase (estimate)"}, false);
-  pages_[static_cast<std::size_t>(pt)].fixed = {{-0.2, 2.6}, {-0.05, 1.05}};
+  Page& page = pages_[static_cast<std::size_t>(pt)];
+  // fixed from the start, not at the first show; the phase is (F_l − F_r) / (F_l + F_r)
+  page.fixed = {{-0.2, 2.6}, {-1.05, 1.05}};
+  for (std::size_t r = 0; r < page.rects.size(); ++r)
+    page.rects[r]->axis(QCPAxis::atLeft)->setRange(page.fixed[r].first, page.fixed[r].second);
   add_series(
       "touch/left", "left foot", pt, 0, kAxis[1],
       [](const wire::StateFrame& f, double& v) {
@@ -365,18 +370,7 @@ void PlotPanel::refresh() {
       p.rects[r]->axis(QCPAxis::atLeft)->setRange(fx.first, fx.second);
       continue;
     }
-    // fit the value axis to what is visible, with a margin
-    bool first = true;
-    for (auto& s : series_) {
-      if (s.page != cur || s.rect != static_cast<int>(r) || !s.on || s.graph->dataCount() == 0)
-        continue;
-      s.graph->rescaleValueAxis(!first, true);
-      first = false;
-    }
-    QCPAxis* y = p.rects[r]->axis(QCPAxis::atLeft);
-    QCPRange rg = y->range();
-    const double pad = std::max(0.05 * rg.size(), 1e-3);
-    y->setRange(rg.lower - pad, rg.upper + pad);
+    fit_value_axis(cur, static_cast<int>(r), QCPRange(t0, t1));
   }
   if (p.note) p.note->setVisible(t_last_ - t_valid_ > 1.0);
   // draw now, show with the window's next repaint: one flush per tick for every widget
@@ -384,6 +378,33 @@ void PlotPanel::refresh() {
   ++replots_;
   replot_ms_ +=
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count();
+}
+
+void PlotPanel::fit_value_axis(int page, int rect, const QCPRange& keys) {
+  // the value range of the data shown (the rect's series that are on, within the time window)
+  // with a margin. It is made from the data alone, never from the axis's previous range: fed
+  // back, a margin on the previous range grows it by 10 % at every replot while nothing
+  // widens it (no data yet, or a flat one, which QCustomPlot's rescale centres at the current
+  // size): a still robot's joints (flat at their servo unit) took it past 1e15 ° in 7 s
+  bool any = false;
+  QCPRange rg;
+  for (const auto& s : series_) {
+    if (s.page != page || s.rect != rect || !s.on) continue;
+    bool found = false;
+    const QCPRange sr = s.graph->getValueRange(found, QCP::sdBoth, keys);
+    if (!found) continue;
+    if (any)
+      rg.expand(sr);
+    else
+      rg = sr;
+    any = true;
+  }
+  if (!any) return;  // nothing shown: the axis stays as it was
+  const double pad = std::max(0.05 * rg.size(), kMinPad);
+  pages_[static_cast<std::size_t>(page)]
+      .rects[static_cast<std::size_t>(rect)]
+      ->axis(QCPAxis::atLeft)
+      ->setRange(rg.lower - pad, rg.upper + pad);
 }
 
 void PlotPanel::set_stale(bool stale) {
@@ -453,6 +474,12 @@ bool PlotPanel::last_point(const QString& key, double* t, double* v) const {
     return true;
   }
   return false;
+}
+
+QCPGraph* PlotPanel::graph(const QString& key) const {
+  for (const auto& s : series_)
+    if (s.key == key) return s.graph;
+  return nullptr;
 }
 
 QStringList PlotPanel::reestimate_series() const {

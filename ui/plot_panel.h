@@ -18,6 +18,7 @@
 class QCustomPlot;
 class QCPGraph;
 class QCPAxisRect;
+class QCPRange;
 class QCPItemText;
 class QCPLegend;
 class QCheckBox;
@@ -61,6 +62,8 @@ class PlotPanel : public QWidget {
   int points(const QString& key) const;
   // the newest point of a series; false if it has none
   bool last_point(const QString& key, double* t, double* v) const;
+  // the graph drawing a series, its samples and axes (nullptr: unknown key)
+  QCPGraph* graph(const QString& key) const;
   // the series of the re-estimated estimates (a replay's "Re-run estimator")
   QStringList reestimate_series() const;
   int pages() const;
@@ -103,6 +106,8 @@ class PlotPanel : public QWidget {
   void add_series(const QString& key, const QString& label, int page, int rect, const QColor& c,
                   std::function<bool(const wire::StateFrame&, double&)> value, bool on,
                   Qt::PenStyle style = Qt::SolidLine);
+  // a page's rect: its value axis fitted to the data of its series within the time window
+  void fit_value_axis(int page, int rect, const QCPRange& keys);
   void apply_visibility(Series& s);
   void fill_menu();
 

@@ -47,6 +47,12 @@ target_compile_definitions(test_ui_experiment PRIVATE BIPEDLAB_BIN="$<TARGET_FIL
 add_dependencies(test_ui_experiment bipedlab)
 bipedlab_qtest(test_ui_replay CASES recordFromApp commandRecordingLink recordUnwritable truncatedLog notALog
   GL_CASES replayScrub)
+# the window as a user starts it: its plots from the first sample, Esc from every widget, and
+# real X key events (xdotool) before any click
+find_program(XDOTOOL xdotool REQUIRED)
+bipedlab_qtest(test_ui_startup CASES startupPlotsPhysical escFromEveryWidget
+  GL_CASES realKeysBeforeClick)
+target_compile_definitions(test_ui_startup PRIVATE XDOTOOL="${XDOTOOL}")
 bipedlab_qtest(test_ui_gl GL CASES viewRendersPose contactsGhostCamera windowWalking)
 
 add_test(NAME ui.gl.screenshot
