@@ -929,6 +929,35 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   starts.test_every = 6;
   starts.learner.overlap = true;
   EXPECT_EQ(t6.to_json().dump(), starts.to_json().dump());
+  // the thirteenth round (docs/results/gaits-that-hold.md): each variant is the one it names plus
+  // what its description says — and nothing else
+  auto archived = [](const char* name) {
+    return ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) +
+                                  "/experiments/archive/" + name);
+  };
+  ExperimentConfig b = t6;  // + randomisation and four finalists' 45 s re-tests on drawn robots
+  b.randomize.friction = 0.4;
+  b.randomize.mass = 0.1;
+  b.randomize.strength = 0.15;
+  b.randomize.voltage_min = 11.0;
+  b.randomize.voltage_max = 12.6;
+  b.finalists = 4;
+  b.retest_s = 45.0;
+  EXPECT_EQ(archived("randomized-b.json").to_json().dump(), b.to_json().dump());
+  ExperimentConfig c = b;  // + γ 0.97
+  c.learner.acer.gamma = 0.97;
+  EXPECT_EQ(archived("randomized-c.json").to_json().dump(), c.to_json().dump());
+  ExperimentConfig d = b;  // + the speed paid up to 7 cm/s, the initial policy re-tested
+  d.reward.v_clip_cm_s = 7.0;
+  d.retest_initial = true;
+  EXPECT_EQ(archived("randomized-d.json").to_json().dump(), d.to_json().dump());
+  ExperimentConfig e = c;  // + the initial policy re-tested
+  e.retest_initial = true;
+  EXPECT_EQ(archived("randomized-e.json").to_json().dump(), e.to_json().dump());
+  ExperimentConfig f = e;  // + the best actor's residual × 0.75 and × 0.5, three finalists
+  f.finalists = 3;
+  f.retest_scales = {0.75, 0.5};
+  EXPECT_EQ(archived("randomized-f.json").to_json().dump(), f.to_json().dump());
 }
 
 TEST(Experiment, ARunStoredBeforeANewKeyResumesWhereTheKeyHoldsItsDefault) {
