@@ -951,9 +951,13 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   d.reward.v_clip_cm_s = 7.0;
   d.retest_initial = true;
   EXPECT_EQ(archived("randomized-d.json").to_json().dump(), d.to_json().dump());
-  ExperimentConfig e = c;  // + the initial policy re-tested
+  ExperimentConfig e = c;  // robust.json (the round's E): + the initial policy re-tested
   e.retest_initial = true;
-  EXPECT_EQ(archived("randomized-e.json").to_json().dump(), e.to_json().dump());
+  EXPECT_EQ(ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) +
+                                   "/experiments/robust.json")
+                .to_json()
+                .dump(),
+            e.to_json().dump());
   ExperimentConfig f = e;  // + the best actor's residual × 0.75 and × 0.5, three finalists
   f.finalists = 3;
   f.retest_scales = {0.75, 0.5};
