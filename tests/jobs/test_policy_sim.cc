@@ -932,8 +932,8 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   // the thirteenth round (docs/results/gaits-that-hold.md): each variant is the one it names plus
   // what its description says — and nothing else
   auto archived = [](const char* name) {
-    return ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) +
-                                  "/experiments/archive/" + name);
+    return ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/archive/" +
+                                  name);
   };
   ExperimentConfig b = t6;  // + randomisation and four finalists' 45 s re-tests on drawn robots
   b.randomize.friction = 0.4;
@@ -953,11 +953,11 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   EXPECT_EQ(archived("randomized-d.json").to_json().dump(), d.to_json().dump());
   ExperimentConfig e = c;  // robust.json (the round's E): + the initial policy re-tested
   e.retest_initial = true;
-  EXPECT_EQ(ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) +
-                                   "/experiments/robust.json")
-                .to_json()
-                .dump(),
-            e.to_json().dump());
+  EXPECT_EQ(
+      ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/robust.json")
+          .to_json()
+          .dump(),
+      e.to_json().dump());
   ExperimentConfig f = e;  // + the best actor's residual × 0.75 and × 0.5, three finalists
   f.finalists = 3;
   f.retest_scales = {0.75, 0.5};
