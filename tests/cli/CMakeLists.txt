@@ -27,4 +27,4 @@ set_tests_properties(cli.eval_bad_input PROPERTIES LABELS integration TIMEOUT 30
 # each headless command's own --help; an unknown command is an error whatever follows it
 add_test(NAME cli.command_help
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/command_help.sh $<TARGET_FILE:bipedlab>)
-set_tests_properties(cli.command_help PROPERTIES LABELS unit TIMEOUT 60)
+set_tests_properties(cli.command_help PROPERTIES LABELS integration TIMEOUT 60)
