@@ -661,14 +661,26 @@ TEST(Experiment, TheInitialPolicyIsReTestedOnDrawnRobotsBesideTheFinalists) {
               "retest": {"finalists": 2, "runs": 2, "s": 1.5, "initial": true, "scales": [0.5]},
               "learner": {"cap": 5, "ramp": 1, "actor_hidden": 0, "critic_hidden": 40}RANDOMIZE},
     "eval": {"short_s": 1, "long_s": 1}})";
+  std::vector<Eigen::VectorXd> finalists;  // the last checkpoint's, best first
+  int state_dim = 0;
   auto run = [&](const std::string& randomize) {
     std::string text = base;
     text.replace(text.find("RANDOMIZE"), 9, randomize);
     const ExperimentConfig cfg = ExperimentConfig::parse(text, "initial.json");
+    state_dim = cfg.state_dim();
     Sim s(cfg.seed);
     const RobotDescription robot = s.robot->robot();
     const Gait gait = Gait::load(Gait::default_path(), robot);
-    ExperimentResult r = run_experiment(*s.link, robot, gait, cfg);
+    ExperimentHooks hooks;
+    hooks.checkpoint = [&](const ExperimentCheckpoint& ck, std::string*) {
+      finalists.clear();
+      for (const auto& f : ck.finalists)
+        finalists.push_back(
+            GaussianActor::from_config(ConfigNode::parse(f.second.dump(), "finalist"), state_dim, 8)
+                .params());
+      return true;
+    };
+    ExperimentResult r = run_experiment(*s.link, robot, gait, cfg, hooks);
     EXPECT_TRUE(r.ok) << r.error;
     return r;
   };
@@ -702,6 +714,18 @@ TEST(Experiment, TheInitialPolicyIsReTestedOnDrawnRobotsBesideTheFinalists) {
     EXPECT_EQ(r.report["selected_test_episode"], -1);
     EXPECT_EQ(r.report["speed_optimized_cm_s"], r.report["speed_initial_cm_s"]);
   }
+  // whichever won, the saved optimized policy is that candidate: the finalist itself, the best
+  // finalist's weights × 0.5, or every weight 0
+  ASSERT_EQ(finalists.size(), 2u);
+  const Eigen::VectorXd want = best < 2    ? finalists[best]
+                               : best == 2 ? Eigen::VectorXd(0.5 * finalists[0])
+                                           : Eigen::VectorXd::Zero(finalists[0].size());
+  const Eigen::VectorXd saved =
+      GaussianActor::from_config(
+          ConfigNode::parse(r.policy.actor["actor"].dump(), "policy_optimized"), state_dim, 8)
+          .params();
+  ASSERT_EQ(saved.size(), want.size());
+  EXPECT_LE((saved - want).lpNorm<Eigen::Infinity>(), 1e-12) << "the candidate " << best;
   // the same run on the fixed robot: the learning episodes walked other robots
   const ExperimentResult fixed = run("");
   ASSERT_FALSE(r.episodes.empty());
