@@ -8,6 +8,7 @@
 #include <random>
 #include <set>
 #include <thread>
+#include <utility>
 
 #include "core/config.h"
 #include "jobs/open_robot.h"
@@ -52,12 +53,21 @@ EvalCondition parse_condition(const ConfigNode& c) {
   return e;
 }
 
+// the mean of a set of figures and its standard error (0 for fewer than two)
+std::pair<double, double> mean_se(const std::vector<double>& v) {
+  const double n = double(v.size());
+  double mean = 0.0, ss = 0.0;
+  for (double x : v) mean += x / std::max(n, 1.0);
+  for (double x : v) ss += (x - mean) * (x - mean);
+  return {mean, n > 1 ? std::sqrt(ss / (n - 1)) / std::sqrt(n) : 0.0};
+}
+
 // the figures of a set of walks (a condition's walks of one length, a condition, the suite)
 struct Tally {
   int walks = 0, falls = 0, without_fall = 0, fell_walks = 0;
   double walk_s = 0.0, distance_m = 0.0, energy_j = 0.0, mass_g_m = 0.0;
   double first_fall_sum_s = 0.0, heading_sum = 0.0, lateral_sum = 0.0;
-  std::vector<double> speeds;
+  std::vector<double> speeds, until_fall;
   void add(const nlohmann::json& w) {
     ++walks;
     const double d = w["duration_s"].get<double>();
@@ -73,21 +83,21 @@ struct Tally {
     energy_j += w["mech_energy_j"].get<double>();
     mass_g_m += w["mass_kg"].get<double>() * kG * w["distance_m"].get<double>();
     speeds.push_back(w["speed_cm_s"].get<double>());
+    until_fall.push_back(w["speed_until_fall_cm_s"].get<double>());
     const double minutes = std::max(d, 1e-9) / 60.0;
     heading_sum += w["heading_turned_deg"].get<double>() / minutes;
     lateral_sum += 100.0 * w["lateral_m"].get<double>() / minutes;
   }
   nlohmann::json to_json() const {
-    double mean = 0.0, ss = 0.0;
-    for (double v : speeds) mean += v / double(std::max<std::size_t>(speeds.size(), 1));
-    for (double v : speeds) ss += (v - mean) * (v - mean);
-    const double n = double(speeds.size());
-    const double se = n > 1 ? std::sqrt(ss / (n - 1)) / std::sqrt(n) : 0.0;
+    const auto [mean, se] = mean_se(speeds);
+    const auto [until_mean, until_se] = mean_se(until_fall);
     const double hours = walk_s / 3600.0;
     nlohmann::json j = {{"walks", walks},
                         {"walking_hours", hours},
                         {"speed_cm_s", mean},
                         {"speed_se_cm_s", se},
+                        {"speed_until_fall_cm_s", until_mean},
+                        {"speed_until_fall_se_cm_s", until_se},
                         {"falls", falls},
                         {"falls_per_hour", hours > 0 ? falls / hours : 0.0},
                         {"walks_without_fall", without_fall},

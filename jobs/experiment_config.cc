@@ -401,6 +401,7 @@ std::vector<ConfigKeyDoc> ExperimentConfig::keys() {
   randomize_keys().document(d, "learn.randomize.", k);
   reward_keys().document(d, "learn.reward.", k);
   LearnerConfig::schema().document(d.learner, "learn.learner.", k);
+  FallRiskConfig::schema().document(d.learner.risk, "learn.learner.risk.", k);
   eval_keys().document(d, "eval.", k);
   return k;
 }

@@ -674,8 +674,9 @@ void ExperimentRun::finish_episode(EpisodeRecord& er) {
   s.precision(3);
   s << "learn: episode " << episode_ << ", " << learned_s_ / 60.0 << " / " << cfg_.learn_minutes
     << " min, reward " << er.reward_mean << (er.fell ? " (fell)" : "") << ", speed "
-    << er.speed_cm_s << " cm/s, replay steps " << learner_->stats().replay_steps << ", ~" << left
-    << " s left";
+    << er.speed_cm_s << " cm/s, replay steps " << learner_->stats().replay_steps;
+  if (cfg_.learner.risk.enabled()) s << ", fall-risk μ " << learner_->stats().risk_multiplier;
+  s << ", ~" << left << " s left";
   say(s.str());
 }
 
@@ -912,6 +913,8 @@ void ExperimentRun::report() {
   j["replay_steps_per_control_step"] = st.steps_per_control_step;
   j["replay_steps_target_per_control_step"] = st.target_steps_per_control_step;
   j["replay_steps_dropped"] = st.dropped;
+  // μ of the fall-risk constraint at the end (learn.learner.risk; 0 without one)
+  j["risk_multiplier"] = st.risk_multiplier;
   j["fit_mse"] = fit_.train.mse;
   j["speed_source"] = res_.initial_short.speed_source;
   j["seed"] = cfg_.seed;

@@ -113,6 +113,9 @@ struct WalkMeter {
   }
   void finish() {
     r.speed_cm_s = r.duration_s > 0 ? 100.0 * r.distance_m / r.duration_s : 0.0;
+    if (r.falls == 0) r.distance_before_fall_m = r.distance_m;
+    r.speed_until_fall_cm_s =
+        r.duration_s > 0 ? 100.0 * r.distance_before_fall_m / r.duration_s : 0.0;
     r.speed_source = link.has_truth() ? "ground_truth" : "estimate";
     r.speed_estimate_cm_s = r.duration_s > 0 ? 100.0 * est_total / r.duration_s : 0.0;
     r.gap_deg = gap_n ? gap_sum / double(gap_n) : 0.0;
@@ -186,6 +189,7 @@ WalkResult run_walk(ControlLink& link, const WalkConfig& cfg, const JobProgress&
       }
       m.r.fall_events.push_back(ev);
       m.end_episode(f);
+      if (m.r.falls == 1) m.r.distance_before_fall_m = m.r.distance_m;
       if (!link.lockstep()) {
         link.send_mode(wire::MODE_STOP, nullptr);
         return fail("walk: the robot fell at walk time " + std::to_string(m.r.duration_s) + " s");
@@ -435,6 +439,8 @@ nlohmann::json WalkResult::to_json() const {
   nlohmann::json j = {{"duration_s", duration_s},
                       {"distance_m", distance_m},
                       {"speed_cm_s", speed_cm_s},
+                      {"distance_before_fall_m", distance_before_fall_m},
+                      {"speed_until_fall_cm_s", speed_until_fall_cm_s},
                       {"speed_source", speed_source},
                       {"speed_estimate_cm_s", speed_estimate_cm_s},
                       {"falls", falls},

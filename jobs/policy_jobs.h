@@ -105,6 +105,10 @@ struct WalkResult {
   double duration_s = 0.0;  // walking time (episodes summed)
   double distance_m = 0.0;
   double speed_cm_s = 0.0;
+  // the distance walked before the first fall (all of it without one), over the whole walk's
+  // time: the speed of a walk that ends at its first fall, as on a robot nobody picks up
+  double distance_before_fall_m = 0.0;
+  double speed_until_fall_cm_s = 0.0;
   std::string speed_source;  // "ground_truth" (sim) or "estimate" (fused velocity)
   // the fused velocity's forward component integrated over the walk (what a robot without a
   // ground truth measures; in the sim its difference to speed_cm_s is the estimate's bias)

@@ -3,6 +3,7 @@
 # core: no Qt, no sockets, no MuJoCo; it uses core only.
 add_library(bipedlab_learning STATIC
   acer.cc
+  fall_risk.cc
   action_space.cc
   adam_kernel.cc
   experience_replay.cc

@@ -66,11 +66,22 @@ void Acer::td(const Eigen::VectorXd& V, const ReplayBuffer::Window& win, Eigen::
   }
 }
 
-double Acer::combine(const Eigen::VectorXd& d, const Eigen::VectorXd& w) const {
+void Acer::td_risk(const Eigen::VectorXd& F, const ReplayBuffer::Window& win, double gamma_f,
+                   Eigen::VectorXd& d) {
+  const int L = win.length;
+  d.resize(L);
+  for (int k = 0; k < L; ++k) {
+    const bool fell = k == L - 1 && win.last_terminal;  // a terminal sample is a fall
+    // eq. 2.12 with the cost c for r and γ_f for γ
+    d[k] = (fell ? 1.0 : 0.0) + (fell ? 0.0 : gamma_f * F[k + 1]) - F[k];
+  }
+}
+
+double Acer::combine(const Eigen::VectorXd& d, const Eigen::VectorXd& w, double gamma) {
   double D = 0.0, g = 1.0;
   for (Eigen::Index k = 0; k < d.size(); ++k) {
     D += g * d[k] * w[k];  // eqs 2.10-2.11: Σ γ^k d_{i+k} min(Π ρ, b)
-    g *= cfg_.gamma;
+    g *= gamma;
   }
   return D;
 }
@@ -82,25 +93,50 @@ double Acer::estimate_D(const GaussianActor& actor, const Critic& critic,
   weights(logp_, win.log_density, w_);
   V_ = critic.values(win.X, ws_critic_);
   td(V_, win, d_);
-  return combine(d_, w_);
+  return combine(d_, w_, cfg_.gamma);
+}
+
+double Acer::estimate_D_risk(const GaussianActor& actor, const Critic& risk, double gamma_f,
+                             const ReplayBuffer::Window& win) {
+  const int L = win.length;
+  logp_ = actor.log_density_batch(win.X.leftCols(L), win.U, ws_actor_);
+  weights(logp_, win.log_density, w_);
+  F_ = risk.values(win.X, ws_risk_);
+  td_risk(F_, win, gamma_f, df_);
+  return combine(df_, w_, gamma_f);
+}
+
+double Acer::risk_part(const RiskTerm& risk, const ReplayBuffer::Window& win) {
+  F_ = risk.critic.values(win.X, ws_risk_);  // w_ is estimate_D's, at the current θ
+  td_risk(F_, win, risk.gamma, df_);
+  const double Df = combine(df_, w_, risk.gamma);
+  g_risk_.setZero(risk.critic.num_params());
+  if (!std::isfinite(Df)) return Df;
+  risk.critic.add_grad_value(ws_risk_, 0, -Df, g_risk_, scratch_);  // −D_f·∇F(x_i)
+  return Df;
 }
 
 ReplayStepInfo Acer::step_window(GaussianActor& actor, Critic& critic,
                                  const ReplayBuffer::Window& win, StepSize& actor_step,
-                                 StepSize& critic_step, bool update_actor) {
+                                 StepSize& critic_step, bool update_actor, const RiskTerm* risk) {
   ReplayStepInfo info;
   info.start = win.start;
   info.K = win.K;
   info.length = win.length;
   const double D = estimate_D(actor, critic, win);  // leaves w_, d_ and both forward passes
   info.D = D;
-  if (!std::isfinite(D)) {
+  const double Df = risk ? risk_part(*risk, win) : 0.0;  // leaves df_ and g_risk_
+  info.D_risk = Df;
+  if (!std::isfinite(D) || !std::isfinite(Df)) {
     info.finite = false;
     return info;
   }
+  const double mu = risk ? risk->multiplier : 0.0;
+  const double gf = risk ? risk->gamma : 0.0;
   const Eigen::VectorXd u0 = win.U.col(0);
   g_actor_.setZero(actor.num_params());
-  actor.add_grad_log_density(ws_actor_, 0, u0, -D, g_actor_, scratch_);  // −D·∇ln π(u_i|x_i)
+  // −(D − μ·D_f)·∇ln π(u_i|x_i): the Lagrangian's actor step (learn/fall_risk.h)
+  actor.add_grad_log_density(ws_actor_, 0, u0, -(D - mu * Df), g_actor_, scratch_);
   g_critic_.setZero(critic.num_params());
   critic.add_grad_value(ws_critic_, 0, -D, g_critic_, scratch_);  // −D·∇V(x_i)
 
@@ -113,7 +149,7 @@ ReplayStepInfo Acer::step_window(GaussianActor& actor, Critic& critic,
     const Eigen::VectorXd lp =
         shadow_actor_.log_density_batch(win.X.leftCols(L), win.U, ws_shadow_);
     weights(lp, win.log_density, w2_);
-    const double D2 = combine(d_, w2_);
+    const double D2 = combine(d_, w2_, cfg_.gamma) - (mu != 0.0 ? mu * combine(df_, w2_, gf) : 0.0);
     out.setZero(theta.size());
     shadow_actor_.add_grad_log_density(ws_shadow_, 0, u0, -D2, out, scratch_);
   };
@@ -123,13 +159,25 @@ ReplayStepInfo Acer::step_window(GaussianActor& actor, Critic& critic,
     shadow_critic_.params() = v;
     const Eigen::VectorXd V = shadow_critic_.values(win.X, ws_shadow_);
     td(V, win, d2_);
-    const double D2 = combine(d2_, w_);
+    const double D2 = combine(d2_, w_, cfg_.gamma);
     out.setZero(v.size());
     shadow_critic_.add_grad_value(ws_shadow_, 0, -D2, out, scratch_);
   };
   // θ ← θ + β_θ·D·∇ln π (eq. 2.10), v ← v + β_v·D·∇V (eq. 2.11), via eq. 2.13's form
   if (update_actor) actor_step.step(actor.params(), g_actor_, actor_at);
   critic_step.step(critic.params(), g_critic_, critic_at);
+  if (risk) {
+    // F's step: d^f and ∇F at w', the weights of the θ before the actor's step
+    GradientAt risk_at = [&](const Eigen::VectorXd& v, Eigen::VectorXd& out) {
+      if (shadow_risk_.num_params() != risk->critic.num_params()) shadow_risk_ = risk->critic;
+      shadow_risk_.params() = v;
+      const Eigen::VectorXd F = shadow_risk_.values(win.X, ws_shadow_);
+      td_risk(F, win, gf, df2_);
+      out.setZero(v.size());
+      shadow_risk_.add_grad_value(ws_shadow_, 0, -combine(df2_, w_, gf), out, scratch_);
+    };
+    risk->step.step(risk->critic.params(), g_risk_, risk_at);
+  }
   return info;
 }
 

@@ -9,6 +9,9 @@
 //   θ ← θ + β_θ·D·∇_θ ln π(u_i | x_i; θ),  v ← v + β_v·D·∇_v V(x_i; v)
 // The step sizes get g = −D·∇ (the minimisation form of eq. 2.13). The window's forward passes
 // run batched (one matrix product per layer); the gradients backpropagate one column.
+// With a fall-risk critic F (learn/fall_risk.h): D_f = Σ_k γ_f^k d^f_{i+k} min(Π ρ, b) with
+// d^f_k = c_k + γ_f·F(x_{k+1})·(1 − terminal_k) − F(x_k), the actor's step uses D − μ·D_f and
+// F's step D_f, with F's own step size.
 #pragma once
 
 #include <Eigen/Core>
@@ -40,12 +43,21 @@ struct AcerConfig {
   static const ConfigSection<AcerConfig>& schema();
 };
 
+// the fall-risk critic F of a replay step, its step size, γ_f and the multiplier μ
+struct RiskTerm {
+  Critic& critic;
+  StepSize& step;
+  double gamma = 0.0;
+  double multiplier = 0.0;
+};
+
 struct ReplayStepInfo {
   int start = 0;   // i
   int K = 0;       // the drawn K
   int length = 0;  // the window's length after the cuts
   double D = 0.0;
-  bool finite = true;  // false: D was not finite and nothing was changed
+  double D_risk = 0.0;  // D_f (0 without a fall-risk critic)
+  bool finite = true;   // false: D was not finite and nothing was changed
 };
 
 class Acer {
@@ -61,9 +73,13 @@ class Acer {
                     const ReplayBuffer::Window& w);
 
   // one replay step on a window: D, the gradients, the actor's then the critic's step
-  // (update_actor false: the critic's step only)
+  // (update_actor false: the critics' steps only); risk: the fall-risk critic's term and step
   ReplayStepInfo step_window(GaussianActor& actor, Critic& critic, const ReplayBuffer::Window& w,
-                             StepSize& actor_step, StepSize& critic_step, bool update_actor = true);
+                             StepSize& actor_step, StepSize& critic_step, bool update_actor = true,
+                             const RiskTerm* risk = nullptr);
+  // D_f of a window at the given actor and fall-risk critic (nothing changes)
+  double estimate_D_risk(const GaussianActor& actor, const Critic& risk, double gamma_f,
+                         const ReplayBuffer::Window& w);
   // deterministic entry point: the window starting at i with the given K
   ReplayStepInfo step_at(GaussianActor& actor, Critic& critic, const ReplayBuffer& db, int i, int K,
                          StepSize& actor_step, StepSize& critic_step);
@@ -74,6 +90,7 @@ class Acer {
   // the last step's gradients in the minimisation form (−D·∇ln π, −D·∇V)
   const Eigen::VectorXd& actor_gradient() const { return g_actor_; }
   const Eigen::VectorXd& critic_gradient() const { return g_critic_; }
+  const Eigen::VectorXd& risk_gradient() const { return g_risk_; }  // −D_f·∇F
 
  private:
   // truncated importance weights min(Π_{j≤k} ρ_j, b) of a window from the current ln π
@@ -81,14 +98,20 @@ class Acer {
                Eigen::VectorXd& w) const;
   // d_k (eq. 2.12) from V(x_0..x_L)
   void td(const Eigen::VectorXd& V, const ReplayBuffer::Window& win, Eigen::VectorXd& d) const;
-  double combine(const Eigen::VectorXd& d, const Eigen::VectorXd& w) const;
+  // d^f_k from F(x_0..x_L): the cost is 1 on a terminal last sample
+  static void td_risk(const Eigen::VectorXd& F, const ReplayBuffer::Window& win, double gamma_f,
+                      Eigen::VectorXd& d);
+  static double combine(const Eigen::VectorXd& d, const Eigen::VectorXd& w, double gamma);
+  // the fall-risk critic's part of a step (after estimate_D): D_f, F's gradient and step
+  double risk_part(const RiskTerm& risk, const ReplayBuffer::Window& win);
 
   AcerConfig cfg_;
   Mlp::Workspace ws_actor_, ws_critic_, ws_shadow_, scratch_;
   GaussianActor shadow_actor_;
-  Critic shadow_critic_;
-  Eigen::VectorXd w_, d_, V_, logp_, w2_, d2_;
-  Eigen::VectorXd g_actor_, g_critic_;
+  Critic shadow_critic_, shadow_risk_;
+  Mlp::Workspace ws_risk_;
+  Eigen::VectorXd w_, d_, V_, logp_, w2_, d2_, F_, df_, df2_;
+  Eigen::VectorXd g_actor_, g_critic_, g_risk_;
   ReplayBuffer::Window window_;
 };
 

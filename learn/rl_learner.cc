@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
@@ -17,7 +18,13 @@ std::uint64_t stream_seed(std::uint64_t seed, std::uint64_t stream) {
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
   return z ^ (z >> 31);
 }
-enum Stream : std::uint64_t { kActorInit = 1, kCriticInit = 2, kNoise = 3, kReplay = 4 };
+enum Stream : std::uint64_t {
+  kActorInit = 1,
+  kCriticInit = 2,
+  kNoise = 3,
+  kReplay = 4,
+  kRiskInit = 5
+};
 
 Eigen::VectorXd or_constant(const Eigen::VectorXd& v, int n, double c) {
   return v.size() == 0 ? Eigen::VectorXd::Constant(n, c) : v;
@@ -86,6 +93,8 @@ const ConfigSection<LearnerConfig>& LearnerConfig::schema() {
           .other("actor_step", "object",
                  "the actor's step sizes (method, rate, fixed-point keys; docs/learning.md)")
           .other("critic_step", "object", "the critic's step sizes, as actor_step")
+          .other("risk", "object",
+                 "the fall-risk critic and its Lagrange multiplier (learn.learner.risk.*)")
           .integer(
               "seed", [](auto& c) -> auto& { return c.seed; }, 0, 1LL << 53,
               "every random stream (an experiment sets it to its own seed)");
@@ -103,6 +112,7 @@ LearnerConfig LearnerConfig::from_config(const ConfigNode& n, LearnerConfig d) {
         .fail("state-dependent noise (sde_period) does not combine with noise_correlation");
   if (n.has("actor_step")) d.actor_step = StepSizeConfig::from_config(n.at("actor_step"));
   if (n.has("critic_step")) d.critic_step = StepSizeConfig::from_config(n.at("critic_step"));
+  if (n.has("risk")) d.risk = FallRiskConfig::from_config(n.at("risk"));
   return d;
 }
 
@@ -125,7 +135,8 @@ nlohmann::json LearnerConfig::to_json() const {
                       {"actor_weight_mask", rows(actor_weight_mask)},
                       {"critic_input_mask", vec(critic_input_mask)},
                       {"actor_step", actor_step.to_json()},
-                      {"critic_step", critic_step.to_json()}};
+                      {"critic_step", critic_step.to_json()},
+                      {"risk", risk.to_json()}};
   schema().write(*this, j);
   return j;
 }
@@ -157,8 +168,16 @@ Learner::Learner(LearnerConfig cfg, const Standardizer& state_scaler)
   actor_.set_output(parse_actor_output(cfg_.actor_output));
   actor_.init(stream_seed(cfg_.seed, kActorInit), cfg_.actor_output_gain);
   critic_.init(stream_seed(cfg_.seed, kCriticInit), cfg_.critic_output_gain);
+  if (cfg_.risk.enabled()) {
+    risk_ = Critic(cfg_.state_dim, cfg_.critic_hidden, state_scaler);
+    risk_.set_input_mask(cfg_.critic_input_mask);
+    risk_.init(stream_seed(cfg_.seed, kRiskInit), cfg_.critic_output_gain);
+    risk_step_ = make_step_size(cfg_.critic_step);
+    multiplier_ = cfg_.risk.multiplier;
+  }
   good_actor_ = actor_.params();
   good_critic_ = critic_.params();
+  good_risk_ = risk_.params();
   if (cfg_.max_backlog <= 0.0) cfg_.max_backlog = 100.0 * std::max(cfg_.cap, 1.0);
   snapshot_ = actor_;
   snapshot_version_ = 0;
@@ -237,6 +256,7 @@ void Learner::register_sample(const Transition& t) {
     std::lock_guard<std::mutex> lk(db_mu_);
     db_.add(t);  // Algorithm 1, line 3 (sizes checked; throws std::invalid_argument)
     ++control_steps_;
+    if (cfg_.risk.enabled()) multiplier_ = next_multiplier(cfg_.risk, multiplier_, t.terminal);
     if (db_.size() >= cfg_.min_replay_size && !diverged_) {
       pending_ += intensity(cfg_, control_steps_);  // Algorithm 1, line 4: K += v(t)
       if (running_ && pending_ > cfg_.max_backlog) {
@@ -261,31 +281,40 @@ void Learner::diverge(const std::string& why) {
 
 bool Learner::replay_one() {
   std::lock_guard<std::mutex> learn(learn_mu_);
+  double mu = 0.0;
   {
     std::lock_guard<std::mutex> lk(db_mu_);
     if (db_.size() == 0 || diverged_) return false;
     const int i = db_.draw_start(opt_rng_);  // Algorithm 1, line 10
     const int K = acer_.draw_K(opt_rng_);
     db_.window(i, K, window_);  // copied: the control thread may add meanwhile
+    mu = multiplier_;
   }
   // Algorithm 1, lines 11-14
   const bool actor_learns = replay_steps_ >= cfg_.actor_warmup;
-  const ReplayStepInfo info =
-      acer_.step_window(actor_, critic_, window_, *actor_step_, *critic_step_, actor_learns);
+  std::optional<RiskTerm> risk;
+  if (cfg_.risk.enabled()) risk.emplace(RiskTerm{risk_, *risk_step_, cfg_.risk.gamma, mu});
+  const ReplayStepInfo info = acer_.step_window(
+      actor_, critic_, window_, *actor_step_, *critic_step_, actor_learns, risk ? &*risk : nullptr);
   const long long n = ++replay_steps_;
   last_D_ = info.D;
-  if (!info.finite || !actor_.params().allFinite() || !critic_.params().allFinite()) {
+  if (!info.finite || !actor_.params().allFinite() || !critic_.params().allFinite() ||
+      !risk_.params().allFinite()) {
     actor_.params() = good_actor_;
     critic_.params() = good_critic_;
+    risk_.params() = good_risk_;
     diverge(std::string(!info.finite ? "D is not finite" : "the weights are not finite") +
             " at replay step " + std::to_string(n) + "; the last good parameters are kept");
     publish();
     return false;
   }
-  mean_abs_D_ += (std::abs(info.D) - mean_abs_D_) / double(std::min<long long>(n, 1000));
+  const double avg = double(std::min<long long>(n, 1000));
+  mean_abs_D_ += (std::abs(info.D) - mean_abs_D_) / avg;
+  mean_abs_D_risk_ += (std::abs(info.D_risk) - mean_abs_D_risk_) / avg;
   if (n % cfg_.backup_every == 0) {
     good_actor_ = actor_.params();
     good_critic_ = critic_.params();
+    good_risk_ = risk_.params();
   }
   return true;
 }
@@ -420,6 +449,7 @@ Learner::Stats Learner::stats() const {
     s.diverged = diverged_;
     s.message = message_;
     s.target_steps_per_control_step = intensity(cfg_, control_steps_);
+    s.risk_multiplier = multiplier_;
   }
   s.replay_steps = replay_steps_;
   s.steps_per_control_step =
@@ -429,6 +459,7 @@ Learner::Stats Learner::stats() const {
   s.critic_rate = critic_step_->rate();
   s.last_D = last_D_;
   s.mean_abs_D = mean_abs_D_;
+  s.mean_abs_D_risk = mean_abs_D_risk_;
   return s;
 }
 
@@ -453,21 +484,33 @@ Critic Learner::critic() const {
   return critic_;
 }
 
+Critic Learner::risk_critic() const {
+  std::lock_guard<std::mutex> learn(learn_mu_);
+  return risk_;
+}
+
 nlohmann::json Learner::to_json() const {
   std::lock_guard<std::mutex> learn(learn_mu_);
   long long cs;
+  double mu;
   {
     std::lock_guard<std::mutex> lk(db_mu_);
     cs = control_steps_;
+    mu = multiplier_;
   }
-  return {{"format", "bipedlab-learner"},
-          {"version", 1},
-          {"config", cfg_.to_json()},
-          {"actor", actor_.to_json()},
-          {"critic", critic_.to_json()},
-          {"actor_step", actor_step_->state_json()},
-          {"critic_step", critic_step_->state_json()},
-          {"counters", {{"control_steps", cs}, {"replay_steps", replay_steps_.load()}}}};
+  nlohmann::json j = {
+      {"format", "bipedlab-learner"},
+      {"version", 1},
+      {"config", cfg_.to_json()},
+      {"actor", actor_.to_json()},
+      {"critic", critic_.to_json()},
+      {"actor_step", actor_step_->state_json()},
+      {"critic_step", critic_step_->state_json()},
+      {"counters", {{"control_steps", cs}, {"replay_steps", replay_steps_.load()}}}};
+  if (cfg_.risk.enabled())
+    j["risk"] = {
+        {"critic", risk_.to_json()}, {"step", risk_step_->state_json()}, {"multiplier", mu}};
+  return j;
 }
 
 void Learner::save(const std::string& path) const {
@@ -479,8 +522,8 @@ void Learner::save(const std::string& path) const {
 }
 
 void Learner::load(const ConfigNode& n) {
-  n.expect_keys(
-      {"format", "version", "config", "actor", "critic", "actor_step", "critic_step", "counters"});
+  n.expect_keys({"format", "version", "config", "actor", "critic", "actor_step", "critic_step",
+                 "counters", "risk"});
   if (n.string("format") != "bipedlab-learner")
     n.at("format").fail("expected \"bipedlab-learner\"");
   n.integer("version", 1, 1);
@@ -496,6 +539,20 @@ void Learner::load(const ConfigNode& n) {
   std::unique_ptr<StepSize> cst = make_step_size(cfg_.critic_step);
   as->load_state(n.at("actor_step"), a.num_params());
   cst->load_state(n.at("critic_step"), c.num_params());
+  Critic risk;
+  std::unique_ptr<StepSize> rs;
+  double mu = 0.0;
+  if (cfg_.risk.enabled() != n.has("risk"))
+    n.fail(cfg_.risk.enabled() ? "no fall-risk critic ('risk'), the config has one"
+                               : "a fall-risk critic ('risk'), the config has none");
+  if (n.has("risk")) {
+    const ConfigNode r = n.at("risk");
+    r.expect_keys({"critic", "step", "multiplier"});
+    risk = Critic::from_config(r.at("critic"), cfg_.state_dim);
+    rs = make_step_size(cfg_.critic_step);
+    rs->load_state(r.at("step"), risk.num_params());
+    mu = r.number("multiplier", 0.0, cfg_.risk.multiplier_max);
+  }
   const ConfigNode cn = n.at("counters");
   cn.expect_keys({"control_steps", "replay_steps"});
   const long long control = cn.integer("control_steps", 0, 1LL << 62);
@@ -506,12 +563,16 @@ void Learner::load(const ConfigNode& n) {
   critic_ = std::move(c);
   actor_step_ = std::move(as);
   critic_step_ = std::move(cst);
+  risk_ = std::move(risk);
+  risk_step_ = std::move(rs);
+  good_risk_ = risk_.params();
   acer_ = Acer(cfg_.acer);  // drops scratch copies of the old networks (scalers may differ)
   good_actor_ = actor_.params();
   good_critic_ = critic_.params();
   {
     std::lock_guard<std::mutex> lk(db_mu_);
     control_steps_ = control;
+    multiplier_ = mu;
   }
   replay_steps_ = replay;
   std::lock_guard<std::mutex> lk(snap_mu_);

@@ -25,6 +25,7 @@
 #include "core/config.h"
 #include "learn/acer.h"
 #include "learn/experience_replay.h"
+#include "learn/fall_risk.h"
 #include "learn/rl_policy.h"
 #include "learn/step_size.h"
 
@@ -79,6 +80,9 @@ struct LearnerConfig {
   int publish_every = 10;  // real-time mode: the acting snapshot is refreshed this often
   int backup_every = 100;  // last-good copies for divergence, every this many replay steps
   StepSizeConfig actor_step, critic_step;
+  // the fall-risk critic and its multiplier (learn/fall_risk.h; off by default): F has the
+  // critic's size, inputs and step-size config
+  FallRiskConfig risk;
   std::uint64_t seed = 1;  // every random stream (initial weights, noise, i, K)
 
   // the scalar keys (not the dimensions or a_min/a_max/σ, which the caller sets):
@@ -144,7 +148,9 @@ class Learner {
     double target_steps_per_control_step = 0.0;  // v(t) now
     double actor_rate = 0.0, critic_rate = 0.0;  // current β_θ, β_v
     double last_D = 0.0;
-    double mean_abs_D = 0.0;  // over the last 1000 replay steps (exponential average)
+    double mean_abs_D = 0.0;       // over the last 1000 replay steps (exponential average)
+    double risk_multiplier = 0.0;  // μ now (0 without a fall-risk critic)
+    double mean_abs_D_risk = 0.0;  // |D_f| as mean_abs_D
     int database_size = 0;
     long long discontinuities = 0;
     bool diverged = false;
@@ -160,6 +166,8 @@ class Learner {
   // a different size or a non-finite weight
   void set_actor_params(const Eigen::VectorXd& params);
   Critic critic() const;
+  // the fall-risk critic F (an empty Critic without one)
+  Critic risk_critic() const;
 
   // {"format":"bipedlab-learner","version":1, "config":..., "actor":..., "critic":...,
   //  "actor_step":..., "critic_step":..., "counters":...}; the database is not saved
@@ -190,18 +198,20 @@ class Learner {
   mutable std::mutex learn_mu_;
   GaussianActor actor_;
   Critic critic_;
-  Eigen::VectorXd good_actor_, good_critic_;
-  std::unique_ptr<StepSize> actor_step_, critic_step_;
+  Critic risk_;  // F, when cfg_.risk.enabled()
+  Eigen::VectorXd good_actor_, good_critic_, good_risk_;
+  std::unique_ptr<StepSize> actor_step_, critic_step_, risk_step_;
   Acer acer_;
   std::mt19937_64 opt_rng_;
   ReplayBuffer::Window window_;
-  double last_D_ = 0.0, mean_abs_D_ = 0.0;
+  double last_D_ = 0.0, mean_abs_D_ = 0.0, mean_abs_D_risk_ = 0.0;
 
   // database, pending steps, counters
   mutable std::mutex db_mu_;
   std::condition_variable cv_;
   ReplayBuffer db_;
   double pending_ = 0.0, dropped_ = 0.0;
+  double multiplier_ = 0.0;  // μ (learn/fall_risk.h), moved by register_sample
   long long control_steps_ = 0;
   std::atomic<long long> replay_steps_{0};
   std::string message_;

@@ -129,3 +129,39 @@ TEST(Evaluate, APushIsAppliedAtItsTimeWithItsImpulse) {
   EXPECT_GT(v, 0.3 * 0.2 / mass) << "J/m " << 0.2 / mass;
   EXPECT_LT(v, 3.0 * 0.2 / mass) << "J/m " << 0.2 / mass;
 }
+
+TEST(Evaluate, TheSpeedUntilTheFirstFallCountsOnlyTheWalkBeforeIt) {
+  // shoves the initial gait cannot take: its walks fall, are stood up and walk on
+  const char* shoved = R"({"robots": 1, "seed": 3, "conditions": [
+      {"name": "shoved", "durations_s": [%s], "push": {"impulse_ns": 2.5, "every_s": 1.5}}]})";
+  auto suite = [&](const std::string& d) {
+    std::string text(shoved);
+    text.replace(text.find("%s"), 2, d);
+    return EvalSuite::parse(text, "shoved.json");
+  };
+  EvalSubject gait;
+  gait.gait_mode = true;
+  EvalOptions o;
+  o.robots = 1;
+  o.seed = 3;
+  const nlohmann::json r = evaluate(gait, suite("6"), o);
+  const nlohmann::json& w = r["walks"][0];
+  ASSERT_GT(w["falls"].get<int>(), 0) << "the shoves did not make the gait fall";
+  const double t1 = w["fall_events"][0]["t_s"].get<double>();
+  const double before = w["distance_before_fall_m"].get<double>();
+  EXPECT_NEAR(w["speed_until_fall_cm_s"].get<double>(),
+              100.0 * before / w["duration_s"].get<double>(), 1e-9);
+  EXPECT_NE(before, w["distance_m"].get<double>());  // it walked on after the fall
+  // the same robot and shoves walked only up to the fall time cover that distance
+  char d[32];
+  std::snprintf(d, sizeof d, "%.2f", t1);
+  const nlohmann::json cut = evaluate(gait, suite(d), o)["walks"][0];
+  EXPECT_NEAR(cut["distance_m"].get<double>(), before, 1e-9);
+  // the condition's figure is the walks' mean; a walk without a fall counts all of its distance
+  EXPECT_EQ(r["conditions"][0]["speed_until_fall_cm_s"], w["speed_until_fall_cm_s"]);
+  const nlohmann::json calm = evaluate(gait, tiny_suite(), o);
+  for (const nlohmann::json& x : calm["walks"])
+    if (x["falls"] == 0) {
+      EXPECT_EQ(x["speed_until_fall_cm_s"], x["speed_cm_s"]);
+    }
+}
