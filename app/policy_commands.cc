@@ -332,7 +332,7 @@ void write_evaluation(const std::string& dir, const nlohmann::json& report, cons
   std::string csv =
       "condition,duration_s,walks,speed_cm_s,speed_se_cm_s,falls,falls_per_hour,"
       "share_without_fall,first_fall_s,heading_drift_deg_min,lateral_drift_cm_min,"
-      "cost_of_transport\n";
+      "cost_of_transport,speed_until_fall_cm_s\n";
   auto num = [](const nlohmann::json& v) { return v.is_null() ? std::string() : v.dump(); };
   for (const nlohmann::json& c : report["conditions"])
     for (const nlohmann::json& l : c["lengths"])
@@ -340,7 +340,8 @@ void write_evaluation(const std::string& dir, const nlohmann::json& report, cons
              "," + num(l["speed_cm_s"]) + "," + num(l["speed_se_cm_s"]) + "," + num(l["falls"]) +
              "," + num(l["falls_per_hour"]) + "," + num(l["share_without_fall"]) + "," +
              num(l["first_fall_s"]) + "," + num(l["heading_drift_deg_min"]) + "," +
-             num(l["lateral_drift_cm_min"]) + "," + num(l["cost_of_transport"]) + "\n";
+             num(l["lateral_drift_cm_min"]) + "," + num(l["cost_of_transport"]) + "," +
+             num(l["speed_until_fall_cm_s"]) + "\n";
   write_file_atomic(dir + "/evaluation.csv", csv);
   const nlohmann::json* base = report.contains("baseline") ? &report["baseline"] : nullptr;
   write_plot(evaluation_plot(report, base), dir + "/evaluation.png", args);

@@ -15,8 +15,8 @@ namespace bipedlab::ui {
 
 namespace {
 const QStringList kColumns = {
-    "condition", "optimized cm/s", "initial cm/s",  "change",        "falls / h",
-    "no fall",   "first fall s",   "heading °/min", "initial °/min", "CoT"};
+    "condition",    "optimized cm/s", "initial cm/s",  "change", "falls / h",        "no fall",
+    "first fall s", "heading °/min",  "initial °/min", "CoT",    "cm/s until a fall"};
 
 QString num(const nlohmann::json& v, int digits) {
   return v.is_null() ? QString("–") : QString::number(v.get<double>(), 'f', digits);
@@ -139,7 +139,8 @@ void EvaluationPanel::fill_table() {
         num(c["first_fall_s"], 1),
         num(c["heading_drift_deg_min"], 1),
         num(b["heading_drift_deg_min"], 1),
-        num(c["cost_of_transport"], 2)};
+        num(c["cost_of_transport"], 2),
+        num(c["speed_until_fall_cm_s"], 2)};
     for (int k = 0; k < cells.size(); ++k) table_->setItem(r, k, new QTableWidgetItem(cells[k]));
   }
 }

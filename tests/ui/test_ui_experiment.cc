@@ -354,6 +354,8 @@ class ExperimentTests : public QObject {
                                        .arg(b["speed_se_cm_s"].get<double>(), 0, 'f', 2));
       QCOMPARE(panel.cell(row, 5),
                QString("%1 %").arg(100.0 * c["share_without_fall"].get<double>(), 0, 'f', 0));
+      QCOMPARE(panel.cell(row, 10),
+               QString::number(c["speed_until_fall_cm_s"].get<double>(), 'f', 2));
     }
     QVERIFY2(panel.status().startsWith("4 walks: "), qPrintable(panel.status()));
   }
