@@ -13,6 +13,7 @@
 #include "app/policy_commands.h"
 #include "core/config.h"
 #include "core/estimator.h"
+#include "core/urdf.h"
 #include "jobs/embedded_robot.h"
 #include "jobs/experiment.h"
 #include "jobs/open_robot.h"
@@ -21,6 +22,8 @@
 #include "rec/export.h"
 #include "rec/replay.h"
 #include "rec/session_recorder.h"
+#include "sim/mj_model.h"
+#include "sim/robot_tree_mjcf.h"
 
 namespace bipedlab {
 
@@ -346,9 +349,36 @@ int cmd_record(const Args& args) {
   return finish_record(args, rq, source, *recorder, run, wall0);
 }
 
+namespace {
+// the MCAP export's options: --mcap-encoding, --mcap-compression, and the robot (the default
+// description and MJCF: its transforms, shapes and URDF)
+struct McapRequest {
+  rec::McapExportOptions options;
+  RobotTree tree;
+};
+McapRequest mcap_request(const Args& args, const rec::LogReader& log) {
+  McapRequest rq;
+  rq.options.encoding = args.choice("mcap-encoding", "protobuf", {"protobuf", "json"});
+  const std::string c = args.choice("mcap-compression", "zstd", {"zstd", "none"});
+  rq.options.mcap.compression = c == "none" ? "" : c;
+  const RobotDescription robot = RobotDescription::load(RobotDescription::default_path());
+  const std::string log_hash = log.header().robot_hash();
+  if (!log_hash.empty() && log_hash != robot.hash())
+    std::cerr << "bipedlab: warning: " << log.path() << " was recorded with robot description "
+              << log_hash << ", its transforms use " << robot.hash() << " (" << robot.source()
+              << ")" << std::endl;
+  const auto model = sim::RobotModel::load(sim::RobotModel::default_path(), robot);
+  rq.tree = sim::robot_tree(*model);
+  rq.options.urdf = write_urdf(rq.tree, model->path());
+  return rq;
+}
+}  // namespace
+
 int cmd_export(const Args& args) {
   const bool csv = args.has("csv"), mcap = args.has("mcap");
   if (!csv && !mcap) throw UsageError("export: give --csv FILE.csv and/or --mcap FILE.mcap");
+  for (const char* o : {"mcap-encoding", "mcap-compression"})
+    if (args.has(o) && !mcap) throw UsageError(std::string("--") + o + ": only with --mcap");
   std::unique_ptr<rec::LogReader> log = open_log(args, "export");
   if (csv) check_output("csv", args.str("csv", ""));
   if (mcap) check_output("mcap", args.str("mcap", ""));
@@ -365,9 +395,16 @@ int cmd_export(const Args& args) {
   }
   if (mcap) {
     const std::string path = args.str("mcap", "");
+    McapRequest rq = mcap_request(args, *log);
+    rq.options.robot = &rq.tree;
     if (csv) log = open_log(args, "export");  // a second pass
-    const rec::ExportResult r = rec::export_mcap(*log, path);
+    const auto t0 = std::chrono::steady_clock::now();
+    const rec::ExportResult r = rec::export_mcap(*log, path, rq.options);
+    report["mcap_seconds"] =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     report["mcap"] = path;
+    report["mcap_encoding"] = rq.options.encoding;
+    report["mcap_compression"] = rq.options.mcap.compression.empty() ? "none" : "zstd";
     report["frames"] = r.frames;
     report["bad_frames"] = r.bad_frames;
     report["messages"] = r.messages;

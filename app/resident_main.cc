@@ -15,6 +15,7 @@
 #include "core/kinematics.h"
 #include "core/resident_loop.h"
 #include "core/robot.h"
+#include "core/urdf.h"
 #include "hw/dynamixel_backend.h"
 #include "hw/scan.h"
 #include "net/auth.h"
@@ -22,6 +23,7 @@
 #include "sim/gait_run.h"
 #include "sim/ins_eval.h"
 #include "sim/mj_model.h"
+#include "sim/robot_tree_mjcf.h"
 #include "sim/sim_backend.h"
 #include "sim/sim_config.h"
 
@@ -59,6 +61,8 @@ Without --mode it serves the robot over TCP (docs/protocol.md) until SIGINT/SIGT
   --ins-report FILE   with --mode gait: calibrate the IMU, walk, and write the estimator's
                       errors against the simulator's ground truth (JSON) to FILE
   --describe          load and cross-check the robot description and the model, report them
+  --urdf FILE         with --describe: write the robot as a URDF (links, joints, limits,
+                      inertias and simple geometry of the MJCF; check_urdf accepts it)
   --report FILE       write the JSON report to FILE
   --json              print the JSON report on stdout as the last line
   --quiet             no progress lines
@@ -93,6 +97,11 @@ SimFiles load_sim_files(const Args& args) {
 }
 
 int describe(const Args& args) {
+  std::ofstream urdf;
+  if (args.has("urdf")) {
+    urdf.open(args.str("urdf", ""), std::ios::binary | std::ios::trunc);
+    if (!urdf) throw UsageError("--urdf: cannot create '" + args.str("urdf", "") + "'");
+  }
   RobotDescription robot =
       RobotDescription::load(args.str("robot", RobotDescription::default_path()));
   auto model = sim::RobotModel::load(args.str("model", sim::RobotModel::default_path()), robot);
@@ -109,6 +118,16 @@ int describe(const Args& args) {
   std::cerr << "robot '" << robot.name() << "': " << robot.joints().size() << " joints, "
             << model->total_mass() << " kg, head frame " << head.z() * 100 << " cm above the sole"
             << std::endl;
+  if (args.has("urdf")) {
+    const std::string path = args.str("urdf", "");
+    const RobotTree tree = sim::robot_tree(*model);
+    urdf << write_urdf(tree, model->path());
+    urdf.close();
+    if (!urdf) throw std::runtime_error("cannot write " + path);
+    report["urdf"] = path;
+    report["urdf_links"] = tree.links.size();
+    std::cerr << "wrote " << path << ": " << tree.links.size() << " links" << std::endl;
+  }
   emit_report(report, args);
   return 0;
 }
@@ -401,7 +420,7 @@ int dynamixel_scan(const Args& args) {
 int dynamixel_main(const Args& args) {
   // the simulator's options mean nothing on the real robot
   for (const char* o :
-       {"lockstep", "ins-report", "calibrate", "sim-config", "model", "seed", "describe"})
+       {"lockstep", "ins-report", "calibrate", "sim-config", "model", "seed", "describe", "urdf"})
     if (args.has(o) || args.flag(o))
       throw UsageError(std::string("--") + o + ": not available with --backend dynamixel");
   if (args.has("mode"))
@@ -499,10 +518,11 @@ int dynamixel_main(const Args& args) {
 
 int main(int argc, char** argv) {
   try {
-    Args args(argc, argv, {"describe", "json", "help", "lockstep", "quiet", "scan"},
-              {"robot", "model", "report", "backend", "mode", "duration", "seed", "gait",
-               "sim-config", "listen", "port", "port-file", "key", "estimator", "calibration",
-               "ins-report", "calibrate", "bus", "hw-config"});
+    Args args(
+        argc, argv, {"describe", "json", "help", "lockstep", "quiet", "scan"},
+        {"robot",       "model",      "report",    "backend", "mode",      "duration", "seed",
+         "gait",        "sim-config", "listen",    "port",    "port-file", "key",      "estimator",
+         "calibration", "ins-report", "calibrate", "bus",     "hw-config", "urdf"});
     if (args.flag("help")) {
       std::cout << kUsage;
       return 0;
@@ -515,6 +535,7 @@ int main(int argc, char** argv) {
       if (args.has(o) || args.flag(o))
         throw UsageError(std::string("--") + o + ": needs --backend dynamixel");
     if (args.flag("describe")) return describe(args);
+    if (args.has("urdf")) throw UsageError("--urdf: only with --describe");
     if (args.has("calibrate")) return calibrate(args);
     if (args.has("mode")) return run(args);
     return serve(args);

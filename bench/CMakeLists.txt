@@ -14,3 +14,6 @@ bipedlab_warnings(bench_bus)
 add_executable(bench_ip_fit bench_ip_fit.cc)  # the inverse-prediction fit vs PyTorch (torch_ip_fit.py)
 target_link_libraries(bench_ip_fit PRIVATE bipedlab_jobs)
 bipedlab_warnings(bench_ip_fit)
+add_executable(bench_mcap bench_mcap.cc)  # the MCAP export's encodings vs the JSON baseline
+target_link_libraries(bench_mcap PRIVATE bipedlab_rec bipedlab_sim)
+bipedlab_warnings(bench_mcap)

@@ -15,7 +15,9 @@ add_library(bipedlab_core STATIC
   observation.cc
   resident_loop.cc
   robot.cc
+  robot_tree.cc
   supervisor.cc
+  urdf.cc
 )
 target_include_directories(bipedlab_core PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_definitions(bipedlab_core PRIVATE

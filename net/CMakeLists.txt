@@ -13,7 +13,14 @@ add_custom_command(
           -I ${CMAKE_CURRENT_SOURCE_DIR}/proto ${CMAKE_CURRENT_SOURCE_DIR}/proto/bipedlab.proto
   DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/proto/bipedlab.proto
   COMMENT "protoc: bipedlab.proto" VERBATIM)
-add_library(bipedlab_wire STATIC ${GEN_DIR}/net/bipedlab.pb.cc)
+# the Foxglove visualization messages of the MCAP export (rec/), in the same library
+add_custom_command(
+  OUTPUT ${GEN_DIR}/net/foxglove.pb.cc ${GEN_DIR}/net/foxglove.pb.h
+  COMMAND protobuf::protoc --cpp_out=${GEN_DIR}/net
+          -I ${CMAKE_CURRENT_SOURCE_DIR}/proto ${CMAKE_CURRENT_SOURCE_DIR}/proto/foxglove.proto
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/proto/foxglove.proto
+  COMMENT "protoc: foxglove.proto" VERBATIM)
+add_library(bipedlab_wire STATIC ${GEN_DIR}/net/bipedlab.pb.cc ${GEN_DIR}/net/foxglove.pb.cc)
 target_include_directories(bipedlab_wire SYSTEM PUBLIC ${GEN_DIR})
 target_link_libraries(bipedlab_wire PUBLIC protobuf::libprotobuf)
 set_target_properties(bipedlab_wire PROPERTIES POSITION_INDEPENDENT_CODE ON)

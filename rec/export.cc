@@ -10,7 +10,6 @@
 
 #include "core/ax12.h"
 #include "core/robot.h"
-#include "rec/mcap.h"
 #include "rec/session_recorder.h"
 
 namespace bipedlab::rec {
@@ -18,10 +17,6 @@ namespace bipedlab::rec {
 namespace {
 
 constexpr double kDeg = 180.0 / M_PI;
-
-std::string safe_dump(const nlohmann::json& j) {
-  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-}
 
 nlohmann::json vec(const wire::Vec3& v) { return {{"x", v.x()}, {"y", v.y()}, {"z", v.z()}}; }
 
@@ -63,32 +58,6 @@ nlohmann::json servo_json(const wire::ServoFrame& s, double target_rad) {
           {"goal_position", s.goal_position()},
           {"present_position", s.present_position()}};
 }
-
-// the log's records on a monotonic MCAP timeline: the first frame's wall time plus robot time
-struct Timeline {
-  bool anchored = false;
-  double t0 = 0.0;
-  std::uint64_t anchor_ns = 0, last_ns = 0;
-  std::uint64_t log_time(const LogRecord& r) {
-    const std::uint64_t wall_ns = r.wall_us > 0 ? std::uint64_t(r.wall_us) * 1000u : 0u;
-    std::uint64_t t = wall_ns;
-    if (std::isfinite(r.robot_time)) {
-      if (!anchored) {
-        anchored = true;
-        t0 = r.robot_time;
-        anchor_ns = wall_ns;
-      }
-      const double dt = (r.robot_time - t0) * 1e9;
-      t = dt >= 0 ? anchor_ns + static_cast<std::uint64_t>(std::llround(dt))
-                  : anchor_ns - std::min(anchor_ns, std::uint64_t(std::llround(-dt)));
-    } else if (anchored) {
-      t = last_ns;
-    }
-    if (t < last_ns) t = last_ns;
-    last_ns = t;
-    return t;
-  }
-};
 
 std::string fmt(double v) {
   if (!std::isfinite(v)) return "";
@@ -234,6 +203,8 @@ std::vector<Column> columns(const std::vector<std::string>& joints, bool truth) 
   return c;
 }
 
+}  // namespace
+
 std::string command_name(std::uint8_t type) {
   switch (static_cast<RecordType>(type)) {
     case RecordType::kModeCommand:
@@ -292,8 +263,6 @@ nlohmann::json command_json(const LogRecord& r) {
   }
   return j;
 }
-
-}  // namespace
 
 nlohmann::json ExportResult::to_json() const {
   nlohmann::json j = {{"records", records},
@@ -521,86 +490,6 @@ std::map<std::string, nlohmann::json> frame_messages(const wire::StateFrame& f,
                   {"bus_timeouts", f.counters().bus_timeouts()},
                   {"backend_fault", f.counters().backend_fault()}};
   return m;
-}
-
-ExportResult export_mcap(LogReader& log, const std::string& out_path) {
-  ExportResult res;
-  res.log_size = log.file_size();
-  const std::vector<std::string> joints = log_joint_names(log.header());
-  const auto schemas = mcap_schemas(joints);
-  McapWriter w(out_path, "", "bipedlab session log export");
-  std::map<std::string, std::uint16_t> channel;
-  auto chan = [&](const std::string& topic) {
-    auto it = channel.find(topic);
-    if (it != channel.end()) return it->second;
-    // schema and channel right before the channel's first message (allowed by the spec)
-    const std::uint16_t sid =
-        w.add_schema("bipedlab" + topic, "jsonschema", schemas.at(topic).dump());
-    const std::uint16_t cid = w.add_channel(sid, topic, "json");
-    channel[topic] = cid;
-    return cid;
-  };
-  auto emit = [&](const std::string& topic, std::uint64_t log_ns, std::uint64_t pub_ns,
-                  const nlohmann::json& msg) {
-    w.message(chan(topic), log_ns, pub_ns, safe_dump(msg));
-    ++res.per_channel[topic];
-    ++res.messages;
-  };
-  Timeline tl;
-  LogRecord r;
-  wire::StateFrame f;
-  while (log.next(r)) {
-    ++res.records;
-    const std::uint64_t ts = tl.log_time(r);
-    const std::uint64_t pub = r.wall_us > 0 ? std::uint64_t(r.wall_us) * 1000u : ts;
-    const double t = std::isfinite(r.robot_time) ? r.robot_time : 0.0;
-    switch (r.kind()) {
-      case RecordType::kState:
-        if (!f.ParseFromString(r.payload)) {
-          ++res.bad_frames;
-          break;
-        }
-        ++res.frames;
-        for (const auto& [topic, msg] : frame_messages(f, joints)) emit(topic, ts, pub, msg);
-        break;
-      case RecordType::kModeChange: {
-        nlohmann::json j = nlohmann::json::parse(r.payload, nullptr, false);
-        if (!j.is_object() || !j.contains("to") || !j["to"].is_string()) break;
-        emit("/mode", ts, pub,
-             {{"time", t},
-              {"from", j.value("from", nlohmann::json())},
-              {"to", j["to"]},
-              {"status", j.value("status", std::string())}});
-        break;
-      }
-      case RecordType::kEpisode: {
-        EpisodeMarker m;
-        if (!EpisodeMarker::from_json(nlohmann::json::parse(r.payload, nullptr, false), m, nullptr))
-          break;
-        nlohmann::json j = m.to_json();
-        j["time"] = t;
-        emit("/episode", ts, pub, j);
-        break;
-      }
-      case RecordType::kNote: {
-        nlohmann::json j = nlohmann::json::parse(r.payload, nullptr, false);
-        if (!j.is_object() || !j.contains("text") || !j["text"].is_string()) break;
-        emit("/notes", ts, pub, {{"time", t}, {"text", j["text"]}});
-        break;
-      }
-      default: {
-        const std::string name = command_name(r.type);
-        if (name.empty()) break;
-        nlohmann::json msg = command_json(r);
-        if (msg.is_null()) break;
-        emit("/commands", ts, pub, {{"time", t}, {"command", name}, {"message", msg}});
-        break;
-      }
-    }
-  }
-  res.stop = log.stop();
-  w.close();
-  return res;
 }
 
 }  // namespace bipedlab::rec

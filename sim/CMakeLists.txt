@@ -3,6 +3,7 @@ add_library(bipedlab_sim STATIC
   gait_run.cc
   ins_eval.cc
   mj_model.cc
+  robot_tree_mjcf.cc
   sim_backend.cc
   sim_config.cc
 )

@@ -28,3 +28,11 @@ set_tests_properties(cli.eval_bad_input PROPERTIES LABELS integration TIMEOUT 30
 add_test(NAME cli.command_help
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/command_help.sh $<TARGET_FILE:bipedlab>)
 set_tests_properties(cli.command_help PROPERTIES LABELS integration TIMEOUT 60)
+
+# the URDF of bipedlab-resident --describe --urdf, checked by ROS's check_urdf
+find_program(CHECK_URDF check_urdf)
+if(CHECK_URDF)
+  add_test(NAME cli.urdf_check
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/urdf_check.sh $<TARGET_FILE:bipedlab-resident> ${CHECK_URDF})
+  set_tests_properties(cli.urdf_check PROPERTIES LABELS integration TIMEOUT 60)
+endif()

@@ -31,6 +31,9 @@ expect info_missing "cannot open $TMP/nope.blog" --headless log-info "$TMP/nope.
   || { echo "FAIL record run"; cat "$TMP/rec.err"; fails=$((fails+1)); }
 tail -1 "$TMP/rec.json" | grep -q '"frames":101' || { echo "FAIL record: not 101 frames: $(tail -1 "$TMP/rec.json")"; fails=$((fails+1)); }
 expect exp_bad_out "--csv: cannot create $TMP/no/dir/x.csv" --headless export "$TMP/s.blog" --csv "$TMP/no/dir/x.csv"
+expect exp_bad_encoding "--mcap-encoding: unknown value 'xml' (expected one of: protobuf, json)" --headless export "$TMP/s.blog" --mcap "$TMP/x.mcap" --mcap-encoding xml
+expect exp_bad_compression "--mcap-compression: unknown value 'lz4' (expected one of: zstd, none)" --headless export "$TMP/s.blog" --mcap "$TMP/x.mcap" --mcap-compression lz4
+expect exp_encoding_no_mcap "--mcap-encoding: only with --mcap" --headless export "$TMP/s.blog" --csv "$TMP/x.csv" --mcap-encoding json
 expect replay_bad_estimator "bad-estimator.json" --headless replay-estimator "$TMP/s.blog" --estimator "$TMP/bad-estimator.json"
 "$BIN" --headless replay-estimator "$TMP/s.blog" --quiet --json >"$TMP/replay.json" 2>&1 \
   && tail -1 "$TMP/replay.json" | grep -q '"identical":true' \

@@ -14,6 +14,8 @@ expect no_file "/nonexistent.json: cannot open file" --describe --robot /nonexis
 expect bad_model "empty.xml: joint 'l_shoulder_pitch' is missing" --describe --model "$TMP/empty.xml"
 expect unknown_option "unknown option --speed" --describe --speed 3
 expect missing_value "--robot: missing value" --describe --robot
+expect urdf_no_describe "--urdf: only with --describe" --urdf "$TMP/r.urdf"
+expect urdf_bad_out "--urdf: cannot create '/nonexistent/dir/r.urdf'" --describe --urdf /nonexistent/dir/r.urdf
 sed 's/"r_knee": 60/"r_knee": 140/' "$RES/gaits/initial.json" >"$TMP/gait_limit.json"
 sed 's/"timestep_s": 0.0025/"timestep_s": 0.003/' "$RES/robot/sim.json" >"$TMP/sim_dt.json"
 expect unknown_mode "--mode: unknown value 'dance' (expected one of: gait, stand, relax)" --mode dance --lockstep

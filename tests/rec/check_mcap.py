@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
-"""check_mcap.py FILE.mcap [FILE.csv FRAMES]: an independent structural check of an MCAP export
-(https://mcap.dev/spec) with Python's zlib and json only, and of the CSV's shape. Exit 0 when
-valid, 1 with one line naming the problem."""
+"""check_mcap.py FILE.mcap [FILE.csv FRAMES]: an independent structural check of a JSON MCAP
+export with uncompressed chunks (https://mcap.dev/spec) with Python's zlib and json only, and of
+the CSV's shape. Exit 0 when valid, 1 with one line naming the problem."""
 import json
 import struct
 import sys
@@ -36,19 +36,10 @@ def main():
     p, ops, schemas, topics, counts, in_summary = 8, [], {}, {}, {}, False
     channel_schema = {}
     data_end = None
-    groups, offsets, stats = {}, [], None
-    while p < foot:
-        op, length = data[p], u(data, p + 1, 8)
-        body = p + 9
-        if body + length > foot:
-            fail("record at %d runs past the Footer" % p)
-        ops.append(op)
-        rec = data[body:body + length]
-        if op == 0x0F:
-            data_end, in_summary = (p, u(rec, 0, 4)), True
-            if summary_start != body + length:
-                fail("summary_start does not follow Data End")
-        elif op == 0x03:
+    groups, offsets, stats, chunks = {}, [], None, 0
+
+    def record(op, rec):
+        if op == 0x03:
             sid = u(rec, 0, 2)
             _, q = string(rec, 2)
             enc, q = string(rec, q)
@@ -76,6 +67,37 @@ def main():
                 if key not in msg:
                     fail("message on %s lacks %r" % (topics[cid], key))
             counts[cid] = counts.get(cid, 0) + 1
+
+    while p < foot:
+        op, length = data[p], u(data, p + 1, 8)
+        body = p + 9
+        if body + length > foot:
+            fail("record at %d runs past the Footer" % p)
+        ops.append(op)
+        rec = data[body:body + length]
+        if op == 0x0F:
+            data_end, in_summary = (p, u(rec, 0, 4)), True
+            if summary_start != body + length:
+                fail("summary_start does not follow Data End")
+        elif op == 0x06:
+            t0, t1, usize, ucrc = struct.unpack_from("<QQQI", rec, 0)
+            comp, q = string(rec, 28)
+            if comp != b"":
+                fail("chunk compression %r (this check reads uncompressed chunks)" % comp)
+            n = u(rec, q, 8)
+            inner = rec[q + 8:q + 8 + n]
+            if len(inner) != usize or zlib.crc32(inner) != ucrc:
+                fail("chunk at %d: wrong size or CRC" % p)
+            chunks += 1
+            i = 0
+            while i < len(inner):
+                iop, ilen = inner[i], u(inner, i + 1, 8)
+                if iop not in (0x03, 0x04, 0x05):
+                    fail("opcode %d inside a chunk" % iop)
+                record(iop, inner[i + 9:i + 9 + ilen])
+                i += 9 + ilen
+        elif op in (0x03, 0x04, 0x05):
+            record(op, rec)
         elif op == 0x0B:
             stats = struct.unpack_from("<QHIIII", rec, 0)
         elif op == 0x0E:
@@ -108,8 +130,10 @@ def main():
             fail("CSV has %d rows, expected %s" % (len(lines) - 1, sys.argv[3]))
         if any(len(l.split(",")) != len(header) for l in lines[1:]):
             fail("CSV rows of different widths")
-    print("check_mcap: ok, %d messages on %d channels: %s" % (
-        sum(counts.values()), len(topics), ", ".join(sorted(topics.values()))))
+    if chunks == 0:
+        fail("no chunks")
+    print("check_mcap: ok, %d messages in %d chunks on %d channels: %s" % (
+        sum(counts.values()), chunks, len(topics), ", ".join(sorted(topics.values()))))
 
 
 if __name__ == "__main__":

@@ -6,3 +6,8 @@ bipedlab_test(test_sim_backend
   LIBS bipedlab_sim LABELS integration)
 bipedlab_test(test_supervisor_sim SOURCES test_supervisor_sim.cc LIBS bipedlab_sim LABELS integration)
 bipedlab_test(test_estimator_sim SOURCES test_estimator_sim.cc LIBS bipedlab_sim LABELS integration)
+# the URDF read back by urdfdom, against the DH model and MuJoCo
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
+bipedlab_test(test_urdf SOURCES test_urdf.cc LIBS bipedlab_sim PkgConfig::URDFDOM
+              LABELS integration)
