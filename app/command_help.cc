@@ -121,7 +121,10 @@ const std::vector<CommandHelp> kCommands = {
      "bipedlab --headless record --out walk.blog --duration 20 --mode gait"},
     {"export",
      R"(  export LOG --csv FILE.csv | --mcap FILE.mcap   CSV (one row per frame, PlotJuggler column
-                      names) and/or MCAP (JSON-schema channels for Foxglove)
+                      names) and/or MCAP for Foxglove: indexed zstd chunks, the robot's
+                      transforms and shapes (/tf, /scene) and its URDF (docs/session-log.md)
+      --mcap-encoding E   protobuf (the wire messages, default) or json
+      --mcap-compression C  zstd (default) or none
 )",
      "bipedlab --headless export walk.blog --csv walk.csv --mcap walk.mcap"},
     {"replay-estimator",
