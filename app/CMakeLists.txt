@@ -1,9 +1,10 @@
 # app: the two programs — their mains and their command parsing, nothing else (the jobs they run
 # are in jobs/, the widgets in ui/)
 
-# bipedlab-resident: the program on the robot (core + sim backend + hw + net; no Qt)
-add_executable(bipedlab-resident resident_main.cc)
-target_link_libraries(bipedlab-resident PRIVATE bipedlab_core bipedlab_sim bipedlab_net)
+# bipedlab-resident: the program on the robot (core + sim backend + hw + net + rec's Foxglove
+# messages for --foxglove; no Qt)
+add_executable(bipedlab-resident resident_main.cc foxglove_feed.cc)
+target_link_libraries(bipedlab-resident PRIVATE bipedlab_core bipedlab_sim bipedlab_net bipedlab_rec)
 target_link_libraries(bipedlab-resident PRIVATE bipedlab_hw)  # --backend dynamixel
 bipedlab_warnings(bipedlab-resident)
 

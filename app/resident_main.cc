@@ -8,6 +8,7 @@
 #include <iostream>
 #include <thread>
 
+#include "app/foxglove_feed.h"
 #include "core/calibration_procedure.h"
 #include "core/cli.h"
 #include "core/config.h"
@@ -19,6 +20,7 @@
 #include "hw/dynamixel_backend.h"
 #include "hw/scan.h"
 #include "net/auth.h"
+#include "net/foxglove_server.h"
 #include "net/server.h"
 #include "sim/gait_run.h"
 #include "sim/ins_eval.h"
@@ -43,6 +45,11 @@ Without --mode it serves the robot over TCP (docs/protocol.md) until SIGINT/SIGT
   --listen ADDR       address to serve on (default 127.0.0.1: this machine only)
   --port P            TCP port (default 7450; 0: any free port)
   --port-file FILE    write the bound port to FILE once listening
+  --foxglove PORT     serving: also serve Foxglove's WebSocket protocol (foxglove.websocket.v1)
+                      on PORT (0: any free port), read-only: /state, /tf and /scene, the
+                      channels of the MCAP export (docs/protocol.md, "Foxglove")
+  --foxglove-listen ADDR  its address (default 127.0.0.1: this machine only)
+  --foxglove-port-file FILE  write its bound port to FILE once listening
   --key FILE          shared key file (default: ~/.config/bipedlab/key, created if missing)
   --mode MODE         run locally: gait (the initial gait), stand (hold p0), relax (torque off)
   --duration S        seconds of robot time to run (default 60 with --mode; serving: forever)
@@ -286,6 +293,54 @@ int calibrate(const Args& args) {
 std::atomic<bool> g_stop{false};
 extern "C" void on_signal(int) { g_stop = true; }
 
+// --foxglove PORT: the Foxglove WebSocket server beside the protocol's (null without it)
+// (`truth`: the backend's frames carry the simulator's ground truth)
+std::unique_ptr<net::FoxgloveServer> foxglove_server(const Args& args,
+                                                     const RobotDescription& robot, bool truth) {
+  for (const char* o : {"foxglove-listen", "foxglove-port-file"})
+    if (args.has(o) && !args.has("foxglove"))
+      throw UsageError(std::string("--") + o + ": only with --foxglove");
+  if (!args.has("foxglove")) return nullptr;
+  net::FoxgloveConfig cfg;
+  cfg.port = static_cast<std::uint16_t>(args.integer("foxglove", 8765, 0, 65535));
+  cfg.address = args.str("foxglove-listen", "127.0.0.1");
+  // the links and their frames: the MJCF's (sim/robot_tree_mjcf.h), also for the real robot
+  const auto model =
+      sim::RobotModel::load(args.str("model", sim::RobotModel::default_path()), robot);
+  FoxgloveFeed feed =
+      foxglove_feed(robot, std::make_shared<const RobotTree>(sim::robot_tree(*model)), truth);
+  try {
+    return std::make_unique<net::FoxgloveServer>(cfg, std::move(feed.channels),
+                                                 std::move(feed.encode));
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+}
+
+// start it (a bad address or a port in use is bad input) and write its port file
+void start_foxglove(net::FoxgloveServer* fox, const Args& args) {
+  if (!fox) return;
+  try {
+    fox->start();
+  } catch (const std::runtime_error& e) {
+    throw UsageError(e.what());
+  }
+  if (args.has("foxglove-port-file")) {
+    std::ofstream pf(args.str("foxglove-port-file", ""));
+    pf << fox->port() << "\n";
+  }
+}
+
+nlohmann::json foxglove_report(const net::FoxgloveServer& fox) {
+  const auto& fs = fox.stats();
+  return {{"port", fox.port()},
+          {"connections", fs.connections.load()},
+          {"messages_sent", fs.messages_sent.load()},
+          {"messages_dropped", fs.messages_dropped.load()},
+          {"snapshots_dropped", fs.snapshots_dropped.load()},
+          {"bad_requests", fs.bad_requests.load()}};
+}
+
 int serve(const Args& args) {
   args.choice("backend", "sim", {"sim"});
   const auto seed = static_cast<std::uint64_t>(args.integer("seed", 1, 0, 1LL << 62));
@@ -307,6 +362,7 @@ int serve(const Args& args) {
   if (created) std::cerr << "resident: created a new key file " << key_path << std::endl;
   SimFiles files = load_sim_files(args);
   const RobotDescription& robot = files.robot;
+  std::unique_ptr<net::FoxgloveServer> fox = foxglove_server(args, robot, true);
   auto model = files.model;
   sim::SimConfig cfg = files.cfg;
   Gait gait = files.gait;
@@ -334,12 +390,16 @@ int serve(const Args& args) {
   });
   loop.set_calibration_handler([&cal_saver](const ImuCalibration& c) { cal_saver.save(c); });
   net::Server server(scfg, loop, robot);
-  loop.set_publisher([&server](const LoopSnapshot& s) { server.publish(s); });
+  loop.set_publisher([&server, &fox](const LoopSnapshot& s) {
+    server.publish(s);
+    if (fox) fox->publish(s);
+  });
   server.start();
   if (args.has("port-file")) {
     std::ofstream pf(args.str("port-file", ""));
     pf << server.port() << "\n";
   }
+  start_foxglove(fox.get(), args);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   if (loop.start() != Result::kOk) throw std::runtime_error(backend.last_error());
@@ -358,6 +418,7 @@ int serve(const Args& args) {
       break;
   }
   server.stop();
+  if (fox) fox->stop();
   loop.stop();
   const auto& st = server.stats();
   nlohmann::json report = {{"command", "serve"},
@@ -373,6 +434,7 @@ int serve(const Args& args) {
                            {"frames_sent", st.frames_sent.load()},
                            {"frames_dropped", st.frames_dropped.load()},
                            {"ok", loop.failure().empty()}};
+  if (fox) report["foxglove"] = foxglove_report(*fox);
   if (!loop.failure().empty()) report["error"] = loop.failure();
   if (!args.flag("quiet"))
     std::cerr << "resident: stopped after " << loop.cycles() << " control cycles" << std::endl;
@@ -444,6 +506,7 @@ int dynamixel_main(const Args& args) {
   if (created) std::cerr << "resident: created a new key file " << key_path << std::endl;
   RobotDescription robot =
       RobotDescription::load(args.str("robot", RobotDescription::default_path()));
+  std::unique_ptr<net::FoxgloveServer> fox = foxglove_server(args, robot, false);
   Gait gait = Gait::load(args.str("gait", Gait::default_path()), robot);
   EstimatorConfig ecfg =
       EstimatorConfig::load(args.str("estimator", EstimatorConfig::default_path()));
@@ -455,12 +518,16 @@ int dynamixel_main(const Args& args) {
   ResidentLoop loop(backend, robot, gait, SupervisorConfig{}, false);
   loop.enable_estimator(ecfg, cal);
   net::Server server(scfg, loop, robot);
-  loop.set_publisher([&server](const LoopSnapshot& s) { server.publish(s); });
+  loop.set_publisher([&server, &fox](const LoopSnapshot& s) {
+    server.publish(s);
+    if (fox) fox->publish(s);
+  });
   server.start();
   if (args.has("port-file")) {
     std::ofstream pf(args.str("port-file", ""));
     pf << server.port() << "\n";
   }
+  start_foxglove(fox.get(), args);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   if (loop.start() != Result::kOk) {
@@ -491,6 +558,7 @@ int dynamixel_main(const Args& args) {
     if (duration > 0 && static_cast<double>(loop.cycles()) * kControlPeriod >= duration) break;
   }
   server.stop();
+  if (fox) fox->stop();
   loop.stop();
   const auto& st = server.stats();
   nlohmann::json report = {{"command", "serve"},
@@ -504,6 +572,7 @@ int dynamixel_main(const Args& args) {
                            {"frames_dropped", st.frames_dropped.load()},
                            {"hardware", backend.stats_json()},
                            {"ok", loop.failure().empty() && !backend.faulted()}};
+  if (fox) report["foxglove"] = foxglove_report(*fox);
   if (!loop.failure().empty())
     report["error"] = loop.failure();
   else if (backend.faulted())
@@ -518,17 +587,40 @@ int dynamixel_main(const Args& args) {
 
 int main(int argc, char** argv) {
   try {
-    Args args(
-        argc, argv, {"describe", "json", "help", "lockstep", "quiet", "scan"},
-        {"robot",       "model",      "report",    "backend", "mode",      "duration", "seed",
-         "gait",        "sim-config", "listen",    "port",    "port-file", "key",      "estimator",
-         "calibration", "ins-report", "calibrate", "bus",     "hw-config", "urdf"});
+    Args args(argc, argv, {"describe", "json", "help", "lockstep", "quiet", "scan"},
+              {"robot",
+               "model",
+               "report",
+               "backend",
+               "mode",
+               "duration",
+               "seed",
+               "gait",
+               "sim-config",
+               "listen",
+               "port",
+               "port-file",
+               "key",
+               "estimator",
+               "calibration",
+               "ins-report",
+               "calibrate",
+               "bus",
+               "hw-config",
+               "urdf",
+               "foxglove",
+               "foxglove-listen",
+               "foxglove-port-file"});
     if (args.flag("help")) {
       std::cout << kUsage;
       return 0;
     }
     if (!args.positional().empty())
       throw UsageError("unexpected argument '" + args.positional().front() + "'");
+    if (args.has("foxglove") &&
+        (args.flag("describe") || args.flag("scan") || args.has("calibrate") || args.has("mode")))
+      throw UsageError(
+          "--foxglove: only when serving (not with --mode, --describe, --calibrate, --scan)");
     if (args.choice("backend", "sim", {"sim", "dynamixel"}) == "dynamixel")
       return dynamixel_main(args);
     for (const char* o : {"scan", "bus", "hw-config"})

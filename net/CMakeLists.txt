@@ -30,6 +30,7 @@ add_library(bipedlab_net STATIC
   client.cc
   command_messages.cc
   convert.cc
+  foxglove_server.cc
   frame.cc
   lockstep_client.cc
   server.cc

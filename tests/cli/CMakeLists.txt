@@ -36,3 +36,12 @@ if(CHECK_URDF)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/urdf_check.sh $<TARGET_FILE:bipedlab-resident> ${CHECK_URDF})
   set_tests_properties(cli.urdf_check PROPERTIES LABELS integration TIMEOUT 60)
 endif()
+
+# the resident's Foxglove WebSocket server with Foxglove's client library (npm, tests/js)
+find_program(NODE_EXECUTABLE node)
+if(NODE_EXECUTABLE)
+  add_test(NAME cli.foxglove_live
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/foxglove_live.sh $<TARGET_FILE:bipedlab-resident>
+            ${NODE_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tests/js/foxglove_client.mjs)
+  set_tests_properties(cli.foxglove_live PROPERTIES LABELS integration TIMEOUT 60 RUN_SERIAL TRUE)
+endif()

@@ -15,6 +15,10 @@ expect bad_model "empty.xml: joint 'l_shoulder_pitch' is missing" --describe --m
 expect unknown_option "unknown option --speed" --describe --speed 3
 expect missing_value "--robot: missing value" --describe --robot
 expect urdf_no_describe "--urdf: only with --describe" --urdf "$TMP/r.urdf"
+expect fox_port_file "--foxglove-port-file: only with --foxglove" --port 0 --foxglove-port-file "$TMP/fp" --duration 1
+expect fox_bad_port "--foxglove: expected an integer in [0, 65535]" --port 0 --foxglove 70000 --duration 1
+expect fox_bad_listen "--foxglove: bad address 'nowhere'" --port 0 --foxglove 0 --foxglove-listen nowhere --duration 1
+expect fox_local "--foxglove: only when serving" --mode gait --lockstep --foxglove 0
 expect urdf_bad_out "--urdf: cannot create '/nonexistent/dir/r.urdf'" --describe --urdf /nonexistent/dir/r.urdf
 sed 's/"r_knee": 60/"r_knee": 140/' "$RES/gaits/initial.json" >"$TMP/gait_limit.json"
 sed 's/"timestep_s": 0.0025/"timestep_s": 0.003/' "$RES/robot/sim.json" >"$TMP/sim_dt.json"

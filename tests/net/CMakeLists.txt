@@ -12,3 +12,7 @@ bipedlab_test(test_calibration_net
   SOURCES test_calibration.cc
   LIBS bipedlab_robot LABELS integration TIMEOUT 120)
 add_dependencies(test_calibration_net bipedlab-resident)
+# the Foxglove WebSocket server (--foxglove) with a Beast client
+bipedlab_test(test_foxglove_server
+  SOURCES test_foxglove_server.cc
+  LIBS bipedlab_net LABELS integration TIMEOUT 60)
