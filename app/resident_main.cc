@@ -8,6 +8,7 @@
 #include <iostream>
 #include <thread>
 
+#include "app/foxglove_feed.h"
 #include "core/calibration_procedure.h"
 #include "core/cli.h"
 #include "core/config.h"
@@ -15,13 +16,16 @@
 #include "core/kinematics.h"
 #include "core/resident_loop.h"
 #include "core/robot.h"
+#include "core/urdf.h"
 #include "hw/dynamixel_backend.h"
 #include "hw/scan.h"
 #include "net/auth.h"
+#include "net/foxglove_server.h"
 #include "net/server.h"
 #include "sim/gait_run.h"
 #include "sim/ins_eval.h"
 #include "sim/mj_model.h"
+#include "sim/robot_tree_mjcf.h"
 #include "sim/sim_backend.h"
 #include "sim/sim_config.h"
 
@@ -41,6 +45,11 @@ Without --mode it serves the robot over TCP (docs/protocol.md) until SIGINT/SIGT
   --listen ADDR       address to serve on (default 127.0.0.1: this machine only)
   --port P            TCP port (default 7450; 0: any free port)
   --port-file FILE    write the bound port to FILE once listening
+  --foxglove PORT     serving: also serve Foxglove's WebSocket protocol (foxglove.websocket.v1)
+                      on PORT (0: any free port), read-only: /state, /tf and /scene, the
+                      channels of the MCAP export (docs/protocol.md, "Foxglove")
+  --foxglove-listen ADDR  its address (default 127.0.0.1: this machine only)
+  --foxglove-port-file FILE  write its bound port to FILE once listening
   --key FILE          shared key file (default: ~/.config/bipedlab/key, created if missing)
   --mode MODE         run locally: gait (the initial gait), stand (hold p0), relax (torque off)
   --duration S        seconds of robot time to run (default 60 with --mode; serving: forever)
@@ -59,6 +68,8 @@ Without --mode it serves the robot over TCP (docs/protocol.md) until SIGINT/SIGT
   --ins-report FILE   with --mode gait: calibrate the IMU, walk, and write the estimator's
                       errors against the simulator's ground truth (JSON) to FILE
   --describe          load and cross-check the robot description and the model, report them
+  --urdf FILE         with --describe: write the robot as a URDF (links, joints, limits,
+                      inertias and simple geometry of the MJCF; check_urdf accepts it)
   --report FILE       write the JSON report to FILE
   --json              print the JSON report on stdout as the last line
   --quiet             no progress lines
@@ -93,6 +104,11 @@ SimFiles load_sim_files(const Args& args) {
 }
 
 int describe(const Args& args) {
+  std::ofstream urdf;
+  if (args.has("urdf")) {
+    urdf.open(args.str("urdf", ""), std::ios::binary | std::ios::trunc);
+    if (!urdf) throw UsageError("--urdf: cannot create '" + args.str("urdf", "") + "'");
+  }
   RobotDescription robot =
       RobotDescription::load(args.str("robot", RobotDescription::default_path()));
   auto model = sim::RobotModel::load(args.str("model", sim::RobotModel::default_path()), robot);
@@ -109,6 +125,16 @@ int describe(const Args& args) {
   std::cerr << "robot '" << robot.name() << "': " << robot.joints().size() << " joints, "
             << model->total_mass() << " kg, head frame " << head.z() * 100 << " cm above the sole"
             << std::endl;
+  if (args.has("urdf")) {
+    const std::string path = args.str("urdf", "");
+    const RobotTree tree = sim::robot_tree(*model);
+    urdf << write_urdf(tree, model->path());
+    urdf.close();
+    if (!urdf) throw std::runtime_error("cannot write " + path);
+    report["urdf"] = path;
+    report["urdf_links"] = tree.links.size();
+    std::cerr << "wrote " << path << ": " << tree.links.size() << " links" << std::endl;
+  }
   emit_report(report, args);
   return 0;
 }
@@ -267,6 +293,54 @@ int calibrate(const Args& args) {
 std::atomic<bool> g_stop{false};
 extern "C" void on_signal(int) { g_stop = true; }
 
+// --foxglove PORT: the Foxglove WebSocket server beside the protocol's (null without it)
+// (`truth`: the backend's frames carry the simulator's ground truth)
+std::unique_ptr<net::FoxgloveServer> foxglove_server(const Args& args,
+                                                     const RobotDescription& robot, bool truth) {
+  for (const char* o : {"foxglove-listen", "foxglove-port-file"})
+    if (args.has(o) && !args.has("foxglove"))
+      throw UsageError(std::string("--") + o + ": only with --foxglove");
+  if (!args.has("foxglove")) return nullptr;
+  net::FoxgloveConfig cfg;
+  cfg.port = static_cast<std::uint16_t>(args.integer("foxglove", 8765, 0, 65535));
+  cfg.address = args.str("foxglove-listen", "127.0.0.1");
+  // the links and their frames: the MJCF's (sim/robot_tree_mjcf.h), also for the real robot
+  const auto model =
+      sim::RobotModel::load(args.str("model", sim::RobotModel::default_path()), robot);
+  FoxgloveFeed feed =
+      foxglove_feed(robot, std::make_shared<const RobotTree>(sim::robot_tree(*model)), truth);
+  try {
+    return std::make_unique<net::FoxgloveServer>(cfg, std::move(feed.channels),
+                                                 std::move(feed.encode));
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+}
+
+// start it (a bad address or a port in use is bad input) and write its port file
+void start_foxglove(net::FoxgloveServer* fox, const Args& args) {
+  if (!fox) return;
+  try {
+    fox->start();
+  } catch (const std::runtime_error& e) {
+    throw UsageError(e.what());
+  }
+  if (args.has("foxglove-port-file")) {
+    std::ofstream pf(args.str("foxglove-port-file", ""));
+    pf << fox->port() << "\n";
+  }
+}
+
+nlohmann::json foxglove_report(const net::FoxgloveServer& fox) {
+  const auto& fs = fox.stats();
+  return {{"port", fox.port()},
+          {"connections", fs.connections.load()},
+          {"messages_sent", fs.messages_sent.load()},
+          {"messages_dropped", fs.messages_dropped.load()},
+          {"snapshots_dropped", fs.snapshots_dropped.load()},
+          {"bad_requests", fs.bad_requests.load()}};
+}
+
 int serve(const Args& args) {
   args.choice("backend", "sim", {"sim"});
   const auto seed = static_cast<std::uint64_t>(args.integer("seed", 1, 0, 1LL << 62));
@@ -288,6 +362,7 @@ int serve(const Args& args) {
   if (created) std::cerr << "resident: created a new key file " << key_path << std::endl;
   SimFiles files = load_sim_files(args);
   const RobotDescription& robot = files.robot;
+  std::unique_ptr<net::FoxgloveServer> fox = foxglove_server(args, robot, true);
   auto model = files.model;
   sim::SimConfig cfg = files.cfg;
   Gait gait = files.gait;
@@ -315,12 +390,16 @@ int serve(const Args& args) {
   });
   loop.set_calibration_handler([&cal_saver](const ImuCalibration& c) { cal_saver.save(c); });
   net::Server server(scfg, loop, robot);
-  loop.set_publisher([&server](const LoopSnapshot& s) { server.publish(s); });
+  loop.set_publisher([&server, &fox](const LoopSnapshot& s) {
+    server.publish(s);
+    if (fox) fox->publish(s);
+  });
   server.start();
   if (args.has("port-file")) {
     std::ofstream pf(args.str("port-file", ""));
     pf << server.port() << "\n";
   }
+  start_foxglove(fox.get(), args);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   if (loop.start() != Result::kOk) throw std::runtime_error(backend.last_error());
@@ -339,6 +418,7 @@ int serve(const Args& args) {
       break;
   }
   server.stop();
+  if (fox) fox->stop();
   loop.stop();
   const auto& st = server.stats();
   nlohmann::json report = {{"command", "serve"},
@@ -354,6 +434,7 @@ int serve(const Args& args) {
                            {"frames_sent", st.frames_sent.load()},
                            {"frames_dropped", st.frames_dropped.load()},
                            {"ok", loop.failure().empty()}};
+  if (fox) report["foxglove"] = foxglove_report(*fox);
   if (!loop.failure().empty()) report["error"] = loop.failure();
   if (!args.flag("quiet"))
     std::cerr << "resident: stopped after " << loop.cycles() << " control cycles" << std::endl;
@@ -401,7 +482,7 @@ int dynamixel_scan(const Args& args) {
 int dynamixel_main(const Args& args) {
   // the simulator's options mean nothing on the real robot
   for (const char* o :
-       {"lockstep", "ins-report", "calibrate", "sim-config", "model", "seed", "describe"})
+       {"lockstep", "ins-report", "calibrate", "sim-config", "model", "seed", "describe", "urdf"})
     if (args.has(o) || args.flag(o))
       throw UsageError(std::string("--") + o + ": not available with --backend dynamixel");
   if (args.has("mode"))
@@ -425,6 +506,7 @@ int dynamixel_main(const Args& args) {
   if (created) std::cerr << "resident: created a new key file " << key_path << std::endl;
   RobotDescription robot =
       RobotDescription::load(args.str("robot", RobotDescription::default_path()));
+  std::unique_ptr<net::FoxgloveServer> fox = foxglove_server(args, robot, false);
   Gait gait = Gait::load(args.str("gait", Gait::default_path()), robot);
   EstimatorConfig ecfg =
       EstimatorConfig::load(args.str("estimator", EstimatorConfig::default_path()));
@@ -436,12 +518,16 @@ int dynamixel_main(const Args& args) {
   ResidentLoop loop(backend, robot, gait, SupervisorConfig{}, false);
   loop.enable_estimator(ecfg, cal);
   net::Server server(scfg, loop, robot);
-  loop.set_publisher([&server](const LoopSnapshot& s) { server.publish(s); });
+  loop.set_publisher([&server, &fox](const LoopSnapshot& s) {
+    server.publish(s);
+    if (fox) fox->publish(s);
+  });
   server.start();
   if (args.has("port-file")) {
     std::ofstream pf(args.str("port-file", ""));
     pf << server.port() << "\n";
   }
+  start_foxglove(fox.get(), args);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   if (loop.start() != Result::kOk) {
@@ -472,6 +558,7 @@ int dynamixel_main(const Args& args) {
     if (duration > 0 && static_cast<double>(loop.cycles()) * kControlPeriod >= duration) break;
   }
   server.stop();
+  if (fox) fox->stop();
   loop.stop();
   const auto& st = server.stats();
   nlohmann::json report = {{"command", "serve"},
@@ -485,6 +572,7 @@ int dynamixel_main(const Args& args) {
                            {"frames_dropped", st.frames_dropped.load()},
                            {"hardware", backend.stats_json()},
                            {"ok", loop.failure().empty() && !backend.faulted()}};
+  if (fox) report["foxglove"] = foxglove_report(*fox);
   if (!loop.failure().empty())
     report["error"] = loop.failure();
   else if (backend.faulted())
@@ -500,21 +588,46 @@ int dynamixel_main(const Args& args) {
 int main(int argc, char** argv) {
   try {
     Args args(argc, argv, {"describe", "json", "help", "lockstep", "quiet", "scan"},
-              {"robot", "model", "report", "backend", "mode", "duration", "seed", "gait",
-               "sim-config", "listen", "port", "port-file", "key", "estimator", "calibration",
-               "ins-report", "calibrate", "bus", "hw-config"});
+              {"robot",
+               "model",
+               "report",
+               "backend",
+               "mode",
+               "duration",
+               "seed",
+               "gait",
+               "sim-config",
+               "listen",
+               "port",
+               "port-file",
+               "key",
+               "estimator",
+               "calibration",
+               "ins-report",
+               "calibrate",
+               "bus",
+               "hw-config",
+               "urdf",
+               "foxglove",
+               "foxglove-listen",
+               "foxglove-port-file"});
     if (args.flag("help")) {
       std::cout << kUsage;
       return 0;
     }
     if (!args.positional().empty())
       throw UsageError("unexpected argument '" + args.positional().front() + "'");
+    if (args.has("foxglove") &&
+        (args.flag("describe") || args.flag("scan") || args.has("calibrate") || args.has("mode")))
+      throw UsageError(
+          "--foxglove: only when serving (not with --mode, --describe, --calibrate, --scan)");
     if (args.choice("backend", "sim", {"sim", "dynamixel"}) == "dynamixel")
       return dynamixel_main(args);
     for (const char* o : {"scan", "bus", "hw-config"})
       if (args.has(o) || args.flag(o))
         throw UsageError(std::string("--") + o + ": needs --backend dynamixel");
     if (args.flag("describe")) return describe(args);
+    if (args.has("urdf")) throw UsageError("--urdf: only with --describe");
     if (args.has("calibrate")) return calibrate(args);
     if (args.has("mode")) return run(args);
     return serve(args);
