@@ -986,6 +986,18 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   f.finalists = 3;
   f.retest_scales = {0.75, 0.5};
   EXPECT_EQ(archived("randomized-f.json").to_json().dump(), f.to_json().dump());
+  // the fourteenth round (docs/results/fall-risk.md): E + the fall-risk critic, and its variants
+  ExperimentConfig g1 = e;
+  g1.learner.risk.gamma = 0.99;
+  g1.learner.risk.target = 0.0005;
+  g1.learner.risk.multiplier_rate = 2.0;
+  EXPECT_EQ(archived("fall-risk-g1.json").to_json().dump(), g1.to_json().dump());
+  ExperimentConfig g2 = g1;  // + the fused gravity and the angular velocity to the actor
+  g2.actor_inputs = {"qdot", "heading", "gravity", "ang_vel"};
+  EXPECT_EQ(archived("fall-risk-g2.json").to_json().dump(), g2.to_json().dump());
+  ExperimentConfig g3 = g1;  // + F's horizon doubled
+  g3.learner.risk.gamma = 0.995;
+  EXPECT_EQ(archived("fall-risk-g3.json").to_json().dump(), g3.to_json().dump());
 }
 
 TEST(Experiment, ARunStoredBeforeANewKeyResumesWhereTheKeyHoldsItsDefault) {
