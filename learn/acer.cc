@@ -166,19 +166,21 @@ ReplayStepInfo Acer::step_window(GaussianActor& actor, Critic& critic,
   // θ ← θ + β_θ·D·∇ln π (eq. 2.10), v ← v + β_v·D·∇V (eq. 2.11), via eq. 2.13's form
   if (update_actor) actor_step.step(actor.params(), g_actor_, actor_at);
   critic_step.step(critic.params(), g_critic_, critic_at);
-  if (risk) {
-    // F's step: d^f and ∇F at w', the weights of the θ before the actor's step
-    GradientAt risk_at = [&](const Eigen::VectorXd& v, Eigen::VectorXd& out) {
-      if (shadow_risk_.num_params() != risk->critic.num_params()) shadow_risk_ = risk->critic;
-      shadow_risk_.params() = v;
-      const Eigen::VectorXd F = shadow_risk_.values(win.X, ws_shadow_);
-      td_risk(F, win, gf, df2_);
-      out.setZero(v.size());
-      shadow_risk_.add_grad_value(ws_shadow_, 0, -combine(df2_, w_, gf), out, scratch_);
-    };
-    risk->step.step(risk->critic.params(), g_risk_, risk_at);
-  }
+  if (risk) step_risk(*risk, win);
   return info;
+}
+
+void Acer::step_risk(const RiskTerm& risk, const ReplayBuffer::Window& win) {
+  // F's step (after risk_part): d^f and ∇F at w', the weights of the θ before the actor's step
+  GradientAt risk_at = [&](const Eigen::VectorXd& v, Eigen::VectorXd& out) {
+    if (shadow_risk_.num_params() != risk.critic.num_params()) shadow_risk_ = risk.critic;
+    shadow_risk_.params() = v;
+    const Eigen::VectorXd F = shadow_risk_.values(win.X, ws_shadow_);
+    td_risk(F, win, risk.gamma, df2_);
+    out.setZero(v.size());
+    shadow_risk_.add_grad_value(ws_shadow_, 0, -combine(df2_, w_, risk.gamma), out, scratch_);
+  };
+  risk.step.step(risk.critic.params(), g_risk_, risk_at);
 }
 
 ReplayStepInfo Acer::step_at(GaussianActor& actor, Critic& critic, const ReplayBuffer& db, int i,

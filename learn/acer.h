@@ -104,6 +104,8 @@ class Acer {
   static double combine(const Eigen::VectorXd& d, const Eigen::VectorXd& w, double gamma);
   // the fall-risk critic's part of a step (after estimate_D): D_f, F's gradient and step
   double risk_part(const RiskTerm& risk, const ReplayBuffer::Window& win);
+  // F's step along −D_f·∇F (after risk_part and the weights of the θ before the actor's step)
+  void step_risk(const RiskTerm& risk, const ReplayBuffer::Window& win);
 
   AcerConfig cfg_;
   Mlp::Workspace ws_actor_, ws_critic_, ws_shadow_, scratch_;
