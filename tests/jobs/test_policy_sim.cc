@@ -946,10 +946,11 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
       std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/archive/walk45-starts-cap20.json");
   starts.learner.cap = 20.0;
   EXPECT_EQ(c20.to_json().dump(), starts.to_json().dump());
-  // default.json (the round's walk45-test6.json): walk45-starts-cap20.json, a test every six
-  // episodes instead of two, and the replay steps beside the robot's (overlap) — and nothing else
-  const ExperimentConfig t6 =
-      ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/default.json");
+  // walk45-test6.json (default.json of the eleventh to the thirteenth round):
+  // walk45-starts-cap20.json, a test every six episodes instead of two, and the replay steps
+  // beside the robot's (overlap) — and nothing else
+  const ExperimentConfig t6 = ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) +
+                                                     "/experiments/archive/walk45-test6.json");
   starts.test_every = 6;
   starts.learner.overlap = true;
   EXPECT_EQ(t6.to_json().dump(), starts.to_json().dump());
@@ -975,13 +976,9 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   d.reward.v_clip_cm_s = 7.0;
   d.retest_initial = true;
   EXPECT_EQ(archived("randomized-d.json").to_json().dump(), d.to_json().dump());
-  ExperimentConfig e = c;  // robust.json (the round's E): + the initial policy re-tested
+  ExperimentConfig e = c;  // the round's E (its robust.json): + the initial policy re-tested
   e.retest_initial = true;
-  EXPECT_EQ(
-      ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/robust.json")
-          .to_json()
-          .dump(),
-      e.to_json().dump());
+  EXPECT_EQ(archived("randomized-e.json").to_json().dump(), e.to_json().dump());
   ExperimentConfig f = e;  // + the best actor's residual × 0.75 and × 0.5, three finalists
   f.finalists = 3;
   f.retest_scales = {0.75, 0.5};
@@ -998,6 +995,12 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   ExperimentConfig g3 = g1;  // + F's horizon doubled
   g3.learner.risk.gamma = 0.995;
   EXPECT_EQ(archived("fall-risk-g3.json").to_json().dump(), g3.to_json().dump());
+  // G3 is the shipped default.json since the fourteenth round
+  EXPECT_EQ(
+      ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/default.json")
+          .to_json()
+          .dump(),
+      g3.to_json().dump());
 }
 
 TEST(Experiment, ARunStoredBeforeANewKeyResumesWhereTheKeyHoldsItsDefault) {

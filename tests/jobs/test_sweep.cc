@@ -379,7 +379,7 @@ TEST(SweepFiles, TheShippedSweepFilesResolveToConfigsTheExperimentTakes) {
       bipedlab::SweepSpec::load(resource("sweeps/archive/eleventh_round.json"));
   ASSERT_EQ(t.jobs().size(), 4u * 20u);
   const bipedlab::ExperimentConfig test6 =
-      bipedlab::ExperimentConfig::load(resource("experiments/default.json"));
+      bipedlab::ExperimentConfig::load(resource("experiments/archive/walk45-test6.json"));
   const std::map<std::string, int> test_every = {{"S20o", 2}, {"T4o", 4}, {"T6o", 6}, {"T10o", 10}};
   for (const bipedlab::SweepJob& j : t.jobs()) {
     const bipedlab::ExperimentConfig c = t.job_config(j);
