@@ -1,5 +1,6 @@
 #include "core/observation.h"
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <stdexcept>
 
@@ -54,8 +55,48 @@ double yaw_rate(const Observation& o) {
   return -o.ang_vel.dot(o.gravity.normalized());  // about "up"
 }
 
+const char* heading_method_name(HeadingMethod m) {
+  return m == HeadingMethod::kAttitude ? "attitude" : "rate";
+}
+
+bool parse_heading_method(const std::string& name, HeadingMethod& out) {
+  if (name == "rate")
+    out = HeadingMethod::kRate;
+  else if (name == "attitude")
+    out = HeadingMethod::kAttitude;
+  else
+    return false;
+  return true;
+}
+
+void HeadingTracker::reset() {
+  heading = 0.0;
+  attitude_ = Eigen::Vector4d(1, 0, 0, 0);
+  azimuth_ = 0.0;
+  started_ = false;
+}
+
+double HeadingTracker::step_attitude(const Observation& o, double dt) {
+  Eigen::Quaterniond r(attitude_[0], attitude_[1], attitude_[2], attitude_[3]);
+  const Eigen::Vector3d down_world(0, 0, -1);
+  // the first step only levels: the attitude starts there, at heading 0
+  const double angle = started_ ? o.ang_vel.norm() * dt : 0.0;
+  if (angle > 0) r = r * Eigen::Quaterniond(Eigen::AngleAxisd(angle, o.ang_vel.normalized()));
+  // levelled: the smallest turn that takes the estimated gravity, seen in the world, to down
+  if (o.gravity.norm() > 1e-6)
+    r = Eigen::Quaterniond::FromTwoVectors(r * o.gravity.normalized(), down_world) * r;
+  r.normalize();
+  attitude_ = Eigen::Vector4d(r.w(), r.x(), r.y(), r.z());
+  const Eigen::Vector3d fwd = r * Eigen::Vector3d::UnitX();
+  const double az = std::atan2(fwd.y(), fwd.x());
+  const double change = started_ ? std::remainder(az - azimuth_, 2.0 * M_PI) : 0.0;  // unwrapped
+  azimuth_ = az;
+  started_ = true;
+  return change;
+}
+
 double HeadingTracker::add(const Observation& o, double dt) {
-  heading += yaw_rate(o) * dt;
+  heading += method == HeadingMethod::kAttitude ? step_attitude(o, dt) : yaw_rate(o) * dt;
   // the head frame's forward and left axes turned by `heading` from the start's
   return std::cos(heading) * forward_speed(o) - std::sin(heading) * lateral_speed(o);
 }

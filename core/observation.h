@@ -40,14 +40,39 @@ double lateral_speed(const Observation& o);
 // the turning rate (rad/s, counter-clockwise seen from above): the fused angular velocity about
 // the estimated vertical
 double yaw_rate(const Observation& o);
-// the robot's heading relative to where it started (the yaw rate integrated, rad) and its
-// horizontal velocity along that start heading: what a walk "forward" means for a robot that
+// how a HeadingTracker measures the heading
+enum class HeadingMethod {
+  // the fused yaw rate about the estimated vertical (yaw_rate), integrated (the rounds 1-14 of
+  // docs/results/): blind to the yaw a wobbling gait gains from the coning of its tilt (a roll
+  // and a pitch oscillating out of phase turn the body by the solid angle they enclose, with no
+  // rate about the vertical at any instant) — on a learned gait it saw half the true turn
+  kRate,
+  // the attitude integrated from the fused body rates (R ← R·exp(ω dt)), levelled onto the
+  // estimated gravity every step; the heading is the azimuth of the head's forward axis.
+  // Tracks the simulator's true heading within about 1° per minute (docs/results/steering.md)
+  kAttitude,
+};
+const char* heading_method_name(HeadingMethod m);
+// "rate" or "attitude"; false for anything else
+bool parse_heading_method(const std::string& name, HeadingMethod& out);
+
+// the robot's heading relative to where it started (rad, counter-clockwise seen from above) and
+// its horizontal velocity along that start heading: what a walk "forward" means for a robot that
 // turns (ExperimentConfig's reward.heading "start")
 struct HeadingTracker {
+  HeadingTracker() = default;
+  explicit HeadingTracker(HeadingMethod m) : method(m) {}
+  HeadingMethod method = HeadingMethod::kRate;
   double heading = 0.0;
-  void reset() { heading = 0.0; }
+  void reset();
   // one control period dt: returns the speed along the start heading (m/s)
   double add(const Observation& o, double dt);
+
+ private:
+  double step_attitude(const Observation& o, double dt);    // kAttitude's change of heading
+  Eigen::Vector4d attitude_ = Eigen::Vector4d(1, 0, 0, 0);  // w, x, y, z: IMU frame → world
+  double azimuth_ = 0.0;
+  bool started_ = false;
 };
 
 // the observation of a resident loop's step (in-process)

@@ -116,6 +116,10 @@ const Section& learn_keys() {
               "after this many tests below the best, back to the best actor (0: off)")
           .other("retest", "object", "the re-test of the best tested actors")
           .other("randomize", "object", "the robots the learning walks (domain randomisation)")
+          .other("steer", "object", "the heading held through the hip yaws (learn/steering.h)")
+          .other("heading_estimate", "one of 'rate', 'attitude'",
+                 "the heading of the state, reward and steering: the yaw rate about the vertical "
+                 "integrated (rate, default) or the integrated attitude's (attitude)")
           .other("critic_inputs", "list of state groups",
                  "the state groups the critic sees (default: all)")
           .boolean(
@@ -324,6 +328,11 @@ void read_learn(const ConfigNode& l, ExperimentConfig& c) {
     check_randomize(l.at("randomize"), c.randomize);
   }
   if (l.has("reward")) reward_keys().read(l.at("reward"), c);
+  if (l.has("heading_estimate")) {
+    const std::string m = l.choice("heading_estimate", {"rate", "attitude"});
+    parse_heading_method(m, c.heading_method);
+  }
+  if (l.has("steer")) c.steer = SteerConfig::from_config(l.at("steer"));
   if (l.has("learner")) c.learner = LearnerConfig::from_config(l.at("learner"), c.learner);
   if (l.has("retest")) read_scales(l.at("retest"), c);
   c.learner.seed = c.seed;
@@ -383,6 +392,10 @@ nlohmann::json ExperimentConfig::to_json() const {
   learn["randomize"] = rnd;
   learn["reward"] = reward_j;
   learn["learner"] = learner.to_json();
+  // written only when on: a config from before them reads back the same
+  if (steer.enabled()) learn["steer"] = steer.to_json();
+  if (heading_method != HeadingMethod::kRate)
+    learn["heading_estimate"] = heading_method_name(heading_method);
   j["record"] = record_j;
   j["fit"] = fit_j;
   j["learn"] = learn;
@@ -402,6 +415,7 @@ std::vector<ConfigKeyDoc> ExperimentConfig::keys() {
   reward_keys().document(d, "learn.reward.", k);
   LearnerConfig::schema().document(d.learner, "learn.learner.", k);
   FallRiskConfig::schema().document(d.learner.risk, "learn.learner.risk.", k);
+  SteerConfig::schema().document(d.steer, "learn.steer.", k);
   eval_keys().document(d, "eval.", k);
   return k;
 }

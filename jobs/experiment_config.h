@@ -15,6 +15,7 @@
 #include "jobs/robot_variation.h"
 #include "learn/reward.h"
 #include "learn/rl_learner.h"
+#include "learn/steering.h"
 
 namespace bipedlab {
 
@@ -53,6 +54,9 @@ struct ExperimentConfig {
   // walk started; not in the thesis): 48 entries. A list of inputs left at its default sees it;
   // a list given sees it only if it names "heading"
   bool state_heading = false;
+  // learn.heading_estimate: how the heading of the state, the reward and the steering is measured
+  // (core/observation.h HeadingMethod; default "rate", the rounds before the fifteenth)
+  HeadingMethod heading_method = HeadingMethod::kRate;
   int state_dim() const { return learner_state_dim(state_heading); }
   // control steps per learner step: u_θ is drawn, then held this long (its sample's reward is
   // the steps' mean); γ and λ then count learner steps (docs/learning.md)
@@ -83,6 +87,9 @@ struct ExperimentConfig {
   double retest_walk_s() const { return retest_s > 0.0 ? retest_s : test_s; }
   // learn.randomize: the robots the learning walks (domain randomisation; default: none)
   RobotVariation randomize;
+  // learn.steer: the heading held through the hip yaws, in learning and in every walk of the
+  // run's policies, the initial policy's too (default: none)
+  SteerConfig steer;
   // after this many tests in a row below the best test (0: never), the learning actor goes back
   // to the best tested actor's weights and learns on from there (docs/learning.md)
   int rollback_after = 0;

@@ -96,6 +96,23 @@ struct EvalKind {
   int falls = 0;
 };
 
+// what a learning episode adds to the learner's action at each control step, as make_residual
+// does for the tests' and the evaluation's walks: the steering's hip yaws
+struct EpisodeResidual {
+  EpisodeResidual(const SteerConfig& c, HeadingMethod m) : on(c.enabled()), steer(c) {
+    heading.method = m;
+  }
+  bool on;
+  HeadingHold steer;
+  HeadingTracker heading{};
+  long long calls = 0;
+  JointVector operator()(const Observation& o, const JointVector& du) {
+    if (!on) return du;
+    if (calls++ > 0) heading.add(o, kControlPeriod);
+    return du + steer.step(o, heading.heading, kControlPeriod);
+  }
+};
+
 double pct(double a, double b) { return a != 0 ? 100.0 * (b - a) / std::abs(a) : 0.0; }
 
 class ExperimentRun {
@@ -153,6 +170,11 @@ class ExperimentRun {
   // the heading feature of a walk whose heading `h` tracks (null: the state without it)
   const HeadingTracker* heading_of(const HeadingTracker& h) const {
     return cfg_.state_heading ? &h : nullptr;
+  }
+  // an actor's residual as the run's walks apply it (null: the steering alone)
+  ResidualSpec spec_of(std::shared_ptr<const GaussianActor> actor) const {
+    return {std::move(actor), cfg_.action_repeat, cfg_.state_heading, cfg_.heading_method,
+            cfg_.steer};
   }
 
   ControlLink& link_;
@@ -444,10 +466,9 @@ bool ExperimentRun::test_actor(const GaussianActor& actor, int episode_no, doubl
   const double start_x = link_.has_truth() ? f.truth().base_pos().x() : 0.0;
   const long long steps = std::max(1LL, std::llround(seconds / kControlPeriod));
   // the actor's mean as the evaluation and `walk` apply it (held, with its own heading)
-  const Residual residual = actor_residual(std::make_shared<const GaussianActor>(actor),
-                                           cfg_.action_repeat, cfg_.state_heading);
+  const Residual residual = make_residual(spec_of(std::make_shared<const GaussianActor>(actor)));
   double sum = 0.0, v_sum = 0.0;
-  SpeedFilter v_f = SpeedFilter::of(cfg_.reward);
+  SpeedFilter v_f = SpeedFilter::of(cfg_.reward, cfg_.heading_method);
   long long k = 0;
   for (; k < steps; ++k) {
     if (stopped()) {
@@ -593,12 +614,13 @@ std::string ExperimentRun::run_episode(EpisodeRecord& er) {
   er.episode = episode_;
   double sum = 0, sum2 = 0;
   const int repeat = std::max(1, cfg_.action_repeat);
-  SpeedFilter v_f = SpeedFilter::of(cfg_.reward);
+  SpeedFilter v_f = SpeedFilter::of(cfg_.reward, cfg_.heading_method);
   Eigen::VectorXd x = learner_state(o, heading_of(v_f.heading));
   learner.reset_noise();              // correlated exploration starts afresh
   std::vector<Eigen::VectorXd> ep_x;  // the episode's learner steps, for critic_check
   std::vector<double> ep_r;
   Eigen::VectorXd mu_sum = Eigen::VectorXd::Zero(kActionDim);
+  EpisodeResidual walk(cfg_.steer, v_f.heading.method);
   for (long long k = 0; k < episode_steps_ && learned_s_ < learn_end_ && !er.fell;) {
     if (stopped()) return kStopped;
     const Learner::Action a = learner.act(x);  // Alg. 2 line 7
@@ -607,7 +629,8 @@ std::string ExperimentRun::run_episode(EpisodeRecord& er) {
     double r_step = 0.0;
     int n = 0;
     for (; n < repeat && k < episode_steps_ && learned_s_ < learn_end_; ++n, ++k) {
-      const JointVector cmd = control.command(o, &du);  // line 9, eq. 5.10
+      const JointVector du_k = walk(o, du);               // with the steering's hip yaws
+      const JointVector cmd = control.command(o, &du_k);  // line 9, eq. 5.10
       if (!link_.step(&cmd, f, &why)) {
         learner.finish_pending();
         return "learn: " + why;
@@ -792,15 +815,15 @@ std::string ExperimentRun::evaluate() {
   }
   // the actor's mean, held for action_repeat control steps as in learning (a residual per
   // standing start: its heading starts where the robot does)
-  const auto selected = std::make_shared<const GaussianActor>(actor);
-  const int repeat = cfg_.action_repeat;
-  const bool heading = cfg_.state_heading;
-  auto optimized = [selected, repeat, heading] {
-    return actor_residual(selected, repeat, heading);
-  };
-  kinds_ = {{"initial_short", false, {}, &res_.initial_short},
+  const ResidualSpec selected = spec_of(std::make_shared<const GaussianActor>(actor));
+  auto optimized = [selected] { return make_residual(selected); };
+  // the initial policy walks with the run's steering too (it is in policy_initial.json)
+  const ResidualSpec steer_only = spec_of(nullptr);
+  ResidualFactory initial;
+  if (steer_only.any()) initial = [steer_only] { return make_residual(steer_only); };
+  kinds_ = {{"initial_short", false, initial, &res_.initial_short},
             {"optimized_short", false, optimized, &res_.optimized_short},
-            {"initial_long", true, {}, &res_.initial_long},
+            {"initial_long", true, initial, &res_.initial_long},
             {"optimized_long", true, optimized, &res_.optimized_long}};
   const double eval_total_s = cfg_.eval_runs * 2.0 * (cfg_.eval_short_s + cfg_.eval_long_s);
   double eval_done_s = 0.0;
@@ -841,10 +864,13 @@ std::string ExperimentRun::evaluate() {
   res_.policy.actor["state"] = {{"actor_inputs", cfg_.actor_inputs},
                                 {"heading", cfg_.state_heading},
                                 {"dim", cfg_.state_dim()}};
+  if (cfg_.heading_method != HeadingMethod::kRate)
+    res_.policy.actor["state"]["heading_estimate"] = heading_method_name(cfg_.heading_method);
   res_.policy.actor["action"] = {{"output_joints", output_joints()},
                                  {"range_deg", cfg_.action_range_deg},
                                  {"repeat", cfg_.action_repeat}};
   res_.policy.meta["estimator"] = estimator_record(cfg_.estimator);
+  if (cfg_.steer.enabled()) res_.policy.meta["steer"] = cfg_.steer.to_json();
   return "";
 }
 

@@ -18,6 +18,9 @@ LearnedPolicy LearnedPolicy::load(const std::string& path) {
                         (lp.state_heading ? "true" : "false") + " takes " +
                         std::to_string(learner_state_dim(lp.state_heading)) + " inputs)");
     }
+    if (n.has("state") && n.at("state").has("heading_estimate") &&
+        !parse_heading_method(n.at("state").at("heading_estimate").as_string(), lp.heading_method))
+      n.at("state").at("heading_estimate").fail("expected 'rate' or 'attitude'");
     if (n.has("action_repeat")) lp.action_repeat = int(n.integer_or("action_repeat", 1, 1000, 1));
     if (n.has("action") && n.at("action").json().value("output_joints", nlohmann::json()) !=
                                nlohmann::json(output_joints()))
@@ -29,35 +32,47 @@ LearnedPolicy LearnedPolicy::load(const std::string& path) {
     e.at("config").expect_object();
     lp.estimator = e.json();
   }
+  if (lp.policy.meta.is_object() && lp.policy.meta.contains("steer"))
+    lp.steer = SteerConfig::from_config(
+        ConfigNode::parse(lp.policy.meta.dump(), path + ": meta").at("steer"));
   return lp;
 }
 
-Residual actor_residual(std::shared_ptr<const GaussianActor> actor, int repeat, bool heading) {
+Residual make_residual(const ResidualSpec& spec) {
   struct Walk {
     long long calls = 0;
     JointVector held = JointVector::Zero();
     HeadingTracker heading;
+    HeadingHold steer;
   };
   auto w = std::make_shared<Walk>();
-  repeat = std::max(1, repeat);
-  return [actor, w, repeat, heading](const Observation& o) {
+  w->heading.method = spec.heading_method;
+  w->steer = HeadingHold(spec.steer);
+  const int repeat = std::max(1, spec.repeat);
+  return [spec, w, repeat](const Observation& o) -> JointVector {
     // as the learning's SpeedFilter tracks it: ψ = 0 at the standing start's frame, then each
     // step's yaw rate added before the action of that step
     if (w->calls > 0) w->heading.add(o, kControlPeriod);
-    if (w->calls++ % repeat == 0)
-      w->held = expand_action(actor->mean(learner_state(o, heading ? &w->heading : nullptr)));
-    return w->held;
+    JointVector du = w->steer.step(o, w->heading.heading, kControlPeriod);
+    if (spec.actor) {
+      if (w->calls % repeat == 0)
+        w->held =
+            expand_action(spec.actor->mean(learner_state(o, spec.heading ? &w->heading : nullptr)));
+      du += w->held;
+    }
+    ++w->calls;
+    return du;
   };
 }
 
 ResidualFactory LearnedPolicy::residuals() const {
-  if (!actor) return {};
-  return [a = actor, repeat = action_repeat, heading = state_heading] {
-    return actor_residual(a, repeat, heading);
-  };
+  const ResidualSpec spec{actor, action_repeat, state_heading, heading_method, steer};
+  if (!spec.any()) return {};
+  return [spec] { return make_residual(spec); };
 }
 
 const char* LearnedPolicy::controller_name() const {
+  if (steer.enabled()) return actor ? "inverse_prediction+actor+steer" : "inverse_prediction+steer";
   return actor ? "inverse_prediction+actor" : "inverse_prediction";
 }
 

@@ -9,24 +9,38 @@
 
 #include "jobs/policy_jobs.h"
 #include "learn/rl_policy.h"
+#include "learn/steering.h"
 
 namespace bipedlab {
 
-// a walk's residual from a learned actor: its mean over the learner's state (with the heading
-// feature when `heading`: the fused yaw rate integrated from the walk's first step), held for
-// `repeat` control steps as the learner held its actions, expanded to the joints (§5.4.1). One
-// per standing start (ResidualFactory): its heading and its hold start with its first call.
-Residual actor_residual(std::shared_ptr<const GaussianActor> actor, int repeat, bool heading);
+// what a walk adds to the inverse-prediction policy's action, per control step
+struct ResidualSpec {
+  std::shared_ptr<const GaussianActor> actor;  // the learned actor (null: none)
+  int repeat = 1;        // control steps its mean is held, as the learner held its actions
+  bool heading = false;  // it reads the heading feature
+  HeadingMethod heading_method = HeadingMethod::kRate;  // the heading's measure (feature, steering)
+  SteerConfig steer;  // the heading held through the hip yaws (learn/steering.h; off: none)
+  bool any() const { return actor || steer.enabled(); }
+};
+
+// a walk's residual: the actor's mean over the learner's state (with the heading feature: the
+// fused yaw rate integrated from the walk's first step), held for `repeat` control steps,
+// expanded to the joints (§5.4.1), plus the steering's hip yaws. One per standing start
+// (ResidualFactory): its heading and hold start with its first call.
+Residual make_residual(const ResidualSpec& spec);
 
 struct LearnedPolicy {
   InversePolicy policy;
   std::shared_ptr<const GaussianActor> actor;  // null: the policy alone
   int action_repeat = 1;  // control steps the actor's output is held (the file's action_repeat)
   bool state_heading = false;  // the actor reads the heading feature (the file's state_heading)
+  HeadingMethod heading_method = HeadingMethod::kRate;  // state.heading_estimate (none: rate)
+  SteerConfig steer;  // the steering it walks with (meta "steer", initial policies too)
   // the estimator it learned with ({"file", "config"}; null: a file from before it was kept)
   nlohmann::json estimator;
 
-  // actor_residual of the file's actor, a fresh one per standing start; empty without one
+  // make_residual of the file's actor and steering, a fresh one per standing start; empty
+  // without either
   ResidualFactory residuals() const;
   // "inverse_prediction" or "inverse_prediction+actor"
   const char* controller_name() const;

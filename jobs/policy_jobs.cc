@@ -53,7 +53,7 @@ struct WalkMeter {
   double yaw0 = 0.0, yaw_turned = 0.0, est_dist = 0.0, est_total = 0.0;
   double gap_sum = 0.0, hold_sum = 0.0;
   long long gap_n = 0, hold_n = 0;
-  HeadingTracker heading{};
+  HeadingTracker heading{}, attitude{HeadingMethod::kAttitude};
   std::deque<double> recent{};  // moved() over the last second of walking frames (Fall)
 
   void begin(const wire::StateFrame& f) {
@@ -64,6 +64,7 @@ struct WalkMeter {
     }
     est_dist = 0.0;
     heading.reset();
+    attitude.reset();
     recent.clear();
   }
   double moved(const wire::StateFrame& f) const {
@@ -83,6 +84,8 @@ struct WalkMeter {
     if (recent.size() > std::size_t(std::lround(1.0 / kControlPeriod)) + 1) recent.pop_front();
     heading.add(o, kControlPeriod);
     r.heading_change_estimate_deg = heading.heading * 180.0 / M_PI;
+    attitude.add(o, kControlPeriod);
+    r.heading_change_attitude_deg = attitude.heading * 180.0 / M_PI;
     const bool holding = cfg.hold_at_s >= 0 && t >= cfg.hold_at_s && t < cfg.hold_at_s + cfg.hold_s;
     const double gap = leg_gap_deg(cmd, q);
     if (holding) {
@@ -446,6 +449,7 @@ nlohmann::json WalkResult::to_json() const {
                       {"falls", falls},
                       {"heading_change_deg", heading_change_deg},
                       {"heading_change_estimate_deg", heading_change_estimate_deg},
+                      {"heading_change_attitude_deg", heading_change_attitude_deg},
                       {"heading_turned_deg", heading_turned_deg},
                       {"lateral_m", lateral_m},
                       {"mech_energy_j", mech_energy_j},

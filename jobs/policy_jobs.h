@@ -124,6 +124,7 @@ struct WalkResult {
   double mech_energy_j = 0.0;
   int pushes = 0;                            // pushes applied
   double heading_change_estimate_deg = 0.0;  // the fused yaw rate integrated (HeadingTracker)
+  double heading_change_attitude_deg = 0.0;  // the integrated attitude's (HeadingMethod::kAttitude)
   // while holding: RMS over the leg joints of (command − measured), mean over the hold (deg)
   double hold_gap_deg = -1.0;
   double gap_deg = 0.0;                  // the same over the whole walk outside the hold

@@ -13,6 +13,7 @@ add_library(bipedlab_learning STATIC
   reward.cc
   rl_learner.cc
   rl_policy.cc
+  steering.cc
   step_size.cc
 )
 target_link_libraries(bipedlab_learning PUBLIC bipedlab_core)

@@ -177,7 +177,16 @@ InversePolicy InversePolicy::load(const std::string& path) {
 }
 
 JointVector PolicyController::command(const Observation& o, const JointVector* du) {
-  JointVector ubar = policy_.act(o, robot_);
+  constexpr int kHipYaw[2] = {6, 7};  // l_hip_yaw, r_hip_yaw
+  JointVector ubar;
+  if (added_yaw_[0] != 0.0 || added_yaw_[1] != 0.0) {
+    Observation seen = o;
+    for (int s = 0; s < 2; ++s) seen.q[kHipYaw[s]] -= added_yaw_[s];
+    ubar = policy_.act(seen, robot_);
+  } else {
+    ubar = policy_.act(o, robot_);
+  }
+  for (int s = 0; s < 2; ++s) added_yaw_[s] = du ? (*du)[kHipYaw[s]] : 0.0;
   if (du) ubar += *du;
   return pd_.step(robot_.clamp(ubar), o.q, o.qdot, kControlPeriod);  // eq. 5.10
 }

@@ -94,14 +94,21 @@ class PolicyController {
   PolicyController(const RobotDescription& robot, const InversePolicy& policy)
       : robot_(robot), policy_(policy), pd_(robot, policy.pd) {}
   // at a standing start: the attractor starts from the posture q
-  void reset(const JointVector& q) { pd_.reset(q); }
-  // the command of this control step (du: null for the policy alone)
+  void reset(const JointVector& q) {
+    pd_.reset(q);
+    added_yaw_[0] = added_yaw_[1] = 0.0;
+  }
+  // the command of this control step (du: null for the policy alone). The hip yaws a residual
+  // adds (the steering's: learn/steering.h) are hidden from the policy's input — it sees the
+  // present hip yaws less the previous step's added ones — since it learned from a gait whose
+  // hip yaws stay at 0 and reads a few degrees there as a posture it never saw
   JointVector command(const Observation& o, const JointVector* du = nullptr);
 
  private:
   const RobotDescription& robot_;
   const InversePolicy& policy_;
   PdAttractor pd_;
+  double added_yaw_[2] = {0.0, 0.0};  // the hip yaws the previous step's residual added
 };
 
 // write text to path atomically: path.tmp then rename; throws std::runtime_error

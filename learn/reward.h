@@ -46,8 +46,12 @@ struct SpeedFilter {
   double cm_s = 0.0;
   bool started = false;
   HeadingTracker heading{};
-  // the filter of a reward config
-  static SpeedFilter of(const RewardConfig& r) { return {r.speed_filter_s, r.heading == "start"}; }
+  // the filter of a reward config, its heading measured by `m`
+  static SpeedFilter of(const RewardConfig& r, HeadingMethod m = HeadingMethod::kRate) {
+    SpeedFilter f{r.speed_filter_s, r.heading == "start"};
+    f.heading.method = m;
+    return f;
+  }
   // one control period's observation
   void add(const Observation& o);
 };

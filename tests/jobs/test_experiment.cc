@@ -116,7 +116,7 @@ TEST(ActorResidual, ReadsTheHeadingItTracksFromTheWalksFirstStepAndHoldsItForRep
   o.gravity = Eigen::Vector3d(0, 0, -9.81);
   o.ang_vel = Eigen::Vector3d(0, 0, 0.2);  // turning left at 0.2 rad/s
   const int repeat = 10;
-  const Residual r = actor_residual(actor, repeat, true);
+  const Residual r = make_residual({actor, repeat, true, HeadingMethod::kRate, {}});
   for (int k = 0; k < 100; ++k) {
     const JointVector got = r(o);
     // the mean was last taken at call j, after j steps of turning (ψ = 0 at the first call's
@@ -131,7 +131,7 @@ TEST(ActorResidual, ReadsTheHeadingItTracksFromTheWalksFirstStepAndHoldsItForRep
     }
   }
   // a fresh residual (the next walk) starts from its own first step
-  const Residual next = actor_residual(actor, repeat, true);
+  const Residual next = make_residual({actor, repeat, true, HeadingMethod::kRate, {}});
   const HeadingTracker h0;
   EXPECT_LT((next(o) - expand_action(a.mean(learner_state(o, &h0)))).norm(), 1e-12);
   EXPECT_EQ(next(o), expand_action(a.mean(learner_state(o, &h0))));  // held

@@ -9,6 +9,7 @@
 #include <set>
 
 #include "jobs/embedded_robot.h"
+#include "jobs/learned_policy.h"
 #include "jobs/policy_jobs.h"
 #include "net/auth.h"
 
@@ -194,6 +195,48 @@ TEST_F(IpSim, RecordFitWalk5SeedsWithoutFallingAndMeasureHeldFeet) {
   check_walks();
   check_held_feet();
   check_fall_advance();
+}
+
+TEST_F(IpSim, TheSteeringHoldsTheHeadingTheIntegratedAttitudeMeasures) {
+  // the fitted policy with a residual that makes it turn (the hip pitches 0.6° apart, as a learned
+  // residual may be) walks 60 s on three robots, with and without the hip yaws' steering on the
+  // attitude's heading (learn.steer, learn.heading_estimate "attitude"): the attitude reads the
+  // simulator's heading change within a few degrees, and the steering keeps the heading nearer
+  // the start without slowing the walk
+  WalkConfig wc;
+  wc.duration_s = 60;
+  SteerConfig steer;
+  steer.gain = 1.0;
+  JointVector turning = JointVector::Zero();
+  turning[10] = 0.3 * M_PI / 180.0;  // l_hip_pitch
+  turning[11] = -0.3 * M_PI / 180.0;
+  auto with = [&](const SteerConfig& c) -> ResidualFactory {
+    return [&turning, c] {
+      return Residual(
+          [turning, r = make_residual({nullptr, 1, false, HeadingMethod::kAttitude, c})](
+              const Observation& o) -> JointVector { return turning + r(o); });
+    };
+  };
+  double free_turn = 0, steered_turn = 0, free_v = 0, steered_v = 0;
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    wc.seed = seed;
+    Sim s(seed);
+    const WalkResult f = walk_policy(*s.link, *robot_, *gait_, *policy_, wc, {}, with({}));
+    const WalkResult h = walk_policy(*s.link, *robot_, *gait_, *policy_, wc, {}, with(steer));
+    ASSERT_TRUE(f.ok && h.ok) << f.error << h.error;
+    std::cout << "seed " << seed << ": heading change " << f.heading_change_deg << "° free, "
+              << h.heading_change_deg << "° steered (attitude " << h.heading_change_attitude_deg
+              << "°, rate " << h.heading_change_estimate_deg << "°); " << f.speed_cm_s << " and "
+              << h.speed_cm_s << " cm/s, falls " << f.falls << " and " << h.falls << std::endl;
+    EXPECT_NEAR(f.heading_change_attitude_deg, f.heading_change_deg, 5.0);
+    EXPECT_NEAR(h.heading_change_attitude_deg, h.heading_change_deg, 5.0);
+    free_turn += std::abs(f.heading_change_deg) / 3.0;
+    steered_turn += std::abs(h.heading_change_deg) / 3.0;
+    free_v += f.speed_cm_s / 3.0;
+    steered_v += h.speed_cm_s / 3.0;
+  }
+  EXPECT_LT(steered_turn, 0.5 * free_turn);
+  EXPECT_GT(steered_v, 0.9 * free_v);
 }
 
 TEST_F(IpSim, FullStateAblationIsReported) {
