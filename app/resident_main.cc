@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "app/foxglove_feed.h"
+#include "app/resident_serving.h"
 #include "core/calibration_procedure.h"
 #include "core/cli.h"
 #include "core/config.h"
@@ -51,6 +52,14 @@ Without --mode it serves the robot over TCP (docs/protocol.md) until SIGINT/SIGT
   --foxglove-listen ADDR  its address (default 127.0.0.1: this machine only)
   --foxglove-port-file FILE  write its bound port to FILE once listening
   --key FILE          shared key file (default: ~/.config/bipedlab/key, created if missing)
+  --tls               serving: TLS 1.3 (the key's PSK) on loopback connections too; every
+                      connection not over loopback is TLS anyway (docs/protocol.md)
+  --insecure          serving: no TLS on any connection, even off loopback (said on every
+                      connection); without it a non-loopback --listen always uses TLS
+  --rt-priority P     serving in real time: SCHED_FIFO priority of the control loop (default 40;
+                      the sender gets P-1) with the memory locked; 0: normal scheduling. Where
+                      the system refuses, normal scheduling (the start line says what it got)
+  --rt-cpu N          serving in real time: pin the control loop and the sender to CPU N
   --mode MODE         run locally: gait (the initial gait), stand (hold p0), relax (torque off)
   --duration S        seconds of robot time to run (default 60 with --mode; serving: forever)
   --lockstep          step the simulation as fast as possible instead of in real time
@@ -331,6 +340,28 @@ void start_foxglove(net::FoxgloveServer* fox, const Args& args) {
   }
 }
 
+// the server's start: an address it refuses to serve plainly is bad input
+void start_server(net::Server& server) {
+  try {
+    server.start();
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--listen: ") + e.what());
+  }
+}
+
+// how the server's connections travel, for its start line
+std::string transport_text(const net::ServerConfig& c) {
+  switch (c.tls) {
+    case net::TlsMode::kOn:
+      return "TLS 1.3 on every connection";
+    case net::TlsMode::kOff:
+      return c.insecure ? "INSECURE: no TLS, not even off loopback" : "no TLS";
+    case net::TlsMode::kAuto:
+      break;
+  }
+  return "TLS 1.3 off loopback, plain on loopback";
+}
+
 nlohmann::json foxglove_report(const net::FoxgloveServer& fox) {
   const auto& fs = fox.stats();
   return {{"port", fox.port()},
@@ -346,20 +377,9 @@ int serve(const Args& args) {
   const auto seed = static_cast<std::uint64_t>(args.integer("seed", 1, 0, 1LL << 62));
   const bool lockstep = args.flag("lockstep");
   const double duration = args.number("duration", 0.0, 0.0, 1e6);
-  net::ServerConfig scfg;
-  scfg.address = args.str("listen", "127.0.0.1");
-  scfg.port = static_cast<std::uint16_t>(args.integer("port", 7450, 0, 65535));
-  scfg.lockstep = lockstep;
   check_report_path(args);
-  const std::string key_path = args.str("key", net::default_key_path());
-  bool created = false;
-  try {
-    scfg.key =
-        args.has("key") ? net::load_key(key_path) : net::load_or_create_key(key_path, &created);
-  } catch (const std::exception& e) {
-    throw UsageError(std::string("--key: ") + e.what());
-  }
-  if (created) std::cerr << "resident: created a new key file " << key_path << std::endl;
+  net::ServerConfig scfg = server_config(args, lockstep);
+  RealtimeSetup rt(args, lockstep);
   SimFiles files = load_sim_files(args);
   const RobotDescription& robot = files.robot;
   std::unique_ptr<net::FoxgloveServer> fox = foxglove_server(args, robot, true);
@@ -389,12 +409,13 @@ int serve(const Args& args) {
     loop.note_calibration(msg);
   });
   loop.set_calibration_handler([&cal_saver](const ImuCalibration& c) { cal_saver.save(c); });
+  rt.install(loop, scfg);
   net::Server server(scfg, loop, robot);
   loop.set_publisher([&server, &fox](const LoopSnapshot& s) {
     server.publish(s);
     if (fox) fox->publish(s);
   });
-  server.start();
+  start_server(server);
   if (args.has("port-file")) {
     std::ofstream pf(args.str("port-file", ""));
     pf << server.port() << "\n";
@@ -405,7 +426,8 @@ int serve(const Args& args) {
   if (loop.start() != Result::kOk) throw std::runtime_error(backend.last_error());
   if (!args.flag("quiet"))
     std::cerr << "resident: sim backend" << (lockstep ? " (lockstep)" : "") << ", serving on "
-              << scfg.address << ":" << server.port() << std::endl;
+              << scfg.address << ":" << server.port() << " (" << transport_text(scfg) << ")\n"
+              << "resident: " << rt.summary() << std::endl;
   const auto wall0 = std::chrono::steady_clock::now();
   while (!g_stop) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -490,20 +512,9 @@ int dynamixel_main(const Args& args) {
   if (args.flag("scan")) return dynamixel_scan(args);
   if (args.has("bus")) throw UsageError("--bus: only with --scan");
   const double duration = args.number("duration", 0.0, 0.0, 1e6);
-  net::ServerConfig scfg;
-  scfg.address = args.str("listen", "127.0.0.1");
-  scfg.port = static_cast<std::uint16_t>(args.integer("port", 7450, 0, 65535));
-  scfg.lockstep = false;
   check_report_path(args);
-  const std::string key_path = args.str("key", net::default_key_path());
-  bool created = false;
-  try {
-    scfg.key =
-        args.has("key") ? net::load_key(key_path) : net::load_or_create_key(key_path, &created);
-  } catch (const std::exception& e) {
-    throw UsageError(std::string("--key: ") + e.what());
-  }
-  if (created) std::cerr << "resident: created a new key file " << key_path << std::endl;
+  net::ServerConfig scfg = server_config(args, false);
+  RealtimeSetup rt(args, false);
   RobotDescription robot =
       RobotDescription::load(args.str("robot", RobotDescription::default_path()));
   std::unique_ptr<net::FoxgloveServer> fox = foxglove_server(args, robot, false);
@@ -517,12 +528,13 @@ int dynamixel_main(const Args& args) {
   if (backend.configure() != Result::kOk) throw std::runtime_error(backend.last_error());
   ResidentLoop loop(backend, robot, gait, SupervisorConfig{}, false);
   loop.enable_estimator(ecfg, cal);
+  rt.install(loop, scfg);
   net::Server server(scfg, loop, robot);
   loop.set_publisher([&server, &fox](const LoopSnapshot& s) {
     server.publish(s);
     if (fox) fox->publish(s);
   });
-  server.start();
+  start_server(server);
   if (args.has("port-file")) {
     std::ofstream pf(args.str("port-file", ""));
     pf << server.port() << "\n";
@@ -536,7 +548,9 @@ int dynamixel_main(const Args& args) {
   }
   if (!args.flag("quiet"))
     std::cerr << "resident: dynamixel backend on " << backend.config().buses.size()
-              << " buses, serving on " << scfg.address << ":" << server.port() << std::endl;
+              << " buses, serving on " << scfg.address << ":" << server.port() << " ("
+              << transport_text(scfg) << ")\n"
+              << "resident: " << rt.summary() << std::endl;
   // the buses' health on the terminal: every 10 s and at the end (the app shows it live)
   auto print_health = [&backend, &args] {
     if (args.flag("quiet")) return;
@@ -587,7 +601,8 @@ int dynamixel_main(const Args& args) {
 
 int main(int argc, char** argv) {
   try {
-    Args args(argc, argv, {"describe", "json", "help", "lockstep", "quiet", "scan"},
+    Args args(argc, argv,
+              {"describe", "json", "help", "lockstep", "quiet", "scan", "tls", "insecure"},
               {"robot",
                "model",
                "report",
@@ -610,7 +625,9 @@ int main(int argc, char** argv) {
                "urdf",
                "foxglove",
                "foxglove-listen",
-               "foxglove-port-file"});
+               "foxglove-port-file",
+               "rt-priority",
+               "rt-cpu"});
     if (args.flag("help")) {
       std::cout << kUsage;
       return 0;
@@ -621,6 +638,10 @@ int main(int argc, char** argv) {
         (args.flag("describe") || args.flag("scan") || args.has("calibrate") || args.has("mode")))
       throw UsageError(
           "--foxglove: only when serving (not with --mode, --describe, --calibrate, --scan)");
+    for (const char* o : {"tls", "insecure", "rt-priority", "rt-cpu"})
+      if ((args.has(o) || args.flag(o)) &&
+          (args.flag("describe") || args.flag("scan") || args.has("calibrate") || args.has("mode")))
+        throw UsageError(std::string("--") + o + ": only when serving");
     if (args.choice("backend", "sim", {"sim", "dynamixel"}) == "dynamixel")
       return dynamixel_main(args);
     for (const char* o : {"scan", "bus", "hw-config"})

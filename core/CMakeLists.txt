@@ -13,6 +13,7 @@ add_library(bipedlab_core STATIC
   config_schema.cc
   kinematics.cc
   observation.cc
+  realtime.cc
   resident_loop.cc
   robot.cc
   robot_tree.cc

@@ -33,7 +33,11 @@ Result ResidentLoop::start() {
   if (!calib_) make_calibration();
   running_ = true;
   stop_ = false;
-  if (!lockstep_) thread_ = std::thread([this] { run(); });
+  if (!lockstep_)
+    thread_ = std::thread([this] {
+      if (on_thread_start_) on_thread_start_();
+      run();
+    });
   return Result::kOk;
 }
 

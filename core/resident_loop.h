@@ -93,6 +93,9 @@ class ResidentLoop {
   void post(Command cmd, std::uint32_t seq = 0);
   // set before start(); called on the loop thread after every step
   void set_publisher(Publisher p) { publisher_ = std::move(p); }
+  // set before start(): run first on the loop thread (e.g. its real-time scheduling,
+  // core/realtime.h); never called in lockstep, which has no thread
+  void set_thread_start(std::function<void()> f) { on_thread_start_ = std::move(f); }
   // set before start(): run the estimator on every step's raw state (thesis §4.4); its
   // calibration section configures the calibration procedure too
   void enable_estimator(const EstimatorConfig& cfg, const ImuCalibration& cal = {});
@@ -132,6 +135,7 @@ class ResidentLoop {
   Supervisor supervisor_;
   bool lockstep_;
   Publisher publisher_;
+  std::function<void()> on_thread_start_;
   std::mutex queue_mu_, step_mu_;
   mutable std::mutex fail_mu_;
   std::deque<std::pair<Command, std::uint32_t>> queue_;

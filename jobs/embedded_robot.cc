@@ -7,7 +7,7 @@ namespace bipedlab {
 EmbeddedRobot::EmbeddedRobot(const std::string& key, bool lockstep, std::uint64_t seed,
                              std::uint16_t port, const std::string& estimator_path,
                              const nlohmann::json& sim_overlay,
-                             const nlohmann::json& estimator_json)
+                             const nlohmann::json& estimator_json, const EmbeddedServing& serving)
     : robot_(RobotDescription::load(RobotDescription::default_path())),
       gait_(Gait::load(Gait::default_path(), robot_)) {
   auto model = sim::RobotModel::load(sim::RobotModel::default_path(), robot_);
@@ -23,7 +23,9 @@ EmbeddedRobot::EmbeddedRobot(const std::string& key, bool lockstep, std::uint64_
           : EstimatorConfig::load(estimator_path.empty() ? EstimatorConfig::default_path()
                                                          : estimator_path));
   net::ServerConfig cfg;
-  cfg.address = "127.0.0.1";
+  cfg.address = serving.address;
+  cfg.tls = serving.tls;
+  cfg.insecure = serving.insecure;
   cfg.port = port;
   cfg.key = key;
   cfg.lockstep = lockstep;

@@ -13,6 +13,14 @@
 
 namespace bipedlab {
 
+// how an embedded robot serves: loopback and plain unless told otherwise (the tests of TLS
+// and of a non-loopback address)
+struct EmbeddedServing {
+  std::string address = "127.0.0.1";
+  net::TlsMode tls = net::TlsMode::kAuto;
+  bool insecure = false;
+};
+
 class EmbeddedRobot {
  public:
   // starts at once; throws ConfigError / std::runtime_error on bad files or a failed start;
@@ -23,7 +31,8 @@ class EmbeddedRobot {
   EmbeddedRobot(const std::string& key, bool lockstep, std::uint64_t seed = 1,
                 std::uint16_t port = 0, const std::string& estimator_path = "",
                 const nlohmann::json& sim_overlay = nlohmann::json::object(),
-                const nlohmann::json& estimator_json = nullptr);
+                const nlohmann::json& estimator_json = nullptr,
+                const EmbeddedServing& serving = {});
   ~EmbeddedRobot();
   std::uint16_t port() const { return server_->port(); }
   sim::SimBackend& backend() { return *backend_; }

@@ -34,13 +34,15 @@ add_library(bipedlab_net STATIC
   frame.cc
   lockstep_client.cc
   server.cc
+  tls.cc
+  transport.cc
 )
 target_link_libraries(bipedlab_net PUBLIC bipedlab_core bipedlab_wire Boost::boost
-                      OpenSSL::Crypto Threads::Threads)
+                      OpenSSL::SSL OpenSSL::Crypto Threads::Threads)
 bipedlab_warnings(bipedlab_net)
 bipedlab_layer(bipedlab_net DIR ${CMAKE_CURRENT_SOURCE_DIR}
   FORBID ${BIPEDLAB_FORBID_QT} ${BIPEDLAB_FORBID_MUJOCO} ${BIPEDLAB_FORBID_DB}
   USES core
-  ALLOW bipedlab_core bipedlab_wire Boost::boost OpenSSL::Crypto Threads::Threads)
+  ALLOW bipedlab_core bipedlab_wire Boost::boost OpenSSL::SSL OpenSSL::Crypto Threads::Threads)
 # the generated wire messages: a library of the net layer that links only protobuf
 bipedlab_layer_also(bipedlab_wire LAYER bipedlab_net ALLOW protobuf::libprotobuf)

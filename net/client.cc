@@ -7,6 +7,8 @@
 #include "net/auth.h"
 #include "net/command_messages.h"
 #include "net/frame.h"
+#include "net/tls.h"
+#include "net/transport.h"
 
 namespace bipedlab::net {
 
@@ -38,7 +40,9 @@ struct Client::Impl : std::enable_shared_from_this<Client::Impl> {
   ClientOptions opts;
   asio::io_context io;
   asio::executor_work_guard<asio::io_context::executor_type> work;
-  tcp::socket sock;
+  tcp::socket sock;               // while connecting; then the transport's
+  std::shared_ptr<Transport> tr;  // the connection (plain or TLS)
+  std::unique_ptr<asio::ssl::context> tls;
   asio::steady_timer hb_timer, retry_timer;
   std::thread thread;
   std::array<char, 65536> buf{};
@@ -58,6 +62,7 @@ struct Client::Impl : std::enable_shared_from_this<Client::Impl> {
   std::map<std::uint32_t, std::pair<bool, std::string>> replies;  // seq → (ok, text)
   std::uint64_t received = 0, reconnects = 0;
   std::uint32_t seq = 0;
+  std::uint64_t generation = 0;  // connections made: a frame queued for one never reaches the next
   std::uint32_t auth_seq = 0, sub_seq = 0;
   StateCallback callback;
   bool closing = false;
@@ -76,6 +81,7 @@ struct Client::Impl : std::enable_shared_from_this<Client::Impl> {
 
   // I/O thread: queue a frame
   void write(std::shared_ptr<std::string> f) {
+    if (!tr) return;  // dropped: reconnecting or failed
     outq.push_back(std::move(f));
     if (!writing) write_next();
   }
@@ -86,23 +92,28 @@ struct Client::Impl : std::enable_shared_from_this<Client::Impl> {
     }
     writing = true;
     auto self = shared_from_this();
-    asio::async_write(sock, asio::buffer(*outq.front()),
-                      [self](const boost::system::error_code& ec, std::size_t) {
-                        if (ec) return self->dropped("send failed: " + ec.message());
-                        self->outq.pop_front();
-                        self->write_next();
-                      });
+    auto keep = tr;
+    tr->async_write(asio::buffer(*outq.front()),
+                    [self, keep](const boost::system::error_code& ec, std::size_t) {
+                      if (keep != self->tr) return;  // a connection since dropped
+                      if (ec) return self->dropped("send failed: " + ec.message());
+                      self->outq.pop_front();
+                      self->write_next();
+                    });
   }
-  // any thread: send a message
+  // any thread, ready: send a message. Its sequence number is taken and its write posted under
+  // one lock, so frames leave in the order of their numbers (the server requires it)
   std::uint32_t send(MsgType t, const google::protobuf::MessageLite& m) {
-    {
-      std::lock_guard<std::mutex> lk(mu);
-      if (phase != Phase::kReady) return 0;
-    }
-    const std::uint32_t s = next_seq();
-    auto frame = std::make_shared<std::string>(encode_frame(t, s, m.SerializeAsString()));
+    const std::string payload = m.SerializeAsString();
+    std::lock_guard<std::mutex> lk(mu);
+    if (phase != Phase::kReady) return 0;
+    const std::uint32_t s = ++seq;
+    auto frame = std::make_shared<std::string>(encode_frame(t, s, payload));
     auto self = shared_from_this();
-    asio::post(io, [self, frame] { self->write(frame); });
+    const std::uint64_t gen = generation;
+    asio::post(io, [self, frame, gen] {
+      if (gen == self->generation) self->write(frame);
+    });
     return s;
   }
 
@@ -122,10 +133,32 @@ struct Client::Impl : std::enable_shared_from_this<Client::Impl> {
       addr = eps.begin()->endpoint().address();
     }
     sock = tcp::socket(io);
-    sock.async_connect(tcp::endpoint(addr, opts.port), [self](const boost::system::error_code& e) {
-      if (e) return self->dropped("cannot connect: " + e.message());
-      boost::system::error_code ig;
-      self->sock.set_option(tcp::no_delay(true), ig);
+    const bool secure =
+        opts.tls == TlsMode::kOn || (opts.tls == TlsMode::kAuto && !addr.is_loopback());
+    sock.async_connect(tcp::endpoint(addr, opts.port),
+                       [self, secure](const boost::system::error_code& e) {
+                         if (e) return self->dropped("cannot connect: " + e.message());
+                         boost::system::error_code ig;
+                         self->sock.set_option(tcp::no_delay(true), ig);
+                         self->start_session(secure);
+                       });
+  }
+
+  // the TLS handshake (if secure), then Hello
+  void start_session(bool secure) {
+    if (secure && !tls)
+      tls = std::make_unique<asio::ssl::context>(make_tls_context(opts.key, false));
+    {
+      std::lock_guard<std::mutex> lk(mu);
+      ++generation;
+    }
+    tr = make_transport(std::move(sock), secure ? tls.get() : nullptr, false);
+    auto self = shared_from_this();
+    auto keep = tr;
+    tr->async_start([self, keep](const boost::system::error_code& ec) {
+      if (keep != self->tr) return;
+      // a wrong key fails here: the server gives a TLS peer nothing else
+      if (ec) return self->dropped("TLS handshake failed (wrong key?): " + ec.message(), true);
       self->set_phase(Phase::kHello);
       wire::Hello h;
       h.set_protocol_version(kProtocolVersion);
@@ -139,19 +172,21 @@ struct Client::Impl : std::enable_shared_from_this<Client::Impl> {
 
   void read() {
     auto self = shared_from_this();
-    sock.async_read_some(asio::buffer(buf),
-                         [self](const boost::system::error_code& ec, std::size_t n) {
-                           if (ec) return self->dropped("connection closed: " + ec.message());
-                           self->decoder.feed(self->buf.data(), n);
-                           Frame f;
-                           while (self->decoder.next(f)) {
-                             if (!self->handle(f)) return;
-                           }
-                           if (self->decoder.error() != FrameError::kNone)
-                             return self->dropped(std::string("bad frame from the server: ") +
-                                                  frame_error_text(self->decoder.error()));
-                           self->read();
-                         });
+    auto keep = tr;
+    tr->async_read_some(asio::buffer(buf),
+                        [self, keep](const boost::system::error_code& ec, std::size_t n) {
+                          if (keep != self->tr) return;
+                          if (ec) return self->dropped("connection closed: " + ec.message());
+                          self->decoder.feed(self->buf.data(), n);
+                          Frame f;
+                          while (self->decoder.next(f)) {
+                            if (!self->handle(f)) return;
+                          }
+                          if (self->decoder.error() != FrameError::kNone)
+                            return self->dropped(std::string("bad frame from the server: ") +
+                                                 frame_error_text(self->decoder.error()));
+                          self->read();
+                        });
   }
 
   // false: the connection was dropped
@@ -281,8 +316,7 @@ struct Client::Impl : std::enable_shared_from_this<Client::Impl> {
       h.set_client_time_us(static_cast<std::uint64_t>(
           std::chrono::duration_cast<std::chrono::microseconds>(Clock::now().time_since_epoch())
               .count()));
-      self->write(std::make_shared<std::string>(
-          encode_frame(MsgType::kHeartbeat, self->next_seq(), h.SerializeAsString())));
+      self->send(MsgType::kHeartbeat, h);  // numbered in order with the other threads' commands
       self->heartbeat();
     });
   }
@@ -291,11 +325,15 @@ struct Client::Impl : std::enable_shared_from_this<Client::Impl> {
   void dropped(const std::string& why, bool fatal = false) {
     boost::system::error_code ig;
     sock.close(ig);
+    // the connection's pending handlers see another transport (none) and do nothing
+    if (auto old = std::move(tr)) old->close();
+    tr.reset();
     hb_timer.cancel();
     bool retry;
     {
       std::lock_guard<std::mutex> lk(mu);
       retry = opts.reconnect && !fatal && !closing && phase != Phase::kClosed;
+      ++generation;
       err = why;
       phase = retry ? Phase::kConnecting : Phase::kFailed;
       cv.notify_all();
@@ -346,8 +384,8 @@ void Client::close() {
     boost::system::error_code ig;
     im->hb_timer.cancel();
     im->retry_timer.cancel();
-    im->sock.shutdown(tcp::socket::shutdown_both, ig);
     im->sock.close(ig);
+    if (im->tr) im->tr->close();
     im->work.reset();
   });
   if (im->thread.joinable()) {

@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <string>
 
+#include "net/tls_mode.h"
+
 namespace bipedlab::net {
 
 struct ClientOptions {
@@ -21,6 +23,9 @@ struct ClientOptions {
   // with every step instead; 0: no heartbeats at all (only targets keep a controller alive)
   double heartbeat_s = 0.05;
   std::string name = "bipedlab-client";
+  // TLS 1.3 keyed by `key` (net/tls.h): kAuto unless the resolved address is loopback (the
+  // resident's own rule), kOn always (a resident started with --tls), kOff never
+  TlsMode tls = TlsMode::kAuto;
 };
 
 // the clock of the clients' deadlines and of the receive times they report

@@ -8,6 +8,8 @@
 #include "net/auth.h"
 #include "net/command_messages.h"
 #include "net/frame.h"
+#include "net/tls.h"
+#include "net/transport.h"
 
 namespace bipedlab::net {
 
@@ -26,7 +28,8 @@ Clock::time_point deadline_in(double seconds) {
 
 struct LockstepClient::Impl {
   asio::io_context io;
-  tcp::socket sock{io};
+  std::unique_ptr<asio::ssl::context> tls;
+  std::shared_ptr<Transport> tr;  // the connection (plain or TLS); null before connect()
   FrameDecoder dec;
   std::array<char, 65536> buf{};
   std::uint32_t seq = 0;
@@ -55,7 +58,7 @@ struct LockstepClient::Impl {
         return false;
       }
       boost::system::error_code ec;
-      std::size_t n = sock.read_some(asio::buffer(buf), ec);
+      std::size_t n = tr->read_some(asio::buffer(buf), ec);
       if (ec) {
         err = "connection closed: " + ec.message();
         lost = true;
@@ -82,17 +85,30 @@ struct LockstepClient::Impl {
     return true;
   }
 
-  // the TCP connection, without Nagle's delay
+  // the TCP connection, without Nagle's delay, and its TLS handshake unless it is plain
   bool open(const ClientOptions& o, std::string& err) {
     boost::system::error_code ec;
     tcp::resolver res(io);
+    tcp::socket sock(io);
     auto eps = res.resolve(o.host, std::to_string(o.port), ec);
     if (!ec) asio::connect(sock, eps, ec);
+    const std::string where = o.host + ":" + std::to_string(o.port);
     if (ec) {
-      err = "cannot connect to " + o.host + ":" + std::to_string(o.port) + ": " + ec.message();
+      err = "cannot connect to " + where + ": " + ec.message();
       return false;
     }
     sock.set_option(tcp::no_delay(true), ec);
+    const bool secure =
+        o.tls == TlsMode::kOn ||
+        (o.tls == TlsMode::kAuto && !sock.remote_endpoint(ec).address().is_loopback());
+    if (secure && !tls) tls = std::make_unique<asio::ssl::context>(make_tls_context(o.key, false));
+    tr = make_transport(std::move(sock), secure ? tls.get() : nullptr, false);
+    tr->start(ec);
+    if (ec) {
+      err = "TLS handshake with " + where + " failed (wrong key?): " + ec.message();
+      tr->close();
+      return false;
+    }
     lost = false;
     return true;
   }
@@ -104,7 +120,7 @@ struct LockstepClient::Impl {
     h.set_protocol_version(kProtocolVersion);
     h.set_client_name(o.name);
     boost::system::error_code ec;
-    asio::write(sock, asio::buffer(frame(MsgType::kHello, h)), ec);
+    tr->write(asio::buffer(frame(MsgType::kHello, h)), ec);
     Frame f;
     return !ec && expect(MsgType::kServerInfo, f, deadline, err) && info.ParseFromString(f.payload);
   }
@@ -119,9 +135,11 @@ struct LockstepClient::Impl {
     s.set_force(o.force);
     s.set_ground_truth(o.ground_truth);
     s.set_state_stream(false);
-    const std::string out = frame(MsgType::kAuthResponse, r) + frame(MsgType::kSubscribe, s);
+    // one after the other: the numbers must increase in the order sent
+    std::string out = frame(MsgType::kAuthResponse, r);
+    out += frame(MsgType::kSubscribe, s);
     boost::system::error_code ec;
-    asio::write(sock, asio::buffer(out), ec);
+    tr->write(asio::buffer(out), ec);
     Frame f;
     return !ec && expect(MsgType::kAck, f, deadline, err) &&
            expect(MsgType::kAck, f, deadline, err);
@@ -172,11 +190,10 @@ LockstepClient::LockstepClient(ClientOptions opts) : impl_(new Impl), opts_(std:
 LockstepClient::~LockstepClient() { close(); }
 
 void LockstepClient::close() {
-  boost::system::error_code ig;
-  impl_->sock.close(ig);
+  if (impl_->tr) impl_->tr->close();
 }
 
-bool LockstepClient::connected() const { return impl_->sock.is_open() && !impl_->lost; }
+bool LockstepClient::connected() const { return impl_->tr && impl_->tr->is_open() && !impl_->lost; }
 
 bool LockstepClient::connect(double timeout_s) {
   const auto deadline = deadline_in(timeout_s);
@@ -224,7 +241,11 @@ bool LockstepClient::step(const JointVector* targets, double expiry, wire::State
   const std::string bytes = im.step_bytes(targets, expiry, opts_.heartbeat_s > 0);
   const std::uint32_t step_seq = im.seq;
   boost::system::error_code ec;
-  asio::write(im.sock, asio::buffer(bytes), ec);
+  if (!im.tr) {
+    error_ = "not connected";
+    return false;
+  }
+  im.tr->write(asio::buffer(bytes), ec);
   if (ec) {
     error_ = "send failed: " + ec.message();
     im.lost = true;

@@ -1,8 +1,9 @@
 #include "net/server.h"
 
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <deque>
-#include <iostream>
 
 #include "core/config.h"
 #include "core/gait.h"
@@ -16,6 +17,18 @@ namespace asio = boost::asio;
 using asio::ip::tcp;
 
 namespace {
+// a session id nobody can guess (it is signed in the handshake): 64 random bits, not 0
+std::uint64_t random_session_id() {
+  const std::string b = random_bytes(8);
+  std::uint64_t id = 0;
+  for (char c : b) id = id << 8 | static_cast<unsigned char>(c);
+  return id ? id : 1;
+}
+
+std::chrono::milliseconds ms(double seconds) {
+  return std::chrono::milliseconds(static_cast<long>(seconds * 1000.0));
+}
+
 std::uint64_t wall_us() {
   return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
                                         std::chrono::system_clock::now().time_since_epoch())
@@ -25,30 +38,45 @@ std::uint64_t wall_us() {
 
 class Server::Session : public std::enable_shared_from_this<Server::Session> {
  public:
-  Session(Server& srv, tcp::socket sock, std::uint64_t id)
-      : srv_(srv), sock_(std::move(sock)), auth_timer_(srv.io_), close_timer_(srv.io_), id_(id) {}
+  Session(Server& srv, std::shared_ptr<Transport> t, std::uint64_t id)
+      : srv_(srv),
+        tr_(std::move(t)),
+        auth_timer_(srv.io_),
+        close_timer_(srv.io_),
+        frame_timer_(srv.io_),
+        id_(id) {}
 
   void start() {
     nonce_ = random_bytes(32);
     auto self = shared_from_this();
-    // an unauthenticated connection is closed after the deadline; a wrong answer never
-    // extends it
-    auth_timer_.expires_after(
-        std::chrono::milliseconds(static_cast<long>(srv_.cfg_.auth_timeout_s * 1000.0)));
+    // an unauthenticated connection (its TLS handshake included) is closed after the
+    // deadline; a wrong answer never extends it
+    auth_timer_.expires_after(ms(srv_.cfg_.auth_timeout_s));
     auth_timer_.async_wait([self](const boost::system::error_code& ec) {
-      if (!ec && !self->authed_) self->fail(wire::ERR_AUTH_TIMEOUT, "authentication timed out");
+      if (ec || self->authed_) return;
+      if (!self->started_) return self->close();  // still in the TLS handshake: no channel
+      self->fail(wire::ERR_AUTH_TIMEOUT, "authentication timed out");
     });
-    read();
+    tr_->async_start([self](const boost::system::error_code& ec) {
+      if (self->closed_) return;
+      if (ec) {
+        // a wrong key, or not TLS at all (a plain client): nothing but a closed connection
+        ++self->srv_.stats_.tls_failures;
+        return self->close();
+      }
+      self->started_ = true;
+      if (self->tr_->secure()) ++self->srv_.stats_.tls_connections;
+      self->read();
+    });
   }
 
   void close() {
     if (closed_) return;
     closed_ = true;
-    boost::system::error_code ec;
     auth_timer_.cancel();
     close_timer_.cancel();
-    sock_.shutdown(tcp::socket::shutdown_both, ec);
-    sock_.close(ec);
+    frame_timer_.cancel();
+    tr_->close();
     srv_.remove(this);
   }
 
@@ -83,27 +111,58 @@ class Server::Session : public std::enable_shared_from_this<Server::Session> {
  private:
   void read() {
     auto self = shared_from_this();
-    sock_.async_read_some(
+    tr_->async_read_some(
         asio::buffer(buf_), [self](const boost::system::error_code& ec, std::size_t n) {
           if (self->closed_) return;
           if (ec) {
             // the peer left; a frame cut in the middle is counted as a bad frame
             self->decoder_.finish();
-            if (self->decoder_.error() == FrameError::kTruncated) ++self->srv_.stats_.bad_frames;
+            if (self->decoder_.error() == FrameError::kTruncated && !self->closing_)
+              ++self->srv_.stats_.bad_frames;
             self->close();
             return;
           }
-          self->decoder_.feed(self->buf_.data(), n);
-          Frame f;
-          while (!self->closing_ && self->decoder_.next(f)) self->handle(f);
-          if (self->decoder_.error() != FrameError::kNone && !self->closing_) {
-            ++self->srv_.stats_.bad_frames;
-            auto code = self->decoder_.error() == FrameError::kUnknownType ? wire::ERR_UNKNOWN_TYPE
-                                                                           : wire::ERR_BAD_FRAME;
-            self->fail(code, frame_error_text(self->decoder_.error()));
-          }
-          if (!self->closing_) self->read();
+          self->on_bytes(n);
         });
+  }
+
+  void on_bytes(std::size_t n) {
+    decoder_.feed(buf_.data(), n);
+    Frame f;
+    bool whole = false;  // a frame was completed by these bytes
+    while (!closing_ && decoder_.next(f)) {
+      whole = true;
+      handle(f);
+    }
+    if (closing_) return;
+    if (decoder_.error() != FrameError::kNone) {
+      auto code = decoder_.error() == FrameError::kUnknownType ? wire::ERR_UNKNOWN_TYPE
+                                                               : wire::ERR_BAD_FRAME;
+      return reject(code, frame_error_text(decoder_.error()));
+    }
+    watch_partial_frame(whole);
+    read();
+  }
+
+  // a frame begun must be complete within frame_timeout_s (a peer stalled mid-frame is closed);
+  // the clock starts with the frame's first byte
+  void watch_partial_frame(bool frame_completed) {
+    if (decoder_.buffered() == 0) {
+      if (frame_armed_) frame_timer_.cancel();
+      frame_armed_ = false;
+      return;
+    }
+    if (frame_armed_ && !frame_completed) return;
+    frame_armed_ = true;
+    frame_timer_.expires_after(ms(srv_.cfg_.frame_timeout_s));
+    auto self = shared_from_this();
+    frame_timer_.async_wait([self](const boost::system::error_code& ec) {
+      if (ec || self->closed_ || !self->frame_armed_) return;
+      char text[96];
+      std::snprintf(text, sizeof text, "a frame stayed incomplete for %.1f s (%zu bytes)",
+                    self->srv_.cfg_.frame_timeout_s, self->decoder_.buffered());
+      self->reject(wire::ERR_FRAME_TIMEOUT, text);
+    });
   }
 
   void send(MsgType t, const std::string& payload) {
@@ -121,17 +180,17 @@ class Server::Session : public std::enable_shared_from_this<Server::Session> {
     writing_ = true;
     auto self = shared_from_this();
     auto buf = queue_.front();
-    asio::async_write(sock_, asio::buffer(*buf),
-                      [self, buf](const boost::system::error_code& ec, std::size_t) {
-                        if (self->closed_) return;
-                        if (ec) {
-                          self->close();
-                          return;
-                        }
-                        ++self->srv_.stats_.frames_sent;
-                        self->queue_.pop_front();
-                        self->write_next();
-                      });
+    tr_->async_write(asio::buffer(*buf),
+                     [self, buf](const boost::system::error_code& ec, std::size_t) {
+                       if (self->closed_) return;
+                       if (ec) {
+                         self->close();
+                         return;
+                       }
+                       ++self->srv_.stats_.frames_sent;
+                       self->queue_.pop_front();
+                       self->write_next();
+                     });
   }
 
   void send_ack(std::uint32_t seq, const std::string& text = "") {
@@ -163,46 +222,79 @@ class Server::Session : public std::enable_shared_from_this<Server::Session> {
     if (!writing_) close();
   }
 
+  // a frame refused for its form or its place in the protocol: counted, an Error, the close
+  void reject(wire::ErrorCode code, const std::string& text, std::uint32_t seq = 0) {
+    ++srv_.stats_.bad_frames;
+    fail(code, text, seq);
+  }
+
   void handle(const Frame& f) {
-    if (!hello_) {
-      wire::Hello h;
-      if (f.type != MsgType::kHello) return fail(wire::ERR_NOT_AUTHENTICATED, "expected Hello");
-      if (!h.ParseFromString(f.payload)) return bad_message(f, "Hello does not parse");
-      hello_ = true;
-      wire::ServerInfo info;
-      info.set_protocol_version(kProtocolVersion);
-      info.set_server_version("0.1.0");
-      info.set_backend(srv_.cfg_.backend);
-      if (srv_.cfg_.lockstep) info.add_capabilities("lockstep");
-      info.add_capabilities("calibrate");       // MODE_CALIBRATE runs the IMU calibration
-      info.add_capabilities("fault_recovery");  // FaultRecovery (type 16) is understood
-      if (srv_.cfg_.backend == "sim") {
-        info.add_capabilities("sim_controls");
-        info.add_capabilities("ground_truth");
-      }
-      info.set_robot_hash(srv_.robot_.hash());
-      info.set_robot_name(srv_.robot_.name());
-      info.set_session_id(id_);
-      info.set_nonce(nonce_);
-      info.set_lockstep(srv_.cfg_.lockstep);
-      send(MsgType::kServerInfo, info.SerializeAsString());
-      return;
+    // every sender's sequence numbers increase (docs/protocol.md, Frames)
+    if (have_seq_ && f.seq <= last_seq_)
+      return reject(wire::ERR_BAD_SEQUENCE,
+                    "sequence number " + std::to_string(f.seq) + " after " +
+                        std::to_string(last_seq_) + " (they must increase)",
+                    f.seq);
+    have_seq_ = true;
+    last_seq_ = f.seq;
+    if (f.type == MsgType::kHello) return on_hello(f);
+    if (!hello_)
+      return reject(wire::ERR_NOT_AUTHENTICATED, std::string(type_name(f.type)) + " before Hello",
+                    f.seq);
+    if (!authed_) return on_auth(f);
+    on_authed_frame(f);
+  }
+
+  void on_hello(const Frame& f) {
+    wire::Hello h;
+    if (hello_) return reject(wire::ERR_BAD_MESSAGE, "a second Hello (say it once)", f.seq);
+    if (!h.ParseFromString(f.payload)) return bad_message(f, "Hello does not parse");
+    if (h.protocol_version() != kProtocolVersion)
+      return reject(wire::ERR_UNSUPPORTED_VERSION,
+                    "Hello asks for protocol version " + std::to_string(h.protocol_version()) +
+                        "; this server speaks version " + std::to_string(kProtocolVersion),
+                    f.seq);
+    hello_ = true;
+    send(MsgType::kServerInfo, server_info());
+  }
+
+  // who the server is, and this session's challenge
+  std::string server_info() const {
+    wire::ServerInfo info;
+    info.set_protocol_version(kProtocolVersion);
+    info.set_server_version("0.1.0");
+    info.set_backend(srv_.cfg_.backend);
+    if (srv_.cfg_.lockstep) info.add_capabilities("lockstep");
+    info.add_capabilities("calibrate");       // MODE_CALIBRATE runs the IMU calibration
+    info.add_capabilities("fault_recovery");  // FaultRecovery (type 16) is understood
+    if (srv_.cfg_.backend == "sim") {
+      info.add_capabilities("sim_controls");
+      info.add_capabilities("ground_truth");
     }
-    if (!authed_) {
-      wire::AuthResponse r;
-      if (f.type != MsgType::kAuthResponse)
-        return fail(wire::ERR_NOT_AUTHENTICATED,
-                    std::string(type_name(f.type)) + " before authentication");
-      if (!r.ParseFromString(f.payload)) return bad_message(f, "AuthResponse does not parse");
-      if (!equal_ct(r.hmac(), auth_hmac(srv_.cfg_.key, nonce_, id_))) {
-        ++srv_.stats_.auth_failures;
-        return fail(wire::ERR_AUTH_FAILED, "authentication failed (wrong key)", f.seq);
-      }
-      authed_ = true;
-      auth_timer_.cancel();
-      send_ack(f.seq, "authenticated");
-      return;
+    info.set_robot_hash(srv_.robot_.hash());
+    info.set_robot_name(srv_.robot_.name());
+    info.set_session_id(id_);
+    info.set_nonce(nonce_);
+    info.set_lockstep(srv_.cfg_.lockstep);
+    return info.SerializeAsString();
+  }
+
+  void on_auth(const Frame& f) {
+    wire::AuthResponse r;
+    if (f.type != MsgType::kAuthResponse)
+      return reject(wire::ERR_NOT_AUTHENTICATED,
+                    std::string(type_name(f.type)) + " before authentication", f.seq);
+    if (!r.ParseFromString(f.payload)) return bad_message(f, "AuthResponse does not parse");
+    if (!equal_ct(r.hmac(), auth_hmac(srv_.cfg_.key, nonce_, id_))) {
+      ++srv_.stats_.auth_failures;
+      return fail(wire::ERR_AUTH_FAILED, "authentication failed (wrong key)", f.seq);
     }
+    authed_ = true;
+    auth_timer_.cancel();
+    send_ack(f.seq, "authenticated");
+  }
+
+  void on_authed_frame(const Frame& f) {
     switch (f.type) {
       case MsgType::kSubscribe:
         return on_subscribe(f);
@@ -222,9 +314,9 @@ class Server::Session : public std::enable_shared_from_this<Server::Session> {
       case MsgType::kSimControl:
       case MsgType::kFaultRecovery:
         if (!is_controller())
-          return fail(wire::ERR_NOT_CONTROLLER,
-                      std::string(type_name(f.type)) + " from an observer (take the lease first)",
-                      f.seq);
+          return reject(wire::ERR_NOT_CONTROLLER,
+                        std::string(type_name(f.type)) + " from an observer (take the lease first)",
+                        f.seq);
         ++srv_.stats_.commands;
         return on_command(f);
       default:
@@ -234,7 +326,23 @@ class Server::Session : public std::enable_shared_from_this<Server::Session> {
 
   void bad_message(const Frame& f, const std::string& why) {
     ++srv_.stats_.bad_messages;
-    fail(wire::ERR_BAD_MESSAGE, why, f.seq);
+    reject(wire::ERR_BAD_MESSAGE, why, f.seq);
+  }
+
+  // "" when the targets' expiry is a finite robot time > 0 at most max_expiry_ahead_s after
+  // the newest step's, else what is wrong with it
+  std::string expiry_problem(double expiry) const {
+    char text[128];
+    const double now = srv_.robot_time_, ahead = srv_.cfg_.max_expiry_ahead_s;
+    if (!std::isfinite(expiry) || expiry <= 0.0)
+      std::snprintf(text, sizeof text, "expiry %g: expected a finite robot time > 0 s", expiry);
+    else if (expiry > now + ahead)
+      std::snprintf(text, sizeof text,
+                    "expiry %.3f s is more than %.1f s after the robot time %.3f s", expiry, ahead,
+                    now);
+    else
+      return "";
+    return text;
   }
 
   void on_subscribe(const Frame& f) {
@@ -317,6 +425,8 @@ class Server::Session : public std::enable_shared_from_this<Server::Session> {
         if (!t.ParseFromString(f.payload)) return bad_message(f, "JointTargets does not parse");
         if (!joints_from_wire(t.q_rad(), q, &why)) return bad_message(f, "JointTargets: " + why);
         const double expiry = t.expiry();
+        why = expiry_problem(expiry);
+        if (!why.empty()) return bad_message(f, "JointTargets: " + why);
         // targets are not acknowledged one by one (100 Hz); last_command_seq reports them
         srv_.loop_.post(
             [q, expiry](LoopContext& c) { c.supervisor.external_targets(q, expiry, c.time); },
@@ -434,6 +544,8 @@ class Server::Session : public std::enable_shared_from_this<Server::Session> {
       if (!joints_from_wire(st.targets().q_rad(), q, &why))
         return bad_message(f, "LockstepStep targets: " + why);
       const double expiry = st.targets().expiry();
+      why = expiry_problem(expiry);
+      if (!why.empty()) return bad_message(f, "LockstepStep targets: " + why);
       srv_.loop_.post(
           [q, expiry](LoopContext& c) { c.supervisor.external_targets(q, expiry, c.time); }, f.seq);
     } else {
@@ -452,17 +564,18 @@ class Server::Session : public std::enable_shared_from_this<Server::Session> {
   }
 
   Server& srv_;
-  tcp::socket sock_;
-  asio::steady_timer auth_timer_, close_timer_;
+  std::shared_ptr<Transport> tr_;
+  asio::steady_timer auth_timer_, close_timer_, frame_timer_;
   std::uint64_t id_;
   std::array<char, 16384> buf_{};
   FrameDecoder decoder_;
   std::deque<std::shared_ptr<std::string>> queue_;
   std::string nonce_;
-  std::uint32_t out_seq_ = 0;
+  std::uint32_t out_seq_ = 0, last_seq_ = 0;
   std::uint64_t dropped_ = 0;
   bool hello_ = false, authed_ = false, subscribed_ = false, stream_ = false, truth_ = false;
   bool writing_ = false, closing_ = false, closed_ = false;
+  bool started_ = false, have_seq_ = false, frame_armed_ = false;
 };
 
 Server::Server(ServerConfig cfg, ResidentLoop& loop, const RobotDescription& robot)
@@ -474,6 +587,12 @@ void Server::start() {
   boost::system::error_code ec;
   auto addr = asio::ip::make_address(cfg_.address, ec);
   if (ec) throw std::runtime_error("--listen: '" + cfg_.address + "' is not an IP address");
+  if (cfg_.tls == TlsMode::kOff && !cfg_.insecure && !is_loopback(cfg_.address))
+    throw std::invalid_argument("refusing to serve " + cfg_.address +
+                                " without TLS: its connections would travel unencrypted "
+                                "(--insecure serves it so anyway)");
+  if (cfg_.tls != TlsMode::kOff && !tls_)
+    tls_ = std::make_unique<asio::ssl::context>(make_tls_context(cfg_.key, true));
   tcp::endpoint ep(addr, cfg_.port);
   acceptor_.open(ep.protocol(), ec);
   if (!ec) acceptor_.set_option(tcp::acceptor::reuse_address(true), ec);
@@ -485,7 +604,10 @@ void Server::start() {
   port_ = acceptor_.local_endpoint().port();
   accept();
   started_ = true;
-  thread_ = std::thread([this] { io_.run(); });
+  thread_ = std::thread([this] {
+    if (cfg_.on_io_thread) cfg_.on_io_thread();
+    io_.run();
+  });
 }
 
 void Server::stop() {
@@ -514,16 +636,28 @@ void Server::accept() {
     }
     boost::system::error_code ig;
     sock.set_option(tcp::no_delay(true), ig);
-    auto s = std::make_shared<Session>(*this, std::move(sock), next_session_++);
-    sessions_.insert(s);
-    {
-      std::lock_guard<std::mutex> lk(count_mu_);
-      count_ = sessions_.size();
-    }
-    ++stats_.connections;
-    s->start();
+    const auto peer = sock.remote_endpoint(ig).address().to_string();
+    // TLS for every connection not over loopback (kAuto), for all (kOn) or none (kOff)
+    const bool tls = cfg_.tls == TlsMode::kOn || (cfg_.tls == TlsMode::kAuto && !is_loopback(peer));
+    if (cfg_.insecure && cfg_.log)
+      cfg_.log("INSECURE: plain connection from " + peer +
+               " (--insecure: anyone on the path can read the robot's state and drive it)");
+    adopt(make_transport(std::move(sock), tls ? tls_.get() : nullptr, true));
     accept();
   });
+}
+
+void Server::adopt(std::shared_ptr<Transport> t) {
+  if (t->secure() && !tls_)
+    tls_ = std::make_unique<asio::ssl::context>(make_tls_context(cfg_.key, true));
+  auto s = std::make_shared<Session>(*this, std::move(t), random_session_id());
+  sessions_.insert(s);
+  {
+    std::lock_guard<std::mutex> lk(count_mu_);
+    count_ = sessions_.size();
+  }
+  ++stats_.connections;
+  s->start();
 }
 
 void Server::remove(Session* s) {
@@ -547,6 +681,7 @@ void Server::remove(Session* s) {
 }
 
 void Server::publish(const LoopSnapshot& s) {
+  robot_time_ = s.raw.time;
   // in lockstep the step handler replies to the stepper and streams to the others itself
   if (!started_ || cfg_.lockstep) return;
   auto copy = std::make_shared<const LoopSnapshot>(s);

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <boost/asio.hpp>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <set>
@@ -15,6 +16,8 @@
 
 #include "core/resident_loop.h"
 #include "core/robot.h"
+#include "net/tls.h"
+#include "net/transport.h"
 
 namespace bipedlab::net {
 
@@ -24,13 +27,22 @@ struct ServerConfig {
   std::string key;                    // the shared key (raw bytes)
   std::string backend = "sim";
   bool lockstep = false;
-  double auth_timeout_s = 2.0;  // unauthenticated connections are closed after this
-  std::size_t max_queue = 64;   // frames queued per client before frames are dropped
+  double auth_timeout_s = 2.0;      // unauthenticated connections are closed after this
+  double frame_timeout_s = 2.0;     // a frame begun must be complete within this
+  double max_expiry_ahead_s = 1.0;  // targets' expiry at most this after the robot time
+  std::size_t max_queue = 64;       // frames queued per client before frames are dropped
+  // TLS 1.3 with the key's PSK (net/tls.h): kAuto for every connection not over loopback,
+  // kOn for all, kOff for none — refused by start() on a non-loopback address unless insecure
+  TlsMode tls = TlsMode::kAuto;
+  bool insecure = false;  // serve plain off loopback (said through `log` on every connection)
+  std::function<void(const std::string&)> log;  // the server's notices (none: silent)
+  std::function<void()> on_io_thread;           // run first on the I/O thread (its scheduling)
 };
 
 struct ServerStats {
   std::atomic<std::uint64_t> connections{0}, auth_failures{0}, bad_frames{0}, bad_messages{0},
-      frames_sent{0}, frames_dropped{0}, commands{0}, refused{0};
+      frames_sent{0}, frames_dropped{0}, commands{0}, refused{0}, tls_connections{0},
+      tls_failures{0};
 };
 
 class Server {
@@ -38,7 +50,8 @@ class Server {
   Server(ServerConfig cfg, ResidentLoop& loop, const RobotDescription& robot);
   ~Server();
 
-  // bind and start the I/O thread; throws std::runtime_error if the address cannot be bound
+  // bind and start the I/O thread; throws std::runtime_error if the address cannot be bound,
+  // std::invalid_argument if it is not loopback and the config has neither TLS nor insecure
   void start();
   // close every connection and stop the I/O thread
   void stop();
@@ -48,6 +61,12 @@ class Server {
 
   // the loop's publisher: called on the loop thread after every step
   void publish(const LoopSnapshot& s);
+
+  // serve one connection on `t` (on the I/O thread): what accept() does with each socket. With
+  // io_context(), a harness drives sessions without sockets or the I/O thread (the session
+  // fuzzer: start() is not called, and the harness runs the io_context itself)
+  void adopt(std::shared_ptr<Transport> t);
+  boost::asio::io_context& io_context() { return io_; }
 
  private:
   class Session;
@@ -68,8 +87,9 @@ class Server {
   std::weak_ptr<Session> controller_;            // I/O thread only
   mutable std::mutex count_mu_;
   std::size_t count_ = 0;
-  std::uint64_t next_session_ = 1;
-  std::atomic<bool> started_{false};  // read by the loop thread in publish()
+  std::unique_ptr<boost::asio::ssl::context> tls_;  // null with TlsMode::kOff
+  std::atomic<double> robot_time_{0.0};  // the newest step's robot time (targets' expiry bound)
+  std::atomic<bool> started_{false};     // read by the loop thread in publish()
 };
 
 }  // namespace bipedlab::net

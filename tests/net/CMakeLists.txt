@@ -2,7 +2,7 @@ bipedlab_test(test_net
   SOURCES test_frame.cc test_auth.cc test_convert.cc
   LIBS bipedlab_net LABELS unit)
 bipedlab_test(test_server
-  SOURCES test_server.cc
+  SOURCES test_server.cc test_server_rules.cc test_server_tls.cc
   LIBS bipedlab_robot LABELS integration TIMEOUT 120)
 bipedlab_test(test_server_load
   SOURCES test_server_load.cc

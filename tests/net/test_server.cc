@@ -13,89 +13,12 @@
 #include "net/convert.h"
 #include "net/frame.h"
 #include "net/lockstep_client.h"
+#include "tests/net/raw_peer.h"
 #include "tests/net/support.h"
 
 using namespace bipedlab;
 using namespace bipedlab::net;
 using namespace bipedlab::net::test;
-namespace asio = boost::asio;
-using asio::ip::tcp;
-
-namespace {
-
-// a raw connection speaking frames by hand
-struct Raw {
-  asio::io_context io;
-  tcp::socket sock{io};
-  FrameDecoder dec;
-  explicit Raw(std::uint16_t port) { sock.connect({asio::ip::make_address("127.0.0.1"), port}); }
-  void send_bytes(const std::string& b) { asio::write(sock, asio::buffer(b)); }
-  void send(MsgType t, const google::protobuf::MessageLite& m, std::uint32_t seq = 1) {
-    send_bytes(encode_frame(t, seq, m.SerializeAsString()));
-  }
-  // the next frame, or false when the server closed the connection
-  bool next(Frame& f, double timeout_s = 3.0) {
-    auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-    while (!dec.next(f)) {
-      if (std::chrono::steady_clock::now() > deadline) return false;
-      sock.non_blocking(true);
-      char buf[4096];
-      boost::system::error_code ec;
-      std::size_t n = sock.read_some(asio::buffer(buf), ec);
-      if (ec == asio::error::would_block) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(2));
-        continue;
-      }
-      if (ec) return false;
-      dec.feed(buf, n);
-    }
-    return true;
-  }
-  // read until the server closes; the Error frames seen on the way
-  std::vector<wire::Error> until_closed(double timeout_s = 3.0) {
-    std::vector<wire::Error> errs;
-    Frame f;
-    while (next(f, timeout_s))
-      if (f.type == MsgType::kError) {
-        wire::Error e;
-        e.ParseFromString(f.payload);
-        errs.push_back(e);
-      }
-    return errs;
-  }
-  // Hello + correct (or wrong) authentication
-  bool authenticate(const std::string& key = kKey) {
-    wire::Hello h;
-    h.set_protocol_version(1);
-    send(MsgType::kHello, h);
-    Frame f;
-    if (!next(f) || f.type != MsgType::kServerInfo) return false;
-    wire::ServerInfo si;
-    si.ParseFromString(f.payload);
-    wire::AuthResponse r;
-    r.set_hmac(auth_hmac(key, si.nonce(), si.session_id()));
-    send(MsgType::kAuthResponse, r, 2);
-    return next(f) && f.type == MsgType::kAck;
-  }
-};
-
-bool has_code(const std::vector<wire::Error>& errs, wire::ErrorCode c) {
-  for (const auto& e : errs)
-    if (e.code() == c && e.closing()) return true;
-  return false;
-}
-
-// wait (wall clock) until the condition holds or the timeout passes
-template <class F>
-bool eventually(F f, double timeout_s) {
-  auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-  while (std::chrono::steady_clock::now() < end) {
-    if (f()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return f();
-}
-}  // namespace
 
 TEST(Server, ConnectAuthenticateAndStream) {
   EmbeddedRobot robot(kKey, false);
@@ -157,6 +80,7 @@ TEST(Server, CommandBeforeAuthenticationIsRefused) {
   // after Hello, still no command before the AuthResponse
   Raw r2(robot.port());
   wire::Hello h;
+  h.set_protocol_version(1);
   r2.send(MsgType::kHello, h);
   r2.send(MsgType::kModeCommand, m, 2);
   EXPECT_TRUE(has_code(r2.until_closed(), wire::ERR_NOT_AUTHENTICATED));
