@@ -52,10 +52,11 @@ Without --mode it serves the robot over TCP (docs/protocol.md) until SIGINT/SIGT
   --foxglove-listen ADDR  its address (default 127.0.0.1: this machine only)
   --foxglove-port-file FILE  write its bound port to FILE once listening
   --key FILE          shared key file (default: ~/.config/bipedlab/key, created if missing)
-  --tls               serving: TLS 1.3 (the key's PSK) on loopback connections too; every
-                      connection not over loopback is TLS anyway (docs/protocol.md)
-  --insecure          serving: no TLS on any connection, even off loopback (said on every
-                      connection); without it a non-loopback --listen always uses TLS
+  --tls auto|on|off   serving: TLS 1.3 keyed by the key file (docs/protocol.md): auto (default)
+                      on every connection not over loopback, on for every connection, off for
+                      none, which a non-loopback --listen refuses without --insecure
+  --insecure          serving: no TLS on any connection, even off loopback (said at the start
+                      and on every connection)
   --rt-priority P     serving in real time: SCHED_FIFO priority of the control loop (default 40;
                       the sender gets P-1) with the memory locked; 0: normal scheduling. Where
                       the system refuses, normal scheduling (the start line says what it got)
@@ -602,7 +603,7 @@ int dynamixel_main(const Args& args) {
 int main(int argc, char** argv) {
   try {
     Args args(argc, argv,
-              {"describe", "json", "help", "lockstep", "quiet", "scan", "tls", "insecure"},
+              {"describe", "json", "help", "lockstep", "quiet", "scan", "insecure"},
               {"robot",
                "model",
                "report",
@@ -626,6 +627,7 @@ int main(int argc, char** argv) {
                "foxglove",
                "foxglove-listen",
                "foxglove-port-file",
+               "tls",
                "rt-priority",
                "rt-cpu"});
     if (args.flag("help")) {

@@ -14,13 +14,12 @@ net::ServerConfig server_config(const Args& args, bool lockstep) {
   scfg.address = args.str("listen", "127.0.0.1");
   scfg.port = static_cast<std::uint16_t>(args.integer("port", 7450, 0, 65535));
   scfg.lockstep = lockstep;
-  if (args.flag("tls") && args.flag("insecure"))
-    throw UsageError("--tls and --insecure: choose one");
-  if (args.flag("tls")) scfg.tls = net::TlsMode::kOn;
-  if (args.flag("insecure")) {
-    scfg.tls = net::TlsMode::kOff;
-    scfg.insecure = true;
-  }
+  const std::string tls = args.choice("tls", "auto", {"auto", "on", "off"});
+  scfg.insecure = args.flag("insecure");
+  if (scfg.insecure && tls == "on") throw UsageError("--insecure: not with --tls on");
+  scfg.tls = tls == "on" ? net::TlsMode::kOn
+             : tls == "off" || scfg.insecure ? net::TlsMode::kOff
+                                             : net::TlsMode::kAuto;
   scfg.log = [](const std::string& line) { std::cerr << "resident: " << line << std::endl; };
   const std::string key_path = args.str("key", net::default_key_path());
   bool created = false;

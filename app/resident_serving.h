@@ -14,7 +14,7 @@
 namespace bipedlab {
 
 // the server's config from the arguments; loads (or creates) the key. UsageError on bad input,
-// e.g. --tls with --insecure
+// e.g. --insecure with --tls on
 net::ServerConfig server_config(const Args& args, bool lockstep);
 
 // SCHED_FIFO for the control loop (--rt-priority P, default 40; 0: normal scheduling) and the

@@ -1,5 +1,6 @@
 // bench_net: the protocol's costs on loopback — stream jitter, command → state round trip, and
-// lockstep control steps per second over TCP against stepping the same loop in-process.
+// lockstep control steps per second over TCP, over TLS 1.3 (forced on loopback) and stepping
+// the same loop in-process, side by side.
 #include <algorithm>
 #include <chrono>
 #include <iostream>
@@ -19,6 +20,45 @@ double pct(std::vector<double> v, double p) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
   return v[static_cast<std::size_t>(p * static_cast<double>(v.size() - 1))];
+}
+
+// lockstep control steps per second through the protocol, plain or TLS
+double lockstep_rate(const std::string& key, int steps, net::TlsMode tls) {
+  EmbeddedServing serving;
+  serving.tls = tls;
+  EmbeddedRobot robot(key, true, 1, 0, "", nlohmann::json::object(), nullptr, serving);
+  net::ClientOptions o;
+  o.port = robot.port();
+  o.key = key;
+  o.tls = tls;
+  net::LockstepClient ctl(o);
+  if (!ctl.connect()) throw std::runtime_error(ctl.error());
+  ctl.send_mode(wire::MODE_GAIT);
+  wire::StateFrame s;
+  auto t0 = Clk::now();
+  for (int k = 0; k < steps; ++k)
+    if (!ctl.step(nullptr, 0, s)) throw std::runtime_error("step: " + ctl.error());
+  return steps / std::chrono::duration<double>(Clk::now() - t0).count();
+}
+
+// the same loop stepped in-process: the baseline
+double inprocess_rate(int steps) {
+  RobotDescription robot = RobotDescription::load(RobotDescription::default_path());
+  Gait gait = Gait::load(Gait::default_path(), robot);
+  sim::SimBackend b(robot, sim::RobotModel::load(sim::RobotModel::default_path(), robot),
+                    sim::SimConfig::load(sim::SimConfig::default_path()), 1,
+                    sim::Clock::kLockstep);
+  b.set_standing_posture(gait.postures[0]);
+  b.configure();
+  ResidentLoop loop(b, robot, gait, SupervisorConfig{}, true);
+  loop.start();
+  loop.post([](LoopContext& c) { c.supervisor.request_mode(Mode::kGait, c.time); });
+  LoopSnapshot snap;
+  auto t0 = Clk::now();
+  for (int k = 0; k < steps; ++k) loop.step(snap);
+  const double rate = steps / std::chrono::duration<double>(Clk::now() - t0).count();
+  loop.stop();
+  return rate;
 }
 }  // namespace
 
@@ -64,42 +104,18 @@ int main(int argc, char** argv) {
       report["roundtrip_p50_ms"] = pct(rtt, 0.5);
       report["roundtrip_p99_ms"] = pct(rtt, 0.99);
     }
-    // 3. lockstep steps per second: over TCP, then the same loop in-process
-    double tcp_rate = 0, local_rate = 0;
-    {
-      EmbeddedRobot robot(key, true);
-      net::ClientOptions o;
-      o.port = robot.port();
-      o.key = key;
-      net::LockstepClient ctl(o);
-      if (!ctl.connect()) throw std::runtime_error(ctl.error());
-      ctl.send_mode(wire::MODE_GAIT);
-      wire::StateFrame s;
-      auto t0 = Clk::now();
-      for (int k = 0; k < steps; ++k)
-        if (!ctl.step(nullptr, 0, s)) throw std::runtime_error("step: " + ctl.error());
-      tcp_rate = steps / std::chrono::duration<double>(Clk::now() - t0).count();
-    }
-    {
-      RobotDescription robot = RobotDescription::load(RobotDescription::default_path());
-      Gait gait = Gait::load(Gait::default_path(), robot);
-      sim::SimBackend b(robot, sim::RobotModel::load(sim::RobotModel::default_path(), robot),
-                        sim::SimConfig::load(sim::SimConfig::default_path()), 1,
-                        sim::Clock::kLockstep);
-      b.set_standing_posture(gait.postures[0]);
-      b.configure();
-      ResidentLoop loop(b, robot, gait, SupervisorConfig{}, true);
-      loop.start();
-      loop.post([](LoopContext& c) { c.supervisor.request_mode(Mode::kGait, c.time); });
-      LoopSnapshot snap;
-      auto t0 = Clk::now();
-      for (int k = 0; k < steps; ++k) loop.step(snap);
-      local_rate = steps / std::chrono::duration<double>(Clk::now() - t0).count();
-      loop.stop();
-    }
+    // 3. lockstep steps per second: in-process, plain TCP, TLS, then in-process again (the
+    // baseline on both sides of the protocol's runs, so that a drifting machine shows)
+    const double local_a = inprocess_rate(steps);
+    const double tcp_rate = lockstep_rate(key, steps, net::TlsMode::kOff);
+    const double tls_rate = lockstep_rate(key, steps, net::TlsMode::kOn);
+    const double local_rate = 0.5 * (local_a + inprocess_rate(steps));
     report["lockstep_tcp_steps_per_s"] = tcp_rate;
     report["lockstep_inprocess_steps_per_s"] = local_rate;
+    report["lockstep_tls_steps_per_s"] = tls_rate;
     report["protocol_cost_fraction"] = 1.0 - tcp_rate / local_rate;
+    report["protocol_cost_fraction_tls"] = 1.0 - tls_rate / local_rate;
+    report["tls_over_plain"] = tls_rate / tcp_rate;
     std::cerr << "stream: " << report["stream_rate_hz"].get<double>() << " Hz, jitter p50 "
               << report["stream_jitter_p50_ms"].get<double>() << " ms, p99 "
               << report["stream_jitter_p99_ms"].get<double>() << " ms, max "
@@ -108,9 +124,13 @@ int main(int argc, char** argv) {
               << "command -> state round trip: p50 " << report["roundtrip_p50_ms"].get<double>()
               << " ms, p99 " << report["roundtrip_p99_ms"].get<double>()
               << " ms (includes the wait for the next 10 ms control step)\n"
-              << "lockstep: " << tcp_rate << " steps/s over TCP, " << local_rate
-              << " steps/s in-process: the protocol costs " << 100.0 * (1.0 - tcp_rate / local_rate)
-              << " % (target < 25 %)\n";
+              << "lockstep: " << local_rate << " steps/s in-process, " << tcp_rate
+              << " over TCP, " << tls_rate << " over TLS 1.3\n"
+              << "  ratio to in-process: TCP " << tcp_rate / local_rate << ", TLS "
+              << tls_rate / local_rate << "; TLS / TCP " << tls_rate / tcp_rate << "\n"
+              << "  the protocol costs " << 100.0 * (1.0 - tcp_rate / local_rate)
+              << " % over TCP, " << 100.0 * (1.0 - tls_rate / local_rate)
+              << " % over TLS (target <= 25 %)\n";
     emit_report(report, args);
     return 0;
   } catch (const UsageError& e) {

@@ -6,14 +6,21 @@ Uses the same schema (net/proto/bipedlab.proto) through Debian's python3-protobu
 generates bipedlab_pb2.py into build/python. Run with Debian's interpreter:
 
     PYTHONPATH=build/python /usr/bin/python3 examples/python_client.py --port 7450 \
-        [--host 127.0.0.1] [--key ~/.config/bipedlab/key] [--frames 20] [--mode stand]
+        [--host 127.0.0.1] [--key ~/.config/bipedlab/key] [--frames 20] [--mode stand] [--tls]
+
+A resident speaks TLS 1.3 to every address that is not loopback (docs/protocol.md, "Transport
+security"), keyed by a PSK derived from the key file; --tls asks for it on loopback too (a
+resident started with --tls). Python's ssl module has no TLS 1.3 PSK before Python 3.13, so
+the TLS connection is `openssl s_client` (Debian's openssl package) relaying the bytes.
 """
 import argparse
 import hashlib
 import hmac
+import ipaddress
 import os
 import socket
 import struct
+import subprocess
 import sys
 import zlib
 
@@ -27,9 +34,49 @@ TYPES = {"Hello": 1, "ServerInfo": 2, "AuthResponse": 3, "Subscribe": 4, "Ack": 
 NAMES = {v: k for k, v in TYPES.items()}
 
 
+# the TLS 1.3 external PSK of a key: HMAC-SHA256(key, "bipedlab-tls13-psk-v1") (net/tls.h)
+PSK_LABEL = b"bipedlab-tls13-psk-v1"
+
+
+def tls_psk(key):
+    return hmac.new(key, PSK_LABEL, hashlib.sha256).digest()
+
+
+class TlsPipe:
+    """A TLS 1.3 connection with the key's PSK through `openssl s_client`: sendall/recv as a
+    socket's."""
+
+    def __init__(self, host, port, key):
+        self.proc = subprocess.Popen(
+            ["openssl", "s_client", "-connect", "%s:%d" % (host, port), "-tls1_3", "-quiet",
+             "-nocommands", "-psk", tls_psk(key).hex(), "-psk_identity", "bipedlab"],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+
+    def sendall(self, data):
+        self.proc.stdin.write(data)
+        self.proc.stdin.flush()
+
+    def recv(self, n):
+        data = os.read(self.proc.stdout.fileno(), n)
+        if not data:
+            err = self.proc.stderr.read().decode(errors="replace").strip().splitlines()
+            raise RuntimeError("TLS connection closed" + (": " + err[-1] if err else ""))
+        return data
+
+
+def is_loopback(host):
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return host == "localhost"
+
+
 class Connection:
-    def __init__(self, host, port):
-        self.sock = socket.create_connection((host, port), timeout=5)
+    def __init__(self, host, port, key, tls=False):
+        if tls or not is_loopback(host):
+            self.sock = TlsPipe(host, port, key)
+        else:
+            self.sock = socket.create_connection((host, port), timeout=5)
         self.buf = b""
         self.seq = 0
 
@@ -81,14 +128,16 @@ def main():
     ap.add_argument("--key", default=os.path.expanduser("~/.config/bipedlab/key"))
     ap.add_argument("--frames", type=int, default=20)
     ap.add_argument("--mode", default="stand", choices=["stop", "relax", "home", "stand", "gait"])
+    ap.add_argument("--tls", action="store_true", help="TLS on loopback too (resident --tls)")
     a = ap.parse_args()
 
-    c = Connection(a.host, a.port)
+    key = load_key(a.key)
+    c = Connection(a.host, a.port, key, a.tls)
     c.send("Hello", wire.Hello(protocol_version=VERSION, client_name="python_client.py"))
     info = wire.ServerInfo()
     info.ParseFromString(c.expect("ServerInfo"))
     print("robot %r (%s backend), session %d" % (info.robot_name, info.backend, info.session_id))
-    mac = hmac.new(load_key(a.key), info.nonce + struct.pack("<Q", info.session_id),
+    mac = hmac.new(key, info.nonce + struct.pack("<Q", info.session_id),
                    hashlib.sha256).digest()
     c.send("AuthResponse", wire.AuthResponse(hmac=mac))
     c.expect("Ack")
@@ -125,4 +174,8 @@ def main():
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except (RuntimeError, OSError) as e:
+        print("python_client.py: %s" % e, file=sys.stderr)
+        sys.exit(1)

@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # the Python example against a resident on the sim: it authenticates, prints joint angles and
-# has its mode command acknowledged
+# has its mode command acknowledged — plain on loopback, and over TLS 1.3 with the key's PSK
+# (a resident with --tls on, the example with --tls)
 set -u
 RESIDENT="$1"; PYDIR="$2"; EXAMPLE="$3"
-TMP="$(mktemp -d)"; trap 'kill $PID 2>/dev/null; wait $PID 2>/dev/null; rm -rf "$TMP"' EXIT
+TMP="$(mktemp -d)"; TPID=""
+trap 'kill $PID $TPID 2>/dev/null; wait $PID $TPID 2>/dev/null; rm -rf "$TMP"' EXIT
 printf '%064x\n' 0 | tr '0' 'c' >"$TMP/key"; chmod 600 "$TMP/key"
 "$RESIDENT" --port 0 --port-file "$TMP/port" --key "$TMP/key" --duration 60 --quiet &
 PID=$!
@@ -22,3 +24,17 @@ if PYTHONPATH="$PYDIR" /usr/bin/python3 "$EXAMPLE" --port "$(cat "$TMP/port")" -
   echo "a wrong key was accepted"; exit 1
 fi
 grep -q "authentication failed" "$TMP/out2" || { cat "$TMP/out2"; exit 1; }
+# over TLS: the same session, and a wrong key refused at the handshake
+"$RESIDENT" --port 0 --port-file "$TMP/tport" --key "$TMP/key" --duration 60 --quiet --tls on &
+TPID=$!
+for _ in $(seq 100); do [ -s "$TMP/tport" ] && break; sleep 0.05; done
+[ -s "$TMP/tport" ] || { echo "TLS resident did not start"; exit 1; }
+PYTHONPATH="$PYDIR" /usr/bin/python3 "$EXAMPLE" --port "$(cat "$TMP/tport")" --key "$TMP/key" \
+  --frames 10 --mode stand --tls >"$TMP/tout" 2>&1 || { cat "$TMP/tout"; echo "TLS session failed"; exit 1; }
+grep -q "mode stand acknowledged" "$TMP/tout" || { cat "$TMP/tout"; exit 1; }
+[ "$(grep -c 'knees=' "$TMP/tout")" -eq 10 ] || { cat "$TMP/tout"; exit 1; }
+if PYTHONPATH="$PYDIR" /usr/bin/python3 "$EXAMPLE" --port "$(cat "$TMP/tport")" --key "$TMP/bad" --frames 1 --tls >"$TMP/tout2" 2>&1; then
+  echo "a wrong key was accepted over TLS"; exit 1
+fi
+grep -q "TLS connection closed" "$TMP/tout2" || { cat "$TMP/tout2"; exit 1; }
+echo "python example: plain and TLS sessions, wrong keys refused"

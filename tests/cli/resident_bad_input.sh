@@ -19,6 +19,11 @@ expect fox_port_file "--foxglove-port-file: only with --foxglove" --port 0 --fox
 expect fox_bad_port "--foxglove: expected an integer in [0, 65535]" --port 0 --foxglove 70000 --duration 1
 expect fox_bad_listen "--foxglove: bad address 'nowhere'" --port 0 --foxglove 0 --foxglove-listen nowhere --duration 1
 expect fox_local "--foxglove: only when serving" --mode gait --lockstep --foxglove 0
+expect tls_bad "--tls: unknown value 'yes' (expected one of: auto, on, off)" --port 0 --tls yes --duration 1
+expect tls_insecure "--insecure: not with --tls on" --port 0 --tls on --insecure --duration 1
+expect plain_off_loopback "--listen: refusing to serve 0.0.0.0 without TLS" --listen 0.0.0.0 --port 0 --tls off --duration 1 --quiet
+expect tls_local "--tls: only when serving" --mode gait --lockstep --tls on
+expect rt_bad "--rt-priority: expected an integer in [0, 98]" --port 0 --rt-priority 99 --duration 1
 expect urdf_bad_out "--urdf: cannot create '/nonexistent/dir/r.urdf'" --describe --urdf /nonexistent/dir/r.urdf
 sed 's/"r_knee": 60/"r_knee": 140/' "$RES/gaits/initial.json" >"$TMP/gait_limit.json"
 sed 's/"timestep_s": 0.0025/"timestep_s": 0.003/' "$RES/robot/sim.json" >"$TMP/sim_dt.json"

@@ -5,3 +5,8 @@ target_compile_options(fuzz_wire PRIVATE -fsanitize=fuzzer)
 target_link_options(fuzz_wire PRIVATE -fsanitize=fuzzer)
 add_executable(make_fuzz_seeds make_seeds.cc)
 target_link_libraries(make_fuzz_seeds PRIVATE bipedlab_net)
+# the server's session state machine, on a lockstep resident with the simulated robot
+add_executable(fuzz_session fuzz_session.cc)
+target_link_libraries(fuzz_session PRIVATE bipedlab_net bipedlab_sim)
+target_compile_options(fuzz_session PRIVATE -fsanitize=fuzzer)
+target_link_options(fuzz_session PRIVATE -fsanitize=fuzzer)
