@@ -602,8 +602,7 @@ int dynamixel_main(const Args& args) {
 
 int main(int argc, char** argv) {
   try {
-    Args args(argc, argv,
-              {"describe", "json", "help", "lockstep", "quiet", "scan", "insecure"},
+    Args args(argc, argv, {"describe", "json", "help", "lockstep", "quiet", "scan", "insecure"},
               {"robot",
                "model",
                "report",

@@ -17,7 +17,7 @@ net::ServerConfig server_config(const Args& args, bool lockstep) {
   const std::string tls = args.choice("tls", "auto", {"auto", "on", "off"});
   scfg.insecure = args.flag("insecure");
   if (scfg.insecure && tls == "on") throw UsageError("--insecure: not with --tls on");
-  scfg.tls = tls == "on" ? net::TlsMode::kOn
+  scfg.tls = tls == "on"                     ? net::TlsMode::kOn
              : tls == "off" || scfg.insecure ? net::TlsMode::kOff
                                              : net::TlsMode::kAuto;
   scfg.log = [](const std::string& line) { std::cerr << "resident: " << line << std::endl; };

@@ -46,8 +46,7 @@ double inprocess_rate(int steps) {
   RobotDescription robot = RobotDescription::load(RobotDescription::default_path());
   Gait gait = Gait::load(Gait::default_path(), robot);
   sim::SimBackend b(robot, sim::RobotModel::load(sim::RobotModel::default_path(), robot),
-                    sim::SimConfig::load(sim::SimConfig::default_path()), 1,
-                    sim::Clock::kLockstep);
+                    sim::SimConfig::load(sim::SimConfig::default_path()), 1, sim::Clock::kLockstep);
   b.set_standing_posture(gait.postures[0]);
   b.configure();
   ResidentLoop loop(b, robot, gait, SupervisorConfig{}, true);
@@ -124,13 +123,12 @@ int main(int argc, char** argv) {
               << "command -> state round trip: p50 " << report["roundtrip_p50_ms"].get<double>()
               << " ms, p99 " << report["roundtrip_p99_ms"].get<double>()
               << " ms (includes the wait for the next 10 ms control step)\n"
-              << "lockstep: " << local_rate << " steps/s in-process, " << tcp_rate
-              << " over TCP, " << tls_rate << " over TLS 1.3\n"
+              << "lockstep: " << local_rate << " steps/s in-process, " << tcp_rate << " over TCP, "
+              << tls_rate << " over TLS 1.3\n"
               << "  ratio to in-process: TCP " << tcp_rate / local_rate << ", TLS "
               << tls_rate / local_rate << "; TLS / TCP " << tls_rate / tcp_rate << "\n"
-              << "  the protocol costs " << 100.0 * (1.0 - tcp_rate / local_rate)
-              << " % over TCP, " << 100.0 * (1.0 - tls_rate / local_rate)
-              << " % over TLS (target <= 25 %)\n";
+              << "  the protocol costs " << 100.0 * (1.0 - tcp_rate / local_rate) << " % over TCP, "
+              << 100.0 * (1.0 - tls_rate / local_rate) << " % over TLS (target <= 25 %)\n";
     emit_report(report, args);
     return 0;
   } catch (const UsageError& e) {

@@ -62,23 +62,22 @@ ProbeResult probe(const net::ClientOptions& opts, double seconds) {
   };
   const double span_s =
       arrival_ms.size() > 1 ? (arrival_ms.back() - arrival_ms.front()) / 1000.0 : 0.0;
-  r.report = {
-      {"command", "probe"},
-      {"host", opts.host},
-      {"port", opts.port},
-      {"seconds", seconds},
-      {"frames", frames},
-      {"rate_hz", span_s > 0 ? static_cast<double>(frames - 1) / span_s : 0.0},
-      {"jitter_p50_ms", percentile(jitter, 0.5)},
-      {"jitter_p99_ms", percentile(jitter, 0.99)},
-      {"jitter_max_ms", max_of(jitter)},
-      {"send_jitter_p50_ms", percentile(send_jitter, 0.5)},
-      {"send_jitter_p99_ms", percentile(send_jitter, 0.99)},
-      {"send_jitter_max_ms", max_of(send_jitter)},
-      {"dropped", gaps},
-      {"server_dropped", server_dropped},
-      {"latency_p50_ms", percentile(latency_ms, 0.5)},
-      {"latency_p99_ms", percentile(latency_ms, 0.99)}};
+  r.report = {{"command", "probe"},
+              {"host", opts.host},
+              {"port", opts.port},
+              {"seconds", seconds},
+              {"frames", frames},
+              {"rate_hz", span_s > 0 ? static_cast<double>(frames - 1) / span_s : 0.0},
+              {"jitter_p50_ms", percentile(jitter, 0.5)},
+              {"jitter_p99_ms", percentile(jitter, 0.99)},
+              {"jitter_max_ms", max_of(jitter)},
+              {"send_jitter_p50_ms", percentile(send_jitter, 0.5)},
+              {"send_jitter_p99_ms", percentile(send_jitter, 0.99)},
+              {"send_jitter_max_ms", max_of(send_jitter)},
+              {"dropped", gaps},
+              {"server_dropped", server_dropped},
+              {"latency_p50_ms", percentile(latency_ms, 0.5)},
+              {"latency_p99_ms", percentile(latency_ms, 0.99)}};
   r.ok = frames > 0;
   if (!r.ok) r.error = "no state frames received";
   return r;

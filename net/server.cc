@@ -150,14 +150,17 @@ class Server::Session : public std::enable_shared_from_this<Server::Session> {
     if (decoder_.buffered() == 0) {
       if (frame_armed_) frame_timer_.cancel();
       frame_armed_ = false;
+      ++frame_watch_;
       return;
     }
     if (frame_armed_ && !frame_completed) return;
     frame_armed_ = true;
     frame_timer_.expires_after(ms(srv_.cfg_.frame_timeout_s));
     auto self = shared_from_this();
-    frame_timer_.async_wait([self](const boost::system::error_code& ec) {
-      if (ec || self->closed_ || !self->frame_armed_) return;
+    // a wait that expired just as it was re-armed or cancelled is a stale watch: ignored
+    const std::uint64_t watch = ++frame_watch_;
+    frame_timer_.async_wait([self, watch](const boost::system::error_code& ec) {
+      if (ec || self->closed_ || watch != self->frame_watch_) return;
       char text[96];
       std::snprintf(text, sizeof text, "a frame stayed incomplete for %.1f s (%zu bytes)",
                     self->srv_.cfg_.frame_timeout_s, self->decoder_.buffered());
@@ -572,7 +575,7 @@ class Server::Session : public std::enable_shared_from_this<Server::Session> {
   std::deque<std::shared_ptr<std::string>> queue_;
   std::string nonce_;
   std::uint32_t out_seq_ = 0, last_seq_ = 0;
-  std::uint64_t dropped_ = 0;
+  std::uint64_t dropped_ = 0, frame_watch_ = 0;
   bool hello_ = false, authed_ = false, subscribed_ = false, stream_ = false, truth_ = false;
   bool writing_ = false, closing_ = false, closed_ = false;
   bool started_ = false, have_seq_ = false, frame_armed_ = false;

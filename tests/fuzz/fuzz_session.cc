@@ -16,6 +16,7 @@
 #include "core/gait.h"
 #include "core/resident_loop.h"
 #include "net/auth.h"
+#include "net/bipedlab.pb.h"
 #include "net/frame.h"
 #include "net/server.h"
 #include "sim/sim_backend.h"
@@ -138,7 +139,8 @@ void operate(Peer& p, FuzzedDataProvider& in) {
   switch (in.ConsumeIntegralInRange(0, 9)) {
     case 0: {
       wire::Hello h;
-      h.set_protocol_version(in.ConsumeIntegralInRange(0, 7) == 0 ? in.ConsumeIntegral<std::uint8_t>() : 1);
+      h.set_protocol_version(
+          in.ConsumeIntegralInRange(0, 7) == 0 ? in.ConsumeIntegral<std::uint8_t>() : 1);
       return send(p, in, MsgType::kHello, h.SerializeAsString());
     }
     case 1: {

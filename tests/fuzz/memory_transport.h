@@ -34,7 +34,9 @@ class MemoryTransport final : public Transport {
     boost::asio::post(io_, [h, n] { h({}, n); });
   }
   // the synchronous side is the lockstep client's, never a server session's
-  void start(boost::system::error_code& ec) override { ec = boost::asio::error::operation_not_supported; }
+  void start(boost::system::error_code& ec) override {
+    ec = boost::asio::error::operation_not_supported;
+  }
   std::size_t read_some(boost::asio::mutable_buffer, boost::system::error_code& ec) override {
     ec = boost::asio::error::operation_not_supported;
     return 0;
@@ -64,8 +66,8 @@ class MemoryTransport final : public Transport {
     pump();
   }
 
-  std::string written;             // everything the server sent
-  bool closed_by_server = false;   // close() was called
+  std::string written;            // everything the server sent
+  bool closed_by_server = false;  // close() was called
 
  private:
   void pump() {
