@@ -456,6 +456,8 @@ int serve(const Args& args) {
                            {"bad_messages", st.bad_messages.load()},
                            {"frames_sent", st.frames_sent.load()},
                            {"frames_dropped", st.frames_dropped.load()},
+                           {"tls_connections", st.tls_connections.load()},
+                           {"tls_failures", st.tls_failures.load()},
                            {"ok", loop.failure().empty()}};
   if (fox) report["foxglove"] = foxglove_report(*fox);
   if (!loop.failure().empty()) report["error"] = loop.failure();
@@ -585,6 +587,9 @@ int dynamixel_main(const Args& args) {
                            {"connections", st.connections.load()},
                            {"frames_sent", st.frames_sent.load()},
                            {"frames_dropped", st.frames_dropped.load()},
+                           {"bad_frames", st.bad_frames.load()},
+                           {"tls_connections", st.tls_connections.load()},
+                           {"tls_failures", st.tls_failures.load()},
                            {"hardware", backend.stats_json()},
                            {"ok", loop.failure().empty() && !backend.faulted()}};
   if (fox) report["foxglove"] = foxglove_report(*fox);

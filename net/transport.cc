@@ -4,87 +4,70 @@ namespace bipedlab::net {
 
 namespace asio = boost::asio;
 using asio::ip::tcp;
+using TlsStream = asio::ssl::stream<tcp::socket>;
 
 namespace {
 
-std::string peer_of(const tcp::socket& s) {
-  boost::system::error_code ec;
-  auto ep = s.remote_endpoint(ec);
-  return ec ? std::string() : ep.address().to_string();
+// what differs between plain TCP and TLS: the socket below, and the handshake
+tcp::socket& socket_of(tcp::socket& s) { return s; }
+tcp::socket& socket_of(TlsStream& s) { return s.next_layer(); }
+const tcp::socket& socket_of(const tcp::socket& s) { return s; }
+const tcp::socket& socket_of(const TlsStream& s) { return s.next_layer(); }
+
+void async_handshake(tcp::socket& s, bool, const Transport::Done& done) {
+  asio::post(s.get_executor(), [done] { done({}); });  // nothing to agree on
+}
+void async_handshake(TlsStream& s, bool server, const Transport::Done& done) {
+  s.async_handshake(server ? TlsStream::server : TlsStream::client, done);
+}
+void handshake(tcp::socket&, bool, boost::system::error_code& ec) { ec = {}; }
+void handshake(TlsStream& s, bool server, boost::system::error_code& ec) {
+  s.handshake(server ? TlsStream::server : TlsStream::client, ec);
 }
 
-class TcpTransport final : public Transport {
+// a Transport over a stream: a TCP socket or a TLS stream on one
+template <class Stream>
+class StreamTransport final : public Transport {
  public:
-  explicit TcpTransport(tcp::socket s) : sock_(std::move(s)) {}
-  void async_start(Done done) override {
-    asio::post(sock_.get_executor(), [done] { done({}); });
-  }
+  template <class... A>
+  StreamTransport(bool server, A&&... a) : s_(std::forward<A>(a)...), server_(server) {}
+  void async_start(Done done) override { async_handshake(s_, server_, done); }
   void async_read_some(asio::mutable_buffer b, Handler h) override {
-    sock_.async_read_some(b, std::move(h));
+    s_.async_read_some(b, std::move(h));
   }
   void async_write(asio::const_buffer b, Handler h) override {
-    asio::async_write(sock_, b, std::move(h));
+    asio::async_write(s_, b, std::move(h));
   }
-  void start(boost::system::error_code& ec) override { ec = {}; }
+  void start(boost::system::error_code& ec) override { handshake(s_, server_, ec); }
   std::size_t read_some(asio::mutable_buffer b, boost::system::error_code& ec) override {
-    return sock_.read_some(b, ec);
+    return s_.read_some(b, ec);
   }
   void write(asio::const_buffer b, boost::system::error_code& ec) override {
-    asio::write(sock_, b, ec);
+    asio::write(s_, b, ec);
   }
   void close() override {
     boost::system::error_code ec;
-    sock_.shutdown(tcp::socket::shutdown_both, ec);
-    sock_.close(ec);
+    socket_of(s_).shutdown(tcp::socket::shutdown_both, ec);
+    socket_of(s_).close(ec);
   }
-  bool is_open() const override { return sock_.is_open(); }
-  bool secure() const override { return false; }
-  std::string peer() const override { return peer_of(sock_); }
-
- private:
-  tcp::socket sock_;
-};
-
-class TlsTransport final : public Transport {
- public:
-  TlsTransport(tcp::socket s, asio::ssl::context& ctx, bool server)
-      : stream_(std::move(s), ctx), server_(server) {}
-  void async_start(Done done) override { stream_.async_handshake(role(), std::move(done)); }
-  void async_read_some(asio::mutable_buffer b, Handler h) override {
-    stream_.async_read_some(b, std::move(h));
-  }
-  void async_write(asio::const_buffer b, Handler h) override {
-    asio::async_write(stream_, b, std::move(h));
-  }
-  void start(boost::system::error_code& ec) override { stream_.handshake(role(), ec); }
-  std::size_t read_some(asio::mutable_buffer b, boost::system::error_code& ec) override {
-    return stream_.read_some(b, ec);
-  }
-  void write(asio::const_buffer b, boost::system::error_code& ec) override {
-    asio::write(stream_, b, ec);
-  }
-  void close() override {
+  bool is_open() const override { return socket_of(s_).is_open(); }
+  bool secure() const override { return !std::is_same<Stream, tcp::socket>::value; }
+  std::string peer() const override {
     boost::system::error_code ec;
-    stream_.next_layer().shutdown(tcp::socket::shutdown_both, ec);
-    stream_.next_layer().close(ec);
+    auto ep = socket_of(s_).remote_endpoint(ec);
+    return ec ? std::string() : ep.address().to_string();
   }
-  bool is_open() const override { return stream_.next_layer().is_open(); }
-  bool secure() const override { return true; }
-  std::string peer() const override { return peer_of(stream_.next_layer()); }
 
  private:
-  asio::ssl::stream_base::handshake_type role() const {
-    return server_ ? asio::ssl::stream_base::server : asio::ssl::stream_base::client;
-  }
-  asio::ssl::stream<tcp::socket> stream_;
+  Stream s_;
   bool server_;
 };
 
 }  // namespace
 
 std::shared_ptr<Transport> make_transport(tcp::socket sock, asio::ssl::context* tls, bool server) {
-  if (tls) return std::make_shared<TlsTransport>(std::move(sock), *tls, server);
-  return std::make_shared<TcpTransport>(std::move(sock));
+  if (tls) return std::make_shared<StreamTransport<TlsStream>>(server, std::move(sock), *tls);
+  return std::make_shared<StreamTransport<tcp::socket>>(server, std::move(sock));
 }
 
 }  // namespace bipedlab::net
