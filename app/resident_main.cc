@@ -61,6 +61,7 @@ Without --mode it serves the robot over TCP (docs/protocol.md) until SIGINT/SIGT
                       the sender gets P-1) with the memory locked; 0: normal scheduling. Where
                       the system refuses, normal scheduling (the start line says what it got)
   --rt-cpu N          serving in real time: pin the control loop and the sender to CPU N
+                      (default with --rt-priority > 0: the last CPU; -1: any)
   --mode MODE         run locally: gait (the initial gait), stand (hold p0), relax (torque off)
   --duration S        seconds of robot time to run (default 60 with --mode; serving: forever)
   --lockstep          step the simulation as fast as possible instead of in real time

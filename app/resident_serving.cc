@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <iostream>
+#include <thread>
 
 #include "core/config.h"
 #include "core/realtime.h"
@@ -33,9 +34,19 @@ net::ServerConfig server_config(const Args& args, bool lockstep) {
   return scfg;
 }
 
+namespace {
+// the default CPU of the real-time threads: the last one, when there are two or more (the loop
+// hands each step to the sender: on one CPU, without a wake-up across CPUs or a migration)
+int default_rt_cpu() {
+  const unsigned n = std::thread::hardware_concurrency();
+  return n >= 2 ? static_cast<int>(n) - 1 : -1;
+}
+}  // namespace
+
 RealtimeSetup::RealtimeSetup(const Args& args, bool lockstep)
     : priority_(static_cast<int>(args.integer("rt-priority", 40, 0, 98))),
-      cpu_(static_cast<int>(args.integer("rt-cpu", -1, 0, 1023))),
+      cpu_(static_cast<int>(
+          args.integer("rt-cpu", priority_ > 0 ? default_rt_cpu() : -1, -1, 1023))),
       lockstep_(lockstep) {}
 
 void RealtimeSetup::install(ResidentLoop& loop, net::ServerConfig& cfg) {

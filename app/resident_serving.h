@@ -18,7 +18,8 @@ namespace bipedlab {
 net::ServerConfig server_config(const Args& args, bool lockstep);
 
 // SCHED_FIFO for the control loop (--rt-priority P, default 40; 0: normal scheduling) and the
-// server's I/O thread, which sends the stream (P - 1), mlockall, and --rt-cpu N for both
+// server's I/O thread, which sends the stream (P - 1), mlockall, and both on one CPU (--rt-cpu
+// N; default the last CPU with real-time scheduling, -1: any)
 class RealtimeSetup {
  public:
   RealtimeSetup(const Args& args, bool lockstep);

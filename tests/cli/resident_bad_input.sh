@@ -24,6 +24,7 @@ expect tls_insecure "--insecure: not with --tls on" --port 0 --tls on --insecure
 expect plain_off_loopback "--listen: refusing to serve 0.0.0.0 without TLS" --listen 0.0.0.0 --port 0 --tls off --duration 1 --quiet
 expect tls_local "--tls: only when serving" --mode gait --lockstep --tls on
 expect rt_bad "--rt-priority: expected an integer in [0, 98]" --port 0 --rt-priority 99 --duration 1
+expect rt_cpu_bad "--rt-cpu: expected an integer in [-1, 1023]" --port 0 --rt-cpu -2 --duration 1
 expect urdf_bad_out "--urdf: cannot create '/nonexistent/dir/r.urdf'" --describe --urdf /nonexistent/dir/r.urdf
 sed 's/"r_knee": 60/"r_knee": 140/' "$RES/gaits/initial.json" >"$TMP/gait_limit.json"
 sed 's/"timestep_s": 0.0025/"timestep_s": 0.003/' "$RES/robot/sim.json" >"$TMP/sim_dt.json"
