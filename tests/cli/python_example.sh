@@ -4,8 +4,8 @@
 # (a resident with --tls on, the example with --tls)
 set -u
 RESIDENT="$1"; PYDIR="$2"; EXAMPLE="$3"
-TMP="$(mktemp -d)"; TPID=""
-trap 'kill $PID $TPID 2>/dev/null; wait $PID $TPID 2>/dev/null; rm -rf "$TMP"' EXIT
+TMP="$(mktemp -d)"; TPID=""; IPID=""
+trap 'kill $PID $TPID $IPID 2>/dev/null; wait $PID $TPID $IPID 2>/dev/null; rm -rf "$TMP"' EXIT
 printf '%064x\n' 0 | tr '0' 'c' >"$TMP/key"; chmod 600 "$TMP/key"
 "$RESIDENT" --port 0 --port-file "$TMP/port" --key "$TMP/key" --duration 60 --quiet &
 PID=$!
@@ -37,4 +37,13 @@ if PYTHONPATH="$PYDIR" /usr/bin/python3 "$EXAMPLE" --port "$(cat "$TMP/tport")" 
   echo "a wrong key was accepted over TLS"; exit 1
 fi
 grep -q "TLS connection closed" "$TMP/tout2" || { cat "$TMP/tout2"; exit 1; }
-echo "python example: plain and TLS sessions, wrong keys refused"
+# --insecure: plain everywhere, and said on every connection
+"$RESIDENT" --port 0 --port-file "$TMP/iport" --key "$TMP/key" --duration 60 --insecure 2>"$TMP/ierr" &
+IPID=$!
+for _ in $(seq 100); do [ -s "$TMP/iport" ] && break; sleep 0.05; done
+for _ in 1 2; do
+  PYTHONPATH="$PYDIR" /usr/bin/python3 "$EXAMPLE" --port "$(cat "$TMP/iport")" --key "$TMP/key" \
+    --frames 1 >/dev/null 2>&1 || { echo "insecure session failed"; exit 1; }
+done
+[ "$(grep -c 'INSECURE: plain connection from 127.0.0.1' "$TMP/ierr")" -eq 2 ] || { cat "$TMP/ierr"; echo "--insecure not said on every connection"; exit 1; }
+echo "python example: plain and TLS sessions, wrong keys refused, --insecure said on every connection"
