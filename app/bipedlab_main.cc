@@ -65,6 +65,7 @@ int cmd_probe(const Args& args) {
   const double seconds = args.number("seconds", 5.0, 0.1, 86400.0);
   RobotSpec spec;
   spec.key = load_key_arg(args);
+  spec.tls = tls_arg(args);
   spec.client_name = "bipedlab-probe";
   spec.lockstep = false;
   if (args.positional().size() >= 2) {
@@ -139,6 +140,10 @@ int gui(const Args& args, int argc, char** argv) {
   }
   if (args.has("report") || args.has("seconds") || args.flag("json"))
     throw UsageError("--report, --seconds and --json are options of --headless commands");
+  if (args.has("tls"))
+    throw UsageError(
+        "--tls: an option of --headless commands (the window reaches a resident with TLS unless "
+        "it is on loopback)");
   return ui::run_gui(argc, argv, o);
 }
 }  // namespace
@@ -149,6 +154,7 @@ int main(int argc, char** argv) {
               {"headless", "json", "help", "stats", "quiet", "gait-mode", "force", "realtime",
                "override-estimator", "no-baseline"},
               {"key",
+               "tls",
                "report",
                "seconds",
                "screenshot",

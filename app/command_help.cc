@@ -40,6 +40,9 @@ const char* kLogNote =
 const char* kOptions = R"(
 Options of every command:
   --key FILE          shared key file (default: ~/.config/bipedlab/key, created if missing)
+  --tls auto|on|off   how a resident is reached (--connect, probe HOST:PORT): TLS 1.3 keyed by
+                      the key file unless its address is loopback (auto), always (on: a resident
+                      started with --tls on), never (off); docs/protocol.md
   --report FILE       write the JSON report to FILE
   --json              print the JSON report on stdout as the last line
 Exit status: 0 done, 1 runtime failure, 2 bad input.

@@ -56,6 +56,11 @@ void write_plot(const PlotSpec& spec, const std::string& path, const Args& args)
 
 }  // namespace
 
+net::TlsMode tls_arg(const Args& args) {
+  const std::string t = args.choice("tls", "auto", {"auto", "on", "off"});
+  return t == "on" ? net::TlsMode::kOn : t == "off" ? net::TlsMode::kOff : net::TlsMode::kAuto;
+}
+
 std::string load_key_arg(const Args& args) {
   try {
     if (args.has("key")) return net::load_key(args.str("key", ""));
@@ -91,6 +96,7 @@ RobotSession::RobotSession(const Args& args, std::uint64_t seed, bool truth,
   RobotSpec spec;
   spec.connect = args.str("connect", "");
   spec.key = load_key_arg(args);
+  spec.tls = tls_arg(args);
   spec.ground_truth = truth;
   // --realtime: the embedded robot keeps its own 100 Hz clock (the experiment's learner then
   // runs its optimisation thread beside the control loop)

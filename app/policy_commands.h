@@ -19,6 +19,8 @@ class EmbeddedRobot;
 
 // the shared key from --key FILE (or the default key file); UsageError when unreadable
 std::string load_key_arg(const Args& args);
+// --tls auto|on|off: how a command reaches the resident of --connect (net/tls.h)
+net::TlsMode tls_arg(const Args& args);
 // --estimator FILE of a command whose embedded robot it configures: the file made absolute and
 // checked (ConfigError); "" without it. UsageError with --connect (a resident reads its own)
 std::string estimator_arg(const Args& args);

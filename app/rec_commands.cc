@@ -129,6 +129,7 @@ RobotSpec record_robot_spec(const Args& args, const RecordRequest& rq) {
   RobotSpec spec;
   spec.connect = args.str("connect", "");
   spec.key = load_key_arg(args);
+  spec.tls = tls_arg(args);
   spec.client_name = "bipedlab-record";
   spec.lockstep = !args.flag("realtime");
   spec.seed = rq.seed;

@@ -23,6 +23,7 @@ RobotHandle start_robot(const RobotSpec& spec) {
   if (!spec.connect.empty()) {
     if (!net::parse_host_port(spec.connect, h.client.host, h.client.port))
       throw UsageError("--connect: expected HOST:PORT, got '" + spec.connect + "'");
+    h.client.tls = spec.tls;
     h.source = spec.connect;
     return h;
   }

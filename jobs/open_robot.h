@@ -17,6 +17,9 @@ namespace bipedlab {
 struct RobotSpec {
   std::string connect;  // HOST:PORT of a resident; empty: the embedded simulated robot
   std::string key;      // the shared key (empty: the default key file, created if missing)
+  // TLS to a resident (net/tls.h): kAuto unless its address is loopback, kOn for one started
+  // with --tls on (the embedded robot is always plain, on loopback)
+  net::TlsMode tls = net::TlsMode::kAuto;
   std::string client_name = "bipedlab-learner";  // how the link introduces itself
   bool ground_truth = true;  // subscribe to the simulator's truth where the robot has one
   // the embedded robot only (a resident keeps its own clock, estimator and calibration)

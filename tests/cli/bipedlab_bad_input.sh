@@ -13,6 +13,8 @@ expect unknown_command "unknown command 'dance'" --headless dance
 expect bad_address "probe: expected HOST:PORT, got 'localhost'" --headless probe localhost
 expect bad_port "probe: expected HOST:PORT, got 'h:99999'" --headless probe h:99999
 expect bad_seconds "--seconds: expected a number in [0.1, 86400], got -1" --headless probe --seconds -1
+expect tls_bad "--tls: unknown value 'yes' (expected one of: auto, on, off)" --headless probe 127.0.0.1:1 --tls yes
+expect tls_window "--tls: an option of --headless commands" --tls on
 expect short_key "expected at least 32 hex digits" --headless probe --key "$TMP/shortkey"
 expect open_key "readable by group or others" --headless probe --key "$TMP/openkey"
 expect missing_key "/nonexistent/key: key file" --headless probe --key /nonexistent/key
