@@ -136,3 +136,59 @@ TEST(ActorResidual, ReadsTheHeadingItTracksFromTheWalksFirstStepAndHoldsItForRep
   EXPECT_LT((next(o) - expand_action(a.mean(learner_state(o, &h0)))).norm(), 1e-12);
   EXPECT_EQ(next(o), expand_action(a.mean(learner_state(o, &h0))));  // held
 }
+
+TEST(LearnedPolicyFile, CarriesItsHeadingMeasureAndItsSteeringAndRefusesAnUnknownMeasure) {
+  // a policy file as the experiment writes it: the actor's state says how its heading is
+  // measured, meta.steer how the walk steers (the initial policy's file has meta.steer alone)
+  InversePolicy p;
+  p.state = StateSet::kReduced;
+  p.net = Mlp({21, 4, 18});
+  p.net.init(1);
+  p.input = Standardizer::identity(21);
+  p.output = Standardizer::identity(18);
+  const int n = learner_state_dim(true);
+  GaussianActor a(n, 0, Eigen::VectorXd::Constant(8, -0.1), Eigen::VectorXd::Constant(8, 0.1),
+                  Eigen::VectorXd::Constant(8, 0.01), Standardizer::identity(n));
+  a.init(1, 0.0);
+  const std::string dir = ::testing::TempDir();
+  p.meta = {{"steer", {{"gain", 1.5}}}};
+  p.save(dir + "/steer-initial.json");
+  const LearnedPolicy initial = LearnedPolicy::load(dir + "/steer-initial.json");
+  EXPECT_FALSE(initial.actor);
+  EXPECT_EQ(initial.steer.gain, 1.5);
+  EXPECT_TRUE(initial.residuals());  // the steering alone
+  EXPECT_STREQ(initial.controller_name(), "inverse_prediction+steer");
+  p.actor = {{"actor", a.to_json()},
+             {"state_heading", true},
+             {"state", {{"heading", true}, {"dim", n}, {"heading_estimate", "attitude"}}}};
+  p.save(dir + "/steer-optimized.json");
+  const LearnedPolicy optimized = LearnedPolicy::load(dir + "/steer-optimized.json");
+  EXPECT_TRUE(optimized.actor);
+  EXPECT_EQ(optimized.heading_method, HeadingMethod::kAttitude);
+  EXPECT_EQ(optimized.steer.gain, 1.5);
+  EXPECT_STREQ(optimized.controller_name(), "inverse_prediction+actor+steer");
+  // without the keys: the rate's heading, no steering (the files of the rounds before)
+  p.meta = nlohmann::json::object();
+  p.actor["state"].erase("heading_estimate");
+  p.save(dir + "/plain.json");
+  const LearnedPolicy plain = LearnedPolicy::load(dir + "/plain.json");
+  EXPECT_EQ(plain.heading_method, HeadingMethod::kRate);
+  EXPECT_FALSE(plain.steer.enabled());
+  for (const auto& [where, bad] :
+       {std::pair<std::string, nlohmann::json>{"heading_estimate", "compass"},
+        std::pair<std::string, nlohmann::json>{"gain", -1}}) {
+    if (where == "gain") {
+      p.actor["state"]["heading_estimate"] = "attitude";
+      p.meta = {{"steer", {{"gain", bad}}}};
+    } else {
+      p.actor["state"]["heading_estimate"] = bad;
+    }
+    p.save(dir + "/bad.json");
+    try {
+      LearnedPolicy::load(dir + "/bad.json");
+      ADD_FAILURE() << where << " " << bad << " was taken";
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(where), std::string::npos) << e.what();
+    }
+  }
+}
