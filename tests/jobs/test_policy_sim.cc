@@ -1038,12 +1038,24 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   ExperimentConfig g3 = g1;  // + F's horizon doubled
   g3.learner.risk.gamma = 0.995;
   EXPECT_EQ(archived("fall-risk-g3.json").to_json().dump(), g3.to_json().dump());
-  // G3 is the shipped default.json since the fourteenth round
+  // the fifteenth round (docs/results/steering.md): G3 with the attitude's heading, + the
+  // steering, + an actor on q̇ alone
+  ExperimentConfig h1 = g3;
+  h1.heading_method = HeadingMethod::kAttitude;
+  EXPECT_EQ(archived("heading-h1.json").to_json().dump(), h1.to_json().dump());
+  ExperimentConfig h2 = h1;
+  h2.steer.gain = 1.0;
+  h2.steer.max_deg = 2.0;
+  EXPECT_EQ(archived("heading-h2.json").to_json().dump(), h2.to_json().dump());
+  ExperimentConfig h3 = h2;
+  h3.actor_inputs = {"qdot"};
+  EXPECT_EQ(archived("heading-h3.json").to_json().dump(), h3.to_json().dump());
+  // H1 is the shipped default.json since the fifteenth round
   EXPECT_EQ(
       ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/default.json")
           .to_json()
           .dump(),
-      g3.to_json().dump());
+      h1.to_json().dump());
 }
 
 TEST(Experiment, ARunStoredBeforeANewKeyResumesWhereTheKeyHoldsItsDefault) {
