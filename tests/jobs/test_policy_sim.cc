@@ -160,7 +160,7 @@ void IpSim::check_fall_advance() {
   const ResidualFactory tip = [] {
     return [calls = 0](const Observation&) mutable {
       JointVector d = JointVector::Zero();
-      if (++calls > 150) d.tail(12).setConstant(0.35);  // one call a control step
+      if (++calls > 150) d.tail(10).setConstant(0.35);  // the legs but their hip yaws
       return d;
     };
   };
