@@ -96,23 +96,6 @@ struct EvalKind {
   int falls = 0;
 };
 
-// what a learning episode adds to the learner's action at each control step, as make_residual
-// does for the tests' and the evaluation's walks: the steering's hip yaws
-struct EpisodeResidual {
-  EpisodeResidual(const SteerConfig& c, HeadingMethod m) : on(c.enabled()), steer(c) {
-    heading.method = m;
-  }
-  bool on;
-  HeadingHold steer;
-  HeadingTracker heading{};
-  long long calls = 0;
-  JointVector operator()(const Observation& o, const JointVector& du) {
-    if (!on) return du;
-    if (calls++ > 0) heading.add(o, kControlPeriod);
-    return du + steer.step(o, heading.heading, kControlPeriod);
-  }
-};
-
 double pct(double a, double b) { return a != 0 ? 100.0 * (b - a) / std::abs(a) : 0.0; }
 
 class ExperimentRun {
@@ -620,7 +603,9 @@ std::string ExperimentRun::run_episode(EpisodeRecord& er) {
   std::vector<Eigen::VectorXd> ep_x;  // the episode's learner steps, for critic_check
   std::vector<double> ep_r;
   Eigen::VectorXd mu_sum = Eigen::VectorXd::Zero(kActionDim);
-  EpisodeResidual walk(cfg_.steer, v_f.heading.method);
+  // the steering's hip yaws, on the heading the reward's filter tracks (as make_residual does
+  // for the tests' and the evaluation's walks: ψ = 0 at the standing start, each frame added)
+  HeadingHold steer(cfg_.steer);
   for (long long k = 0; k < episode_steps_ && learned_s_ < learn_end_ && !er.fell;) {
     if (stopped()) return kStopped;
     const Learner::Action a = learner.act(x);  // Alg. 2 line 7
@@ -629,7 +614,10 @@ std::string ExperimentRun::run_episode(EpisodeRecord& er) {
     double r_step = 0.0;
     int n = 0;
     for (; n < repeat && k < episode_steps_ && learned_s_ < learn_end_; ++n, ++k) {
-      const JointVector du_k = walk(o, du);               // with the steering's hip yaws
+      const JointVector du_k =
+          cfg_.steer.enabled()
+              ? JointVector(du + steer.step(o, v_f.heading.heading, kControlPeriod))
+              : du;
       const JointVector cmd = control.command(o, &du_k);  // line 9, eq. 5.10
       if (!link_.step(&cmd, f, &why)) {
         learner.finish_pending();

@@ -51,7 +51,7 @@ Residual make_residual(const ResidualSpec& spec) {
   const int repeat = std::max(1, spec.repeat);
   return [spec, w, repeat](const Observation& o) -> JointVector {
     // as the learning's SpeedFilter tracks it: ψ = 0 at the standing start's frame, then each
-    // step's yaw rate added before the action of that step
+    // step's frame added before the action of that step
     if (w->calls > 0) w->heading.add(o, kControlPeriod);
     JointVector du = w->steer.step(o, w->heading.heading, kControlPeriod);
     if (spec.actor) {

@@ -24,7 +24,8 @@ struct ResidualSpec {
 };
 
 // a walk's residual: the actor's mean over the learner's state (with the heading feature: the
-// fused yaw rate integrated from the walk's first step), held for `repeat` control steps,
+// heading turned since the walk's first step, measured by heading_method), held for `repeat`
+// control steps,
 // expanded to the joints (§5.4.1), plus the steering's hip yaws. One per standing start
 // (ResidualFactory): its heading and hold start with its first call.
 Residual make_residual(const ResidualSpec& spec);
@@ -42,7 +43,7 @@ struct LearnedPolicy {
   // make_residual of the file's actor and steering, a fresh one per standing start; empty
   // without either
   ResidualFactory residuals() const;
-  // "inverse_prediction" or "inverse_prediction+actor"
+  // "inverse_prediction", with "+actor" and "+steer" when the file has them
   const char* controller_name() const;
   // throws ConfigError naming the file and the field (wrong format, shape, an actor of the
   // wrong size, an action space other than this program's)
