@@ -415,6 +415,7 @@ std::vector<ConfigKeyDoc> ExperimentConfig::keys() {
   reward_keys().document(d, "learn.reward.", k);
   LearnerConfig::schema().document(d.learner, "learn.learner.", k);
   FallRiskConfig::schema().document(d.learner.risk, "learn.learner.risk.", k);
+  Td3Config::schema().document(d.learner.td3, "learn.learner.td3.", k);
   SteerConfig::schema().document(d.steer, "learn.steer.", k);
   eval_keys().document(d, "eval.", k);
   return k;

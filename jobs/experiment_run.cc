@@ -551,6 +551,7 @@ std::string ExperimentRun::learn() {
   res_.report["learner_mode"] = realtime_  ? "real_time"
                                 : overlap_ ? "lockstep_overlap"
                                            : "lockstep";
+  res_.report["learner_algorithm"] = cfg_.learner.algorithm;
   if (realtime_) learner_->start();
   if (cfg_.average_episodes > 0 && !resume_) average_.add(learner_->actor().params());
   if (cfg_.test_every > 0 && !resume_) {

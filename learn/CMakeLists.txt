@@ -15,6 +15,7 @@ add_library(bipedlab_learning STATIC
   rl_policy.cc
   steering.cc
   step_size.cc
+  td3.cc
 )
 target_link_libraries(bipedlab_learning PUBLIC bipedlab_core)
 bipedlab_warnings(bipedlab_learning)

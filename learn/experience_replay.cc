@@ -109,6 +109,25 @@ void ReplayBuffer::window(int i, int K, Window& w) const {
   w.last_terminal = flags_[std::size_t(pl)] & kTerminal;
 }
 
+void ReplayBuffer::batch(const std::vector<int>& idx, Batch& b) const {
+  const Eigen::Index n = Eigen::Index(idx.size());
+  b.X.resize(state_dim_, n);
+  b.Xn.resize(state_dim_, n);
+  b.U.resize(action_dim_, n);
+  b.r.resize(n);
+  b.terminal.resize(n);
+  for (Eigen::Index c = 0; c < n; ++c) {
+    const int i = idx[std::size_t(c)];
+    if (i < 0 || i >= size_) throw std::out_of_range("replay: index out of range");
+    const int p = phys(i);
+    b.X.col(c) = X_.col(p);
+    b.Xn.col(c) = Xn_.col(p);
+    b.U.col(c) = U_.col(p);
+    b.r[c] = r_[p];
+    b.terminal[c] = (flags_[std::size_t(p)] & kTerminal) ? 1.0 : 0.0;
+  }
+}
+
 int ReplayBuffer::draw_start(std::mt19937_64& rng) const {
   if (size_ < 1) throw std::logic_error("replay: draw from an empty database");
   return std::uniform_int_distribution<int>(0, size_ - 1)(rng);

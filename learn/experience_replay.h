@@ -64,6 +64,15 @@ class ReplayBuffer {
   };
   void window(int i, int K, Window& w) const;
 
+  // a minibatch of single samples (learn/td3.h), copied out of the ring: column c is the sample
+  // at logical index idx[c]; terminal 1 where it ended its episode in a fall (no bootstrap)
+  struct Batch {
+    Eigen::MatrixXd X, U, Xn;  // x_t, u_t, x_{t+1}
+    Eigen::VectorXd r, terminal;
+  };
+  // throws std::out_of_range on an index outside [0, size())
+  void batch(const std::vector<int>& idx, Batch& b) const;
+
   // uniform over the stored samples (Algorithm 1, line 10); size() must be > 0
   int draw_start(std::mt19937_64& rng) const;
 

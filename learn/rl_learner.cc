@@ -23,7 +23,8 @@ enum Stream : std::uint64_t {
   kCriticInit = 2,
   kNoise = 3,
   kReplay = 4,
-  kRiskInit = 5
+  kRiskInit = 5,
+  kTd3Init = 6
 };
 
 Eigen::VectorXd or_constant(const Eigen::VectorXd& v, int n, double c) {
@@ -95,6 +96,10 @@ const ConfigSection<LearnerConfig>& LearnerConfig::schema() {
           .other("critic_step", "object", "the critic's step sizes, as actor_step")
           .other("risk", "object",
                  "the fall-risk critic and its Lagrange multiplier (learn.learner.risk.*)")
+          .choice(
+              "algorithm", [](auto& c) -> auto& { return c.algorithm; }, {"acer", "td3"},
+              "the replay step: the thesis's ACER or TD3 on the same database (learn/td3.h)")
+          .other("td3", "object", "TD3's batch, Q networks and targets (learn.learner.td3.*)")
           .integer(
               "seed", [](auto& c) -> auto& { return c.seed; }, 0, 1LL << 53,
               "every random stream (an experiment sets it to its own seed)");
@@ -113,6 +118,14 @@ LearnerConfig LearnerConfig::from_config(const ConfigNode& n, LearnerConfig d) {
   if (n.has("actor_step")) d.actor_step = StepSizeConfig::from_config(n.at("actor_step"));
   if (n.has("critic_step")) d.critic_step = StepSizeConfig::from_config(n.at("critic_step"));
   if (n.has("risk")) d.risk = FallRiskConfig::from_config(n.at("risk"));
+  if (n.has("td3")) d.td3 = Td3Config::from_config(n.at("td3"));
+  if (d.algorithm == "td3")
+    for (const auto& [key, step] :
+         {std::pair<const char*, const StepSizeConfig*>{"actor_step", &d.actor_step},
+          {"critic_step", &d.critic_step}})
+      if (make_step_size(*step)->needs_gradient_at())
+        n.at(n.has(key) ? key : "algorithm")
+            .fail(std::string("td3 takes adam or constant step sizes (") + key + ")");
   return d;
 }
 
@@ -136,7 +149,8 @@ nlohmann::json LearnerConfig::to_json() const {
                       {"critic_input_mask", vec(critic_input_mask)},
                       {"actor_step", actor_step.to_json()},
                       {"critic_step", critic_step.to_json()},
-                      {"risk", risk.to_json()}};
+                      {"risk", risk.to_json()},
+                      {"td3", td3.to_json()}};
   schema().write(*this, j);
   return j;
 }
@@ -174,6 +188,14 @@ Learner::Learner(LearnerConfig cfg, const Standardizer& state_scaler)
     risk_.init(stream_seed(cfg_.seed, kRiskInit), cfg_.critic_output_gain);
     risk_step_ = make_step_size(cfg_.critic_step);
     multiplier_ = cfg_.risk.multiplier;
+  }
+  if (cfg_.algorithm == "td3") {
+    if (make_step_size(cfg_.actor_step)->needs_gradient_at())
+      throw std::invalid_argument("learner: td3 takes adam or constant step sizes");
+    td3_ = std::make_unique<Td3>(cfg_.td3, actor_, critic_, cfg_.risk.enabled(), cfg_.critic_step,
+                                 stream_seed(cfg_.seed, kTd3Init));
+  } else if (cfg_.algorithm != "acer") {
+    throw std::invalid_argument("learner: unknown algorithm '" + cfg_.algorithm + "'");
   }
   good_actor_ = actor_.params();
   good_critic_ = critic_.params();
@@ -280,6 +302,7 @@ void Learner::diverge(const std::string& why) {
 }
 
 bool Learner::replay_one() {
+  if (td3_) return replay_td3();
   std::lock_guard<std::mutex> learn(learn_mu_);
   double mu = 0.0;
   {
@@ -308,14 +331,50 @@ bool Learner::replay_one() {
     publish();
     return false;
   }
+  note_step(n, std::abs(info.D), std::abs(info.D_risk));
+  return true;
+}
+
+void Learner::note_step(long long n, double abs_D, double abs_D_risk) {
   const double avg = double(std::min<long long>(n, 1000));
-  mean_abs_D_ += (std::abs(info.D) - mean_abs_D_) / avg;
-  mean_abs_D_risk_ += (std::abs(info.D_risk) - mean_abs_D_risk_) / avg;
+  mean_abs_D_ += (abs_D - mean_abs_D_) / avg;
+  mean_abs_D_risk_ += (abs_D_risk - mean_abs_D_risk_) / avg;
   if (n % cfg_.backup_every == 0) {
     good_actor_ = actor_.params();
     good_critic_ = critic_.params();
     good_risk_ = risk_.params();
+    if (td3_) td3_->backup();
   }
+}
+
+// the td3 algorithm's replay step (learn/td3.h): a minibatch drawn uniformly, with replacement;
+// the Stats' D is the mean TD error Q_1 − y, |D| its mean absolute value
+bool Learner::replay_td3() {
+  std::lock_guard<std::mutex> learn(learn_mu_);
+  double mu = 0.0;
+  {
+    std::lock_guard<std::mutex> lk(db_mu_);
+    if (db_.size() == 0 || diverged_) return false;
+    batch_idx_.resize(std::size_t(cfg_.td3.batch));
+    for (int& i : batch_idx_) i = db_.draw_start(opt_rng_);
+    db_.batch(batch_idx_, batch_);  // copied: the control thread may add meanwhile
+    mu = multiplier_;
+  }
+  const bool actor_learns = replay_steps_ >= cfg_.actor_warmup;
+  const Td3Risk risk{cfg_.risk.gamma, mu};
+  const Td3StepInfo info = td3_->step(actor_, batch_, cfg_.acer.gamma, opt_rng_, *actor_step_,
+                                      actor_learns, cfg_.risk.enabled() ? &risk : nullptr);
+  const long long n = ++replay_steps_;
+  last_D_ = info.td_mean;
+  if (!info.finite || !actor_.params().allFinite() || !td3_->finite()) {
+    actor_.params() = good_actor_;
+    td3_->restore_backup();
+    diverge(std::string("td3: a loss or the weights are not finite at replay step ") +
+            std::to_string(n) + "; the last good parameters are kept");
+    publish();
+    return false;
+  }
+  note_step(n, info.td_abs, info.td_abs_risk);
   return true;
 }
 
@@ -456,7 +515,7 @@ Learner::Stats Learner::stats() const {
       s.control_steps > 0 ? double(s.replay_steps) / double(s.control_steps) : 0.0;
   std::lock_guard<std::mutex> learn(learn_mu_);
   s.actor_rate = actor_step_->rate();
-  s.critic_rate = critic_step_->rate();
+  s.critic_rate = td3_ ? td3_->q_rate() : critic_step_->rate();
   s.last_D = last_D_;
   s.mean_abs_D = mean_abs_D_;
   s.mean_abs_D_risk = mean_abs_D_risk_;
@@ -510,6 +569,7 @@ nlohmann::json Learner::to_json() const {
   if (cfg_.risk.enabled())
     j["risk"] = {
         {"critic", risk_.to_json()}, {"step", risk_step_->state_json()}, {"multiplier", mu}};
+  if (td3_) j["td3"] = td3_->to_json();
   return j;
 }
 
@@ -523,7 +583,7 @@ void Learner::save(const std::string& path) const {
 
 void Learner::load(const ConfigNode& n) {
   n.expect_keys({"format", "version", "config", "actor", "critic", "actor_step", "critic_step",
-                 "counters", "risk"});
+                 "counters", "risk", "td3"});
   if (n.string("format") != "bipedlab-learner")
     n.at("format").fail("expected \"bipedlab-learner\"");
   n.integer("version", 1, 1);
@@ -557,8 +617,12 @@ void Learner::load(const ConfigNode& n) {
   cn.expect_keys({"control_steps", "replay_steps"});
   const long long control = cn.integer("control_steps", 0, 1LL << 62);
   const long long replay = cn.integer("replay_steps", 0, 1LL << 62);
+  if (bool(td3_) != n.has("td3"))
+    n.fail(td3_ ? "no td3 critics ('td3'), the config's algorithm is td3"
+                : "td3 critics ('td3'), the config's algorithm is acer");
   if (running_) throw std::logic_error("learner: load while the optimisation thread runs");
   std::lock_guard<std::mutex> learn(learn_mu_);
+  if (td3_) td3_->load(n.at("td3"));  // its last: nothing changes when it throws
   actor_ = std::move(a);
   critic_ = std::move(c);
   actor_step_ = std::move(as);

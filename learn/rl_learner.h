@@ -21,6 +21,7 @@
 #include <random>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "core/config.h"
 #include "learn/acer.h"
@@ -28,6 +29,7 @@
 #include "learn/fall_risk.h"
 #include "learn/rl_policy.h"
 #include "learn/step_size.h"
+#include "learn/td3.h"
 
 namespace bipedlab {
 
@@ -83,6 +85,12 @@ struct LearnerConfig {
   // the fall-risk critic and its multiplier (learn/fall_risk.h; off by default): F has the
   // critic's size, inputs and step-size config
   FallRiskConfig risk;
+  // the replay step's algorithm: "acer" (the thesis's actor-critic with experience replay) or
+  // "td3" (learn/td3.h: twin Q critics on minibatches of the same database, the actor's mean as
+  // a deterministic policy; γ is acer's gamma, a replay step is one minibatch, the fall risk
+  // becomes a cost critic Q_f; the V critic stays untrained)
+  std::string algorithm = "acer";
+  Td3Config td3;
   std::uint64_t seed = 1;  // every random stream (initial weights, noise, i, K)
 
   // the scalar keys (not the dimensions or a_min/a_max/σ, which the caller sets):
@@ -188,7 +196,9 @@ class Learner {
 
  private:
   bool replay_one();  // one replay step; false if none could be done
-  void publish();     // refresh the acting snapshot
+  bool replay_td3();  // replay_one with the td3 algorithm
+  void note_step(long long n, double abs_D, double abs_D_risk);  // D's averages, backups
+  void publish();                                                // refresh the acting snapshot
   void diverge(const std::string& why);
   void thread_main();
   void batch_main();  // the overlap worker
@@ -202,6 +212,9 @@ class Learner {
   Eigen::VectorXd good_actor_, good_critic_, good_risk_;
   std::unique_ptr<StepSize> actor_step_, critic_step_, risk_step_;
   Acer acer_;
+  std::unique_ptr<Td3> td3_;  // the td3 algorithm's critics (null: acer)
+  std::vector<int> batch_idx_;
+  ReplayBuffer::Batch batch_;
   std::mt19937_64 opt_rng_;
   ReplayBuffer::Window window_;
   double last_D_ = 0.0, mean_abs_D_ = 0.0, mean_abs_D_risk_ = 0.0;

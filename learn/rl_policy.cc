@@ -296,6 +296,23 @@ void GaussianActor::add_grad_log_density(const Mlp::Workspace& ws, Eigen::Index 
   apply_weight_mask(grad);  // every term added to grad is masked, so masking the sum is exact
 }
 
+Eigen::MatrixXd GaussianActor::means(const Eigen::MatrixXd& X, Mlp::Workspace& ws) const {
+  const Eigen::MatrixXd& Y = net_.forward(inputs(X), ws);
+  Eigen::MatrixXd M(action_dim(), X.cols());
+  for (Eigen::Index c = 0; c < X.cols(); ++c) M.col(c) = mean_of(Y.col(c));
+  return M;
+}
+
+void GaussianActor::add_grad_mean(Mlp::Workspace& ws, const Eigen::MatrixXd& G,
+                                  Eigen::Ref<Eigen::VectorXd> grad) const {
+  // ∂μ/∂y = h (linear) or h ⊙ (1 − tanh² y) (tanh), per column
+  const Eigen::MatrixXd& Y = ws.act.back();
+  Eigen::MatrixXd dY = G.array().colwise() * half_.array();
+  if (output_ == ActorOutput::kTanh) dY.array() *= 1.0 - Y.array().tanh().square();
+  net_.backward(ws, dY, grad);
+  apply_weight_mask(grad);
+}
+
 nlohmann::json GaussianActor::to_json() const {
   nlohmann::json j = {{"net", net_.to_json()},
                       {"scaler", scaler_.to_json()},

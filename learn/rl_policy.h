@@ -113,6 +113,13 @@ class GaussianActor {
                             double weight, Eigen::Ref<Eigen::VectorXd> grad,
                             Mlp::Workspace& scratch) const;
 
+  // batched μ of the columns of X (action_dim × B); leaves the forward pass in ws
+  Eigen::MatrixXd means(const Eigen::MatrixXd& X, Mlp::Workspace& ws) const;
+  // after means(X, ws): grad += Σ_c J_μ(x_c)ᵀ G.col(c) with J_μ = ∂μ/∂θ, one backward pass of the
+  // batch (the deterministic policy gradient's chain rule, learn/td3.h)
+  void add_grad_mean(Mlp::Workspace& ws, const Eigen::MatrixXd& G,
+                     Eigen::Ref<Eigen::VectorXd> grad) const;
+
   // {"net":..., "scaler":..., "a_min":[..], "a_max":[..], "sigma":[..]} (+ "input_mask": [..],
   // "weight_mask": [[..] per output], "noise": "state_dependent", "output": "tanh" when set)
   nlohmann::json to_json() const;

@@ -622,6 +622,49 @@ TEST(Experiment, LockstepWithOverlapReplaysBesideTheWalkingAndIsDeterministic) {
   EXPECT_EQ(j["replay_steps"].get<long long>(), 5 * samples - 10) << samples << " samples";
 }
 
+TEST(Experiment, TheTd3LearnerRunsTheExperimentBesideTheWalkingWithTheSameBitsTwice) {
+  // learn.learner.algorithm "td3" (learn/td3.h) with its cost critic, overlapped: two runs of
+  // the seed walk the same episodes, one minibatch per learner step once the database holds
+  // min_replay_size samples, and the policy file's actor is the learner's
+  const ExperimentConfig parsed = ExperimentConfig::parse(R"({
+    "seed": 4,
+    "record": {"cycles": 2, "runs": 1},
+    "fit": {"augment": 0, "mse": 3},
+    "check_s": 3,
+    "learn": {"minutes": 0.5, "episode_s": 5, "action_repeat": 10, "actor_inputs": ["qdot"],
+              "test_every": 0,
+              "learner": {"algorithm": "td3", "cap": 1, "ramp": 1, "min_replay_size": 20,
+                          "actor_hidden": 0, "overlap": true,
+                          "actor_step": {"method": "adam", "rate": 0.001},
+                          "critic_step": {"method": "adam", "rate": 0.001},
+                          "td3": {"batch": 16, "hidden": 32},
+                          "risk": {"gamma": 0.9, "target": 0.001}}},
+    "eval": {"short_s": 3, "long_s": 3}})",
+                                                          "td3.json");
+  std::vector<ExperimentResult> runs;
+  for (int run = 0; run < 2; ++run) {
+    Sim s(parsed.seed);
+    const RobotDescription robot = s.robot->robot();
+    const Gait gait = Gait::load(Gait::default_path(), robot);
+    runs.push_back(run_experiment(*s.link, robot, gait, parsed));
+    ASSERT_TRUE(runs.back().ok) << runs.back().error;
+  }
+  const nlohmann::json& j = runs[0].report;
+  EXPECT_EQ(j["learner_algorithm"], "td3");
+  ASSERT_EQ(runs[0].episodes.size(), runs[1].episodes.size());
+  long long samples = 0;
+  for (std::size_t e = 0; e < runs[0].episodes.size(); ++e) {
+    EXPECT_EQ(runs[0].episodes[e].reward_sum, runs[1].episodes[e].reward_sum) << e;
+    EXPECT_EQ(runs[0].episodes[e].mean_abs_D, runs[1].episodes[e].mean_abs_D) << e;
+    samples += (runs[0].episodes[e].steps + 9) / 10;
+  }
+  EXPECT_EQ(j["speed_optimized_cm_s"], runs[1].report["speed_optimized_cm_s"]);
+  EXPECT_EQ(j["replay_steps"].get<long long>(), samples - 19) << samples << " samples";
+  // the optimized policy carries the actor the learner's steps moved (its test episodes chose it)
+  EXPECT_FALSE(runs[0].policy.actor.is_null());
+  EXPECT_EQ(runs[0].policy.actor.dump(), runs[1].policy.actor.dump());
+}
+
 TEST(Experiment, TheTestsWalkThePolyakAverageOfTheActorsAtTheEpisodeEnds) {
   // learn.average_episodes 3: after each episode the learning actor's weights (the checkpoint's
   // learner) join an average, the mean of the first three then an exponential average of weight
