@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "app/command_help.h"
+#include "app/identify_commands.h"
 #include "app/policy_commands.h"
 #include "app/rec_commands.h"
 #include "core/cli.h"
@@ -196,7 +197,12 @@ int main(int argc, char** argv) {
                "robots",
                "threads",
                "mcap-encoding",
-               "mcap-compression"});
+               "mcap-compression",
+               "params",
+               "routine",
+               "sim-config",
+               "evaluations",
+               "plot"});
     if (args.flag("help")) return help(args);
     if (!args.flag("headless")) return gui(args, argc, argv);
     if (args.flag("stats")) throw UsageError("--stats: only with --screenshot");
@@ -214,6 +220,12 @@ int main(int argc, char** argv) {
     if (cmd == "replay-estimator") return cmd_replay_estimator(args);
     if (cmd == "log-info") return cmd_log_info(args);
     if (cmd == "config-keys") return cmd_config_keys(args);
+    if (cmd == "identify-routine") return cmd_identify_routine(args);
+    if (cmd == "identify")
+      return cmd_identify(args,
+                          [](const PlotSpec& spec, const std::string& path, std::string* why) {
+                            return ui::save_plot_png(spec, path, why);
+                          });
     if (cmd == "sweep")
       return cmd_sweep(args, [](const PlotSpec& spec, const std::string& path, std::string* why) {
         return ui::save_plot_png(spec, path, why);

@@ -139,6 +139,29 @@ const std::vector<CommandHelp> kCommands = {
     {"log-info", R"(  log-info LOG        the log's header, record counts and where it ends
 )",
      "bipedlab --headless log-info walk.blog"},
+    {"identify-routine",
+     R"(  identify-routine --out FILE.blog  record the identification routine (a hold, arm steps and
+                      sweeps in the air, squats and sways, steps of the gait: ~18 s) for identify
+      --routine FILE  the routine (default resources/identify/routine.json)
+      --connect HOST:PORT  a resident (default: an embedded simulated robot, lockstep, --seed N)
+      --sim-config FILE  the embedded robot's sim.json, or a merge patch on it
+      --realtime      the embedded robot in real time instead of lockstep
+)",
+     "bipedlab --headless identify-routine --out routine.blog"},
+    {"identify",
+     R"(  identify LOG        fit the simulator's parameters to a recorded routine: replay its servo
+                      commands on the sim, CMA-ES on the residuals of joint positions, loads,
+                      speeds, IMU and touch; standard errors, poorly determined parameters said
+                      (docs/identify.md)
+      --params LIST   of strength_scale, compliance_slope, punch, speed_lag_s, friction_scale,
+                      mass_scale, overload_time_s (default strength_scale,compliance_slope,
+                      speed_lag_s)
+      --out FILE      the whole sim.json with the fitted values (bipedlab-resident --sim-config)
+      --plot FILE.png recorded vs simulated joint traces   --sim-config FILE: the start values
+      --threads N     simulations at once (default 2)   --evaluations N (default 240)
+      --routine FILE  the routine the log was recorded with
+)",
+     "bipedlab --headless identify routine.blog --out sim-fit.json --json"},
     {"sweep",
      R"(  sweep FILE --out DIR  the configurations × seeds of a sweep file, as experiments, across the
                       Open MPI ranks: mpirun -np N bipedlab --headless sweep FILE --out DIR

@@ -11,6 +11,7 @@ add_library(bipedlab_core STATIC
   cli.cc
   config.cc
   config_schema.cc
+  cmaes.cc
   kinematics.cc
   observation.cc
   realtime.cc

@@ -22,6 +22,11 @@ add_library(bipedlab_jobs STATIC
   open_robot.cc
   policy_jobs.cc
   recording_link.cc
+  identify.cc
+  identify_log.cc
+  identify_params.cc
+  identify_replay.cc
+  identify_routine.cc
 )
 target_link_libraries(bipedlab_jobs PUBLIC bipedlab_robot bipedlab_learning bipedlab_core
                       bipedlab_sim bipedlab_net bipedlab_rec bipedlab_db)

@@ -25,7 +25,7 @@ bipedlab_test(test_core
   SOURCES core/test_ax12.cc core/test_robot_description.cc core/test_kinematics.cc
           core/test_config.cc core/test_gait.cc core/test_backend_types.cc
           core/test_supervisor.cc core/test_estimator.cc core/test_calibration.cc
-          core/test_calibration_procedure.cc core/test_robot_tree.cc
+          core/test_calibration_procedure.cc core/test_robot_tree.cc core/test_cmaes.cc
   LIBS bipedlab_core LABELS unit)
 
 # learn/: networks, trainer, policies, actor-critic

@@ -31,3 +31,11 @@ add_dependencies(test_evaluate bipedlab)
 bipedlab_test(test_robot_variation
   SOURCES test_robot_variation.cc
   LIBS bipedlab_jobs LABELS integration TIMEOUT 120)
+# identify (docs/identify.md): the routine recorded on a hidden robot, identified back; logs
+# unfit for identification refused
+bipedlab_test(test_identify
+  SOURCES test_identify.cc
+  LIBS bipedlab_jobs LABELS integration TIMEOUT 300)
+bipedlab_test(test_identify_units
+  SOURCES test_identify_units.cc
+  LIBS bipedlab_jobs LABELS unit)
