@@ -202,7 +202,8 @@ int main(int argc, char** argv) {
                "routine",
                "sim-config",
                "evaluations",
-               "plot"});
+               "plot",
+               "overlay"});
     if (args.flag("help")) return help(args);
     if (!args.flag("headless")) return gui(args, argc, argv);
     if (args.flag("stats")) throw UsageError("--stats: only with --screenshot");

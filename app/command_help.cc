@@ -155,8 +155,9 @@ const std::vector<CommandHelp> kCommands = {
                       (docs/identify.md)
       --params LIST   of strength_scale, compliance_slope, punch, speed_lag_s, friction_scale,
                       mass_scale, overload_time_s (default strength_scale,compliance_slope,
-                      speed_lag_s)
+                      speed_lag_s,friction_scale,mass_scale)
       --out FILE      the whole sim.json with the fitted values (bipedlab-resident --sim-config)
+      --overlay FILE  only the fitted values, a merge patch on sim.json (an evaluation condition)
       --plot FILE.png recorded vs simulated joint traces   --sim-config FILE: the start values
       --threads N     simulations at once (default 2)   --evaluations N (default 240)
       --routine FILE  the routine the log was recorded with

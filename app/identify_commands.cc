@@ -109,7 +109,7 @@ namespace {
 
 // the identify request from the command line; bad input (exit 2) when it does not fit
 struct IdentifyRequest {
-  std::string log, out, plot;
+  std::string log, out, overlay, plot;
   IdentifyOptions opt;
   nlohmann::json base_overlay;
 };
@@ -127,8 +127,10 @@ IdentifyRequest identify_request(const Args& args) {
   rq.opt.seed = static_cast<std::uint64_t>(args.integer("seed", 1, 0, 1LL << 62));
   rq.base_overlay = sim_overlay_arg(args);
   rq.out = args.str("out", "");
+  rq.overlay = args.str("overlay", "");
   rq.plot = args.str("plot", "");
   if (args.has("out")) check_output("out", rq.out);
+  if (args.has("overlay")) check_output("overlay", rq.overlay);
   if (args.has("plot")) check_output("plot", rq.plot);
   return rq;
 }
@@ -219,6 +221,10 @@ int cmd_identify(const Args& args, const PlotWriter& png) {
   if (!rq.out.empty()) {
     std::ofstream(rq.out) << fitted_file(rq.base_overlay, r, rq.log).dump(2) << "\n";
     report["out"] = rq.out;
+  }
+  if (!rq.overlay.empty()) {
+    std::ofstream(rq.overlay) << r.overlay.dump(2) << "\n";
+    report["overlay_file"] = rq.overlay;
   }
   if (!rq.plot.empty()) {
     std::string why;

@@ -67,11 +67,15 @@ std::vector<double> parallel(const std::function<double(std::size_t)>& f, std::s
 
 // the cost's Gauss-Newton curvature A (half its Hessian) from the residuals' sensitivities J at
 // a point (one matrix per signal, rows samples, columns parameters): the cost is the mean over
-// the G signals of log(mean square), so A = Σ_g J_gᵀJ_g / (G n_g MS_g)
+// the G signals of log(mean square), so A = Σ_g J_gᵀJ_g / (G n_g MS_g). The touch and the
+// accelerometer are left out: their residuals jump with the contacts' details (a touch flips a
+// cycle early, an impact peak moves), so their differences are not smooth sensitivities and
+// would make the parameters look better separated than they are
 Eigen::MatrixXd curvature(const std::vector<Eigen::MatrixXd>& J, const Residuals& at) {
   const Eigen::Index p = J[0].cols();
   Eigen::MatrixXd A = Eigen::MatrixXd::Zero(p, p);
   for (std::size_t g = 0; g < static_cast<std::size_t>(kSignals); ++g) {
+    if (g == kTouch || g == kAccel) continue;
     const auto& r = at.r[g];
     if (r.empty() || J[g].rows() == 0) continue;
     const double n = static_cast<double>(r.size());
@@ -242,6 +246,7 @@ void fitted_params(const Problem& pb, const IdentifyOptions& opt, const sim::Sim
     out.params.push_back(fp);
   }
   out.overlay = param_overlay(opt.params, values);
+  out.overlay["servo"]["voltage"] = pb.base.voltage;  // the fit's: the log's servo supply
 }
 
 Eigen::MatrixXd correlation_of(const Eigen::MatrixXd& cov) {

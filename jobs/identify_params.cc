@@ -27,7 +27,9 @@ const std::vector<IdentParam>& ident_params() {
   return kParams;
 }
 
-std::string default_ident_params() { return "strength_scale,compliance_slope,speed_lag_s"; }
+std::string default_ident_params() {
+  return "strength_scale,compliance_slope,speed_lag_s,friction_scale,mass_scale";
+}
 
 std::vector<IdentParam> parse_ident_params(const std::string& list) {
   std::vector<IdentParam> out;

@@ -13,6 +13,7 @@
 #include "jobs/identify.h"
 #include "jobs/open_robot.h"
 #include "jobs/recording_link.h"
+#include "sim/gait_run.h"
 
 using namespace bipedlab;
 
@@ -60,6 +61,18 @@ std::string refusal(const Recorded& r) {
     return e.what();
   }
   return "";
+}
+
+// the initial gait's speed over 30 s on a simulated robot with this overlay (seed 5)
+double gait_speed(const Recorded& r, const nlohmann::json& overlay) {
+  const auto model = sim::RobotModel::load(sim::RobotModel::default_path(), r.robot);
+  sim::SimBackend sim(r.robot, model, sim::SimConfig::load(sim::SimConfig::default_path(), overlay),
+                      5, sim::Clock::kLockstep);
+  EXPECT_EQ(sim.configure(), Result::kOk);
+  const sim::GaitRunResult g =
+      sim::run_gait(sim, r.robot, Gait::load(Gait::default_path(), r.robot), 30.0, 5);
+  EXPECT_EQ(g.falls, 0);
+  return g.speed_cm_s;
 }
 
 const FittedParam& param(const IdentifyResult& r, const std::string& name) {
@@ -132,5 +145,11 @@ TEST(Identify, RecoversAHiddenRobotsServoAndContactParameters) {
   EXPECT_LT(res.after.rms[kGyro], 1.5);
   EXPECT_LT(res.after.rms[kLoad], 0.5 * res.before.rms[kLoad]);
   EXPECT_LT(res.after.cost, res.before.cost);
+  // the gait walks on the identified robot as on the hidden one (within 10 %), where the
+  // nominal sim.json is off by more than that
+  const double hidden_v = gait_speed(r, hidden), fitted_v = gait_speed(r, res.overlay),
+               nominal_v = gait_speed(r, nlohmann::json::object());
+  EXPECT_LT(std::fabs(fitted_v - hidden_v) / hidden_v, 0.10) << fitted_v << " vs " << hidden_v;
+  EXPECT_GT(std::fabs(nominal_v - hidden_v) / hidden_v, 0.10) << nominal_v << " vs " << hidden_v;
   std::remove(r.path.c_str());
 }
