@@ -153,9 +153,10 @@ const std::vector<CommandHelp> kCommands = {
                       commands on the sim, CMA-ES on the residuals of joint positions, loads,
                       speeds, IMU and touch; standard errors, poorly determined parameters said
                       (docs/identify.md)
-      --params LIST   of strength_scale, compliance_slope, punch, speed_lag_s, friction_scale,
-                      mass_scale, overload_time_s (default strength_scale,compliance_slope,
-                      speed_lag_s,friction_scale,mass_scale)
+      --params LIST   of strength_scale, strength_arms|hips|knees|ankles (a joint group's, on
+                      top of strength_scale), compliance_slope, punch, speed_lag_s,
+                      friction_scale, mass_scale, overload_time_s (default strength_scale,
+                      compliance_slope,speed_lag_s,friction_scale,mass_scale)
       --out FILE      the whole sim.json with the fitted values (bipedlab-resident --sim-config)
       --overlay FILE  only the fitted values, a merge patch on sim.json (an evaluation condition)
       --plot FILE.png recorded vs simulated joint traces   --sim-config FILE: the start values

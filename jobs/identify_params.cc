@@ -10,18 +10,27 @@ namespace bipedlab {
 
 const std::vector<IdentParam>& ident_params() {
   static const std::vector<IdentParam> kParams = {
-      {"strength_scale", "servo", 0.5, 1.5, false, 0.05, 0.05, true,
+      {"strength_scale", "/servo/strength_scale", 0.5, 1.5, false, 0.05, 0.05, true,
        "the servos' stall torque against the AX-12+ datasheet's"},
-      {"compliance_slope", "servo", 8, 128, true, 4, 4, false,
+      {"strength_arms", "/servo/group_strength/arms", 0.5, 1.5, false, 0.05, 0.05, true,
+       "the arm servos' strength on top of strength_scale"},
+      {"strength_hips", "/servo/group_strength/hips", 0.5, 1.5, false, 0.05, 0.05, true,
+       "the hip servos' strength on top of strength_scale"},
+      {"strength_knees", "/servo/group_strength/knees", 0.5, 1.5, false, 0.05, 0.05, true,
+       "the knee servos' strength on top of strength_scale"},
+      {"strength_ankles", "/servo/group_strength/ankles", 0.5, 1.5, false, 0.05, 0.05, true,
+       "the ankle servos' strength on top of strength_scale"},
+      {"compliance_slope", "/servo/compliance_slope", 8, 128, true, 4, 4, false,
        "units over which the servos' drive ramps to full (stiffness near the goal)"},
-      {"punch", "servo", 0, 128, true, 8, 8, false, "the servos' minimum drive outside the margin"},
-      {"speed_lag_s", "servo", 0.0, 0.3, false, 0.01, 0.01, false,
+      {"punch", "/servo/punch", 0, 128, true, 8, 8, false,
+       "the servos' minimum drive outside the margin"},
+      {"speed_lag_s", "/servo/speed_lag_s", 0.0, 0.3, false, 0.01, 0.01, false,
        "how old the present-speed reading is (a 10 ms grid: profiled by shifting)"},
-      {"friction_scale", "physics", 0.3, 2.0, false, 0.1, 0.1, true,
+      {"friction_scale", "/physics/friction_scale", 0.3, 2.0, false, 0.1, 0.1, true,
        "the floor's (and soles') friction against the model's"},
-      {"mass_scale", "physics", 0.7, 1.4, false, 0.05, 0.05, true,
+      {"mass_scale", "/physics/mass_scale", 0.7, 1.4, false, 0.05, 0.05, true,
        "the bodies' masses and inertias against the model's"},
-      {"overload_time_s", "servo", 0.2, 5.0, false, 0.2, 0.2, false,
+      {"overload_time_s", "/servo/overload_time_s", 0.2, 5.0, false, 0.2, 0.2, false,
        "continuous saturation before a servo's overload error"},
   };
   return kParams;
@@ -53,46 +62,49 @@ std::vector<IdentParam> parse_ident_params(const std::string& list) {
   return out;
 }
 
-double get_param(const sim::SimConfig& c, const IdentParam& p) {
-  const std::string n = p.name;
-  if (n == "strength_scale") return c.strength_scale;
-  if (n == "compliance_slope") return c.compliance_slope;
-  if (n == "punch") return c.punch;
-  if (n == "speed_lag_s") return c.speed_lag_s;
-  if (n == "friction_scale") return c.friction_scale;
-  if (n == "mass_scale") return c.mass_scale;
-  if (n == "overload_time_s") return c.overload_time_s;
+namespace {
+
+// the sim config's field of a real-valued parameter, or null for an integer one
+double* real_field(sim::SimConfig& c, const std::string& n) {
+  for (std::size_t k = 0; k < sim::kServoGroups.size(); ++k)
+    if (n == std::string("strength_") + sim::kServoGroups[k]) return &c.group_strength[k];
+  if (n == "strength_scale") return &c.strength_scale;
+  if (n == "speed_lag_s") return &c.speed_lag_s;
+  if (n == "friction_scale") return &c.friction_scale;
+  if (n == "mass_scale") return &c.mass_scale;
+  if (n == "overload_time_s") return &c.overload_time_s;
+  return nullptr;
+}
+
+int* int_field(sim::SimConfig& c, const std::string& n) {
+  if (n == "compliance_slope") return &c.compliance_slope;
+  if (n == "punch") return &c.punch;
   throw std::logic_error("identify: no parameter " + n);
 }
 
+}  // namespace
+
+double get_param(const sim::SimConfig& c, const IdentParam& p) {
+  sim::SimConfig copy = c;
+  if (double* f = real_field(copy, p.name)) return *f;
+  return *int_field(copy, p.name);
+}
+
 void set_param(sim::SimConfig& c, const IdentParam& p, double v) {
-  const std::string n = p.name;
-  const int iv = static_cast<int>(std::lround(v));
-  if (n == "strength_scale")
-    c.strength_scale = v;
-  else if (n == "compliance_slope")
-    c.compliance_slope = iv;
-  else if (n == "punch")
-    c.punch = iv;
-  else if (n == "speed_lag_s")
-    c.speed_lag_s = v;
-  else if (n == "friction_scale")
-    c.friction_scale = v;
-  else if (n == "mass_scale")
-    c.mass_scale = v;
-  else if (n == "overload_time_s")
-    c.overload_time_s = v;
+  if (double* f = real_field(c, p.name))
+    *f = v;
   else
-    throw std::logic_error("identify: no parameter " + n);
+    *int_field(c, p.name) = static_cast<int>(std::lround(v));
 }
 
 nlohmann::json param_overlay(const std::vector<IdentParam>& ps, const std::vector<double>& v) {
   nlohmann::json o = nlohmann::json::object();
   for (std::size_t i = 0; i < ps.size(); ++i) {
+    const nlohmann::json::json_pointer at(ps[i].path);
     if (ps[i].integer)
-      o[ps[i].section][ps[i].name] = std::lround(v[i]);
+      o[at] = std::lround(v[i]);
     else
-      o[ps[i].section][ps[i].name] = v[i];
+      o[at] = v[i];
   }
   return o;
 }

@@ -12,13 +12,13 @@
 namespace bipedlab {
 
 struct IdentParam {
-  const char* name;     // "strength_scale"
-  const char* section;  // its object in sim.json: "servo" or "physics"
-  double lo, hi;        // the search box
-  bool integer;         // an integer in sim.json (rounded when set)
-  double fd_step;       // finite-difference step of the uncertainty
-  double tolerance;     // determined when its standard error is below this
-  bool relative;        // the tolerance is relative to the value (else absolute)
+  const char* name;  // "strength_scale"
+  const char* path;  // its place in sim.json, a JSON pointer: "/servo/strength_scale"
+  double lo, hi;     // the search box
+  bool integer;      // an integer in sim.json (rounded when set)
+  double fd_step;    // finite-difference step of the uncertainty
+  double tolerance;  // determined when its standard error is below this
+  bool relative;     // the tolerance is relative to the value (else absolute)
   const char* doc;
 };
 

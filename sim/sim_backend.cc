@@ -149,7 +149,8 @@ void SimBackend::reset(std::uint64_t seed, double settle_s, const PhysicsVariati
     s.torque_enable = true;
     s.setpoint = start[i];
     s.temperature = cfg_.ambient_c + temp_jitter(rng_);
-    s.strength = std::clamp(1.0 + cfg_.unit_variation * n01(rng_), 0.5, 1.5);
+    s.strength = std::clamp(1.0 + cfg_.unit_variation * n01(rng_), 0.5, 1.5) *
+                 cfg_.group_strength[static_cast<std::size_t>(servo_group(robot_.joint(i).name))];
     // the 59 rpm no-load speed is the output's, with the gear's friction and damping (the
     // joint's frictionloss and damping in the MJCF): the motor alone turns a little faster,
     // τ_stall (1 − ω0/ω_m) = friction + damping · ω0

@@ -9,6 +9,13 @@ namespace bipedlab::sim {
 
 std::string SimConfig::default_path() { return resource_path("robot/sim.json"); }
 
+int servo_group(const std::string& joint_name) {
+  if (joint_name.find("hip") != std::string::npos) return 1;
+  if (joint_name.find("knee") != std::string::npos) return 2;
+  if (joint_name.find("ankle") != std::string::npos) return 3;
+  return 0;  // shoulders and elbows
+}
+
 SimConfig SimConfig::load(const std::string& path) { return load(path, nlohmann::json::object()); }
 
 SimConfig SimConfig::load(const std::string& path, const nlohmann::json& overlay) {
@@ -36,8 +43,14 @@ SimConfig SimConfig::parse(const std::string& text, const std::string& origin) {
   s.expect_keys({"strength_scale", "compliance_margin", "compliance_slope", "punch", "speed_lag_s",
                  "voltage", "ambient_c", "thermal_resistance_c_per_w", "thermal_time_constant_s",
                  "overload_time_s", "unit_variation", "reset_posture_noise_deg",
-                 "calibration_offset_deg"});
+                 "calibration_offset_deg", "group_strength"});
   c.strength_scale = s.number("strength_scale", 0.1, 5.0);
+  if (s.has("group_strength")) {
+    const ConfigNode g = s.at("group_strength");
+    g.expect_keys({kServoGroups[0], kServoGroups[1], kServoGroups[2], kServoGroups[3]});
+    for (std::size_t k = 0; k < kServoGroups.size(); ++k)
+      c.group_strength[k] = g.number_or(kServoGroups[k], 0.2, 5.0, 1.0);
+  }
   c.compliance_margin = static_cast<int>(s.integer("compliance_margin", 0, 255));
   c.compliance_slope = static_cast<int>(s.integer("compliance_slope", 1, 254));
   c.punch = static_cast<int>(s.integer("punch", 0, 1023));

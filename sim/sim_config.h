@@ -2,6 +2,7 @@
 // later work can randomise them.
 #pragma once
 
+#include <array>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -14,10 +15,13 @@ struct SimConfig {
   double mass_scale = 1.0;
   // AX-12+ servo model
   double strength_scale = 1.0;  // scales stall torque (and thereby the compliance gain)
-  int compliance_margin = 1;    // servo units without torque around the goal
-  int compliance_slope = 32;    // units over which the torque ramps to its cap
-  int punch = 32;               // minimum torque outside the margin, units of 1/1023 of max
-  double speed_lag_s = 0.1;     // present speed reports the speed of this long ago
+  // each joint group's servos' strength on top of strength_scale (servo.group_strength: arms,
+  // hips, knees, ankles; a robot whose leg servos wore more than its arms')
+  std::array<double, 4> group_strength{1.0, 1.0, 1.0, 1.0};
+  int compliance_margin = 1;  // servo units without torque around the goal
+  int compliance_slope = 32;  // units over which the torque ramps to its cap
+  int punch = 32;             // minimum torque outside the margin, units of 1/1023 of max
+  double speed_lag_s = 0.1;   // present speed reports the speed of this long ago
   double voltage = 12.0;
   double ambient_c = 25.0;
   double thermal_resistance_c_per_w = 5.0;  // steady temperature rise per watt of copper loss
@@ -49,5 +53,10 @@ struct SimConfig {
   static SimConfig parse(const std::string& text, const std::string& origin);
   static std::string default_path();
 };
+
+// the joint groups of SimConfig::group_strength, in its order
+constexpr std::array<const char*, 4> kServoGroups = {"arms", "hips", "knees", "ankles"};
+// the group of a joint by its name (shoulders and elbows: arms; hip_*; knee; ankle_*)
+int servo_group(const std::string& joint_name);
 
 }  // namespace bipedlab::sim

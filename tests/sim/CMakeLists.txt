@@ -11,3 +11,5 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
 bipedlab_test(test_urdf SOURCES test_urdf.cc LIBS bipedlab_sim PkgConfig::URDFDOM
               LABELS integration)
+# servo.group_strength: parsed, bit-identical at 1, a weaker group sags further
+bipedlab_test(test_group_strength SOURCES test_group_strength.cc LIBS bipedlab_sim LABELS integration)
