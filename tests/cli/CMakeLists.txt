@@ -20,10 +20,10 @@ add_test(NAME cli.rec_bad_input
 set_tests_properties(cli.rec_bad_input PROPERTIES LABELS integration TIMEOUT 120)
 
 # identify and identify-routine (docs/identify.md)
-add_test(NAME cli.identify_bad_input
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/identify_bad_input.sh $<TARGET_FILE:bipedlab>
+add_test(NAME cli.identify
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/identify_cli.sh $<TARGET_FILE:bipedlab>
           $<TARGET_FILE:bipedlab-resident>)
-set_tests_properties(cli.identify_bad_input PROPERTIES LABELS integration TIMEOUT 120)
+set_tests_properties(cli.identify PROPERTIES LABELS integration TIMEOUT 120)
 
 # evaluate's suites and a policy's own estimator (docs/learning.md, "Evaluation")
 add_test(NAME cli.eval_bad_input

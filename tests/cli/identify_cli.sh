@@ -2,7 +2,7 @@
 # identify and identify-routine from the command line (docs/identify.md): bad input gets one line
 # and exit status 2 (an unknown parameter, a log without the routine, a routine whose excitation
 # is missing, a bad sim config); a recorded routine's lag-only fit writes a sim.json the resident
-# takes as its --sim-config
+# takes as its --sim-config and an overlay an evaluation suite takes as a condition
 set -u
 BIN="$1"
 RESIDENT="$2"
@@ -33,7 +33,8 @@ expect routine_no_out "identify-routine: --out FILE.blog is required" --headless
 head -c 1000000 "$TMP/r.blog" >"$TMP/cut.blog"
 expect id_cut "of the routine is missing (the log stops before it or was cut)" --headless identify "$TMP/cut.blog"
 # the lag alone (no simulation search: the recorded speeds against the simulated ones shifted)
-"$BIN" --headless identify "$TMP/r.blog" --params speed_lag_s --out "$TMP/fit.json" --quiet --json \
+"$BIN" --headless identify "$TMP/r.blog" --params speed_lag_s --out "$TMP/fit.json" \
+  --overlay "$TMP/overlay.json" --quiet --json \
   >"$TMP/id.json" 2>"$TMP/id.err" || { echo "FAIL identify: $(cat "$TMP/id.err")"; fails=$((fails+1)); }
 python3 - "$TMP/id.json" "$TMP/fit.json" <<'PY' || fails=$((fails+1))
 import json, sys
@@ -48,4 +49,16 @@ print("ok   identify speed_lag_s: 0.10 ->", p["fitted"], "s; speed rms",
 PY
 "$RESIDENT" --backend sim --mode stand --duration 0.2 --lockstep --sim-config "$TMP/fit.json" --quiet \
   >/dev/null 2>"$TMP/res.err" || { echo "FAIL the resident refuses the fitted sim.json: $(cat "$TMP/res.err")"; fails=$((fails+1)); }
+python3 - "$TMP/overlay.json" "$TMP/suite.json" <<'PY' || fails=$((fails+1))
+import json, sys
+o = json.load(open(sys.argv[1]))
+assert o == {"servo": {"speed_lag_s": 0.05, "voltage": 12.0}}, o
+json.dump({"description": "the identified robot as a condition", "robots": 1, "seed": 1,
+           "conditions": [{"name": "identified", "sim": o, "durations_s": [3]}]},
+          open(sys.argv[2], "w"))
+PY
+"$BIN" --headless evaluate --gait-mode --suite "$TMP/suite.json" --no-baseline --quiet --json \
+  >"$TMP/eval.json" 2>"$TMP/eval.err" || { echo "FAIL evaluate: $(cat "$TMP/eval.err")"; fails=$((fails+1)); }
+grep -q '"name":"identified"' "$TMP/eval.json" && echo "ok   the overlay as an evaluation condition" ||
+  { echo "FAIL the evaluation lacks the identified condition"; fails=$((fails+1)); }
 [ "$fails" -eq 0 ] && echo "all ok" || { echo "$fails failures"; exit 1; }
