@@ -144,7 +144,7 @@ nlohmann::json fitted_file(const nlohmann::json& base_overlay, const IdentifyRes
   std::string c = "identified by bipedlab identify from " + log + ":";
   for (const FittedParam& p : r.params)
     c += std::string(" ") + p.param.name + " " + fmt(p.fitted, 4) + " ± " +
-         (std::isfinite(p.std_error) ? fmt(p.std_error, 4) : std::string("inf")) +
+         (std::isfinite(p.halfwidth) ? fmt(p.halfwidth, 4) : std::string("inf")) +
          (p.determined ? "" : " (poorly determined)") + ";";
   j["comment"] = c;
   return j;
@@ -180,7 +180,7 @@ void say_result(const Args& args, const IdentifyResult& r, double wall) {
   for (const FittedParam& p : r.params)
     say(args, std::string("identify: ") + p.param.name + " " + fmt(p.start, 4) + " -> " +
                   fmt(p.fitted, 4) + " ± " +
-                  (std::isfinite(p.std_error) ? fmt(p.std_error, 4) : std::string("inf")) +
+                  (std::isfinite(p.halfwidth) ? fmt(p.halfwidth, 4) : std::string("inf")) +
                   (p.determined ? "" : "  POORLY DETERMINED by this routine"));
   std::string line = "identify: residual rms before -> after:";
   for (int g = 0; g < kSignals; ++g)

@@ -234,14 +234,14 @@ void fitted_params(const Problem& pb, const IdentifyOptions& opt, const sim::Sim
     FittedParam fp{p, get_param(base, p), 0.0, kInf, false};
     if (std::string(p.name) == "speed_lag_s") {
       fp.fitted = out.after.lag_cycles * kLagGrid;
-      if (lag_determined(pb, x, out.after)) fp.std_error = kLagGrid / 2.0;
+      if (lag_determined(pb, x, out.after)) fp.halfwidth = kLagGrid / 2.0;
     } else {
       const auto i = static_cast<Eigen::Index>(k++);
       fp.fitted = p.integer ? std::round(x[i]) : x[i];
-      fp.std_error = std::sqrt(kCostRise * std::max(0.0, Ainv(i, i)));
+      fp.halfwidth = std::sqrt(kCostRise * std::max(0.0, Ainv(i, i)));
     }
     const double tol = p.relative ? p.tolerance * std::fabs(fp.fitted) : p.tolerance;
-    fp.determined = std::isfinite(fp.std_error) && fp.std_error < tol;
+    fp.determined = std::isfinite(fp.halfwidth) && fp.halfwidth < tol;
     values.push_back(fp.fitted);
     out.params.push_back(fp);
   }
@@ -306,7 +306,7 @@ nlohmann::json identify_report(const IdentifyResult& r) {
     params.push_back({{"name", p.param.name},
                       {"start", p.start},
                       {"fitted", p.fitted},
-                      {"std_error", std::isfinite(p.std_error) ? nlohmann::json(p.std_error)
+                      {"halfwidth", std::isfinite(p.halfwidth) ? nlohmann::json(p.halfwidth)
                                                                : nlohmann::json("inf")},
                       {"tolerance", p.param.tolerance},
                       {"tolerance_relative", p.param.relative},

@@ -30,7 +30,9 @@ struct IdentifyOptions {
 struct FittedParam {
   IdentParam param;
   double start = 0.0, fitted = 0.0;
-  double std_error = 0.0;  // infinite when the routine does not move the residuals with it
+  // the change, the others re-fitted, that raises the cost by 0.1 (docs/identify.md,
+  // "Determinacy"); infinite when the routine does not move the residuals with it
+  double halfwidth = 0.0;
   bool determined = false;
 };
 
@@ -50,7 +52,7 @@ IdentifyResult identify(const IdentifyLog& log, const sim::SimConfig& base,
                         const RobotDescription& robot, std::shared_ptr<const sim::RobotModel> model,
                         const IdentifyOptions& opt);
 
-// the report's JSON: parameters (start, fitted, std_error, determined), residuals before/after
+// the report's JSON: parameters (start, fitted, halfwidth, determined), residuals before/after
 // per signal, the lag, the fit's evaluations
 nlohmann::json identify_report(const IdentifyResult& r);
 

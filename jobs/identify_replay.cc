@@ -25,6 +25,15 @@ ServoCommand command_of(const RawState& f) {
   return c;
 }
 
+// the command of a tick a share `w` of the way from frame a's to frame b's (w = 1: b's own)
+ServoCommand command_between(const RawState& a, const RawState& b, double w) {
+  ServoCommand c = command_of(b);
+  for (std::size_t i = 0; i < static_cast<std::size_t>(kNumJoints); ++i)
+    c.goal_position[i] = static_cast<std::uint16_t>(std::lround(
+        a.servos[i].goal_position + w * (b.servos[i].goal_position - a.servos[i].goal_position)));
+  return c;
+}
+
 JointVector goal_angles(const RobotDescription& robot, const RawState& f) {
   JointVector q;
   for (int i = 0; i < kNumJoints; ++i)
@@ -110,13 +119,19 @@ SimRun replay_commands(const IdentifyLog& log, const sim::SimConfig& cfg,
   }
   run.frames.reserve(log.frames.size());
   RawState s;
+  const RawState* prev = &log.frames[0];
   for (const RawState& f : log.frames) {
-    sim.write(command_of(f));
-    if (sim.read(s) != Result::kOk) {
-      run.error = sim.last_error();
-      break;
+    // frames the log misses (a stream's dropped frames, a bus timeout): the sim steps through
+    // their ticks with goals interpolated between the frames', so it stays on the log's clock
+    const std::uint64_t ticks =
+        f.cycle > prev->cycle ? std::min<std::uint64_t>(f.cycle - prev->cycle, 50) : 1;
+    for (std::uint64_t t = 1; t <= ticks && run.error.empty(); ++t) {
+      sim.write(command_between(*prev, f, static_cast<double>(t) / static_cast<double>(ticks)));
+      if (sim.read(s) != Result::kOk) run.error = sim.last_error();
     }
+    if (!run.error.empty()) break;
     run.frames.push_back(s);
+    prev = &f;
   }
   return run;
 }

@@ -29,7 +29,8 @@ struct SimRun {
 };
 
 // replays the log's commands on a simulated robot with `cfg`, from the standing posture of its
-// first frame's goals
+// first frame's goals; the ticks of frames missing from the log (a gap in the frames' cycles,
+// ≤ 50) are stepped through holding the next frame's goals
 SimRun replay_commands(const IdentifyLog& log, const sim::SimConfig& cfg,
                        const RobotDescription& robot, std::shared_ptr<const sim::RobotModel> model);
 

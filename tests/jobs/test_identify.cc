@@ -75,6 +75,26 @@ double gait_speed(const Recorded& r, const nlohmann::json& overlay) {
   return g.speed_cm_s;
 }
 
+// a copy of a routine log without every n-th frame (a stream that dropped them)
+std::string drop_frames(const Recorded& r, int every) {
+  const std::string out = r.path + ".dropped.blog";
+  rec::LogReader in(r.path);
+  rec::SessionInfo si = rec::SessionInfo::for_robot(r.robot, "test_identify");
+  si.meta = {{"identify_routine", routine_meta(r.routine)}};
+  rec::SessionRecorder copy(out, si);
+  rec::LogRecord rec;
+  wire::StateFrame f;
+  int k = 0;
+  while (in.next(rec)) {
+    if (rec.kind() == rec::RecordType::kNote)
+      copy.note(nlohmann::json::parse(rec.payload)["text"].get<std::string>());
+    if (rec.kind() == rec::RecordType::kState && f.ParseFromString(rec.payload) && ++k % every)
+      copy.state(f);
+  }
+  EXPECT_TRUE(copy.close());
+  return out;
+}
+
 const FittedParam& param(const IdentifyResult& r, const std::string& name) {
   for (const FittedParam& p : r.params)
     if (name == p.param.name) return p;
@@ -99,6 +119,37 @@ TEST(IdentifyLog, RefusesLogsUnfitForIdentification) {
   for (const auto* r : {&other, &plain, &held, &ok}) std::remove(r->path.c_str());
 }
 
+TEST(IdentifyReplay, ALogWithDroppedFramesIsReplayedOnItsOwnClock) {
+  // every 25th frame missing: the replay steps through their ticks, so the residuals stay
+  // those of the whole log (a replay one tick behind after each gap would drift away)
+  const Recorded r = record("dropped", nlohmann::json::object(), 1);
+  Recorded d = r;
+  d.path = drop_frames(r, 25);
+  const auto model = sim::RobotModel::load(sim::RobotModel::default_path(), r.robot);
+  const sim::SimConfig cfg =
+      model_config(sim::SimConfig::load(sim::SimConfig::default_path()), 12.0);
+  std::array<double, kSignals> rms{};
+  std::size_t whole = 0;
+  for (const Recorded* x : std::array<const Recorded*, 2>{&r, &d}) {
+    const IdentifyLog log = read_identify_log(x->path, x->robot, x->routine);
+    const SimRun run = replay_commands(log, cfg, x->robot, model);
+    ASSERT_EQ(run.error, "");
+    ASSERT_EQ(run.frames.size(), log.frames.size());
+    const Residuals res = residuals(log, run.frames, x->robot, 10);
+    if (x == &r) {
+      rms = res.rms;
+      whole = log.frames.size();
+    } else {
+      EXPECT_NEAR(static_cast<double>(log.frames.size()), static_cast<double>(whole) * 24.0 / 25.0,
+                  1.0);
+      EXPECT_LT(res.rms[kPosition], 1.1 * rms[kPosition]);
+      EXPECT_LT(res.rms[kLoad], 1.1 * rms[kLoad]);
+    }
+  }
+  std::remove(r.path.c_str());
+  std::remove(d.path.c_str());
+}
+
 TEST(Identify, AParameterTheRoutineDoesNotExciteIsPoorlyDetermined) {
   // no servo saturates for a second in the routine: the overload time moves no residual
   const Recorded r = record("unexcited", {{"servo", {{"overload_time_s", 2.0}}}}, 3);
@@ -110,7 +161,7 @@ TEST(Identify, AParameterTheRoutineDoesNotExciteIsPoorlyDetermined) {
   const IdentifyResult res =
       identify(log, sim::SimConfig::load(sim::SimConfig::default_path()), r.robot, model, o);
   EXPECT_FALSE(param(res, "overload_time_s").determined);
-  EXPECT_FALSE(std::isfinite(param(res, "overload_time_s").std_error));
+  EXPECT_FALSE(std::isfinite(param(res, "overload_time_s").halfwidth));
   std::remove(r.path.c_str());
 }
 
