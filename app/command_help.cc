@@ -141,7 +141,7 @@ const std::vector<CommandHelp> kCommands = {
      "bipedlab --headless log-info walk.blog"},
     {"identify-routine",
      R"(  identify-routine --out FILE.blog  record the identification routine (a hold, arm steps and
-                      sweeps in the air, squats and sways, steps of the gait: ~18 s) for identify
+                      sweeps in the air, squats and sways, steps of the gait: 19 s) for identify
       --routine FILE  the routine (default resources/identify/routine.json)
       --connect HOST:PORT  a resident (default: an embedded simulated robot, lockstep, --seed N)
       --sim-config FILE  the embedded robot's sim.json, or a merge patch on it
