@@ -27,7 +27,8 @@ const char* kRobotNote =
   1; --estimator FILE: its estimator config, default resources/robot/estimator.json;
   --realtime: in real time at 100 Hz, where the experiment's learner optimises in its own
   thread beside the control loop), or the resident at --connect HOST:PORT (real time unless it
-  runs --lockstep); --gait FILE, --quiet;
+  runs --lockstep); --gait FILE, --quiet; --sim-config FILE: the embedded robot's sim.json or a
+  merge patch on it (e.g. identify --overlay's fit of your robot);
   the embedded robot's IMU is calibrated first (54 s of robot time); --record FILE.blog records
   the session (frames, commands, episode markers: docs/session-log.md)
 )";

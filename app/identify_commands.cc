@@ -33,15 +33,6 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// --sim-config FILE: a sim.json or a merge patch on resources/robot/sim.json (checked whole)
-nlohmann::json sim_overlay_arg(const Args& args) {
-  if (!args.has("sim-config")) return nlohmann::json::object();
-  const std::string path = args.str("sim-config", "");
-  const nlohmann::json j = ConfigNode::load_file(path).json();
-  sim::SimConfig::load(sim::SimConfig::default_path(), j);  // ConfigError: exit 2
-  return j;
-}
-
 Routine routine_arg(const Args& args, const RobotDescription& robot) {
   return Routine::load(args.str("routine", Routine::default_path()), robot);
 }

@@ -20,6 +20,7 @@
 #include "jobs/policy_jobs.h"
 #include "jobs/recording_link.h"
 #include "net/auth.h"
+#include "sim/sim_config.h"
 #include "ui/plot_png.h"
 
 namespace bipedlab {
@@ -79,6 +80,14 @@ std::string estimator_arg(const Args& args) {
   return resolve_estimator_path(args.str("estimator", ""), "");
 }
 
+nlohmann::json sim_overlay_arg(const Args& args) {
+  if (!args.has("sim-config")) return nlohmann::json::object();
+  const std::string path = args.str("sim-config", "");
+  const nlohmann::json j = ConfigNode::load_file(path).json();
+  sim::SimConfig::load(sim::SimConfig::default_path(), j);  // ConfigError: exit 2
+  return j;
+}
+
 namespace {
 // the embedded robot's estimator config, as replay-estimator names it (a resident's is its own)
 void add_estimator_config(nlohmann::json& report, const Args& args) {
@@ -102,6 +111,11 @@ RobotSession::RobotSession(const Args& args, std::uint64_t seed, bool truth,
   // runs its optimisation thread beside the control loop)
   spec.lockstep = !args.flag("realtime");
   spec.seed = seed;
+  if (args.has("connect") && args.has("sim-config"))
+    throw UsageError(
+        "--sim-config: only for the embedded robot (a resident takes its own: bipedlab-resident "
+        "--sim-config FILE)");
+  spec.sim_overlay = sim_overlay_arg(args);
   spec.estimator = estimator ? *estimator : estimator_arg(args);
   // an experiment config's estimator is the embedded robot's: say so rather than ignore it
   if (!spec.connect.empty() && !spec.estimator.empty())

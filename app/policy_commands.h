@@ -24,6 +24,9 @@ net::TlsMode tls_arg(const Args& args);
 // --estimator FILE of a command whose embedded robot it configures: the file made absolute and
 // checked (ConfigError); "" without it. UsageError with --connect (a resident reads its own)
 std::string estimator_arg(const Args& args);
+// --sim-config FILE: the embedded robot's sim.json or a merge patch on resources/robot/sim.json
+// (e.g. identify's --overlay), checked whole (ConfigError: exit 2); none: an empty patch
+nlohmann::json sim_overlay_arg(const Args& args);
 
 struct RobotSession {
   // --connect HOST:PORT, else an embedded simulated robot in lockstep with `seed`, whose IMU is

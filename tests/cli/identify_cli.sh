@@ -61,4 +61,21 @@ PY
   >"$TMP/eval.json" 2>"$TMP/eval.err" || { echo "FAIL evaluate: $(cat "$TMP/eval.err")"; fails=$((fails+1)); }
 grep -q '"name":"identified"' "$TMP/eval.json" && echo "ok   the overlay as an evaluation condition" ||
   { echo "FAIL the evaluation lacks the identified condition"; fails=$((fails+1)); }
+# walk and experiment take the fitted robot as their embedded robot's --sim-config (only there)
+expect walk_sim_connect "--sim-config: only for the embedded robot" \
+  --headless walk --gait-mode --connect 127.0.0.1:9 --sim-config "$TMP/fit.json"
+expect walk_bad_sim "servo.strength_scale: expected a number in [0.1, 5], got 9" \
+  --headless walk --gait-mode --sim-config "$TMP/bad-sim.json"
+printf '{"physics": {"friction_scale": 0.25}}' >"$TMP/ice.json"
+for sim in none ice; do
+  extra=(); [ "$sim" = ice ] && extra=(--sim-config "$TMP/ice.json")
+  "$BIN" --headless walk --gait-mode --duration 4 --quiet --json "${extra[@]}" >"$TMP/walk-$sim.json" \
+    2>"$TMP/walk.err" || { echo "FAIL walk ($sim): $(cat "$TMP/walk.err")"; fails=$((fails+1)); }
+done
+python3 - "$TMP/walk-none.json" "$TMP/walk-ice.json" <<'PY' || fails=$((fails+1))
+import json, sys
+a, b = (json.loads(open(f).read().strip().splitlines()[-1]) for f in sys.argv[1:3])
+assert a["speed_cm_s"] != b["speed_cm_s"], (a["speed_cm_s"], b["speed_cm_s"])
+print("ok   walk --sim-config: friction x0.25 walks %.2f cm/s, nominal %.2f" % (b["speed_cm_s"], a["speed_cm_s"]))
+PY
 [ "$fails" -eq 0 ] && echo "all ok" || { echo "$fails failures"; exit 1; }

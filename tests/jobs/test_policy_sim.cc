@@ -1093,12 +1093,44 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   ExperimentConfig h3 = h2;
   h3.actor_inputs = {"qdot"};
   EXPECT_EQ(archived("heading-h3.json").to_json().dump(), h3.to_json().dump());
-  // H1 is the shipped default.json since the fifteenth round
+  // the sixteenth round (docs/results/td3.md): H1 with TD3 as the replay step, and its variants
+  ExperimentConfig td1 = h1;
+  td1.learner.algorithm = "td3";
+  td1.learner.cap = 2.0;
+  td1.learner.replay_capacity = 30000;
+  td1.learner.critic_step.rate = 0.0003;
+  td1.learner.td3.batch = 64;
+  td1.learner.td3.hidden = 256;
+  EXPECT_EQ(archived("td3-t1.json").to_json().dump(), td1.to_json().dump());
+  ExperimentConfig td2 = td1;  // without the fall-risk constraint
+  td2.learner.risk = FallRiskConfig();
+  EXPECT_EQ(archived("td3-t2.json").to_json().dump(), td2.to_json().dump());
+  ExperimentConfig td3 = td2;
+  td3.reward.fall_penalty = 100.0;
+  EXPECT_EQ(archived("td3-t3.json").to_json().dump(), td3.to_json().dump());
+  ExperimentConfig td4 = td1;
+  td4.learner.risk.multiplier_max = 30.0;
+  EXPECT_EQ(archived("td3-t4.json").to_json().dump(), td4.to_json().dump());
+  ExperimentConfig td5 = td2;
+  td5.learner.acer.gamma = 0.99;
+  EXPECT_EQ(archived("td3-t5.json").to_json().dump(), td5.to_json().dump());
+  ExperimentConfig td6 = td5;  // the actor's mean bounded by tanh, a tenth of its rate
+  td6.learner.actor_output = "tanh";
+  td6.learner.actor_step.rate = 0.00003;
+  EXPECT_EQ(archived("td3-t6.json").to_json().dump(), td6.to_json().dump());
+  ExperimentConfig td7 = td6;  // + the fall-risk constraint with its multiplier bounded to 30
+  td7.learner.risk = td1.learner.risk;
+  td7.learner.risk.multiplier_max = 30.0;
+  EXPECT_EQ(archived("td3-t7.json").to_json().dump(), td7.to_json().dump());
+  ExperimentConfig td8 = td6;
+  td8.learner.actor_step.rate = 0.0001;
+  EXPECT_EQ(archived("td3-t8.json").to_json().dump(), td8.to_json().dump());
+  // T7 is the shipped default.json since the sixteenth round
   EXPECT_EQ(
       ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/default.json")
           .to_json()
           .dump(),
-      h1.to_json().dump());
+      td7.to_json().dump());
 }
 
 TEST(Experiment, ARunStoredBeforeANewKeyResumesWhereTheKeyHoldsItsDefault) {
