@@ -6,6 +6,7 @@
 #include <iostream>
 #include <thread>
 
+#include "app/command_output.h"
 #include "app/policy_commands.h"
 #include "core/config.h"
 #include "jobs/identify.h"
@@ -18,16 +19,6 @@
 namespace bipedlab {
 
 namespace {
-
-void say(const Args& args, const std::string& line) {
-  if (!args.flag("quiet")) std::cerr << "bipedlab: " << line << std::endl;
-}
-
-std::string fmt(double v, int digits = 3) {
-  char b[64];
-  std::snprintf(b, sizeof b, "%.*f", digits, v);
-  return b;
-}
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

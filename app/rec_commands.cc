@@ -10,6 +10,7 @@
 #include <memory>
 #include <mutex>
 
+#include "app/command_output.h"
 #include "app/policy_commands.h"
 #include "core/config.h"
 #include "core/estimator.h"
@@ -28,16 +29,6 @@
 namespace bipedlab {
 
 namespace {
-
-void say(const Args& args, const std::string& line) {
-  if (!args.flag("quiet")) std::cerr << "bipedlab: " << line << std::endl;
-}
-
-std::string fmt(double v, int digits = 3) {
-  char b[64];
-  std::snprintf(b, sizeof b, "%.*f", digits, v);
-  return b;
-}
 
 wire::ModeKind mode_of(const std::string& s) {
   if (s == "relax") return wire::MODE_RELAX;

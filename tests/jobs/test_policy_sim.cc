@@ -580,6 +580,19 @@ TEST(Experiment, TheQuickConfigsLearningMakesTheRobotWalkFasterAndFallNoMore) {
         << walk;
 }
 
+namespace {
+// two runs of a config, each on a fresh simulated robot of its seed (a determinism check's pair)
+void run_twice(const ExperimentConfig& parsed, std::vector<ExperimentResult>& runs) {
+  for (int run = 0; run < 2; ++run) {
+    Sim s(parsed.seed);
+    const RobotDescription robot = s.robot->robot();
+    const Gait gait = Gait::load(Gait::default_path(), robot);
+    runs.push_back(run_experiment(*s.link, robot, gait, parsed));
+    ASSERT_TRUE(runs.back().ok) << runs.back().error;
+  }
+}
+}  // namespace
+
 TEST(Experiment, LockstepWithOverlapReplaysBesideTheWalkingAndIsDeterministic) {
   // learn.learner.overlap: each learner step's replay steps run on the learner's worker while
   // the robot walks the next one. Two runs of the seed must walk the same episodes bit for bit
@@ -596,13 +609,7 @@ TEST(Experiment, LockstepWithOverlapReplaysBesideTheWalkingAndIsDeterministic) {
     "eval": {"short_s": 3, "long_s": 3}})",
                                                           "overlap.json");
   std::vector<ExperimentResult> runs;
-  for (int run = 0; run < 2; ++run) {
-    Sim s(parsed.seed);
-    const RobotDescription robot = s.robot->robot();
-    const Gait gait = Gait::load(Gait::default_path(), robot);
-    runs.push_back(run_experiment(*s.link, robot, gait, parsed));
-    ASSERT_TRUE(runs.back().ok) << runs.back().error;
-  }
+  ASSERT_NO_FATAL_FAILURE(run_twice(parsed, runs));
   const nlohmann::json& j = runs[0].report;
   EXPECT_EQ(j["learner_mode"], "lockstep_overlap");
   ASSERT_GT(runs[0].episodes.size(), 3u);
@@ -642,13 +649,7 @@ TEST(Experiment, TheTd3LearnerRunsTheExperimentBesideTheWalkingWithTheSameBitsTw
     "eval": {"short_s": 3, "long_s": 3}})",
                                                           "td3.json");
   std::vector<ExperimentResult> runs;
-  for (int run = 0; run < 2; ++run) {
-    Sim s(parsed.seed);
-    const RobotDescription robot = s.robot->robot();
-    const Gait gait = Gait::load(Gait::default_path(), robot);
-    runs.push_back(run_experiment(*s.link, robot, gait, parsed));
-    ASSERT_TRUE(runs.back().ok) << runs.back().error;
-  }
+  ASSERT_NO_FATAL_FAILURE(run_twice(parsed, runs));
   const nlohmann::json& j = runs[0].report;
   EXPECT_EQ(j["learner_algorithm"], "td3");
   ASSERT_EQ(runs[0].episodes.size(), runs[1].episodes.size());

@@ -17,6 +17,7 @@
 #include "learn/rl_learner.h"
 #include "learn/rl_policy.h"
 #include "learn/step_size.h"
+#include "tests/learn/point_mass.h"
 
 using namespace bipedlab;
 
@@ -741,16 +742,10 @@ TEST(Acer, StepMovesAlongDTimesTheGradients) {
 // ---- learning a toy task ----
 
 namespace {
-// a 1-D point mass to be driven to the origin: p' = clip(p + 0.5 u, ±2), r = −p'², 10 steps
-struct PointMass {
-  static constexpr int kSteps = 10;
-  double p = 0.0;
-  Eigen::VectorXd state() const { return Eigen::VectorXd::Constant(1, p); }
-  double step(double u) {
-    p = std::clamp(p + 0.5 * u, -2.0, 2.0);
-    return -p * p;
-  }
-};
+using test::evaluate;
+using test::PointMass;
+using test::toy_scaler;
+using test::train;
 
 LearnerConfig toy_config(std::uint64_t seed) {
   LearnerConfig cfg;
@@ -769,44 +764,6 @@ LearnerConfig toy_config(std::uint64_t seed) {
   cfg.critic_step.rate = 1e-2;
   cfg.seed = seed;
   return cfg;
-}
-
-// the mean return of the deterministic policy μ over fixed starts
-double evaluate(Learner& l) {
-  double total = 0.0;
-  for (int s = 0; s < 11; ++s) {
-    PointMass m;
-    m.p = -1.5 + 0.3 * s;
-    for (int t = 0; t < PointMass::kSteps; ++t) total += m.step(l.mean_action(m.state())[0]);
-  }
-  return total / 11;
-}
-
-double train(Learner& l, int episodes, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> start(-1.5, 1.5);
-  for (int e = 0; e < episodes; ++e) {
-    PointMass m;
-    m.p = start(rng);
-    for (int t = 0; t < PointMass::kSteps; ++t) {
-      const Eigen::VectorXd x = m.state();
-      const Learner::Action a = l.act(x);
-      Transition tr;
-      tr.x = x;
-      tr.u = a.u;
-      tr.log_density = a.log_density;
-      tr.r = m.step(a.u[0]);
-      tr.x_next = m.state();
-      tr.time_limit = t + 1 == PointMass::kSteps;
-      l.register_sample(tr);
-      l.run_pending();
-    }
-  }
-  return evaluate(l);
-}
-
-Standardizer toy_scaler() {
-  return Standardizer{Eigen::VectorXd::Zero(1), Eigen::VectorXd::Constant(1, 0.9)};
 }
 }  // namespace
 

@@ -15,6 +15,7 @@
 #include "learn/rl_policy.h"
 #include "learn/step_size.h"
 #include "learn/td3.h"
+#include "tests/learn/point_mass.h"
 
 using namespace bipedlab;
 
@@ -188,23 +189,18 @@ TEST(Td3, TheActorAndTheTargetsMoveEveryPolicyDelayStepsByPolyak) {
   EXPECT_LT((td.target_actor().params() - actor_target).norm(), 1e-15);
   // without update_actor (the warm-up) the targets still follow the critics, the actor stays
   const Eigen::VectorXd held = a.params();
+  const Eigen::VectorXd target_held = td.target(0).params();
   for (int k = 0; k < 3; ++k) td.step(a, batch(rng), 0.9, rng, *step, false);
   EXPECT_EQ((a.params() - held).norm(), 0.0);
+  EXPECT_GT((td.target(0).params() - target_held).norm(), 0.0);
 }
 
 // ---- the Learner with the td3 algorithm ----
 
 namespace {
-// the test_rl toy: a 1-D point mass driven to the origin, p' = clip(p + 0.5 u, ±2), r = −p'²
-struct PointMass {
-  static constexpr int kSteps = 10;
-  double p = 0.0;
-  Eigen::VectorXd state() const { return Eigen::VectorXd::Constant(1, p); }
-  double step(double u) {
-    p = std::clamp(p + 0.5 * u, -2.0, 2.0);
-    return -p * p;
-  }
-};
+using test::evaluate;
+using test::toy_scaler;
+using test::train;
 
 LearnerConfig td3_config(std::uint64_t seed) {
   LearnerConfig cfg;
@@ -231,36 +227,6 @@ LearnerConfig td3_config(std::uint64_t seed) {
   return cfg;
 }
 
-double evaluate(Learner& l) {
-  double total = 0.0;
-  for (int s = 0; s < 11; ++s) {
-    PointMass m;
-    m.p = -1.5 + 0.3 * s;
-    for (int t = 0; t < PointMass::kSteps; ++t) total += m.step(l.mean_action(m.state())[0]);
-  }
-  return total / 11;
-}
-
-void train(Learner& l, int episodes, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> start(-1.5, 1.5);
-  for (int e = 0; e < episodes; ++e) {
-    PointMass m;
-    m.p = start(rng);
-    for (int t = 0; t < PointMass::kSteps; ++t) {
-      const Eigen::VectorXd x = m.state();
-      const Learner::Action act = l.act(x);
-      Transition tr{x, act.u, act.log_density, m.step(act.u[0]), m.state()};
-      tr.time_limit = t + 1 == PointMass::kSteps;
-      l.register_sample(tr);
-      l.run_pending();
-    }
-  }
-}
-
-Standardizer toy_scaler() {
-  return Standardizer{Eigen::VectorXd::Zero(1), Eigen::VectorXd::Constant(1, 0.9)};
-}
 }  // namespace
 
 TEST(Td3Learner, LearnsTheToyControlTaskTheActorCriticLearns) {
