@@ -3,7 +3,8 @@
 
 # bipedlab-resident: the program on the robot (core + sim backend + hw + net + rec's Foxglove
 # messages for --foxglove; no Qt)
-add_executable(bipedlab-resident resident_main.cc resident_serving.cc foxglove_feed.cc)
+add_executable(bipedlab-resident resident_main.cc resident_serving.cc foxglove_feed.cc
+               operator_hands.cc)
 target_link_libraries(bipedlab-resident PRIVATE bipedlab_core bipedlab_sim bipedlab_net bipedlab_rec)
 target_link_libraries(bipedlab-resident PRIVATE bipedlab_hw)  # --backend dynamixel
 bipedlab_warnings(bipedlab-resident)

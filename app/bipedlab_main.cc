@@ -203,7 +203,8 @@ int main(int argc, char** argv) {
                "sim-config",
                "evaluations",
                "plot",
-               "overlay"});
+               "overlay",
+               "operator-command"});
     if (args.flag("help")) return help(args);
     if (!args.flag("headless")) return gui(args, argc, argv);
     if (args.flag("stats")) throw UsageError("--stats: only with --screenshot");

@@ -30,7 +30,10 @@ const char* kRobotNote =
   runs --lockstep); --gait FILE, --quiet; --sim-config FILE: the embedded robot's sim.json or a
   merge patch on it (e.g. identify --overlay's fit of your robot);
   the embedded robot's IMU is calibrated first (54 s of robot time); --record FILE.blog records
-  the session (frames, commands, episode markers: docs/session-log.md)
+  the session (frames, commands, episode markers: docs/session-log.md);
+  a robot without simulator resets (a real one, a resident --as-hardware) is stood up by its
+  operator, asked before each episode and after each fall on the terminal, or by
+  --operator-command CMD (run at each prompt; exit 0 continues: docs/operator.md)
 )";
 
 const char* kLogNote =

@@ -2,6 +2,7 @@
 #include "app/policy_commands.h"
 
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
@@ -144,12 +145,45 @@ RobotSession::RobotSession(const Args& args, std::uint64_t seed, bool truth,
         [](const std::string& e) { std::cerr << "bipedlab: record: " << e << std::endl; });
     link = std::make_unique<RecordingLink>(std::move(link), *recorder);
   }
+  if (!link->sim_resets()) add_operator(args);
   if (embedded && calibrate_embedded) {
     std::string text, why;
     if (!calibrate_imu(*link, seed, &text, &why))
       throw std::runtime_error("the embedded robot's IMU calibration failed: " + why);
     if (!args.flag("quiet")) std::cerr << "bipedlab: " << text << std::endl;
   }
+}
+
+void RobotSession::add_operator(const Args& args) {
+  std::unique_ptr<Operator> op;
+  if (args.has("operator-command"))
+    op = command_operator(args.str("operator-command", ""));
+  else if (::isatty(0))
+    op = terminal_operator(std::cin, std::cerr);
+  else
+    throw UsageError(
+        "the robot at --connect has no simulator resets: an operator stands it up before each "
+        "episode and after each fall — run on a terminal or give --operator-command CMD "
+        "(docs/operator.md)");
+  OperatedLink::Note note;
+  if (recorder) note = [r = recorder.get()](const std::string& text) { r->note(text); };
+  auto ol = std::make_unique<OperatedLink>(std::move(link), std::move(op), UprightConfig{},
+                                           std::move(note));
+  operated = ol.get();
+  link = std::move(ol);
+}
+
+nlohmann::json RobotSession::operator_report() const {
+  if (!operated) return nullptr;
+  const OperatorCounts& c = operated->counts();
+  return {{"resets", c.resets()},
+          {"episode_starts", c.episode_starts},
+          {"fall_resets", c.fall_resets},
+          {"retries", c.retries},
+          {"falls_seen", operated->falls_seen()},
+          {"wait_s", c.wait_s},
+          {"upright_s", c.upright_s},
+          {"max_start_tilt_deg", c.max_start_tilt_deg}};
 }
 
 bool RobotSession::finish_recording() {
@@ -424,8 +458,8 @@ int cmd_walk(const Args& args) {
       gait_only ? PolicyEstimator{estimator_arg(args), nullptr} : policy_estimator(args, lp);
   RobotSession s(args, wc.seed, true, "bipedlab walk", true, &est.file,
                  est.config.is_null() ? nullptr : &est.config);
-  if (!wc.hold_body.empty() && !s.link->lockstep())
-    throw UsageError("--hold: only on a simulated robot in lockstep");
+  if (!wc.hold_body.empty() && !(s.link->lockstep() && s.link->sim_resets()))
+    throw UsageError("--hold: only on a simulated robot in lockstep (with simulator controls)");
   auto progress = [&](const std::string& l) { progress_line(args, l); };
   // --runs: walk k from the seed + k·2^32 (as an experiment's eval.runs); each walk also starts
   // from the estimator's state the walks before it left
@@ -443,6 +477,7 @@ int cmd_walk(const Args& args) {
   nlohmann::json report = runs == 1 ? r.to_json() : walks_summary(walks, wc.seed);
   report["runs"] = runs;
   report["command"] = "walk";
+  if (s.operated) report["operator"] = s.operator_report();
   report["controller"] = gait_only ? "initial_gait" : lp.controller_name();
   if (!gait_only) report["policy"] = args.str("policy", "");
   report["seed"] = wc.seed;
@@ -545,6 +580,7 @@ int cmd_experiment(const Args& args) {
   if (!s.finish_recording()) return 1;
   nlohmann::json report = r.report;
   report["command"] = "experiment";
+  if (s.operated) report["operator"] = s.operator_report();
   if (!args.has("connect")) report["estimator_config"] = estimator_config_of(cfg.estimator);
   report["config"] = have_file ? args.positional()[1] : ExperimentStore::db_path(out);
   report["out"] = out;

@@ -11,6 +11,7 @@
 #include "core/robot.h"
 #include "jobs/control_link.h"
 #include "jobs/learned_policy.h"
+#include "jobs/operated_link.h"
 #include "rec/session_recorder.h"
 
 namespace bipedlab {
@@ -45,6 +46,14 @@ struct RobotSession {
   std::unique_ptr<EmbeddedRobot> embedded;
   std::unique_ptr<rec::SessionRecorder> recorder;  // declared before the link that uses it
   std::unique_ptr<ControlLink> link;
+  // the link's operator where the robot has no simulator resets (a real robot, a resident
+  // --as-hardware): --operator-command CMD, else the terminal (docs/operator.md); else null
+  OperatedLink* operated = nullptr;
+  // what the operator did ({"resets", "fall_resets", ...}), null without an operator
+  nlohmann::json operator_report() const;
+
+ private:
+  void add_operator(const Args& args);
 };
 
 // the estimator a policy walks with on the embedded robot: the policy's own by default; an

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "app/foxglove_feed.h"
+#include "app/operator_hands.h"
 #include "app/resident_serving.h"
 #include "core/calibration_procedure.h"
 #include "core/cli.h"
@@ -24,6 +25,7 @@
 #include "net/foxglove_server.h"
 #include "net/server.h"
 #include "sim/gait_run.h"
+#include "sim/hardware_like_backend.h"
 #include "sim/ins_eval.h"
 #include "sim/mj_model.h"
 #include "sim/robot_tree_mjcf.h"
@@ -65,6 +67,9 @@ Without --mode it serves the robot over TCP (docs/protocol.md) until SIGINT/SIGT
   --mode MODE         run locally: gait (the initial gait), stand (hold p0), relax (torque off)
   --duration S        seconds of robot time to run (default 60 with --mode; serving: forever)
   --lockstep          step the simulation as fast as possible instead of in real time
+  --as-hardware       serving the sim: behave as the real robot at every interface — refuse
+                      simulator controls and ground truth; only the operator stands the fallen
+                      robot up: kill -USR1 PID (docs/operator.md)
   --seed N            seed of the simulation (default 1)
   --gait FILE         gait file (default: resources/gaits/initial.json)
   --robot FILE        robot description (default: resources/robot/bioloid.json)
@@ -392,7 +397,14 @@ int serve(const Args& args) {
                           lockstep ? sim::Clock::kLockstep : sim::Clock::kRealTime);
   backend.set_standing_posture(gait.postures[0]);
   if (backend.configure() != Result::kOk) throw std::runtime_error(backend.last_error());
-  ResidentLoop loop(backend, robot, gait, SupervisorConfig{}, lockstep);
+  // --as-hardware: no simulator controls and no ground truth for any client; the operator's
+  // hands (SIGUSR1) stand the robot up
+  const bool as_hardware = args.flag("as-hardware");
+  sim::HardwareLikeBackend hardware_like(backend);
+  RobotBackend& driven = as_hardware ? static_cast<RobotBackend&>(hardware_like) : backend;
+  scfg.backend = driven.name();
+  OperatorHands hands(as_hardware ? &hardware_like : nullptr, seed, args.flag("quiet"));
+  ResidentLoop loop(driven, robot, gait, SupervisorConfig{}, lockstep);
   EstimatorConfig ecfg =
       EstimatorConfig::load(args.str("estimator", EstimatorConfig::default_path()));
   // the IMU calibration file: loaded at start if it exists, rewritten (atomically, off the loop
@@ -427,12 +439,14 @@ int serve(const Args& args) {
   std::signal(SIGTERM, on_signal);
   if (loop.start() != Result::kOk) throw std::runtime_error(backend.last_error());
   if (!args.flag("quiet"))
-    std::cerr << "resident: sim backend" << (lockstep ? " (lockstep)" : "") << ", serving on "
-              << scfg.address << ":" << server.port() << " (" << transport_text(scfg) << ")\n"
+    std::cerr << "resident: " << driven.name() << " backend" << (lockstep ? " (lockstep)" : "")
+              << ", serving on " << scfg.address << ":" << server.port() << " ("
+              << transport_text(scfg) << ")\n"
               << "resident: " << rt.summary() << std::endl;
   const auto wall0 = std::chrono::steady_clock::now();
   while (!g_stop) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    hands.poll(loop);
     if (!loop.failure().empty() && !lockstep) break;
     if (duration > 0 && !lockstep &&
         static_cast<double>(loop.cycles()) * kControlPeriod >= duration)
@@ -446,7 +460,8 @@ int serve(const Args& args) {
   loop.stop();
   const auto& st = server.stats();
   nlohmann::json report = {{"command", "serve"},
-                           {"backend", "sim"},
+                           {"backend", driven.name()},
+                           {"operator_actions", hands.actions()},
                            {"lockstep", lockstep},
                            {"port", server.port()},
                            {"control_cycles", loop.cycles()},
@@ -507,8 +522,8 @@ int dynamixel_scan(const Args& args) {
 
 int dynamixel_main(const Args& args) {
   // the simulator's options mean nothing on the real robot
-  for (const char* o :
-       {"lockstep", "ins-report", "calibrate", "sim-config", "model", "seed", "describe", "urdf"})
+  for (const char* o : {"lockstep", "ins-report", "calibrate", "sim-config", "model", "seed",
+                        "describe", "urdf", "as-hardware"})
     if (args.has(o) || args.flag(o))
       throw UsageError(std::string("--") + o + ": not available with --backend dynamixel");
   if (args.has("mode"))
@@ -531,6 +546,9 @@ int dynamixel_main(const Args& args) {
   hw::DynamixelBackend backend(robot, load_hw_config(args, robot));
   if (backend.configure() != Result::kOk) throw std::runtime_error(backend.last_error());
   ResidentLoop loop(backend, robot, gait, SupervisorConfig{}, false);
+  // a person's hands stand the real robot up: SIGUSR1 (the sim's operator channel) is ignored
+  // here rather than ending the resident
+  OperatorHands hands(nullptr, 0, true);
   loop.enable_estimator(ecfg, cal);
   rt.install(loop, scfg);
   net::Server server(scfg, loop, robot);
@@ -608,7 +626,8 @@ int dynamixel_main(const Args& args) {
 
 int main(int argc, char** argv) {
   try {
-    Args args(argc, argv, {"describe", "json", "help", "lockstep", "quiet", "scan", "insecure"},
+    Args args(argc, argv,
+              {"describe", "json", "help", "lockstep", "quiet", "scan", "insecure", "as-hardware"},
               {"robot",
                "model",
                "report",
@@ -645,7 +664,7 @@ int main(int argc, char** argv) {
         (args.flag("describe") || args.flag("scan") || args.has("calibrate") || args.has("mode")))
       throw UsageError(
           "--foxglove: only when serving (not with --mode, --describe, --calibrate, --scan)");
-    for (const char* o : {"tls", "insecure", "rt-priority", "rt-cpu"})
+    for (const char* o : {"tls", "insecure", "rt-priority", "rt-cpu", "as-hardware"})
       if ((args.has(o) || args.flag(o)) &&
           (args.flag("describe") || args.flag("scan") || args.has("calibrate") || args.has("mode")))
         throw UsageError(std::string("--") + o + ": only when serving");

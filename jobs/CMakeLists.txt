@@ -5,7 +5,8 @@
 
 # the embedded robot and the links to a robot: what the server tests need (and build again under
 # the sanitizers), without the learning jobs
-add_library(bipedlab_robot STATIC embedded_robot.cc probe.cc control_link.cc stoppable_link.cc)
+add_library(bipedlab_robot STATIC embedded_robot.cc probe.cc control_link.cc stoppable_link.cc
+            operated_link.cc operator.cc)
 target_link_libraries(bipedlab_robot PUBLIC bipedlab_core bipedlab_sim bipedlab_net)
 bipedlab_warnings(bipedlab_robot)
 

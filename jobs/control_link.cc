@@ -14,6 +14,7 @@ class LockstepLink : public ControlLink {
   LockstepLink(const net::ClientOptions& opts, bool truth) : c_(with_truth(opts, truth)) {
     if (!c_.connect()) throw std::runtime_error(c_.error());
     truth_ = truth && has_capability(c_.server_info(), "ground_truth");
+    sim_ = has_capability(c_.server_info(), "sim_controls");
   }
   bool send_mode(wire::ModeKind m, std::string* why) override {
     pending_ = c_.send_mode(m);
@@ -44,6 +45,7 @@ class LockstepLink : public ControlLink {
   }
   bool lockstep() const override { return true; }
   bool has_truth() const override { return truth_; }
+  bool sim_resets() const override { return sim_; }
 
  private:
   static net::ClientOptions with_truth(net::ClientOptions o, bool truth) {
@@ -60,6 +62,7 @@ class LockstepLink : public ControlLink {
   std::uint32_t pending_ = 0;
   double last_time_ = 0.0;
   bool truth_ = false;
+  bool sim_ = false;
 };
 
 class RealtimeLink : public ControlLink {
@@ -83,7 +86,10 @@ class RealtimeLink : public ControlLink {
           "another client holds the controller lease (take it over with "
           "the app's take-over, or stop that client)");
     const wire::ServerInfo info = c_->server_info();  // a copy: iterate a live object
-    for (const auto& c : info.capabilities()) truth_ = truth_ || c == "ground_truth";
+    for (const auto& c : info.capabilities()) {
+      truth_ = truth_ || c == "ground_truth";
+      sim_ = sim_ || c == "sim_controls";
+    }
     truth_ = truth_ && truth;
     wire::StateFrame f;
     if (c_->latest_state(f)) cycle_ = f.cycle();
@@ -106,6 +112,7 @@ class RealtimeLink : public ControlLink {
   }
   bool lockstep() const override { return false; }
   bool has_truth() const override { return truth_; }
+  bool sim_resets() const override { return sim_; }
 
  private:
   bool wait(std::uint32_t seq, std::string* why) {
@@ -124,6 +131,7 @@ class RealtimeLink : public ControlLink {
   std::uint64_t cycle_ = 0;
   double last_time_ = 0.0;
   bool truth_ = false;
+  bool sim_ = false;
 };
 
 }  // namespace

@@ -37,6 +37,16 @@ class ControlLink {
   virtual bool lockstep() const = 0;
   // the frames carry the simulator's ground truth (evaluation only)
   virtual bool has_truth() const = 0;
+  // the robot takes simulator controls (a simulated resident); false on a real robot and on a
+  // hardware-like simulator (bipedlab-resident --as-hardware), where a person stands it up
+  virtual bool sim_resets() const { return lockstep(); }
+  // before an episode (a walk, a test, a learning episode) from standing: in lockstep a sim
+  // reset with `seed` (and `physics`); in real time nothing (the caller stands the robot).
+  // OperatedLink asks the operator instead (jobs/operated_link.h). False with the reason
+  virtual bool start_episode(std::uint64_t seed, const PhysicsVariation* physics,
+                             std::string* why) {
+    return !lockstep() || reset(seed, why, physics);
+  }
 };
 
 // connect to a resident: lockstep if it runs in lockstep, else real time. `truth`: subscribe to

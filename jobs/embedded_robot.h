@@ -9,6 +9,7 @@
 #include "core/gait.h"
 #include "core/resident_loop.h"
 #include "net/server.h"
+#include "sim/hardware_like_backend.h"
 #include "sim/sim_backend.h"
 
 namespace bipedlab {
@@ -19,6 +20,9 @@ struct EmbeddedServing {
   std::string address = "127.0.0.1";
   net::TlsMode tls = net::TlsMode::kAuto;
   bool insecure = false;
+  // as the real robot at every interface: no simulator controls, no ground truth
+  // (bipedlab-resident --as-hardware); only operator_stand_up() puts the fallen robot back
+  bool as_hardware = false;
 };
 
 class EmbeddedRobot {
@@ -40,11 +44,17 @@ class EmbeddedRobot {
   net::Server& server() { return *server_; }
   const RobotDescription& robot() const { return robot_; }
   const Gait& gait() const { return gait_; }
+  // as_hardware: the operator's hands stand the robot up in p0, before the loop's next step
+  // (sim::post_stand_up_by_hand); false without as_hardware
+  bool operator_stand_up();
 
  private:
   RobotDescription robot_;
   Gait gait_;
   std::unique_ptr<sim::SimBackend> backend_;
+  std::unique_ptr<sim::HardwareLikeBackend> hardware_like_;  // as_hardware only
+  std::uint64_t seed_ = 1;
+  int stand_ups_ = 0;
   std::unique_ptr<ResidentLoop> loop_;
   std::unique_ptr<net::Server> server_;
 };

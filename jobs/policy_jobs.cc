@@ -220,7 +220,7 @@ WalkResult run_walk(ControlLink& link, const WalkConfig& cfg, const JobProgress&
 
 bool stand_up(ControlLink& link, std::uint64_t seed, double stand_s, wire::StateFrame& f,
               std::string* why, const PhysicsVariation* physics) {
-  if (link.lockstep() && !link.reset(seed, why, physics)) return false;
+  if (!link.start_episode(seed, physics, why)) return false;
   if (!link.send_mode(wire::MODE_STAND, why)) return false;
   const int steps = int(std::lround(stand_s / kControlPeriod));
   for (int i = 0; i < std::max(steps, 1); ++i)

@@ -162,8 +162,9 @@ WalkResult walk_policy(ControlLink& link, const RobotDescription& robot, const G
 bool calibrate_imu(ControlLink& link, std::uint64_t seed, std::string* text, std::string* why,
                    const std::function<bool(double)>& progress = {});
 
-// reset (sim; with `physics` until the next reset, null: the sim config's) and stand in p0 for
-// stand_s; false with the reason
+// the episode's start (ControlLink::start_episode: a sim reset in lockstep, with `physics`
+// until the next reset, null: the sim config's; the operator on a robot without resets), then
+// stand in p0 for stand_s; false with the reason
 bool stand_up(ControlLink& link, std::uint64_t seed, double stand_s, wire::StateFrame& f,
               std::string* why, const PhysicsVariation* physics = nullptr);
 // the same measurement of the time-indexed initial gait (the resident's gait mode)

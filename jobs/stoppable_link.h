@@ -40,6 +40,11 @@ class StoppableLink : public ControlLink {
   bool step(const JointVector* targets, wire::StateFrame& out, std::string* why) override;
   bool lockstep() const override { return inner_.lockstep(); }
   bool has_truth() const override { return inner_.has_truth(); }
+  bool sim_resets() const override { return inner_.sim_resets(); }
+  bool start_episode(std::uint64_t seed, const PhysicsVariation* physics,
+                     std::string* why) override {
+    return inner_.start_episode(seed, physics, why);
+  }
   long long steps() const { return steps_.load(); }
 
  private:

@@ -1,6 +1,7 @@
 # bipedlab_sim: the MuJoCo simulation of the robot (core + MuJoCo; no Qt, no sockets)
 add_library(bipedlab_sim STATIC
   gait_run.cc
+  hardware_like_backend.cc
   ins_eval.cc
   mj_model.cc
   robot_tree_mjcf.cc

@@ -51,3 +51,10 @@ if(NODE_EXECUTABLE)
             ${NODE_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tests/js/foxglove_client.mjs)
   set_tests_properties(cli.foxglove_live PROPERTIES LABELS integration TIMEOUT 60 RUN_SERIAL TRUE)
 endif()
+
+# the quick experiment against a hardware-like resident with a scripted operator
+# (docs/operator.md); what refuses without an operator
+add_test(NAME cli.operator_session
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/operator_session.sh $<TARGET_FILE:bipedlab>
+          $<TARGET_FILE:bipedlab-resident> ${BIPEDLAB_RESOURCES})
+set_tests_properties(cli.operator_session PROPERTIES LABELS integration TIMEOUT 300)

@@ -23,6 +23,8 @@ expect tls_bad "--tls: unknown value 'yes' (expected one of: auto, on, off)" --p
 expect tls_insecure "--insecure: not with --tls on" --port 0 --tls on --insecure --duration 1
 expect plain_off_loopback "--listen: refusing to serve 0.0.0.0 without TLS" --listen 0.0.0.0 --port 0 --tls off --duration 1 --quiet
 expect tls_local "--tls: only when serving" --mode gait --lockstep --tls on
+expect as_hw_local "--as-hardware: only when serving" --mode gait --lockstep --as-hardware
+expect as_hw_dxl "--as-hardware: not available with --backend dynamixel" --backend dynamixel --as-hardware
 expect rt_bad "--rt-priority: expected an integer in [0, 98]" --port 0 --rt-priority 99 --duration 1
 expect rt_cpu_bad "--rt-cpu: expected an integer in [-1, 1023]" --port 0 --rt-cpu -2 --duration 1
 expect urdf_bad_out "--urdf: cannot create '/nonexistent/dir/r.urdf'" --describe --urdf /nonexistent/dir/r.urdf

@@ -39,3 +39,8 @@ bipedlab_test(test_identify
 bipedlab_test(test_identify_units
   SOURCES test_identify_units.cc
   LIBS bipedlab_jobs LABELS unit)
+# episodes with an operator on a robot without simulator resets (jobs/operated_link.h): a
+# hardware-like simulated robot, a scripted operator; the upright gate's rules
+bipedlab_test(test_operated_link
+  SOURCES test_operated_link.cc
+  LIBS bipedlab_jobs LABELS integration TIMEOUT 120)

@@ -504,3 +504,37 @@ TEST(Server, FaultRecoveryRewritesAShutdownOnlyInASafeMode) {
   EXPECT_FALSE(c.step(nullptr, 0, s));  // it goes with the step: the server closes at once
   EXPECT_TRUE(eventually([&] { return !c.connected(); }, 2.0));
 }
+
+TEST(Server, AHardwareLikeSimRefusesSimControlsAndGroundTruthAsTheRealRobotDoes) {
+  EmbeddedServing serving;
+  serving.as_hardware = true;
+  EmbeddedRobot robot(kKey, true, 1, 0, "", nlohmann::json::object(), nullptr, serving);
+  ClientOptions o = opts(robot.port(), true);
+  o.ground_truth = true;
+  LockstepClient c(o);
+  ASSERT_TRUE(c.connect()) << c.error();
+  EXPECT_EQ(c.server_info().backend(), "sim-as-hardware");
+  for (const auto& cap : c.server_info().capabilities()) {
+    EXPECT_NE(cap, "sim_controls");
+    EXPECT_NE(cap, "ground_truth");
+  }
+  wire::StateFrame s;
+  ASSERT_TRUE(c.step(nullptr, 0, s));
+  EXPECT_FALSE(s.has_truth());  // asked for, but a real robot has none
+  // every simulator control is refused, the reset (the operator's action) first of all
+  wire::SimControl reset;
+  reset.mutable_reset()->set_seed(3);
+  wire::SimControl push;
+  push.mutable_force()->set_body("torso");
+  push.mutable_force()->mutable_force()->set_x(25);
+  push.mutable_force()->set_duration_s(0.2);
+  for (const wire::SimControl& sc : {reset, push}) {
+    const std::uint32_t seq = c.send_sim_control(sc);
+    ASSERT_TRUE(c.step(nullptr, 0, s));
+    std::string why;
+    EXPECT_FALSE(c.reply(seq, &why));
+    EXPECT_NE(why.find("sim controls on a real robot"), std::string::npos) << why;
+  }
+  // the operator's hands are not on the wire: only the resident's own process reaches them
+  EXPECT_TRUE(robot.operator_stand_up());
+}
