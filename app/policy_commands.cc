@@ -173,19 +173,6 @@ void RobotSession::add_operator(const Args& args) {
   link = std::move(ol);
 }
 
-nlohmann::json RobotSession::operator_report() const {
-  if (!operated) return nullptr;
-  const OperatorCounts& c = operated->counts();
-  return {{"resets", c.resets()},
-          {"episode_starts", c.episode_starts},
-          {"fall_resets", c.fall_resets},
-          {"retries", c.retries},
-          {"falls_seen", operated->falls_seen()},
-          {"wait_s", c.wait_s},
-          {"upright_s", c.upright_s},
-          {"max_start_tilt_deg", c.max_start_tilt_deg}};
-}
-
 bool RobotSession::finish_recording() {
   if (!recorder) return true;
   if (!recorder->close()) {
@@ -477,7 +464,7 @@ int cmd_walk(const Args& args) {
   nlohmann::json report = runs == 1 ? r.to_json() : walks_summary(walks, wc.seed);
   report["runs"] = runs;
   report["command"] = "walk";
-  if (s.operated) report["operator"] = s.operator_report();
+  if (s.operated) report["operator"] = operator_report(*s.operated);
   report["controller"] = gait_only ? "initial_gait" : lp.controller_name();
   if (!gait_only) report["policy"] = args.str("policy", "");
   report["seed"] = wc.seed;
@@ -580,7 +567,7 @@ int cmd_experiment(const Args& args) {
   if (!s.finish_recording()) return 1;
   nlohmann::json report = r.report;
   report["command"] = "experiment";
-  if (s.operated) report["operator"] = s.operator_report();
+  if (s.operated) report["operator"] = operator_report(*s.operated);
   if (!args.has("connect")) report["estimator_config"] = estimator_config_of(cfg.estimator);
   report["config"] = have_file ? args.positional()[1] : ExperimentStore::db_path(out);
   report["out"] = out;

@@ -49,8 +49,6 @@ struct RobotSession {
   // the link's operator where the robot has no simulator resets (a real robot, a resident
   // --as-hardware): --operator-command CMD, else the terminal (docs/operator.md); else null
   OperatedLink* operated = nullptr;
-  // what the operator did ({"resets", "fall_resets", ...}), null without an operator
-  nlohmann::json operator_report() const;
 
  private:
   void add_operator(const Args& args);

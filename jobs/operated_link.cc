@@ -139,4 +139,16 @@ std::string OperatedLink::state_text() const {
   return s.str();
 }
 
+nlohmann::json operator_report(const OperatedLink& link) {
+  const OperatorCounts& c = link.counts();
+  return {{"resets", c.resets()},
+          {"episode_starts", c.episode_starts},
+          {"fall_resets", c.fall_resets},
+          {"retries", c.retries},
+          {"falls_seen", link.falls_seen()},
+          {"wait_s", c.wait_s},
+          {"upright_s", c.upright_s},
+          {"max_start_tilt_deg", c.max_start_tilt_deg}};
+}
+
 }  // namespace bipedlab

@@ -7,6 +7,7 @@
 
 #include <functional>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "jobs/control_link.h"
@@ -89,5 +90,8 @@ class OperatedLink : public ControlLink {
   int falls_ = 0;
   int episodes_ = 0;
 };
+
+// what the operator did for a job, as a report's "operator" object (docs/operator.md)
+nlohmann::json operator_report(const OperatedLink& link);
 
 }  // namespace bipedlab

@@ -16,6 +16,7 @@ add_library(bipedlab_ui STATIC
   gui.cc
   main_window.cc
   mode_controller.cc
+  operator_prompt.cc
   plot_panel.cc
   plot_png.cc
   policy_walker.cc

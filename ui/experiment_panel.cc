@@ -27,8 +27,10 @@
 #include "jobs/embedded_robot.h"
 #include "jobs/experiment_output.h"
 #include "jobs/open_robot.h"
+#include "jobs/operated_link.h"
 #include "net/auth.h"
 #include "ui/evaluation_panel.h"
+#include "ui/operator_prompt.h"
 #include "ui/plot_png.h"
 #include "ui/policy_walker.h"
 
@@ -96,17 +98,26 @@ QString eval_text(const nlohmann::json& report, const WalkResult& first, const c
 
 // the panel's robot: the embedded simulated robot in lockstep that `bipedlab --headless
 // experiment` opens for the same config (its seed and estimator; its IMU calibrated first unless
-// the experiment's own stage does it), with its link
+// the experiment's own stage does it), with its link — or the resident at `address`, which keeps
+// its own calibration. A robot without simulator resets gets the operator's prompts (`op`)
 struct PanelRobot {
   RobotHandle robot;
   std::unique_ptr<ControlLink>& link = robot.link;
-  PanelRobot(const ExperimentConfig& cfg, bool calibrate) {
+  OperatedLink* operated = nullptr;
+  PanelRobot(const ExperimentConfig& cfg, bool calibrate, const std::string& address,
+             const std::function<std::unique_ptr<Operator>()>& op, OperatedLink::Note note) {
     RobotSpec spec;
     spec.client_name = "bipedlab-app-experiment";
     spec.seed = cfg.seed;
-    spec.estimator = cfg.estimator;
-    spec.calibrate = calibrate && !cfg.calibrate;
+    spec.estimator = address.empty() ? cfg.estimator : "";
+    spec.connect = address;
+    spec.calibrate = address.empty() && calibrate && !cfg.calibrate;
     robot = open_robot(spec);
+    if (link->sim_resets()) return;
+    auto ol =
+        std::make_unique<OperatedLink>(std::move(link), op(), UprightConfig{}, std::move(note));
+    operated = ol.get();
+    link = std::move(ol);
   }
 };
 }  // namespace
@@ -161,13 +172,17 @@ ExperimentPanel::ExperimentPanel(const RobotDescription& robot, QWidget* parent)
   status_lbl_ = new QLabel("–");
   status_lbl_->setWordWrap(true);
   form->addRow("status", status_lbl_);
-  auto* note = new QLabel(
-      "The run drives its own embedded simulated robot in lockstep, not the robot of the "
-      "Robot panel.");
-  note->setWordWrap(true);
-  note->setStyleSheet("color: #666;");
-  form->addRow(note);
+  robot_addr_ = new QLineEdit();
+  robot_addr_->setPlaceholderText("the panel's own simulated robot (lockstep)");
+  robot_addr_->setToolTip(
+      "empty: the run drives its own embedded simulated robot in lockstep, not the robot of the "
+      "Robot panel; HOST:PORT: the resident there (the default key file). A robot without "
+      "simulator resets (a real one, --as-hardware) asks you to stand it up before each "
+      "episode and after each fall (docs/operator.md)");
+  form->addRow("robot", robot_addr_);
   v->addLayout(form);
+  prompt_ = new OperatorPromptBar();
+  v->addWidget(prompt_);
 
   // results: learning curve, distance before/after, PCA, speeds; the log below
   auto* split = new QSplitter(Qt::Vertical);
@@ -319,6 +334,33 @@ void ExperimentPanel::reap() {
   if (!busy_.load() && worker_.joinable()) worker_.join();
 }
 
+std::function<std::unique_ptr<Operator>()> ExperimentPanel::operator_factory() {
+  return [this] { return std::make_unique<GuiOperator>(prompt_, stop_); };
+}
+
+OperatedLink::Note ExperimentPanel::operator_notes() {
+  return [this](const std::string& text) {
+    const QString line = QString::fromStdString(text);
+    QMetaObject::invokeMethod(
+        this,
+        [this, line] {
+          log(line);
+          emit operator_note(line);
+        },
+        Qt::QueuedConnection);
+  };
+}
+
+void ExperimentPanel::set_robot_address(const QString& address) { robot_addr_->setText(address); }
+
+QString ExperimentPanel::robot_address() const { return robot_addr_->text().trimmed(); }
+
+bool ExperimentPanel::prompting() const { return prompt_->prompting(); }
+
+QString ExperimentPanel::prompt_text() const { return prompt_->text(); }
+
+void ExperimentPanel::answer_prompt(bool go) { prompt_->answer(go); }
+
 void ExperimentPanel::showEvent(QShowEvent* e) {
   QWidget::showEvent(e);
   if (!initial_started_ && !busy_.load()) measure_initial_gait();
@@ -338,11 +380,12 @@ void ExperimentPanel::measure_initial_gait() {
   log(QString("measuring the initial gait (gait mode): %1 s and %2 s walks")
           .arg(cfg.eval_short_s)
           .arg(cfg.eval_long_s));
-  worker_ = std::thread([this, cfg, job] {
+  const std::string address = robot_address().toStdString();
+  worker_ = std::thread([this, cfg, job, address] {
     WalkResult a, b;
     QString err;
     try {
-      PanelRobot pr(cfg, false);
+      PanelRobot pr(cfg, false, address, operator_factory(), operator_notes());
       StoppableLink link(*pr.link, stop_, &pause_, false, &steps_);
       WalkConfig wc;
       wc.seed = cfg.seed;
@@ -424,10 +467,11 @@ bool ExperimentPanel::start(bool overwrite, QString* why) {
   busy_.store(true);
   const ExperimentConfig cfg = cfg_;
   log(QString("experiment %1 (seed %2) → %3").arg(config_path_).arg(cfg.seed).arg(out));
-  worker_ = std::thread([this, cfg] {
+  const std::string address = robot_address().toStdString();
+  worker_ = std::thread([this, cfg, address] {
     ExperimentResult r;
     try {
-      PanelRobot pr(cfg, true);
+      PanelRobot pr(cfg, true, address, operator_factory(), operator_notes());
       StoppableLink link(*pr.link, stop_, &pause_, false, &steps_);
       ExperimentHooks h;
       h.progress = [this](const std::string& l) {
@@ -453,6 +497,7 @@ bool ExperimentPanel::start(bool overwrite, QString* why) {
       h.stop = &stop_;
       h.pause = &pause_;
       r = run_experiment(link, robot_, gait_, cfg, h);
+      if (pr.operated) r.report["operator"] = operator_report(*pr.operated);
     } catch (const std::exception& e) {
       r.error = e.what();
     }

@@ -7,19 +7,24 @@
 // gait's run figures, measured once on the panel's robot.
 //
 // The panel drives its own robot: an embedded simulated robot in lockstep, started for each
-// job (jobs/embedded_robot.h), never the robot of the main window's session. run_experiment
-// (jobs/experiment.h) runs on a worker thread; its callbacks come back to the GUI thread as
-// queued calls. A finished run writes the headless command's files (jobs/experiment_output.h).
+// job (jobs/embedded_robot.h), never the robot of the main window's session — or the resident
+// at its robot address, where a robot without simulator resets asks the operator to stand it
+// up before each episode and after each fall (the prompt bar, Continue F10: docs/operator.md).
+// run_experiment (jobs/experiment.h) runs on a worker thread; its callbacks come back to the GUI
+// thread as queued calls. A finished run writes the headless command's files
+// (jobs/experiment_output.h).
 #pragma once
 
 #include <QString>
 #include <QWidget>
 #include <atomic>
+#include <functional>
 #include <memory>
 #include <thread>
 
 #include "core/gait.h"
 #include "jobs/experiment.h"
+#include "jobs/operated_link.h"
 
 class QCPErrorBars;
 class QCPGraph;
@@ -36,6 +41,7 @@ class QTableWidget;
 namespace bipedlab::ui {
 
 class EvaluationPanel;
+class OperatorPromptBar;
 
 class ExperimentPanel : public QWidget {
   Q_OBJECT
@@ -80,6 +86,15 @@ class ExperimentPanel : public QWidget {
   void measure_initial_gait();
   // the robustness table of the last run's optimized policy
   EvaluationPanel* evaluation() const { return evaluation_; }
+  // the robot of the panel's jobs: "" its own embedded simulated robot (default), HOST:PORT a
+  // resident (the default key file); takes effect at the next job
+  void set_robot_address(const QString& address);
+  QString robot_address() const;
+  // a job waits for the operator (the prompt bar shows `prompt_text`); answer_prompt: Continue
+  // (true, also F10) or Stop (false)
+  bool prompting() const;
+  QString prompt_text() const;
+  void answer_prompt(bool go);
 
  signals:
   // a run started (after start() returned true); an episode of its learning stage ended
@@ -87,6 +102,8 @@ class ExperimentPanel : public QWidget {
   void started(const QString& config_path, int seed);
   void episode_finished(const bipedlab::EpisodeRecord& e);
   void finished(bool ok, const QString& message);
+  // an operator prompt or answer (the session recording keeps them as notes)
+  void operator_note(const QString& text);
 
  protected:
   void showEvent(QShowEvent* e) override;
@@ -101,6 +118,9 @@ class ExperimentPanel : public QWidget {
   void plot_distance();
   void update_buttons();
   void reap();
+  // for a job's robot without simulator resets: its operator (the prompt bar) and notes
+  std::function<std::unique_ptr<Operator>()> operator_factory();
+  OperatedLink::Note operator_notes();
 
   RobotDescription robot_;
   Gait gait_;
@@ -109,6 +129,8 @@ class ExperimentPanel : public QWidget {
   bool have_config_ = false;
   QComboBox* config_box_ = nullptr;
   QLineEdit* out_ = nullptr;
+  QLineEdit* robot_addr_ = nullptr;
+  OperatorPromptBar* prompt_ = nullptr;
   QPushButton *start_btn_ = nullptr, *pause_btn_ = nullptr, *stop_btn_ = nullptr;
   QLabel *stage_lbl_ = nullptr, *status_lbl_ = nullptr;
   QProgressBar* bar_ = nullptr;

@@ -320,7 +320,10 @@ void MainWindow::connect_robot() {
 
 void MainWindow::learn() {
   tabs_->setCurrentIndex(1);  // the experiment panel
-  if (!experiment_->running()) experiment_->start_interactive();
+  if (experiment_->prompting())
+    experiment_->answer_prompt(true);  // F10 is the operator prompt's Continue
+  else if (!experiment_->running())
+    experiment_->start_interactive();
 }
 
 void MainWindow::tick() {

@@ -193,12 +193,15 @@ void RecordingController::set_replaying(bool on) {
 void RecordingController::mark(ExperimentPanel* panel) {
   // a recording marks the experiment panel's run and its episodes (its own simulated robot:
   // the markers' robot time is the session robot's, the episode's own time is sim_s)
-  connect(panel, &ExperimentPanel::started, this, [this](const QString& cfg, int seed) {
+  connect(panel, &ExperimentPanel::started, this, [this, panel](const QString& cfg, int seed) {
+    const QString robot = panel->robot_address().isEmpty()
+                              ? QString("the panel's own simulated robot")
+                              : "the robot at " + panel->robot_address();
     if (recorder_)
-      recorder_->note(QString("experiment panel: run of %1 (seed %2) started on the panel's own "
-                              "simulated robot")
+      recorder_->note(QString("experiment panel: run of %1 (seed %2) started on %3")
                           .arg(cfg)
                           .arg(seed)
+                          .arg(robot)
                           .toStdString());
   });
   connect(panel, &ExperimentPanel::finished, this, [this](bool ok, const QString& msg) {
@@ -207,6 +210,9 @@ void RecordingController::mark(ExperimentPanel* panel) {
                           .arg(ok ? "" : " without a result")
                           .arg(msg)
                           .toStdString());
+  });
+  connect(panel, &ExperimentPanel::operator_note, this, [this](const QString& text) {
+    if (recorder_) recorder_->note("experiment panel: " + text.toStdString());
   });
   connect(panel, &ExperimentPanel::episode_finished, this, [this, panel](const EpisodeRecord& e) {
     if (!recorder_) return;

@@ -40,7 +40,7 @@ bipedlab_qtest(test_ui_widgets CASES
   gaitEditor preferencesPersist calibrateButton)
 bipedlab_qtest(test_ui_experiment CASES
   learnedPolicyWalk badPolicyFile experimentRuns experimentMatchesHeadless evaluationTable
-  experimentStopAndPause badExperimentConfig busHealth)
+  experimentStopAndPause badExperimentConfig busHealth operatorPrompts)
 # experimentMatchesHeadless runs the program's headless experiment beside the panel's
 target_compile_definitions(test_ui_experiment PRIVATE BIPEDLAB_BIN="$<TARGET_FILE:bipedlab>"
                                                       BIPEDLAB_SOURCE_RESOURCES="${BIPEDLAB_RESOURCES}")

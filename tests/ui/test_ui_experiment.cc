@@ -12,6 +12,7 @@
 #include <fstream>
 
 #include "core/gait.h"
+#include "jobs/embedded_robot.h"
 #include "jobs/experiment_output.h"
 #include "learn/rl_policy.h"
 #include "tests/ui/util.h"
@@ -387,6 +388,68 @@ class ExperimentTests : public QObject {
     QVERIFY(panel->log_lines().last().contains("stopped by the operator"));
     QVERIFY(!panel->done());
     QVERIFY(!QFile::exists(QDir(out).filePath("report.json")));
+  }
+
+  // the panel's run on a robot without simulator resets (a hardware-like embedded robot at its
+  // robot address): the prompt bar asks before the first episode, F10 continues; a push in a
+  // learning episode fells the robot and the fall prompt comes; Continue resumes, the run ends
+  // and its report counts the resets
+  void operatorPrompts() {
+    EmbeddedServing serving;
+    serving.as_hardware = true;
+    EmbeddedRobot robot(test::test_key(), true, 3, 0, "", nlohmann::json::object(), nullptr,
+                        serving);
+    auto w = test::make_window(false);
+    ui::ExperimentPanel* panel = w->experiment_panel();
+    QTemporaryDir dir;
+    QString why;
+    QVERIFY2(panel->set_config(write_file(dir, "tiny.json", kTinyConfig), &why), qPrintable(why));
+    panel->set_out_dir(dir.filePath("run"));
+    panel->set_robot_address(QString("127.0.0.1:%1").arg(robot.port()));
+    bool finished = false;
+    connect(panel, &ui::ExperimentPanel::finished, this,
+            [&](bool, const QString&) { finished = true; });
+    QVERIFY2(panel->start(false, &why), qPrintable(why));
+    QVERIFY(wait_until([&] { return panel->prompting(); }, 60));
+    QVERIFY2(panel->prompt_text().startsWith("Episode 1: put the robot at the start"),
+             qPrintable(panel->prompt_text()));
+    robot.operator_stand_up();
+    QApplication::setActiveWindow(w.get());
+    QVERIFY(QTest::qWaitForWindowActive(w.get()));
+    QTest::keyClick(w.get(), Qt::Key_F10);  // Continue
+    QVERIFY(!panel->prompting());
+    QVERIFY(panel->running());
+    // the test's own hand (no protocol reaches it): a push once the robot is in external mode
+    std::function<void(LoopContext&)> push = [&](LoopContext& c) {
+      if (c.supervisor.mode() == Mode::kExternal)
+        robot.backend().apply_force("torso", Eigen::Vector3d(30, 0, 0), 0.3);
+      else
+        robot.loop().post(push);
+    };
+    bool pushed = false, saw_fall = false;
+    QVERIFY(wait_until(
+        [&] {
+          if (!pushed && panel->stage() == "learn" && !panel->prompting()) {
+            robot.loop().post(push);
+            pushed = true;
+          }
+          if (panel->prompting()) {
+            saw_fall = saw_fall || panel->prompt_text().startsWith("Robot fell: stand it up");
+            robot.operator_stand_up();
+            panel->answer_prompt(true);
+          }
+          return finished;
+        },
+        180));
+    QVERIFY2(panel->done(), qPrintable(panel->status()));
+    QVERIFY(saw_fall);
+    const nlohmann::json op = panel->result().report["operator"];
+    QVERIFY(op.is_object());
+    qInfo("operator: %s", op.dump().c_str());
+    QVERIFY(op["fall_resets"].get<int>() >= 1);
+    QCOMPARE(op["resets"].get<int>(),
+             op["falls_seen"].get<int>() + op["episode_starts"].get<int>());
+    QVERIFY(panel->log_lines().filter("operator prompt (fall)").size() >= 1);
   }
 
   // a bad config: the error names the key, shown in the panel; the previous config stays
