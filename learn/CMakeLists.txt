@@ -8,6 +8,7 @@ add_library(bipedlab_learning STATIC
   adam_kernel.cc
   experience_replay.cc
   inverse_policy.cc
+  mirror.cc
   mlp.cc
   mlp_train.cc
   reward.cc

@@ -8,6 +8,10 @@
 #include <stdexcept>
 #include <utility>
 
+#include "core/observation.h"
+#include "learn/action_space.h"
+#include "learn/mirror.h"
+
 namespace bipedlab {
 
 namespace {
@@ -100,6 +104,10 @@ const ConfigSection<LearnerConfig>& LearnerConfig::schema() {
               "algorithm", [](auto& c) -> auto& { return c.algorithm; }, {"acer", "td3"},
               "the replay step: the thesis's ACER or TD3 on the same database (learn/td3.h)")
           .other("td3", "object", "TD3's batch, Q networks and targets (learn.learner.td3.*)")
+          .boolean(
+              "mirror", [](auto& c) -> auto& { return c.mirror; },
+              "td3: each minibatch sample reflected left-right with probability ½ "
+              "(learn/mirror.h)")
           .integer(
               "seed", [](auto& c) -> auto& { return c.seed; }, 0, 1LL << 53,
               "every random stream (an experiment sets it to its own seed)");
@@ -119,6 +127,8 @@ LearnerConfig LearnerConfig::from_config(const ConfigNode& n, LearnerConfig d) {
   if (n.has("critic_step")) d.critic_step = StepSizeConfig::from_config(n.at("critic_step"));
   if (n.has("risk")) d.risk = FallRiskConfig::from_config(n.at("risk"));
   if (n.has("td3")) d.td3 = Td3Config::from_config(n.at("td3"));
+  if (d.mirror && d.algorithm != "td3")
+    n.at("mirror").fail("the reflected samples are TD3's (algorithm \"td3\"), not ACER's");
   if (d.algorithm == "td3")
     for (const auto& [key, step] :
          {std::pair<const char*, const StepSizeConfig*>{"actor_step", &d.actor_step},
@@ -197,6 +207,11 @@ Learner::Learner(LearnerConfig cfg, const Standardizer& state_scaler)
   } else if (cfg_.algorithm != "acer") {
     throw std::invalid_argument("learner: unknown algorithm '" + cfg_.algorithm + "'");
   }
+  if (cfg_.mirror &&
+      (!td3_ || cfg_.action_dim != kActionDim ||
+       (cfg_.state_dim != learner_state_dim(false) && cfg_.state_dim != learner_state_dim(true))))
+    throw std::invalid_argument(
+        "learner: mirror needs td3, the full learner state and the 8 actions");
   good_actor_ = actor_.params();
   good_critic_ = critic_.params();
   good_risk_ = risk_.params();
@@ -347,6 +362,19 @@ void Learner::note_step(long long n, double abs_D, double abs_D_risk) {
   }
 }
 
+namespace {
+// learn.learner.mirror: each sample of the minibatch reflected with probability ½ (one bit of
+// the replay stream per sample, the same on every platform)
+void reflect_half(ReplayBuffer::Batch& b, std::mt19937_64& rng) {
+  for (Eigen::Index c = 0; c < b.X.cols(); ++c) {
+    if ((rng() & 1u) == 0) continue;
+    b.X.col(c) = mirror_state(b.X.col(c));
+    b.Xn.col(c) = mirror_state(b.Xn.col(c));
+    b.U.col(c) = mirror_action(b.U.col(c));
+  }
+}
+}  // namespace
+
 // the td3 algorithm's replay step (learn/td3.h): a minibatch drawn uniformly, with replacement;
 // the Stats' D is the mean TD error Q_1 − y, |D| its mean absolute value
 bool Learner::replay_td3() {
@@ -360,6 +388,7 @@ bool Learner::replay_td3() {
     db_.batch(batch_idx_, batch_);  // copied: the control thread may add meanwhile
     mu = multiplier_;
   }
+  if (cfg_.mirror) reflect_half(batch_, opt_rng_);
   const bool actor_learns = replay_steps_ >= cfg_.actor_warmup;
   const Td3Risk risk{cfg_.risk.gamma, mu};
   const Td3StepInfo info = td3_->step(actor_, batch_, cfg_.acer.gamma, opt_rng_, *actor_step_,

@@ -91,6 +91,10 @@ struct LearnerConfig {
   // becomes a cost critic Q_f; the V critic stays untrained)
   std::string algorithm = "acer";
   Td3Config td3;
+  // td3: each sample of a minibatch is reflected left-right with probability ½ (learn/mirror.h:
+  // the robot's symmetry as data; not in the thesis). Needs the full learner state and the 8
+  // actions
+  bool mirror = false;
   std::uint64_t seed = 1;  // every random stream (initial weights, noise, i, K)
 
   // the scalar keys (not the dimensions or a_min/a_max/σ, which the caller sets):

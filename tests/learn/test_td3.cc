@@ -270,6 +270,7 @@ TEST(Td3Learner, ConfigRefusesImpossibleValuesNamingTheKey) {
       {R"({"algorithm": "td3", "td3": {"batch": 0}})", "batch"},
       {R"({"algorithm": "td3", "td3": {"bogus": 1}})", "bogus"},
       {R"({"algorithm": "td3"})", "algorithm"},  // the default step sizes are fixed_point
+      {R"({"algorithm": "acer", "mirror": true})", "mirror"},
       {R"({"algorithm": "td3", "actor_step": {"method": "adam"},
            "critic_step": {"method": "fixed_point"}})",
        "critic_step"}};

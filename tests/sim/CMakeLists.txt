@@ -1,6 +1,6 @@
 bipedlab_test(test_sim_model
   SOURCES test_kinematics_vs_mujoco.cc
-  LIBS bipedlab_sim LABELS integration)
+  LIBS bipedlab_sim bipedlab_learning LABELS integration)
 bipedlab_test(test_sim_backend
   SOURCES test_sim_backend.cc
   LIBS bipedlab_sim LABELS integration)

@@ -1,10 +1,12 @@
 // one robot, two descriptions: the DH model (core) against MuJoCo's kinematics of bioloid.xml
 #include <gtest/gtest.h>
 
+#include <iostream>
 #include <random>
 
 #include "core/config.h"
 #include "core/kinematics.h"
+#include "learn/mirror.h"
 #include "sim/mj_model.h"
 
 using namespace bipedlab;
@@ -120,4 +122,55 @@ TEST(KinematicsVsMujoco, ModelIsAThirtyFourCentimetreBioloid) {
 
 TEST(KinematicsVsMujoco, MissingModelFileIsAConfigError) {
   EXPECT_THROW(sim::RobotModel::load("/nonexistent/bioloid.xml", fx().robot), ConfigError);
+}
+
+// the learner's left-right reflection (learn/mirror.h) against MuJoCo's kinematics: the joints
+// reflected put every body where the reflection y → −y of its partner was (l_ ↔ r_), relative
+// to the torso — so the sign table (rolls and yaws negate, pitches keep) is the robot's
+TEST(KinematicsVsMujoco, TheLearnersReflectionOfTheJointsReflectsTheRobot) {
+  const mjModel* m = fx().model->model();
+  std::unique_ptr<mjData, void (*)(mjData*)> d(mj_makeData(m), mj_deleteData);
+  auto partner = [m](int b) {
+    std::string n = mj_id2name(m, mjOBJ_BODY, b);
+    if (n.rfind("l_", 0) == 0)
+      n[0] = 'r';
+    else if (n.rfind("r_", 0) == 0)
+      n[0] = 'l';
+    return mj_name2id(m, mjOBJ_BODY, n.c_str());
+  };
+  auto bodies_in_torso = [&](const JointVector& q) {
+    mj_resetData(m, d.get());
+    fx().model->set_joints(d.get(), q);
+    mj_kinematics(m, d.get());
+    const Eigen::Isometry3d torso = body_iso(d.get(), fx().model->torso_body());
+    std::vector<Eigen::Vector3d> p;
+    for (int b = 1; b < m->nbody; ++b)
+      p.push_back(torso.inverse() * body_iso(d.get(), b).translation());
+    return p;
+  };
+  const Eigen::Vector3d reflect(1, -1, 1);
+  std::mt19937 rng(7);
+  double worst_mm = 0;
+  for (int n = 0; n < 200; ++n) {
+    JointVector q;
+    for (const Joint& j : fx().robot.joints()) {
+      // within both partners' limits, so that the reflection is a posture of the robot too
+      const Joint& o = fx().robot.joints()[std::size_t(j.index ^ 1)];
+      const bool neg = mirror_joints(JointVector::Unit(j.index))[j.index ^ 1] < 0;
+      const double lo = std::max(j.min_rad, neg ? -o.max_rad : o.min_rad);
+      const double hi = std::min(j.max_rad, neg ? -o.min_rad : o.max_rad);
+      q[j.index] = std::uniform_real_distribution<double>(lo, hi)(rng);
+    }
+    const std::vector<Eigen::Vector3d> a = bodies_in_torso(q),
+                                       b = bodies_in_torso(mirror_joints(q));
+    for (int k = 1; k < m->nbody; ++k) {
+      const int pk = partner(k);
+      ASSERT_GE(pk, 1) << mj_id2name(m, mjOBJ_BODY, k);
+      const double mm =
+          (b[std::size_t(pk - 1)] - reflect.cwiseProduct(a[std::size_t(k - 1)])).norm() * 1e3;
+      worst_mm = std::max(worst_mm, mm);
+      ASSERT_LT(mm, 0.01) << mj_id2name(m, mjOBJ_BODY, k) << ", config " << n;
+    }
+  }
+  std::cout << "reflection: worst body position error " << worst_mm << " mm" << std::endl;
 }
