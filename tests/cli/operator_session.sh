@@ -26,8 +26,23 @@ OP="echo \"\$BIPEDLAB_PROMPT_KIND\" >>'$TMP/prompts'; kill -USR1 $PID; sleep 0.1
 "$BIN" --headless experiment "$RES/experiments/quick.json" --out "$TMP/run" --connect "$ADDR" \
   --operator-command "$OP" --quiet --json >"$TMP/exp.json" 2>"$TMP/exp.err" ||
   { echo "FAIL experiment: $(tail -3 "$TMP/exp.err")"; exit 1; }
+cp "$TMP/prompts" "$TMP/prompts1"
+# the operator stops the run at a prompt; --resume goes on from its last checkpoint, with an
+# operator again, to the end
+STOPPER="n=\$(cat '$TMP/stops' 2>/dev/null | wc -l); echo x >>'$TMP/stops'; [ \$n -lt 12 ] || exit 3; kill -USR1 $PID; sleep 0.1"
+"$BIN" --headless experiment "$RES/experiments/quick.json" --out "$TMP/stopped" --connect "$ADDR" \
+  --operator-command "$STOPPER" --quiet --json >"$TMP/stop.json" 2>"$TMP/stop.err"; rc=$?
+if [ $rc -ne 1 ] || ! grep -q "the operator command stopped the job (exit status 3)" "$TMP/stop.err"; then
+  echo "FAIL the operator's stop: rc=$rc"; tail -3 "$TMP/stop.err"; fails=$((fails+1))
+else
+  echo "ok   the operator's stop: $(grep -m1 'stopped the job' "$TMP/stop.err")"
+fi
+"$BIN" --headless experiment --resume "$TMP/stopped" --connect "$ADDR" --operator-command "$OP" \
+  --quiet --json >"$TMP/resume.json" 2>"$TMP/resume.err" &&
+  grep -q '"improvement_pct"' "$TMP/resume.json" && echo "ok   --resume after the operator's stop" ||
+  { echo "FAIL --resume after the operator's stop: $(tail -3 "$TMP/resume.err")"; fails=$((fails+1)); }
 kill -TERM $PID; wait $PID; PID=""
-python3 - "$TMP/exp.json" "$TMP/prompts" "$TMP/resident.json" "$TMP/run/episodes.csv" <<'PY' || fails=$((fails+1))
+python3 - "$TMP/exp.json" "$TMP/prompts1" "$TMP/resident.json" "$TMP/run/episodes.csv" "$TMP/prompts" <<'PY' || fails=$((fails+1))
 import csv, json, sys
 r = json.loads(open(sys.argv[1]).read().strip().splitlines()[-1])
 prompts = open(sys.argv[2]).read().split()
@@ -35,7 +50,9 @@ res = json.load(open(sys.argv[3]))
 op = r["operator"]
 assert op["resets"] == op["falls_seen"] + op["episode_starts"], op
 assert op["fall_resets"] == op["falls_seen"] and op["retries"] == 0, op
-assert op["resets"] == len(prompts) == res["operator_actions"], (op, len(prompts), res)
+assert op["resets"] == len(prompts), (op, len(prompts))
+# every action of the resident was an operator's: the three runs' (the stopped one's 12)
+assert res["operator_actions"] == len(open(sys.argv[5]).read().split()) + 12, res
 assert prompts.count("fall") == op["falls_seen"], prompts
 assert op["falls_seen"] == r["falls_learning"] + r["falls_eval"] + sum(t["fell"] for t in r["tests"]), (op, r)
 assert op["max_start_tilt_deg"] <= 10.0, op
