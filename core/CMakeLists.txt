@@ -7,12 +7,14 @@ add_library(bipedlab_core STATIC
   calibration.cc
   calibration_procedure.cc
   estimator.cc
+  fall_protection.cc
   gait.cc
   cli.cc
   config.cc
   config_schema.cc
   cmaes.cc
   kinematics.cc
+  motion.cc
   observation.cc
   realtime.cc
   resident_loop.cc

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <utility>
 
 namespace bipedlab {
 
@@ -20,9 +21,23 @@ std::string recover_faults(LoopContext& c, int joint) {
   return "";
 }
 
+namespace {
+// the get-up motions of resources/motions/ unless the config brings its own
+SupervisorConfig with_getup_motions(SupervisorConfig cfg, const RobotDescription& robot) {
+  if (cfg.getup_front.empty() && cfg.getup_back.empty()) {
+    cfg.getup_front = Motion::load(Motion::resource("getup_front"), robot);
+    cfg.getup_back = Motion::load(Motion::resource("getup_back"), robot);
+  }
+  return cfg;
+}
+}  // namespace
+
 ResidentLoop::ResidentLoop(RobotBackend& backend, const RobotDescription& robot, const Gait& gait,
                            SupervisorConfig cfg, bool lockstep)
-    : backend_(backend), robot_(robot), supervisor_(robot, gait, cfg), lockstep_(lockstep) {}
+    : backend_(backend),
+      robot_(robot),
+      supervisor_(robot, gait, with_getup_motions(std::move(cfg), robot)),
+      lockstep_(lockstep) {}
 
 ResidentLoop::~ResidentLoop() { stop(); }
 
@@ -186,7 +201,9 @@ bool ResidentLoop::one_step(LoopSnapshot& out) {
   // update → write
   const JointVector measured = joint_angles(robot_, out.raw);
   run_calibration(t_update, out.raw, measured);
-  last_cmd_ = supervisor_.update(t_update, measured);
+  // the supervisor sees the estimate's tilt (fall protection, getup); none without an estimator
+  last_cmd_ = supervisor_.update(t_update, measured,
+                                 estimator_ ? fall_signals(estimator_->estimate()) : FallSignals{});
   for (std::size_t k = 0; k < static_cast<std::size_t>(kNumJoints); ++k) {
     // an operator's torque-off is kept whatever the mode; a torque limit is rewritten as set
     if (overrides_.torque_enable[k] == 0) last_cmd_.torque_enable[k] = false;
@@ -203,6 +220,7 @@ bool ResidentLoop::one_step(LoopSnapshot& out) {
   out.imu_calibration = active_cal_;
   out.targets = supervisor_.targets();
   out.overruns = overruns_;
+  out.protections = supervisor_.protections();
   out.bus = backend_.bus_counters();
   out.last_command_seq = last_seq_;
   out.ok = true;

@@ -30,6 +30,7 @@ struct LoopSnapshot {
   std::string status;
   JointVector targets = JointVector::Zero();
   std::uint64_t overruns = 0;
+  std::uint64_t protections = 0;       // fall protections engaged since the start
   std::uint32_t last_command_seq = 0;  // sequence number of the newest applied command
   bool has_truth = false;              // sim only
   GroundTruth truth;
@@ -78,7 +79,8 @@ class ResidentLoop {
   using Command = std::function<void(LoopContext&)>;
   using Publisher = std::function<void(const LoopSnapshot&)>;
 
-  // the backend must be configured; the loop activates it
+  // the backend must be configured; the loop activates it. A config without get-up motions
+  // gets resources/motions/getup_front.json and getup_back.json (ConfigError if bad)
   ResidentLoop(RobotBackend& backend, const RobotDescription& robot, const Gait& gait,
                SupervisorConfig cfg, bool lockstep);
   ~ResidentLoop();

@@ -24,8 +24,16 @@ struct ModeName {
 constexpr ModeName kModeNames[] = {
     {Mode::kRelax, "relax"},     {Mode::kHome, "home"},           {Mode::kStand, "stand"},
     {Mode::kPosture, "posture"}, {Mode::kGait, "gait"},           {Mode::kExternal, "external"},
-    {Mode::kStop, "stop"},       {Mode::kCalibrate, "calibrate"},
+    {Mode::kStop, "stop"},       {Mode::kCalibrate, "calibrate"}, {Mode::kProtect, "protect"},
+    {Mode::kGetup, "getup"},
 };
+
+// the modes in which the fall protection is armed (relax: torque off already; calibrate: the
+// procedure tilts the robot on purpose; getup: lying is its starting point)
+bool protection_armed_in(Mode m) {
+  return m == Mode::kHome || m == Mode::kStand || m == Mode::kPosture || m == Mode::kGait ||
+         m == Mode::kExternal || m == Mode::kStop;
+}
 }  // namespace
 
 const char* mode_name(Mode m) {
@@ -53,6 +61,7 @@ bool Supervisor::request_mode(Mode m, double t, std::string* why) {
     if (why) *why = "unknown mode " + std::to_string(static_cast<int>(m));
     return false;
   }
+  if (m == Mode::kGetup && !start_getup(why)) return false;
   // every request is a fresh entry: the next update ramps from the measured angles
   mode_ = m;
   mode_t0_ = t;
@@ -71,6 +80,31 @@ bool Supervisor::request_mode(Mode m, double t, std::string* why) {
   // calibrate mode: a new run; the targets hold until the procedure's first goal
   have_calib_goal_ = false;
   if (m == Mode::kCalibrate) ++calib_epoch_;
+  // fall protection: armed once the robot has been upright in this mode
+  upright_seen_ = false;
+  return true;
+}
+
+bool Supervisor::start_getup(std::string* why) {
+  const Lying lying = signals_.valid ? classify_lying(signals_.gravity) : Lying::kSide;
+  const Motion* motion = lying == Lying::kFront  ? &cfg_.getup_front
+                         : lying == Lying::kBack ? &cfg_.getup_back
+                                                 : nullptr;
+  std::string refused;
+  if (!signals_.valid)
+    refused = "getup refused: no valid estimate of the gravity";
+  else if (lying == Lying::kSide)
+    refused = "getup refused: the robot lies on its side (roll it onto its front or back)";
+  else if (motion && motion->empty())
+    refused = std::string("getup refused: no get-up motion for a robot lying ") + lying_name(lying);
+  if (!refused.empty()) {
+    if (why) *why = refused;
+    return false;
+  }
+  getup_motion_ = lying == Lying::kUpright ? nullptr : motion;
+  getup_t0_ = -1.0;
+  getup_p0_t_ = -1.0;
+  getup_result_ = 0;
   return true;
 }
 
@@ -120,7 +154,11 @@ void Supervisor::controller_lost(double t) {
 void Supervisor::ramp_to(const JointVector& goal, double dt, bool capped) {
   // at the transition speed until the goal is reached, then at the servo's own speed
   const double speed = reached_ && !capped ? kServoSpeedRadS : cfg_.transition_speed_rad_s;
-  const double step = speed * dt;
+  // reached: the ramped targets are on the goal (the cap is lifted from the next step on)
+  if (step_towards(goal, speed * dt)) reached_ = true;
+}
+
+bool Supervisor::step_towards(const JointVector& goal, double step) {
   const JointVector g = robot_.clamp(goal);
   bool at_goal = true;
   for (int i = 0; i < kNumJoints; ++i) {
@@ -134,8 +172,46 @@ void Supervisor::ramp_to(const JointVector& goal, double dt, bool capped) {
     }
   }
   out_ = robot_.clamp(out_);
-  // reached: the ramped targets are on the goal (the cap is lifted from the next step on)
-  if (at_goal) reached_ = true;
+  return at_goal;
+}
+
+bool Supervisor::fall_trigger() {
+  const FallProtectionConfig& p = cfg_.protection;
+  if (!p.enabled || !signals_.valid || !protection_armed_in(mode_)) return false;
+  if (signals_.tilt_deg < p.arm_below_deg && !signals_.fallen) upright_seen_ = true;
+  if (!upright_seen_) return false;
+  protect_predicted_ = !signals_.fallen;
+  return signals_.fallen || predicted_tilt_deg(signals_, p.lead_s) >= p.predict_deg;
+}
+
+void Supervisor::engage_protection(const JointVector& measured) {
+  // a mode entry of its own: from the measured angles, at the protection's speed
+  mode_ = Mode::kProtect;
+  mode_t0_ = last_t_;
+  ++protections_;
+  out_ = measured;
+  reached_ = false;
+  wd_stage_ = 0;
+  ext_pending_ = false;
+}
+
+void Supervisor::update_getup(double t, double dt) {
+  if (getup_t0_ < 0.0) {
+    getup_t0_ = t;
+    getup_start_ = out_;
+  }
+  const double since = t - getup_t0_;
+  // the motion's postures at up to the servo's own speed (its last one for one step at least)
+  if (getup_motion_ && since < getup_motion_->duration_s() + kControlPeriod - kTimeEps) {
+    step_towards(getup_motion_->at(since, getup_start_), kServoSpeedRadS * dt);
+    return;
+  }
+  // then to p0 at the transition speed, and the verdict once it has settled there
+  ramp_to(gait_.postures[0], dt, true);
+  if (!reached_) return;
+  if (getup_p0_t_ < 0.0) getup_p0_t_ = t;
+  if (getup_result_ == 0 && t - getup_p0_t_ >= cfg_.getup_settle_s - kTimeEps)
+    getup_result_ = signals_.valid && signals_.tilt_deg < cfg_.getup_done_deg ? 1 : -1;
 }
 
 void Supervisor::update_watchdog(double t, const JointVector& measured) {
@@ -174,8 +250,9 @@ void Supervisor::update_watchdog(double t, const JointVector& measured) {
   }
 }
 
-ServoCommand Supervisor::update(double t, const JointVector& measured) {
+ServoCommand Supervisor::update(double t, const JointVector& measured, const FallSignals& fall) {
   const JointVector meas = robot_.clamp(measured);
+  signals_ = fall;
   // the robot time since the previous update (one control period at the very first)
   double dt = have_out_ ? std::clamp(t - last_t_, 0.0, kMaxStepS) : kControlPeriod;
   // the first step of a new mode is at most one control period's, however long the pause was
@@ -190,6 +267,8 @@ ServoCommand Supervisor::update(double t, const JointVector& measured) {
     reached_ = false;
   }
   have_out_ = true;
+  // a fall predicted or detected: the protection takes this very step's command
+  if (fall_trigger()) engage_protection(measured);
   bool torque_on = true;
   switch (mode_) {
     case Mode::kRelax:
@@ -238,11 +317,18 @@ ServoCommand Supervisor::update(double t, const JointVector& measured) {
       // they do (before the first goal: hold the measured angles of the entry)
       ramp_to(have_calib_goal_ ? calib_goal_ : hold_, dt, true);
       break;
+    case Mode::kProtect:
+      reached_ = step_towards(cfg_.protection.posture, cfg_.protection.speed_rad_s * dt);
+      break;
+    case Mode::kGetup:
+      update_getup(t, dt);
+      break;
   }
   // whatever the mode, the targets stay inside the joint limits
   out_ = robot_.clamp(out_);
   ServoCommand cmd = ServoCommand::hold(robot_, out_);
   if (!torque_on) cmd.torque_enable.fill(false);
+  if (mode_ == Mode::kProtect) cmd.torque_limit.fill(cfg_.protection.torque_limit);
   return cmd;
 }
 
@@ -260,6 +346,13 @@ std::string Supervisor::status() const {
       return reached_ ? name : name + ": moving to p0";
     case Mode::kPosture:
       return reached_ ? name : name + ": moving to the posture";
+    case Mode::kProtect:
+      return name + (protect_predicted_ ? ": fall predicted" : ": fall detected");
+    case Mode::kGetup:
+      if (getup_result_ > 0) return name + ": done";
+      if (getup_result_ < 0) return name + ": failed (still tilted)";
+      if (getup_p0_t_ >= 0.0 || !getup_motion_) return name + ": standing up in p0";
+      return name + ": " + getup_motion_->name;
     case Mode::kExternal:
       if (wd_stage_ >= 2)
         return name + (cfg_.safe_action == SafeAction::kRelax ? ": relax (watchdog)"

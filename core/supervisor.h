@@ -7,7 +7,9 @@
 #include <string>
 
 #include "core/backend.h"
+#include "core/fall_protection.h"
 #include "core/gait.h"
+#include "core/motion.h"
 #include "core/robot.h"
 
 namespace bipedlab {
@@ -21,6 +23,8 @@ enum class Mode {
   kExternal,   // follow JointTargets from the controller, under the watchdog
   kStop,       // hold where the robot is (targets = measured positions at the stop)
   kCalibrate,  // the IMU calibration procedure: follow its slowly moving goals (the loop runs it)
+  kProtect,    // a fall: the protective posture at a low torque limit, held until a request
+  kGetup,      // play the get-up motion for the way the robot lies, then hold p0
 };
 const char* mode_name(Mode m);
 // parse a mode name ("relax", "home", ...); false if unknown
@@ -34,6 +38,13 @@ struct SupervisorConfig {
   double watchdog_hold_s = 0.1;         // external: no valid targets/heartbeat → HOLD
   double watchdog_safe_s = 1.0;         // external: still nothing → the safe action
   SafeAction safe_action = SafeAction::kStandSlowly;
+  // fall protection: armed in home, stand, posture, gait, external and stop (docs/falls.md)
+  FallProtectionConfig protection;
+  // the get-up motions (empty: getup refuses that side; the resident loop loads
+  // resources/motions/getup_front.json and getup_back.json when both are empty)
+  Motion getup_front, getup_back;
+  double getup_done_deg = 15.0;  // getup: done when the tilt is below this once standing
+  double getup_settle_s = 0.5;   // ... judged this long after reaching p0
 };
 
 class Supervisor {
@@ -63,9 +74,13 @@ class Supervisor {
   const JointVector& standing() const { return gait_.postures[0]; }
   const SupervisorConfig& config() const { return cfg_; }
 
-  // one control step at robot time t, from the measured joint angles; never returns a command
-  // that jumps: every mode change ramps from where the robot is at a capped speed
-  ServoCommand update(double t, const JointVector& measured);
+  // one control step at robot time t, from the measured joint angles and what the estimate
+  // says of the tilt (fall protection, getup; none: an invalid estimate); never returns a
+  // command that jumps: every mode change ramps from where the robot is at a capped speed.
+  // A fall predicted or detected in this step switches to kProtect in this step's command
+  ServoCommand update(double t, const JointVector& measured, const FallSignals& fall = {});
+  // how many times the protection engaged since the start
+  std::uint64_t protections() const { return protections_; }
 
   Mode mode() const { return mode_; }
   // a short state text for the operator, e.g. "external", "external: HOLD (watchdog)",
@@ -103,10 +118,28 @@ class Supervisor {
   JointVector calib_goal_ = JointVector::Zero();
   bool have_calib_goal_ = false;
   std::uint64_t calib_epoch_ = 0;
+  // fall protection and getup
+  FallSignals signals_;        // the last update's
+  bool upright_seen_ = false;  // the tilt was below arm_below_deg since the mode's entry
+  bool protect_predicted_ = false;
+  std::uint64_t protections_ = 0;
+  const Motion* getup_motion_ = nullptr;  // null: upright at the request, straight to p0
+  JointVector getup_start_ = JointVector::Zero();
+  double getup_t0_ = -1.0;    // the first update of the entry
+  double getup_p0_t_ = -1.0;  // when p0 was reached after the motion
+  int getup_result_ = 0;      // 0 running, 1 done, -1 failed
 
   // move the targets towards goal by at most one capped step of dt; sets reached_ on arrival;
   // `capped`: at the transition speed even once reached
   void ramp_to(const JointVector& goal, double dt, bool capped = false);
+  // move the targets towards goal by at most max_step (rad); true when on it
+  bool step_towards(const JointVector& goal, double max_step);
+  // the protection's trigger: armed in this mode and a fall predicted or detected
+  bool fall_trigger();
+  void engage_protection(const JointVector& measured);
+  // getup: refuse a robot on its side (or a side without a motion), choose the motion
+  bool start_getup(std::string* why);
+  void update_getup(double t, double dt);
   // external mode: apply a queued target, advance the watchdog's stages
   void update_watchdog(double t, const JointVector& measured);
 };

@@ -24,6 +24,10 @@ wire::ModeKind to_wire(Mode m) {
       return wire::MODE_STOP;
     case Mode::kCalibrate:
       return wire::MODE_CALIBRATE;
+    case Mode::kProtect:
+      return wire::MODE_PROTECT;
+    case Mode::kGetup:
+      return wire::MODE_GETUP;
   }
   return wire::MODE_STOP;
 }
@@ -44,6 +48,10 @@ Mode from_wire(wire::ModeKind m) {
       return Mode::kExternal;
     case wire::MODE_CALIBRATE:
       return Mode::kCalibrate;
+    case wire::MODE_PROTECT:
+      return Mode::kProtect;
+    case wire::MODE_GETUP:
+      return Mode::kGetup;
     default:
       return Mode::kStop;
   }

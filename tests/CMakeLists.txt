@@ -26,6 +26,7 @@ bipedlab_test(test_core
           core/test_config.cc core/test_gait.cc core/test_backend_types.cc
           core/test_supervisor.cc core/test_estimator.cc core/test_calibration.cc
           core/test_calibration_procedure.cc core/test_robot_tree.cc core/test_cmaes.cc
+          core/test_motion.cc core/test_supervisor_falls.cc
   LIBS bipedlab_core LABELS unit)
 
 # learn/: networks, trainer, policies, actor-critic
