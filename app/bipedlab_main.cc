@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "app/command_help.h"
+#include "app/fall_commands.h"
 #include "app/identify_commands.h"
 #include "app/policy_commands.h"
 #include "app/rec_commands.h"
@@ -204,7 +205,10 @@ int main(int argc, char** argv) {
                "evaluations",
                "plot",
                "overlay",
-               "operator-command"});
+               "operator-command",
+               "protection",
+               "side",
+               "motions"});
     if (args.flag("help")) return help(args);
     if (!args.flag("headless")) return gui(args, argc, argv);
     if (args.flag("stats")) throw UsageError("--stats: only with --screenshot");
@@ -222,6 +226,8 @@ int main(int argc, char** argv) {
     if (cmd == "replay-estimator") return cmd_replay_estimator(args);
     if (cmd == "log-info") return cmd_log_info(args);
     if (cmd == "config-keys") return cmd_config_keys(args);
+    if (cmd == "falls") return cmd_falls(args);
+    if (cmd == "getup") return cmd_getup(args);
     if (cmd == "identify-routine") return cmd_identify_routine(args);
     if (cmd == "identify")
       return cmd_identify(args,

@@ -143,6 +143,24 @@ const std::vector<CommandHelp> kCommands = {
     {"log-info", R"(  log-info LOG        the log's header, record counts and where it ends
 )",
      "bipedlab --headless log-info walk.blog"},
+    {"falls",
+     R"(  falls               push the embedded simulated robot over (standing and walking, forward,
+                      left, back, right: 12-20 N on the torso for 0.1 s) and measure the servo
+                      loads and joint speeds of the impact with and without the fall protection
+                      (docs/falls.md)
+      --runs N        falls per setting (default 10)  --seed N (1)
+      --protection on|off|both  which settings (default both)
+)",
+     "bipedlab --headless falls --runs 10 --seed 1 --json"},
+    {"getup",
+     R"(  getup               push the standing embedded simulated robot forward or backward, let it
+                      settle, run the getup mode and judge it on the ground truth (upright within
+                      10°, both feet down for 1 s): the success rate per side (docs/falls.md)
+      --runs N        tries per side (default 10)  --seed N (1)
+      --side front|back|both  which falls (default both)
+      --motions DIR   getup_front.json and getup_back.json from DIR (default resources/motions)
+)",
+     "bipedlab --headless getup --runs 10 --seed 1 --side both"},
     {"identify-routine",
      R"(  identify-routine --out FILE.blog  record the identification routine (a hold, arm steps and
                       sweeps in the air, squats and sways, steps of the gait: 19 s) for identify

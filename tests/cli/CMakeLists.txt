@@ -58,3 +58,8 @@ add_test(NAME cli.operator_session
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/operator_session.sh $<TARGET_FILE:bipedlab>
           $<TARGET_FILE:bipedlab-resident> ${BIPEDLAB_RESOURCES})
 set_tests_properties(cli.operator_session PROPERTIES LABELS integration TIMEOUT 300)
+
+# falls and getup (docs/falls.md): bad input, a short run's report
+add_test(NAME cli.fall_bad_input
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fall_bad_input.sh $<TARGET_FILE:bipedlab>)
+set_tests_properties(cli.fall_bad_input PROPERTIES LABELS integration TIMEOUT 120)
