@@ -82,6 +82,7 @@ bool Supervisor::request_mode(Mode m, double t, std::string* why) {
   if (m == Mode::kCalibrate) ++calib_epoch_;
   // fall protection: armed once the robot has been upright in this mode
   upright_seen_ = false;
+  protect_why_ = "requested";
   return true;
 }
 
@@ -180,7 +181,7 @@ bool Supervisor::fall_trigger() {
   if (!p.enabled || !signals_.valid || !protection_armed_in(mode_)) return false;
   if (signals_.tilt_deg < p.arm_below_deg && !signals_.fallen) upright_seen_ = true;
   if (!upright_seen_) return false;
-  protect_predicted_ = !signals_.fallen;
+  protect_why_ = signals_.fallen ? "fall detected" : "fall predicted";
   return signals_.fallen || predicted_tilt_deg(signals_, p.lead_s) >= p.predict_deg;
 }
 
@@ -347,7 +348,7 @@ std::string Supervisor::status() const {
     case Mode::kPosture:
       return reached_ ? name : name + ": moving to the posture";
     case Mode::kProtect:
-      return name + (protect_predicted_ ? ": fall predicted" : ": fall detected");
+      return name + ": " + protect_why_;
     case Mode::kGetup:
       if (getup_result_ > 0) return name + ": done";
       if (getup_result_ < 0) return name + ": failed (still tilted)";

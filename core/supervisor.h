@@ -121,7 +121,7 @@ class Supervisor {
   // fall protection and getup
   FallSignals signals_;        // the last update's
   bool upright_seen_ = false;  // the tilt was below arm_below_deg since the mode's entry
-  bool protect_predicted_ = false;
+  const char* protect_why_ = "requested";  // the status's reason in kProtect
   std::uint64_t protections_ = 0;
   const Motion* getup_motion_ = nullptr;  // null: upright at the request, straight to p0
   JointVector getup_start_ = JointVector::Zero();

@@ -175,6 +175,11 @@ TEST(FallProtection, AModeRequestLeavesProtectAtFullTorque) {
   const ServoCommand c = r.step(tilted(50.0, 0.0, true));
   EXPECT_EQ(r.sup.mode(), Mode::kStand);
   EXPECT_TRUE(all_limits(c, ax12::kMagnitudeMax));
+  // a client may ask for protect itself (the crouch at the low limit), counted as no fall
+  ASSERT_TRUE(r.sup.request_mode(Mode::kProtect, r.t));
+  r.step(tilted(50.0, 0.0, true));
+  EXPECT_EQ(r.sup.status(), "protect: requested");
+  EXPECT_EQ(r.sup.protections(), 1u);
   // relax from protect: torque off
   r.sup.request_mode(Mode::kRelax, r.t);
   const ServoCommand off = r.step(tilted(50.0, 0.0, true));
