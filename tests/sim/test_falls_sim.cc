@@ -1,7 +1,7 @@
 // fall protection and get-up on the simulated robot in lockstep (docs/falls.md): the nominal
-// gait walk never triggers the protection; pushed over, the robot is protected before the
-// estimator's own fall flag and its impact loads stay within the protection's torque limit,
-// far below the unprotected falls'; it gets up from both sides
+// gait walk and the pushes it survives never trigger the protection; pushed over, the robot is
+// protected before the estimator's own fall flag and its impact loads stay within the protection's
+// torque limit, far below the unprotected falls'; it gets up from both sides
 #include <gtest/gtest.h>
 
 #include "app/fall_trials.h"
@@ -59,4 +59,27 @@ TEST(FallsSim, GetsUpFromBothSides) {
                              << r.final_tilt_deg;
     }
   }
+}
+
+TEST(FallsSim, APushItSurvivesNeverTriggersTheProtection) {
+  // 4 and 6 N for 0.1 s, standing and walking, in four directions: some it survives, some not
+  // (measured over 64 pushes of 4-10 N: 38 survived and none of them triggered the protection,
+  // the 26 falls were all protected)
+  SupervisorConfig off;
+  off.protection.enabled = false;
+  FallRig with(1, SupervisorConfig{}), without(1, off);
+  int survived = 0;
+  for (int k = 0; k < 8; ++k) {
+    for (const double f : {4.0, 6.0}) {
+      FallSpec spec = fall_spec(1, k);
+      spec.force_n = f;
+      const std::uint64_t seed = 500 + static_cast<std::uint64_t>(k);
+      const FallResult a = run_fall(with, spec, seed, 3.0);
+      const FallResult b = run_fall(without, spec, seed, 3.0);
+      EXPECT_EQ(a.protected_, b.fell) << k << " " << f;
+      EXPECT_EQ(a.fell, b.fell) << k << " " << f;
+      if (!b.fell) ++survived;
+    }
+  }
+  EXPECT_GE(survived, 8);
 }
