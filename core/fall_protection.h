@@ -37,6 +37,9 @@ struct FallProtectionConfig {
   // armed only once the robot has been upright (tilt below this) since the mode's entry, so
   // that a mode asked of a robot lying on the floor (stand, getup, ...) does not protect at once
   double arm_below_deg = 25.0;
+  // ... for this long, with the mode's posture reached (external and stop: at once), so that a
+  // robot collapsed in a sitting heap that the mode then straightens is not protected on the way
+  double arm_hold_s = 0.5;
   // the protective posture (a crouch, arms forward and bent), reached at speed_rad_s
   JointVector posture = default_posture();
   double speed_rad_s = 6.0;

@@ -82,6 +82,7 @@ bool Supervisor::request_mode(Mode m, double t, std::string* why) {
   if (m == Mode::kCalibrate) ++calib_epoch_;
   // fall protection: armed once the robot has been upright in this mode
   upright_seen_ = false;
+  upright_since_ = -1.0;
   protect_why_ = "requested";
   return true;
 }
@@ -179,8 +180,14 @@ bool Supervisor::step_towards(const JointVector& goal, double step) {
 bool Supervisor::fall_trigger() {
   const FallProtectionConfig& p = cfg_.protection;
   if (!p.enabled || !signals_.valid || !protection_armed_in(mode_)) return false;
-  if (signals_.tilt_deg < p.arm_below_deg && !signals_.fallen) upright_seen_ = true;
-  if (!upright_seen_) return false;
+  if (!upright_seen_) {
+    const bool settled = reached_ || mode_ == Mode::kExternal || mode_ == Mode::kStop;
+    const bool upright = settled && signals_.tilt_deg < p.arm_below_deg && !signals_.fallen;
+    if (!upright) upright_since_ = -1.0;
+    if (upright && upright_since_ < 0.0) upright_since_ = last_t_;
+    upright_seen_ = upright && last_t_ - upright_since_ >= p.arm_hold_s - kTimeEps;
+    return false;
+  }
   protect_why_ = signals_.fallen ? "fall detected" : "fall predicted";
   return signals_.fallen || predicted_tilt_deg(signals_, p.lead_s) >= p.predict_deg;
 }

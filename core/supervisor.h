@@ -119,8 +119,9 @@ class Supervisor {
   bool have_calib_goal_ = false;
   std::uint64_t calib_epoch_ = 0;
   // fall protection and getup
-  FallSignals signals_;        // the last update's
-  bool upright_seen_ = false;  // the tilt was below arm_below_deg since the mode's entry
+  FallSignals signals_;          // the last update's
+  bool upright_seen_ = false;    // armed: upright for arm_hold_s since the mode's entry
+  double upright_since_ = -1.0;  // robot time the current upright stretch began (-1: none)
   const char* protect_why_ = "requested";  // the status's reason in kProtect
   std::uint64_t protections_ = 0;
   const Motion* getup_motion_ = nullptr;  // null: upright at the request, straight to p0

@@ -114,7 +114,7 @@ TEST(FallProtection, EngagesInTheCycleThePredictorFiresWithTheTorqueLimitAndRamp
 TEST(FallProtection, EngagesInTheCycleTheDetectorFires) {
   Rig r;
   r.sup.request_mode(Mode::kGait, 0.0);
-  r.run(50, tilted(3.0));
+  r.run(100, tilted(3.0));
   // the estimator's fall flag, however slowly it tilted
   r.step(tilted(46.0, 0.0, true));
   EXPECT_EQ(r.sup.mode(), Mode::kProtect);
@@ -158,7 +158,7 @@ TEST(FallProtection, ArmedOnlyOnceUprightSinceTheRequest) {
   r.sup.request_mode(Mode::kStand, 0.0);
   r.run(50, lying(Eigen::Vector3d::UnitX()));
   EXPECT_EQ(r.sup.mode(), Mode::kStand);
-  r.run(5, tilted(3.0));  // stood up by a person
+  r.run(60, tilted(3.0));  // stood up by a person (armed after arm_hold_s)
   r.step(tilted(50.0, 0.0, true));
   EXPECT_EQ(r.sup.mode(), Mode::kProtect);
 }
@@ -166,7 +166,7 @@ TEST(FallProtection, ArmedOnlyOnceUprightSinceTheRequest) {
 TEST(FallProtection, AModeRequestLeavesProtectAtFullTorque) {
   Rig r;
   r.sup.request_mode(Mode::kStand, 0.0);
-  r.run(10, tilted(2.0));
+  r.run(60, tilted(2.0));
   r.step(tilted(50.0, 0.0, true));
   ASSERT_EQ(r.sup.mode(), Mode::kProtect);
   r.run(100, tilted(50.0, 0.0, true));
