@@ -549,6 +549,7 @@ int cmd_experiment(const Args& args) {
   }
   // the experiment's own stage calibrates (once) when its config asks for it
   RobotSession s(args, cfg.seed, true, "bipedlab experiment", !cfg.calibrate, &cfg.estimator);
+  if (s.operated) s.operated->set_getup(cfg.getup);
   ExperimentHooks hooks;
   hooks.progress = [&](const std::string& l) { progress_line(args, l); };
   if (s.recorder)

@@ -206,7 +206,9 @@ Observation observation_from(const wire::StateFrame& f, const RobotDescription& 
   o.phase = e.phase();
   o.touch = {f.touch_left(), f.touch_right()};
   o.estimate_valid = e.valid();
-  o.fallen = e.falling();
+  // a protected robot (the supervisor's fall protection: a fall predicted or detected) is a
+  // fallen one for every job
+  o.fallen = e.falling() || f.mode() == wire::MODE_PROTECT;
   return o;
 }
 

@@ -20,6 +20,10 @@ const Section& top_keys() {
           .boolean(
               "calibrate", [](auto& c) -> auto& { return c.calibrate; },
               "run the resident's IMU calibration first")
+          .boolean(
+              "getup", [](auto& c) -> auto& { return c.getup; },
+              "a robot without simulator resets gets up by itself after a fall (getup mode); "
+              "the operator only when that fails")
           .text(
               "estimator", [](auto& c) -> auto& { return c.estimator; },
               "the embedded robot's estimator config, relative to this file ('': the default)")

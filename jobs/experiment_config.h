@@ -23,6 +23,9 @@ struct ExperimentConfig {
   std::uint64_t seed = 1;
   // run the resident's IMU calibration first (a real robot may be calibrated already: false)
   bool calibrate = true;
+  // on a robot without simulator resets (docs/operator.md): a fall is answered by the robot's
+  // getup mode first, and the operator is asked only when it fails (false: always the operator)
+  bool getup = false;
   // the embedded robot's estimator config file (empty: resources/robot/estimator.json): the
   // top-level "estimator" (a path relative to the config file, made absolute by load), or
   // --estimator; stored with the run, so a resume walks with the same estimator

@@ -45,7 +45,7 @@ bool OperatedLink::sim_control(const wire::SimControl& c, std::string* why) {
 
 bool OperatedLink::step(const JointVector* targets, wire::StateFrame& out, std::string* why) {
   if (!inner_->step(targets, out, why)) return false;
-  const bool falling = out.estimate().falling();
+  const bool falling = out.estimate().falling() || out.mode() == wire::MODE_PROTECT;
   if (falling && !falling_) {
     ++falls_;
     fall_pending_ = true;
@@ -68,6 +68,16 @@ bool OperatedLink::start_episode(std::uint64_t seed, const PhysicsVariation* phy
   }
   std::string local;
   std::string& err = why ? *why : local;
+  if (fall_pending_ && getup_) {
+    if (get_up(err)) {
+      ++counts_.getups;
+      fall_pending_ = false;
+    } else if (!err.empty()) {
+      return false;
+    } else {
+      ++counts_.getup_failures;
+    }
+  }
   if (fall_pending_ && !put_back(OperatorPrompt::Kind::kFall, err)) return false;
   fall_pending_ = false;
   if (!put_back(OperatorPrompt::Kind::kEpisodeStart, err)) return false;
@@ -79,8 +89,8 @@ bool OperatedLink::start_episode(std::uint64_t seed, const PhysicsVariation* phy
 
 bool OperatedLink::put_back(OperatorPrompt::Kind kind, std::string& why) {
   const bool fall = kind == OperatorPrompt::Kind::kFall;
-  // the fallen robot goes limp for the person's hands (unless it protects itself); the standing
-  // one holds p0 while it is carried back to the start
+  // the fallen robot goes limp for the person's hands (from protect or a failed getup too); the
+  // standing one holds p0 while it is carried back to the start
   const wire::ModeKind before = fall ? wire::MODE_RELAX : wire::MODE_STAND;
   if (!(fall && last_.mode() == wire::MODE_RELAX) && !inner_->send_mode(before, &why)) return false;
   const std::string text =
@@ -121,11 +131,55 @@ bool OperatedLink::wait_upright(std::string& why) {
     if (!inner_->step(nullptr, f, &why)) return false;
     last_ = f;
     have_last_ = true;
-    falling_ = f.estimate().falling();
+    falling_ = f.estimate().falling() || f.mode() == wire::MODE_PROTECT;
     counts_.upright_s += 0.01;
     if (gate.update(f)) return true;
   }
   return false;  // timed out: why stays empty
+}
+
+bool OperatedLink::get_up(std::string& why) {
+  auto note = [this](const std::string& t) {
+    if (note_) note_(t);
+  };
+  wire::StateFrame f;
+  // the motion is chosen from the gravity at the request: let the robot come to rest first
+  // (turning slower than still_deg_s for 0.5 s; 3 s at most)
+  double still_since = -1.0;
+  for (int k = 0; k < 300; ++k) {
+    if (!inner_->step(nullptr, f, &why)) return false;
+    if (net::from_vec(f.estimate().angular_velocity()).norm() > cfg_.still_deg_s * kDeg)
+      still_since = -1.0;
+    else if (still_since < 0.0)
+      still_since = f.time();
+    if (still_since >= 0.0 && f.time() - still_since >= 0.5) break;
+  }
+  // a refusal (on its side, no motion for it) comes with the request's reply: in lockstep at the
+  // next step
+  std::string refused;
+  if (!inner_->send_mode(wire::MODE_GETUP, &refused) || !inner_->step(nullptr, f, &refused)) {
+    if (refused.find("refused") == std::string::npos) {
+      why = refused;  // the link failed
+      return false;
+    }
+    note("getup: " + refused + "; the operator stands the robot up");
+    return false;
+  }
+  note("getup: the robot gets up by itself");
+  const long long steps = std::llround(getup_timeout_s_ / 0.01);
+  for (long long k = 0; k < steps; ++k) {
+    if (!inner_->step(nullptr, f, &why)) return false;
+    last_ = f;
+    have_last_ = true;
+    if (f.status() == "getup: done") {
+      if (wait_upright(why)) return true;
+      if (!why.empty()) return false;
+      break;
+    }
+    if (f.status().rfind("getup: failed", 0) == 0) break;
+  }
+  note("getup: it did not stand up (" + f.status() + "); the operator stands the robot up");
+  return false;
 }
 
 std::string OperatedLink::state_text() const {
@@ -148,7 +202,9 @@ nlohmann::json operator_report(const OperatedLink& link) {
           {"falls_seen", link.falls_seen()},
           {"wait_s", c.wait_s},
           {"upright_s", c.upright_s},
-          {"max_start_tilt_deg", c.max_start_tilt_deg}};
+          {"max_start_tilt_deg", c.max_start_tilt_deg},
+          {"getups", c.getups},
+          {"getup_failures", c.getup_failures}};
 }
 
 }  // namespace bipedlab

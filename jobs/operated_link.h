@@ -46,6 +46,8 @@ struct OperatorCounts {
   double wait_s = 0.0;     // wall clock spent waiting for the operator's answers
   double upright_s = 0.0;  // robot time from a continue until upright and still
   double max_start_tilt_deg = 0.0;  // the largest tilt at the start of an episode
+  int getups = 0;                   // falls the robot got up from by itself (getup mode; set_getup)
+  int getup_failures = 0;           // its tries that failed (then the operator was asked)
   // the robot put back on its feet: falls plus episode starts
   int resets() const { return episode_starts + fall_resets; }
 };
@@ -67,6 +69,12 @@ class OperatedLink : public ControlLink {
   // until the robot stands upright and still. A physics variation is refused (no resets)
   bool start_episode(std::uint64_t seed, const PhysicsVariation* physics,
                      std::string* why) override;
+  // after a fall, first the robot's getup mode (its motion, then upright and still); the
+  // operator is asked only when it is refused, fails or times out (getup_timeout_s)
+  void set_getup(bool on, double getup_timeout_s = 30.0) {
+    getup_ = on;
+    getup_timeout_s_ = getup_timeout_s;
+  }
   const OperatorCounts& counts() const { return counts_; }
   int falls_seen() const { return falls_; }
 
@@ -76,6 +84,9 @@ class OperatedLink : public ControlLink {
   bool ask(OperatorPrompt::Kind kind, const std::string& text, std::string& why);
   // stand mode, then step until upright and still; false on a timeout (why empty) or an error
   bool wait_upright(std::string& why);
+  // the getup mode from where the robot lies: true when it stands upright and still after it;
+  // false (a note says why) when refused, failed or timed out; why set only on a link error
+  bool get_up(std::string& why);
   std::string state_text() const;
 
   std::unique_ptr<ControlLink> inner_;
@@ -89,9 +100,12 @@ class OperatedLink : public ControlLink {
   bool fall_pending_ = false;  // a fall since the last start_episode
   int falls_ = 0;
   int episodes_ = 0;
+  bool getup_ = false;
+  double getup_timeout_s_ = 30.0;
 };
 
-// what the operator did for a job, as a report's "operator" object (docs/operator.md)
+// what the operator (and the getup mode) did for a job, as a report's "operator" object
+// (docs/operator.md)
 nlohmann::json operator_report(const OperatedLink& link);
 
 }  // namespace bipedlab

@@ -116,6 +116,7 @@ struct PanelRobot {
     if (link->sim_resets()) return;
     auto ol =
         std::make_unique<OperatedLink>(std::move(link), op(), UprightConfig{}, std::move(note));
+    ol->set_getup(cfg.getup);
     operated = ol.get();
     link = std::move(ol);
   }

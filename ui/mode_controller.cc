@@ -59,6 +59,12 @@ const char* mode_text(int m) {
       return "external (learned policy)";
     case wire::MODE_CALIBRATE:
       return "calibrate IMU";
+    case wire::MODE_PROTECT:
+      return "fall protection";
+    case wire::MODE_GETUP:
+      return "get up";
+    default:
+      break;
   }
   return "?";
 }

@@ -48,20 +48,23 @@ struct Session {
   std::shared_ptr<std::vector<OperatorPrompt::Kind>> kinds;
   OperatedLink* link = nullptr;
   std::unique_ptr<ControlLink> owner;
+  std::vector<std::string> notes;  // the link's notes (prompts, answers, getups)
   explicit Session(std::function<bool(const OperatorPrompt&)> answer, UprightConfig cfg = {}) {
     net::ClientOptions o;
     o.key = key;
     o.port = robot.port();
     auto op = std::make_unique<ScriptedOperator>(std::move(answer));
     kinds = op->kinds;
-    auto ol = std::make_unique<OperatedLink>(connect_link(o, true), std::move(op), cfg);
+    auto ol = std::make_unique<OperatedLink>(connect_link(o, true), std::move(op), cfg,
+                                             [this](const std::string& t) { notes.push_back(t); });
     link = ol.get();
     owner = std::move(ol);
   }
   // the robot pushed over by the test's own hand (not through the protocol: it has none)
-  void push_over() {
-    robot.loop().post([this](LoopContext&) {
-      robot.backend().apply_force("torso", Eigen::Vector3d(30, 0, 0), 0.3);
+  // forward, 2 N·s by default (the get-up motions' range: docs/falls.md)
+  void push_over(double force_n = 20.0, double duration_s = 0.1) {
+    robot.loop().post([this, force_n, duration_s](LoopContext&) {
+      robot.backend().apply_force("torso", Eigen::Vector3d(force_n, 0, 0), duration_s);
     });
     wire::StateFrame f;
     std::string why;
@@ -174,4 +177,43 @@ TEST(UprightGate, HoldsForASecondOfUprightStillFramesOnBothFeet) {
   wire::StateFrame invalid = frame(0, up, 0, true, true);
   invalid.mutable_estimate()->set_valid(false);
   EXPECT_EQ(UprightGate::tilt_deg(invalid), 180.0);
+}
+
+TEST(OperatedLink, WithGetupAFallIsAnsweredByTheRobotItselfAndTheOperatorOnlyStartsEpisodes) {
+  Session* sp = nullptr;
+  Session s([&sp](const OperatorPrompt&) { return sp->robot.operator_stand_up(); });
+  sp = &s;
+  s.link->set_getup(true);
+  std::string why;
+  wire::StateFrame f;
+  ASSERT_TRUE(stand_up(*s.link, 1, 0.5, f, &why)) << why;
+  s.push_over();
+  ASSERT_TRUE(stand_up(*s.link, 2, 0.5, f, &why)) << why;
+  // the robot got up by itself: no fall prompt
+  EXPECT_EQ(*s.kinds, (std::vector<K>{K::kEpisodeStart, K::kEpisodeStart}));
+  const OperatorCounts& c = s.link->counts();
+  EXPECT_EQ(c.getups, 1);
+  EXPECT_EQ(c.getup_failures, 0);
+  EXPECT_EQ(c.fall_resets, 0);
+  EXPECT_EQ(s.link->falls_seen(), c.getups + c.fall_resets);
+  EXPECT_LE(UprightGate::tilt_deg(f), 10.0);
+}
+
+TEST(OperatedLink, WhenTheGetupFailsTheOperatorIsAskedToStandTheRobotUp) {
+  Session* sp = nullptr;
+  Session s([&sp](const OperatorPrompt&) { return sp->robot.operator_stand_up(); });
+  sp = &s;
+  s.link->set_getup(true);
+  std::string why;
+  wire::StateFrame f;
+  ASSERT_TRUE(stand_up(*s.link, 1, 0.5, f, &why)) << why;
+  s.push_over(30.0, 0.3);  // 9 N·s: thrown beyond the poses the motions were made for
+  ASSERT_TRUE(stand_up(*s.link, 2, 0.5, f, &why)) << why;
+  EXPECT_EQ(*s.kinds, (std::vector<K>{K::kEpisodeStart, K::kFall, K::kEpisodeStart}));
+  EXPECT_EQ(s.link->counts().getup_failures, 1);
+  EXPECT_EQ(s.link->counts().getups, 0);
+  EXPECT_EQ(s.link->counts().fall_resets, 1);
+  bool said = false;
+  for (const std::string& n : s.notes) said = said || n.find("getup: it did not stand up") == 0;
+  EXPECT_TRUE(said);
 }
