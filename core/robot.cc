@@ -28,6 +28,17 @@ const std::array<const char*, kNumJoints> kJointNames = {
 
 const char* side_name(Side s) { return s == Side::kLeft ? "left" : "right"; }
 
+JointVector mirror_joints(const JointVector& q) {
+  JointVector m;
+  for (int j = 0; j < kNumJoints; ++j) {
+    const bool about_x_or_z = j == kLShoulderRoll || j == kRShoulderRoll || j == kLHipYaw ||
+                              j == kRHipYaw || j == kLHipRoll || j == kRHipRoll ||
+                              j == kLAnkleRoll || j == kRAnkleRoll;
+    m[j] = (about_x_or_z ? -1.0 : 1.0) * q[j ^ 1];  // even left, odd right
+  }
+  return m;
+}
+
 int Joint::position_from_angle(double rad) const {
   double servo_deg = direction * rad / kDegToRad + zero_offset * ax12::kDegPerPositionUnit;
   return ax12::position_from_deg(servo_deg);

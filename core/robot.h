@@ -39,6 +39,11 @@ enum JointIndex : int {
 // canonical joint names by thesis index (the MJCF uses the same names)
 extern const std::array<const char*, kNumJoints> kJointNames;
 
+// the joints reflected through the robot's sagittal plane (y → −y): each joint takes its
+// partner's angle (l_ ↔ r_), negated on the rolls and yaws, kept on the pitches — the gait
+// editor's Mirror, the learner's reflected samples (learn/mirror.h)
+JointVector mirror_joints(const JointVector& q);
+
 // one joint and the servo that drives it
 struct Joint {
   int index = 0;     // thesis index 0..17

@@ -9,23 +9,11 @@
 namespace bipedlab {
 
 namespace {
-// the joints about the x or z axis (shoulder and hip rolls, hip yaws, ankle rolls: thesis
-// indices), whose angles a reflection negates
-bool about_x_or_z(int j) {
-  return j == 2 || j == 3 || j == 6 || j == 7 || j == 8 || j == 9 || j >= 16;
-}
-
+// a joint block (q or q̇) of the learner's state reflected as the joints are
 void mirror_joint_block(const Eigen::VectorXd& x, int start, Eigen::VectorXd& out) {
-  for (int j = 0; j < kNumJoints; ++j)
-    out[start + j] = (about_x_or_z(j) ? -1.0 : 1.0) * x[start + (j ^ 1)];
+  out.segment<kNumJoints>(start) = mirror_joints(x.segment<kNumJoints>(start));
 }
 }  // namespace
-
-JointVector mirror_joints(const JointVector& q) {
-  Eigen::VectorXd out(kNumJoints);
-  mirror_joint_block(q, 0, out);
-  return out;
-}
 
 Eigen::VectorXd mirror_state(const Eigen::VectorXd& x) {
   const int full = learner_state_dim(false);

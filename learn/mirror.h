@@ -12,9 +12,6 @@
 
 namespace bipedlab {
 
-// the joints reflected: each joint takes its partner's angle (l_ ↔ r_, thesis indices 2k ↔
-// 2k+1), negated on the joints about the x and z axes (rolls and yaws), kept on the pitches
-JointVector mirror_joints(const JointVector& q);
 // the learner's state (47: gravity, lin_vel, ang_vel, q, qdot, touch; 48 with the heading ψ)
 // reflected: polar vectors (gravity, velocity) negate y; the angular velocity (an axial vector)
 // negates x and z; joints by mirror_joints; the feet swap; ψ negates. Throws

@@ -24,32 +24,7 @@ namespace {
 constexpr double kDeg = 180.0 / M_PI;
 constexpr int kTenths = 10;  // slider steps per degree
 
-// roll and yaw joints change sign in the mirror image (pitch joints keep it)
-bool mirror_negates(int joint) {
-  switch (joint) {
-    case kLShoulderRoll:
-    case kRShoulderRoll:
-    case kLHipYaw:
-    case kRHipYaw:
-    case kLHipRoll:
-    case kRHipRoll:
-    case kLAnkleRoll:
-    case kRAnkleRoll:
-      return true;
-    default:
-      return false;
-  }
-}
 }  // namespace
-
-JointVector mirror_posture(const JointVector& q) {
-  JointVector m;
-  for (int i = 0; i < kNumJoints; ++i) {
-    const int other = i % 2 == 0 ? i + 1 : i - 1;  // even left, odd right
-    m[i] = mirror_negates(i) ? -q[other] : q[other];
-  }
-  return m;
-}
 
 GaitEditor::GaitEditor(const RobotDescription& robot, QWidget* parent)
     : QWidget(parent), robot_(robot), gait_(Gait::load(Gait::default_path(), robot)) {
@@ -190,11 +165,11 @@ void GaitEditor::set_posture(int k, const JointVector& q) {
   emit edited();
 }
 
-void GaitEditor::mirror_current() { set_posture(current(), mirror_posture(posture(current()))); }
+void GaitEditor::mirror_current() { set_posture(current(), mirror_joints(posture(current()))); }
 
 void GaitEditor::mirror_second_half() {
-  set_posture(3, mirror_posture(posture(1)));
-  set_posture(4, mirror_posture(posture(2)));
+  set_posture(3, mirror_joints(posture(1)));
+  set_posture(4, mirror_joints(posture(2)));
 }
 
 void GaitEditor::capture(const JointVector& measured) { set_posture(current(), measured); }

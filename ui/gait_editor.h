@@ -20,9 +20,6 @@ class QSpinBox;
 
 namespace bipedlab::ui {
 
-// the mirror image of a posture: left and right swapped, roll and yaw joints negated
-JointVector mirror_posture(const JointVector& q);
-
 class GaitEditor : public QWidget {
   Q_OBJECT
 

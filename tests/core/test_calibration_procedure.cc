@@ -20,20 +20,16 @@
 #include "core/gait.h"
 #include "core/kinematics.h"
 #include "core/resident_loop.h"
+#include "tests/core/robot_fixture.h"
 
 using namespace bipedlab;
+
+using bipedlab::test::gait;
+using bipedlab::test::robot;
 
 namespace {
 constexpr double kDeg = M_PI / 180.0;
 
-const RobotDescription& robot() {
-  static RobotDescription r = RobotDescription::load(RobotDescription::default_path());
-  return r;
-}
-const Gait& gait() {
-  static Gait g = Gait::load(Gait::default_path(), robot());
-  return g;
-}
 CalibrationConfig config() {
   return EstimatorConfig::load(EstimatorConfig::default_path()).calibration;
 }

@@ -6,16 +6,14 @@
 
 #include "core/config.h"
 #include "core/motion.h"
+#include "tests/core/robot_fixture.h"
 
 using namespace bipedlab;
 
+using bipedlab::test::robot;
+
 namespace {
 constexpr double kDeg = M_PI / 180.0;
-
-const RobotDescription& robot() {
-  static RobotDescription r = RobotDescription::load(RobotDescription::default_path());
-  return r;
-}
 
 const char* kGood = R"({"format": "bipedlab-motion", "version": 1, "name": "t",
   "postures": [{"duration_s": 0.5, "joints_deg": {"l_knee": 60}},

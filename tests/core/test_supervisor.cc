@@ -7,8 +7,14 @@
 
 #include "core/ax12.h"
 #include "core/supervisor.h"
+#include "tests/core/robot_fixture.h"
 
 using namespace bipedlab;
+
+using bipedlab::test::angles;
+using bipedlab::test::gait;
+using bipedlab::test::max_abs;
+using bipedlab::test::robot;
 
 namespace {
 constexpr double kDeg = M_PI / 180.0;
@@ -18,23 +24,8 @@ constexpr double kUnit = ax12::kDegPerPositionUnit * kDeg;
 // the servo's no-load speed (59 rpm)
 constexpr double kServoSpeed = 59.0 * 2.0 * M_PI / 60.0;
 
-const RobotDescription& robot() {
-  static RobotDescription r = RobotDescription::load(RobotDescription::default_path());
-  return r;
-}
-const Gait& gait() {
-  static Gait g = Gait::load(Gait::default_path(), robot());
-  return g;
-}
 const JointVector& p0() { return gait().postures[0]; }
 
-// a command's goal positions as joint angles
-JointVector angles(const ServoCommand& c) {
-  JointVector q;
-  for (int i = 0; i < kNumJoints; ++i)
-    q[i] = robot().joint(i).angle_from_position(c.goal_position[static_cast<std::size_t>(i)]);
-  return q;
-}
 // joint angles as the servos would report them (quantised to a unit)
 JointVector quantised(const JointVector& q) {
   JointVector out;
@@ -42,7 +33,6 @@ JointVector quantised(const JointVector& q) {
     out[i] = robot().joint(i).angle_from_position(robot().joint(i).position_from_angle(q[i]));
   return out;
 }
-double max_abs(const JointVector& v) { return v.cwiseAbs().maxCoeff(); }
 bool all_torque(const ServoCommand& c, bool on) {
   for (bool b : c.torque_enable)
     if (b != on) return false;

@@ -7,29 +7,19 @@
 
 #include "core/ax12.h"
 #include "core/supervisor.h"
+#include "tests/core/robot_fixture.h"
 
 using namespace bipedlab;
+
+using bipedlab::test::angles;
+using bipedlab::test::gait;
+using bipedlab::test::max_abs;
+using bipedlab::test::robot;
 
 namespace {
 constexpr double kDeg = M_PI / 180.0;
 constexpr double kDt = kControlPeriod;
 constexpr double kUnit = ax12::kDegPerPositionUnit * kDeg;
-
-const RobotDescription& robot() {
-  static RobotDescription r = RobotDescription::load(RobotDescription::default_path());
-  return r;
-}
-const Gait& gait() {
-  static Gait g = Gait::load(Gait::default_path(), robot());
-  return g;
-}
-JointVector angles(const ServoCommand& c) {
-  JointVector q;
-  for (int i = 0; i < kNumJoints; ++i)
-    q[i] = robot().joint(i).angle_from_position(c.goal_position[static_cast<std::size_t>(i)]);
-  return q;
-}
-double max_abs(const JointVector& v) { return v.cwiseAbs().maxCoeff(); }
 
 // the estimate of a robot tilted by `tilt_deg` forward (about the head's y), turning forward at
 // `rate_deg_s`

@@ -49,6 +49,8 @@ struct Session {
   OperatedLink* link = nullptr;
   std::unique_ptr<ControlLink> owner;
   std::vector<std::string> notes;  // the link's notes (prompts, answers, getups)
+  // the helpful operator: stands the robot up before each continue
+  Session() : Session([this](const OperatorPrompt&) { return robot.operator_stand_up(); }) {}
   explicit Session(std::function<bool(const OperatorPrompt&)> answer, UprightConfig cfg = {}) {
     net::ClientOptions o;
     o.key = key;
@@ -72,6 +74,14 @@ struct Session {
       ASSERT_TRUE(link->step(nullptr, f, &why)) << why;
     ASSERT_TRUE(f.estimate().falling());
   }
+  // an episode starts, the robot is pushed over, the next episode starts; f: its first frame
+  void start_fall_start(wire::StateFrame& f, double stand_s, double force_n = 20.0,
+                        double duration_s = 0.1) {
+    std::string why;
+    ASSERT_TRUE(stand_up(*link, 1, stand_s, f, &why)) << why;
+    push_over(force_n, duration_s);
+    ASSERT_TRUE(stand_up(*link, 2, stand_s, f, &why)) << why;
+  }
 };
 
 using K = OperatorPrompt::Kind;
@@ -79,9 +89,7 @@ using K = OperatorPrompt::Kind;
 }  // namespace
 
 TEST(OperatedLink, EachEpisodeStartsUprightAfterTheOperatorsContinueAndAFallIsPromptedFirst) {
-  Session* sp = nullptr;
-  Session s([&sp](const OperatorPrompt&) { return sp->robot.operator_stand_up(); });
-  sp = &s;
+  Session s;
   EXPECT_FALSE(s.link->sim_resets());
   std::string why;
   wire::StateFrame f;
@@ -117,11 +125,8 @@ TEST(OperatedLink, AnOperatorWhoDoesNotStandTheRobotUpIsAskedAgain) {
       },
       cfg);
   sp = &s;
-  std::string why;
   wire::StateFrame f;
-  ASSERT_TRUE(stand_up(*s.link, 1, 0.2, f, &why)) << why;
-  s.push_over();
-  ASSERT_TRUE(stand_up(*s.link, 2, 0.2, f, &why)) << why;
+  s.start_fall_start(f, 0.2);
   EXPECT_EQ(*s.kinds,
             (std::vector<K>{K::kEpisodeStart, K::kFall, K::kNotUpright, K::kEpisodeStart}));
   EXPECT_EQ(s.link->counts().retries, 1);
@@ -180,15 +185,10 @@ TEST(UprightGate, HoldsForASecondOfUprightStillFramesOnBothFeet) {
 }
 
 TEST(OperatedLink, WithGetupAFallIsAnsweredByTheRobotItselfAndTheOperatorOnlyStartsEpisodes) {
-  Session* sp = nullptr;
-  Session s([&sp](const OperatorPrompt&) { return sp->robot.operator_stand_up(); });
-  sp = &s;
+  Session s;
   s.link->set_getup(true);
-  std::string why;
   wire::StateFrame f;
-  ASSERT_TRUE(stand_up(*s.link, 1, 0.5, f, &why)) << why;
-  s.push_over();
-  ASSERT_TRUE(stand_up(*s.link, 2, 0.5, f, &why)) << why;
+  s.start_fall_start(f, 0.5);
   // the robot got up by itself: no fall prompt
   EXPECT_EQ(*s.kinds, (std::vector<K>{K::kEpisodeStart, K::kEpisodeStart}));
   const OperatorCounts& c = s.link->counts();
@@ -200,15 +200,11 @@ TEST(OperatedLink, WithGetupAFallIsAnsweredByTheRobotItselfAndTheOperatorOnlySta
 }
 
 TEST(OperatedLink, WhenTheGetupFailsTheOperatorIsAskedToStandTheRobotUp) {
-  Session* sp = nullptr;
-  Session s([&sp](const OperatorPrompt&) { return sp->robot.operator_stand_up(); });
-  sp = &s;
+  Session s;
   s.link->set_getup(true);
-  std::string why;
   wire::StateFrame f;
-  ASSERT_TRUE(stand_up(*s.link, 1, 0.5, f, &why)) << why;
-  s.push_over(30.0, 0.3);  // 9 N·s: thrown beyond the poses the motions were made for
-  ASSERT_TRUE(stand_up(*s.link, 2, 0.5, f, &why)) << why;
+  s.start_fall_start(f, 0.5, 30.0,
+                     0.3);  // 9 N·s: thrown beyond the poses the motions were made for
   EXPECT_EQ(*s.kinds, (std::vector<K>{K::kEpisodeStart, K::kFall, K::kEpisodeStart}));
   EXPECT_EQ(s.link->counts().getup_failures, 1);
   EXPECT_EQ(s.link->counts().getups, 0);

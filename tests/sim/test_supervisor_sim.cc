@@ -9,34 +9,24 @@
 #include "core/gait.h"
 #include "core/supervisor.h"
 #include "sim/sim_backend.h"
+#include "tests/core/robot_fixture.h"
 
 using namespace bipedlab;
 using namespace bipedlab::sim;
+
+using bipedlab::test::angles;
+using bipedlab::test::gait;
+using bipedlab::test::max_abs;
+using bipedlab::test::robot;
 
 namespace {
 constexpr double kDeg = M_PI / 180.0;
 constexpr double kUnit = ax12::kDegPerPositionUnit * kDeg;
 
-const RobotDescription& robot() {
-  static RobotDescription r = RobotDescription::load(RobotDescription::default_path());
-  return r;
-}
-const Gait& gait() {
-  static Gait g = Gait::load(Gait::default_path(), robot());
-  return g;
-}
 std::shared_ptr<const RobotModel> model() {
   static auto m = RobotModel::load(RobotModel::default_path(), robot());
   return m;
 }
-
-JointVector angles(const ServoCommand& c) {
-  JointVector q;
-  for (int i = 0; i < kNumJoints; ++i)
-    q[i] = robot().joint(i).angle_from_position(c.goal_position[static_cast<std::size_t>(i)]);
-  return q;
-}
-double max_abs(const JointVector& v) { return v.cwiseAbs().maxCoeff(); }
 
 // the simulated robot standing in p0, in lockstep, and the supervisor that drives it
 struct SimRig {

@@ -449,11 +449,10 @@ class WidgetTests : public QObject {
     const RobotDescription& robot = w->session()->robot();
     const Gait initial = Gait::load(Gait::default_path(), robot);
     // the initial gait's p3, p4 are the mirror images of p1, p2
-    QVERIFY((ui::mirror_posture(initial.postures[1]) - initial.postures[3]).norm() < 1e-9);
-    QVERIFY((ui::mirror_posture(initial.postures[2]) - initial.postures[4]).norm() < 1e-9);
-    QVERIFY(
-        (ui::mirror_posture(ui::mirror_posture(initial.postures[1])) - initial.postures[1]).norm() <
-        1e-12);
+    QVERIFY((mirror_joints(initial.postures[1]) - initial.postures[3]).norm() < 1e-9);
+    QVERIFY((mirror_joints(initial.postures[2]) - initial.postures[4]).norm() < 1e-9);
+    QVERIFY((mirror_joints(mirror_joints(initial.postures[1])) - initial.postures[1]).norm() <
+            1e-12);
     // an invalid file: refused, the error names the field
     QTemporaryDir dir;
     const QString bad = dir.filePath("bad.json");
