@@ -14,8 +14,10 @@ struct Motion {
   struct Segment {
     JointVector q = JointVector::Zero();  // the posture this segment ends in (rad)
     double duration_s = 0.0;              // time to move there from the previous posture
+    std::string comment;                  // the file's note on this posture (may be empty)
   };
   std::string name;
+  std::string comment;  // the file's note on the motion (may be empty)
   std::string source;
   std::vector<Segment> segments;
 
@@ -24,6 +26,10 @@ struct Motion {
   static Motion load(const std::string& path, const RobotDescription& robot);
   static Motion parse(const std::string& text, const std::string& origin,
                       const RobotDescription& robot);
+  // the motion as a motion file's text that parse() reads back to the same segments: name and
+  // comments kept, each posture listing the joints that differ from the one before (the first:
+  // every joint), degrees rounded to 1e-6 unless that would leave the joint's limits
+  std::string to_json(const RobotDescription& robot) const;
   // resources/motions/NAME.json
   static std::string resource(const std::string& name);
 

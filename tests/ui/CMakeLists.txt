@@ -37,7 +37,7 @@ endfunction()
 bipedlab_qtest(test_ui_widgets CASES
   modeButtons keyboardShortcuts stopDuringWalk servoFault torqueCheckbox plotsReceiveData
   estimatePlots unreachableRobot refusedKey lostConnection observerAndTakeOver
-  gaitEditor preferencesPersist calibrateButton)
+  gaitEditor motionEditor preferencesPersist calibrateButton)
 bipedlab_qtest(test_ui_experiment CASES
   learnedPolicyWalk badPolicyFile experimentRuns experimentMatchesHeadless evaluationTable
   experimentStopAndPause badExperimentConfig busHealth operatorPrompts)

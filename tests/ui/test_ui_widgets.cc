@@ -4,6 +4,7 @@
 
 #include <QCheckBox>
 #include <QComboBox>
+#include <QDoubleSpinBox>
 #include <QElapsedTimer>
 #include <QLabel>
 #include <QLineEdit>
@@ -17,6 +18,7 @@
 
 #include "core/ax12.h"
 #include "core/gait.h"
+#include "core/motion.h"
 #include "tests/ui/util.h"
 #include "ui/gait_editor.h"
 #include "ui/plot_panel.h"
@@ -516,6 +518,82 @@ class WidgetTests : public QObject {
         },
         15));
     w->stop();
+  }
+
+  // the gait editor on a motion: getup_front.json loaded, one joint of one posture and one
+  // posture's duration edited through the widgets, saved: Motion::load reads exactly those
+  // edits, everything else as in the shipped file; bad motion files are refused, named
+  void motionEditor() {
+    const RobotDescription robot = RobotDescription::load(RobotDescription::default_path());
+    const std::string front = Motion::resource("getup_front");
+    const Motion shipped = Motion::load(front, robot);
+    ui::GaitEditor ed(robot);
+    QString why;
+    QVERIFY2(ed.load_file(QString::fromStdString(front), &why), qPrintable(why));
+    QVERIFY(ed.motion().has_value());
+    QCOMPARE(ed.count(), static_cast<int>(shipped.segments.size()));
+    auto* which = ed.findChild<QComboBox*>();
+    auto* knee = ed.findChild<QDoubleSpinBox*>("deg/l_knee");
+    auto* duration = ed.findChild<QDoubleSpinBox*>("duration");
+    QVERIFY(which && knee && duration);
+    QVERIFY(duration->isVisibleTo(&ed));
+    QPushButton* upload = nullptr;
+    for (auto* b : ed.findChildren<QPushButton*>())
+      if (b->text() == "Upload gait") upload = b;
+    QVERIFY(upload && !upload->isVisibleTo(&ed));
+    // posture 2 (the arms' sweep; the "hold" after it lists no joint): the left knee 0° → 20.5°
+    which->setCurrentIndex(2);
+    QCOMPARE(knee->value(), 0.0);
+    knee->setValue(20.5);
+    // posture 5: 0.41 s → 0.55 s
+    which->setCurrentIndex(5);
+    QCOMPARE(duration->value(), 0.41);
+    duration->setValue(0.55);
+    QTemporaryDir dir;
+    const QString saved = dir.filePath("edited.json");
+    QVERIFY2(ed.save_file(saved, &why), qPrintable(why));
+
+    const Motion m = Motion::load(saved.toStdString(), robot);
+    QCOMPARE(m.name, shipped.name);
+    QCOMPARE(m.comment, shipped.comment);
+    QCOMPARE(m.segments.size(), shipped.segments.size());
+    QVERIFY(std::abs(m.segments[2].q[kLKnee] - 20.5 * M_PI / 180.0) < 1e-12);
+    QVERIFY(m.segments[5].duration_s == 0.55);
+    // the rest exactly as shipped (QCOMPARE of doubles would be fuzzy)
+    for (std::size_t k = 0; k < m.segments.size(); ++k) {
+      QCOMPARE(m.segments[k].comment, shipped.segments[k].comment);
+      if (k != 5) QVERIFY(m.segments[k].duration_s == shipped.segments[k].duration_s);
+      for (int i = 0; i < kNumJoints; ++i)
+        if (k != 2 || i != kLKnee)
+          QVERIFY2(m.segments[k].q[i] == shipped.segments[k].q[i],
+                   qPrintable(QString("posture %1, joint %2").arg(k).arg(i)));
+    }
+
+    // bad files: refused with a one-line error naming the field; the edited motion stays
+    const QString bad = dir.filePath("bad.json");
+    const auto refused = [&](const char* text, const char* named) {
+      std::ofstream(bad.toStdString()) << text;
+      QString e;
+      if (ed.load_file(bad, &e)) return false;
+      qInfo("refused: %s", qPrintable(e));
+      return e.contains(named) && !e.contains('\n');
+    };
+    QVERIFY(refused(R"({"format": "bipedlab-motion", "version": 1, "name": "x",
+                        "postures": [{"duration_s": 0.5, "joints_deg": {"l_knee": 200}}]})",
+                    "postures[0].joints_deg.l_knee"));
+    QVERIFY(refused(R"({"format": "bipedlab-motion", "version": 1, "name": "x",
+                        "postures": [{"duration_s": 0, "joints_deg": {}}]})",
+                    "postures[0].duration_s"));
+    QVERIFY(refused(R"({"format": "bipedlab-dance", "version": 1})", "format"));
+    QVERIFY(refused("{not json", "bad.json"));
+    QVERIFY(ed.motion().has_value());
+    QCOMPARE(ed.motion()->segments[5].duration_s, 0.55);
+    // a gait file: back to the gait (five postures, no duration)
+    QVERIFY2(ed.load_file(QString::fromStdString(Gait::default_path()), &why), qPrintable(why));
+    QVERIFY(!ed.motion().has_value());
+    QCOMPARE(ed.count(), Gait::kPostures + 1);
+    QVERIFY(!duration->isVisibleTo(&ed));
+    QVERIFY(upload->isVisibleTo(&ed));
   }
 
   // preferences and the layout come back in the next session
