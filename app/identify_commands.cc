@@ -10,9 +10,10 @@
 #include "app/policy_commands.h"
 #include "core/config.h"
 #include "jobs/identify.h"
+#include "jobs/identify_output.h"
+#include "jobs/identify_recording.h"
 #include "jobs/identify_routine.h"
 #include "jobs/open_robot.h"
-#include "jobs/recording_link.h"
 #include "rec/session_recorder.h"
 #include "sim/mj_model.h"
 
@@ -56,35 +57,26 @@ int cmd_identify_routine(const Args& args) {
   spec.sim_overlay = sim_overlay_arg(args);
   const auto wall0 = std::chrono::steady_clock::now();
   RobotHandle h = open_robot(spec);
-  rec::SessionInfo si = rec::SessionInfo::for_robot(robot, "bipedlab identify-routine");
-  si.source = h.source;
-  si.meta = {{"identify_routine", routine_meta(routine)}, {"gait", gait.source}};
-  std::unique_ptr<rec::SessionRecorder> recorder;
+  say(args, "identify-routine: " + routine.name + " (" + fmt(routine.duration_s(), 1) + " s) on " +
+                h.source + " to " + out);
+  RoutineRecording rr;
   try {
-    recorder = std::make_unique<rec::SessionRecorder>(out, si);
+    rr = record_routine(std::move(h.link), h.source, out, robot, routine, gait,
+                        [&](const std::string& seg, double t) {
+                          if (t == 0.0) say(args, "identify-routine: segment " + seg);
+                        });
   } catch (const rec::LogError& e) {
     throw UsageError(std::string("--out: ") + e.what());
   }
-  RecordingLink link(std::move(h.link), *recorder);
-  say(args, "identify-routine: " + routine.name + " (" + fmt(routine.duration_s(), 1) + " s) on " +
-                h.source + " to " + out);
-  std::string why;
-  const bool ran = run_routine(
-      link, *recorder, routine, gait,
-      [&](const std::string& seg, double t) {
-        if (t == 0.0) say(args, "identify-routine: segment " + seg);
-      },
-      &why);
-  const bool ok = recorder->close();
   nlohmann::json report = {
       {"command", "identify-routine"},        {"out", out},         {"routine", routine.name},
-      {"routine_hash", routine.hash},         {"source", h.source}, {"frames", recorder->frames()},
-      {"wall_seconds", seconds_since(wall0)}, {"ok", ran && ok}};
-  if (!ran) report["failure"] = why;
-  if (!ok) report["error"] = recorder->error();
+      {"routine_hash", routine.hash},         {"source", h.source}, {"frames", rr.frames},
+      {"wall_seconds", seconds_since(wall0)}, {"ok", rr.ok()}};
+  if (!rr.ran) report["failure"] = rr.why;
+  if (!rr.closed) report["error"] = rr.error;
   emit_report(report, args);
-  if (!ran) std::cerr << "bipedlab: identify-routine: " << why << std::endl;
-  return ran && ok ? 0 : 1;
+  if (!rr.ran) std::cerr << "bipedlab: identify-routine: " << rr.why << std::endl;
+  return rr.ok() ? 0 : 1;
 }
 
 namespace {
@@ -117,52 +109,10 @@ IdentifyRequest identify_request(const Args& args) {
   return rq;
 }
 
-// the whole sim.json with the fitted values (the resident's --sim-config takes it as it is)
-nlohmann::json fitted_file(const nlohmann::json& base_overlay, const IdentifyResult& r,
-                           const std::string& log) {
-  nlohmann::json j = ConfigNode::load_file(sim::SimConfig::default_path()).json();
-  j.merge_patch(base_overlay);
-  j.merge_patch(r.overlay);
-  std::string c = "identified by bipedlab identify from " + log + ":";
-  for (const FittedParam& p : r.params)
-    c += std::string(" ") + p.param.name + " " + fmt(p.fitted, 4) + " ± " +
-         (std::isfinite(p.halfwidth) ? fmt(p.halfwidth, 4) : std::string("inf")) +
-         (p.determined ? "" : " (poorly determined)") + ";";
-  j["comment"] = c;
-  return j;
-}
-
-// recorded and simulated (before and after the fit) traces of the left elbow and knee
-PlotSpec trace_plot(const IdentifyLog& log, const IdentifyResult& r,
-                    const RobotDescription& robot) {
-  PlotSpec p;
-  p.title = "identify: recorded vs simulated joint angles";
-  p.x_label = "time (s)";
-  p.y_label = "angle (deg)";
-  for (const char* name : {"l_elbow", "l_knee"}) {
-    const int j = robot.find(name);
-    PlotSeries rec{std::string(name) + " recorded", {}, {}, {}, PlotSeries::Style::kLine};
-    PlotSeries b = rec, a = rec;
-    b.name = std::string(name) + " sim, start values";
-    a.name = std::string(name) + " sim, fitted";
-    for (std::size_t k = log.seg_start.front(); k < log.routine_end && k < r.sim_after.size();
-         ++k) {
-      const double t = log.frames[k].time;
-      for (auto* s : {&rec, &b, &a}) s->x.push_back(t);
-      rec.y.push_back(joint_angles(robot, log.frames[k])[j] * 180.0 / 3.14159265358979323846);
-      b.y.push_back(joint_angles(robot, r.sim_before[k])[j] * 180.0 / 3.14159265358979323846);
-      a.y.push_back(joint_angles(robot, r.sim_after[k])[j] * 180.0 / 3.14159265358979323846);
-    }
-    for (auto* s : {&rec, &b, &a}) p.series.push_back(*s);
-  }
-  return p;
-}
-
 void say_result(const Args& args, const IdentifyResult& r, double wall) {
   for (const FittedParam& p : r.params)
-    say(args, std::string("identify: ") + p.param.name + " " + fmt(p.start, 4) + " -> " +
-                  fmt(p.fitted, 4) + " ± " +
-                  (std::isfinite(p.halfwidth) ? fmt(p.halfwidth, 4) : std::string("inf")) +
+    say(args, std::string("identify: ") + p.param.name + " " + ident_value_text(p.start) + " -> " +
+                  ident_fitted_text(p) +
                   (p.determined ? "" : "  POORLY DETERMINED by this routine"));
   std::string line = "identify: residual rms before -> after:";
   for (int g = 0; g < kSignals; ++g)
@@ -201,7 +151,7 @@ int cmd_identify(const Args& args, const PlotWriter& png) {
                            {"log_complete", log.stop.clean}};
   report.update(identify_report(r));
   if (!rq.out.empty()) {
-    std::ofstream(rq.out) << fitted_file(rq.base_overlay, r, rq.log).dump(2) << "\n";
+    std::ofstream(rq.out) << fitted_sim_file(rq.base_overlay, r, rq.log).dump(2) << "\n";
     report["out"] = rq.out;
   }
   if (!rq.overlay.empty()) {
@@ -210,7 +160,7 @@ int cmd_identify(const Args& args, const PlotWriter& png) {
   }
   if (!rq.plot.empty()) {
     std::string why;
-    if (!png(trace_plot(log, r, robot), rq.plot, &why))
+    if (!png(identify_trace_plot(log, r, robot), rq.plot, &why))
       std::cerr << "bipedlab: identify: cannot write " << rq.plot << ": " << why << std::endl;
     report["plot"] = rq.plot;
   }

@@ -28,6 +28,8 @@ add_library(bipedlab_jobs STATIC
   identify_params.cc
   identify_replay.cc
   identify_routine.cc
+  identify_recording.cc
+  identify_output.cc
 )
 target_link_libraries(bipedlab_jobs PUBLIC bipedlab_robot bipedlab_learning bipedlab_core
                       bipedlab_sim bipedlab_net bipedlab_rec bipedlab_db)

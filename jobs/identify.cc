@@ -10,6 +10,7 @@
 
 #include "core/backend.h"
 #include "core/cmaes.h"
+#include "jobs/stoppable_link.h"
 
 namespace bipedlab {
 
@@ -204,6 +205,8 @@ Eigen::VectorXd search(const Problem& pb, const Eigen::VectorXd& x0, const Eigen
   const CmaesResult r =
       cmaes_minimize(f, x0.cwiseMax(lo).cwiseMin(hi), lo, hi, co, [&](const CmaesProgress& g) {
         if (opt.progress) opt.progress(progress_line(pb, g));
+        if (opt.simulations) opt.simulations(out.evaluations + g.evaluations, identify_budget(opt));
+        if (opt.stop && opt.stop->load()) throw std::runtime_error(kStoppedByOperator);
       });
   out.evaluations += r.evaluations;
   out.stop = r.stop;
@@ -262,6 +265,12 @@ Eigen::MatrixXd correlation_of(const Eigen::MatrixXd& cov) {
 
 }  // namespace
 
+int identify_budget(const IdentifyOptions& opt) {
+  int n = 0;
+  for (const IdentParam& p : opt.params) n += std::string(p.name) == "speed_lag_s" ? 0 : 1;
+  return n ? opt.max_evaluations + 2 * (2 * n + 2) : 2;
+}
+
 IdentifyResult identify(const IdentifyLog& log, const sim::SimConfig& base,
                         const RobotDescription& robot, std::shared_ptr<const sim::RobotModel> model,
                         const IdentifyOptions& opt) {
@@ -297,6 +306,7 @@ IdentifyResult identify(const IdentifyLog& log, const sim::SimConfig& base,
   out.evaluations += static_cast<int>(2 * n + 2);
   out.correlation = correlation_of(Ainv);
   fitted_params(pb, opt, base, x, Ainv, out);
+  if (opt.simulations) opt.simulations(out.evaluations, identify_budget(opt));
   return out;
 }
 

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <atomic>
 #include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -25,7 +26,14 @@ struct IdentifyOptions {
   int max_evaluations = 240;
   std::uint64_t seed = 1;
   std::function<void(const std::string&)> progress;  // one line per generation
+  // the simulations done so far against identify_budget(), after each generation
+  std::function<void(int done, int budget)> simulations;
+  // once set, the fit ends after the current generation (identify throws "stopped by the operator")
+  const std::atomic<bool>* stop = nullptr;
 };
+
+// the simulations a fit with `opt` runs at most: the search's and the curvatures' (2n + 2 each)
+int identify_budget(const IdentifyOptions& opt);
 
 struct FittedParam {
   IdentParam param;

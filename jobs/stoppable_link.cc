@@ -1,11 +1,22 @@
 #include "jobs/stoppable_link.h"
 
+#include <cctype>
 #include <chrono>
 #include <thread>
 
 namespace bipedlab {
 
 const char* const kStoppedByOperator = "stopped by the operator";
+
+namespace {
+// "external mode", "gait mode": MODE_EXTERNAL's name in words
+std::string mode_text(wire::ModeKind m) {
+  std::string s = wire::ModeKind_Name(m);
+  if (s.rfind("MODE_", 0) == 0) s = s.substr(5);
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s + " mode";
+}
+}  // namespace
 
 bool OperatorSignals::stopped() const {
   while (pause && pause->load() && !(stop && stop->load()))
@@ -27,7 +38,8 @@ bool StoppableLink::stop_now(std::string* why) const {
 
 bool StoppableLink::send_mode(wire::ModeKind m, std::string* why) {
   if (stop_now(why)) return false;
-  external_ = false;
+  sent_ = m;
+  seen_ = false;
   return inner_.send_mode(m, why);
 }
 
@@ -41,13 +53,14 @@ bool StoppableLink::step(const JointVector* targets, wire::StateFrame& out, std:
   if (!inner_.step(targets, out, why)) return false;
   ++steps_;
   if (counter_) ++*counter_;
-  if (follow_) {
-    if (out.mode() == wire::MODE_EXTERNAL) {
-      external_ = true;
-    } else if (external_) {
-      if (why) *why = "the robot left external mode (" + out.status() + ")";
-      return false;
-    }
+  const bool follow = follow_ == Follow::kSentMode ||
+                      (follow_ == Follow::kExternal && sent_ == wire::MODE_EXTERNAL);
+  if (!follow) return true;
+  if (out.mode() == sent_) {
+    seen_ = true;
+  } else if (seen_) {
+    if (why) *why = "the robot left " + mode_text(sent_) + " (" + out.status() + ")";
+    return false;
   }
   return true;
 }

@@ -27,14 +27,16 @@ struct OperatorSignals {
 // a ControlLink that ends a job at the operator's word: once `stop` is set, step() and
 // send_mode() fail with "stopped by the operator"; while `pause` is set, step() waits (in
 // lockstep the robot waits with it). It counts the steps taken (also into `counter`, if given,
-// which may be read from any thread). With `follow_external`, a robot that leaves external mode
-// after entering it (another client, a safe action) ends the job too.
+// which may be read from any thread). Following the mode (`follow`): a robot that leaves the mode
+// the job sent last after entering it (another client, a safe action, the fall protection)
+// ends the job too — kExternal only when that mode is external mode, kSentMode whatever it is.
 class StoppableLink : public ControlLink {
  public:
+  enum class Follow { kNothing, kExternal, kSentMode };
   StoppableLink(ControlLink& inner, const std::atomic<bool>& stop,
-                const std::atomic<bool>* pause = nullptr, bool follow_external = false,
+                const std::atomic<bool>* pause = nullptr, Follow follow = Follow::kNothing,
                 std::atomic<long long>* counter = nullptr)
-      : inner_(inner), signals_{&stop, pause}, follow_(follow_external), counter_(counter) {}
+      : inner_(inner), signals_{&stop, pause}, follow_(follow), counter_(counter) {}
   bool send_mode(wire::ModeKind m, std::string* why) override;
   bool sim_control(const wire::SimControl& c, std::string* why) override;
   bool step(const JointVector* targets, wire::StateFrame& out, std::string* why) override;
@@ -52,9 +54,10 @@ class StoppableLink : public ControlLink {
   bool stop_now(std::string* why) const;  // does not wait
   ControlLink& inner_;
   OperatorSignals signals_;
-  bool follow_;
+  Follow follow_;
   std::atomic<long long>* counter_;
-  bool external_ = false;  // the robot was seen in external mode since the last mode sent
+  wire::ModeKind sent_ = wire::MODE_STOP;  // the last mode sent (followed once seen)
+  bool seen_ = false;                      // the robot was seen in it since it was sent
   std::atomic<long long> steps_{0};
 };
 

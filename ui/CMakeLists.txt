@@ -14,6 +14,7 @@ add_library(bipedlab_ui STATIC
   feed.cc
   gait_editor.cc
   gui.cc
+  identify_panel.cc
   main_window.cc
   mode_controller.cc
   operator_prompt.cc

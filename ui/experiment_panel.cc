@@ -387,7 +387,7 @@ void ExperimentPanel::measure_initial_gait() {
     QString err;
     try {
       PanelRobot pr(cfg, false, address, operator_factory(), operator_notes());
-      StoppableLink link(*pr.link, stop_, &pause_, false, &steps_);
+      StoppableLink link(*pr.link, stop_, &pause_, StoppableLink::Follow::kNothing, &steps_);
       WalkConfig wc;
       wc.seed = cfg.seed;
       wc.duration_s = cfg.eval_short_s;
@@ -473,7 +473,7 @@ bool ExperimentPanel::start(bool overwrite, QString* why) {
     ExperimentResult r;
     try {
       PanelRobot pr(cfg, true, address, operator_factory(), operator_notes());
-      StoppableLink link(*pr.link, stop_, &pause_, false, &steps_);
+      StoppableLink link(*pr.link, stop_, &pause_, StoppableLink::Follow::kNothing, &steps_);
       ExperimentHooks h;
       h.progress = [this](const std::string& l) {
         const QString line = QString::fromStdString(l);

@@ -19,6 +19,7 @@
 
 #include "ui/experiment_panel.h"
 #include "ui/gait_editor.h"
+#include "ui/identify_panel.h"
 #include "ui/plot_panel.h"
 #include "ui/policy_walker.h"
 #include "ui/replay_panel.h"
@@ -53,6 +54,8 @@ MainWindow::MainWindow(const WindowOptions& opts, QWidget* parent)
   recording_ = std::make_unique<RecordingController>(this, session_, walker_.get(), status_.get(),
                                                      opts_.persist);
   sim_ = std::make_unique<SimControls>(session_, status_.get());
+  identify_ = new IdentifyPanel(session_);
+  tabs_->addTab(scrolled(identify_, false), "Identify");
   make_docks();
   // the controllers of what the panels show
   views_ = std::make_unique<StateViews>(table_, plots_, view_, editor_);
@@ -67,9 +70,10 @@ MainWindow::MainWindow(const WindowOptions& opts, QWidget* parent)
 
 MainWindow::~MainWindow() {
   timer_.stop();
-  recording_->stop();  // the log is closed cleanly before anything it records goes away
-  modes_.reset();      // STOP's event filter goes before the walk it stops
-  walker_.reset();     // its worker ends before the session's client closes
+  identify_->shutdown();  // its routine may drive the robot through the session's client
+  recording_->stop();     // the log is closed cleanly before anything it records goes away
+  modes_.reset();         // STOP's event filter goes before the walk it stops
+  walker_.reset();        // its worker ends before the session's client closes
 }
 
 void MainWindow::make_centre() {
@@ -192,6 +196,9 @@ void MainWindow::make_menus() {
   QMenu* robot = menuBar()->addMenu("&Robot");
   modes_->add_actions(robot);
   robot->addSeparator();
+  robot->addAction("Identification routine…", this, &MainWindow::identify_routine);
+  robot->addAction("Identify…", this, &MainWindow::identify);
+  robot->addSeparator();
   sim_->add_menu(robot);
   QMenu* view = menuBar()->addMenu("&View");
   for (QDockWidget* d : findChildren<QDockWidget*>()) view->addAction(d->toggleViewAction());
@@ -237,6 +244,10 @@ void MainWindow::wire_panels() {
   connect(experiment_, &ExperimentPanel::finished, this, [this](bool, const QString& msg) {
     status_->say(QString("experiment: %1").arg(msg), 20000);
   });
+  for (auto sig : {&IdentifyPanel::routine_finished, &IdentifyPanel::identify_finished})
+    connect(identify_, sig, this, [this](bool, const QString& msg) {
+      status_->say(QString("identify: %1").arg(msg), 20000);
+    });
   recording_->mark(experiment_);
   // the servo table: a torque checkbox sends a ServoWrite; right-click injects a sim fault
   connect(table_, &ServoTable::torque_toggled, this, [this](int j, bool on) {
@@ -326,6 +337,16 @@ void MainWindow::learn() {
     experiment_->start_interactive();
 }
 
+void MainWindow::identify_routine() {
+  tabs_->setCurrentIndex(2);  // the identify panel
+  identify_->routine_interactive();
+}
+
+void MainWindow::identify() {
+  tabs_->setCurrentIndex(2);
+  identify_->identify_interactive();
+}
+
 void MainWindow::tick() {
   const auto t_start = std::chrono::steady_clock::now();
   ++ticks_;
@@ -365,6 +386,7 @@ void MainWindow::update_link() {
   connection_->show_link(views_->stale());
   modes_->update_buttons();
   sim_->update_actions();
+  identify_->refresh();
   update_status();
 }
 

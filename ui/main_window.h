@@ -32,6 +32,7 @@ namespace bipedlab::ui {
 
 class ExperimentPanel;
 class GaitEditor;
+class IdentifyPanel;
 class PlotPanel;
 class PolicyWalker;
 class ReplayPanel;
@@ -61,6 +62,7 @@ class MainWindow : public QMainWindow {
   RobotView* view() { return view_; }  // nullptr without OpenGL
   GaitEditor* gait_editor() { return editor_; }
   ExperimentPanel* experiment_panel() { return experiment_; }
+  IdentifyPanel* identify_panel() { return identify_; }
   PolicyWalker* walker() { return walker_.get(); }
   QTabWidget* tabs() { return tabs_; }
   // the controllers the window is made of
@@ -94,6 +96,9 @@ class MainWindow : public QMainWindow {
   void walk_learned() { modes_->walk_learned(); }
   // "Learn": show the experiment panel and start its run
   void learn();
+  // Robot → Identification routine… / Identify…: show the identify panel and ask (its dialogs)
+  void identify_routine();
+  void identify();
 
   // recording (File → Record session, Ctrl+R): the live session into a session log
   // (ui/recording_controller.h); false with the reason (the log cannot be created, a replay
@@ -167,6 +172,7 @@ class MainWindow : public QMainWindow {
   RobotView* view_ = nullptr;
   GaitEditor* editor_ = nullptr;
   ExperimentPanel* experiment_ = nullptr;
+  IdentifyPanel* identify_ = nullptr;
   ReplayPanel* replay_panel_ = nullptr;
   QTabWidget* tabs_ = nullptr;
   QSplitter* split_ = nullptr;

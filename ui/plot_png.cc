@@ -26,11 +26,7 @@ const QColor kColors[] = {QColor(31, 119, 180), QColor(214, 39, 40),   QColor(44
                           QColor(255, 127, 14), QColor(148, 103, 189), QColor(140, 86, 75)};
 }  // namespace
 
-bool save_plot_png(const PlotSpec& spec, const std::string& path, std::string* why, int width,
-                   int height) {
-  ensure_app();
-  QCustomPlot plot;
-  plot.resize(width, height);
+void draw_plot(QCustomPlot& plot, const PlotSpec& spec) {
   plot.plotLayout()->insertRow(0);
   plot.plotLayout()->addElement(
       0, 0, new QCPTextElement(&plot, QString::fromStdString(spec.title), QFont("sans", 11)));
@@ -89,6 +85,14 @@ bool save_plot_png(const PlotSpec& spec, const std::string& path, std::string* w
     if (!spec.log_y || a == plot.xAxis)
       a->setRange(r.lower - 0.05 * r.size(), r.upper + 0.05 * r.size());
   }
+}
+
+bool save_plot_png(const PlotSpec& spec, const std::string& path, std::string* why, int width,
+                   int height) {
+  ensure_app();
+  QCustomPlot plot;
+  plot.resize(width, height);
+  draw_plot(plot, spec);
   if (!plot.savePng(QString::fromStdString(path), width, height)) {
     if (why) *why = path + ": cannot write the PNG";
     return false;

@@ -7,7 +7,13 @@
 
 #include "core/plot_spec.h"
 
+class QCustomPlot;
+
 namespace bipedlab::ui {
+
+// draws the spec into a fresh plot (its title, axes, series, legend and ranges; a widget of the
+// app or the PNG's)
+void draw_plot(QCustomPlot& plot, const PlotSpec& spec);
 
 // false with the reason in *why (e.g. the file cannot be written)
 bool save_plot_png(const PlotSpec& spec, const std::string& path, std::string* why, int width = 900,

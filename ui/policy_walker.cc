@@ -56,7 +56,8 @@ bool PolicyWalker::start(std::shared_ptr<net::Client> client, QString* why) {
   }
   stop_.store(false);
   then_.store(wire::MODE_STOP);
-  link_ = std::make_unique<StoppableLink>(*inner_, stop_, nullptr, true);
+  link_ =
+      std::make_unique<StoppableLink>(*inner_, stop_, nullptr, StoppableLink::Follow::kExternal);
   running_.store(true);
   worker_ = std::thread([this] {
     WalkConfig wc;
