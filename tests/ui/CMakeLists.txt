@@ -45,7 +45,8 @@ bipedlab_qtest(test_ui_experiment CASES
 target_compile_definitions(test_ui_experiment PRIVATE BIPEDLAB_BIN="$<TARGET_FILE:bipedlab>"
                                                       BIPEDLAB_SOURCE_RESOURCES="${BIPEDLAB_RESOURCES}")
 add_dependencies(test_ui_experiment bipedlab)
-bipedlab_qtest(test_ui_identify CASES identifyRoutineAndFit identifyRoutineStop identifyBadLog)
+bipedlab_qtest(test_ui_identify CASES identifyRoutineAndFit identifyRoutineOnResident
+  identifyRoutineStop identifyBadLog)
 bipedlab_qtest(test_ui_replay CASES recordFromApp commandRecordingLink recordUnwritable truncatedLog notALog
   GL_CASES replayScrub)
 # the window as a user starts it: its plots from the first sample, Esc from every widget, and

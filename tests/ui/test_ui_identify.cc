@@ -10,6 +10,7 @@
 #include <QTemporaryDir>
 #include <fstream>
 
+#include "jobs/embedded_robot.h"
 #include "jobs/identify.h"
 #include "jobs/identify_log.h"
 #include "jobs/identify_output.h"
@@ -138,6 +139,29 @@ class IdentifyTests : public QObject {
     QCOMPARE(overlay, api.overlay);
     QCOMPARE(sim["servo"]["speed_lag_s"], api.overlay["servo"]["speed_lag_s"]);
     QVERIFY(sim["comment"].get<std::string>().find("speed_lag_s") != std::string::npos);
+  }
+
+  // the Robot panel on a resident (an in-process one in real time, as a robot): the routine
+  // runs on it through the window's own connection, in real time, into a log identify accepts
+  void identifyRoutineOnResident() {
+    QTemporaryDir dir;
+    const QString path = dir.filePath("resident.blog");
+    EmbeddedRobot resident(test::test_key(), false);
+    const std::string address = "127.0.0.1:" + std::to_string(resident.port());
+    auto w = test::make_window(true, false, address);
+    QVERIFY(wait_until([&] { return w->session()->controller() && w->have_frame(); }, 60.0));
+    ui::IdentifyPanel* p = w->identify_panel();
+    QString why;
+    QVERIFY2(p->start_routine(path, &why), qPrintable(why));
+    QVERIFY(wait_until([&] { return p->progress_text().startsWith("squat"); }, 60.0));
+    QCOMPARE(w->latest().mode(), wire::MODE_EXTERNAL);  // the window sees the routine
+    QVERIFY(wait_until([&] { return !p->running(); }, 60.0));
+    QVERIFY2(p->status().startsWith("routine recorded"), qPrintable(p->status()));
+    const RobotDescription& robot = w->session()->robot();
+    const Routine routine = Routine::load(Routine::default_path(), robot);
+    const IdentifyLog log = read_identify_log(path.toStdString(), robot, routine);
+    QCOMPARE(log.seg_start.size(), routine.segments.size());
+    QCOMPARE(rec::LogReader(path.toStdString()).header().info.value("source", ""), address);
   }
 
   // Stop mid-routine: it ends at once with "stopped by the operator"; the cut log is refused by
