@@ -177,7 +177,8 @@ const std::vector<CommandHelp> kCommands = {
                       (docs/identify.md)
       --params LIST   of strength_scale, strength_arms|hips|knees|ankles (a joint group's, on
                       top of strength_scale), compliance_slope, punch, speed_lag_s,
-                      friction_scale, mass_scale, overload_time_s (default strength_scale,
+                      friction_scale, mass_scale, joint_damping_scale, joint_friction_scale
+                      (the gears' losses), overload_time_s (default strength_scale,
                       compliance_slope,speed_lag_s,friction_scale,mass_scale)
       --out FILE      the whole sim.json with the fitted values (bipedlab-resident --sim-config)
       --overlay FILE  only the fitted values, a merge patch on sim.json (an evaluation condition)

@@ -30,6 +30,10 @@ const std::vector<IdentParam>& ident_params() {
        "the floor's (and soles') friction against the model's"},
       {"mass_scale", "/physics/mass_scale", 0.7, 1.4, false, 0.05, 0.05, true,
        "the bodies' masses and inertias against the model's"},
+      {"joint_damping_scale", "/physics/joint_damping_scale", 0.3, 3.0, false, 0.1, 0.15, true,
+       "the joints' (gears') viscous damping against the model's"},
+      {"joint_friction_scale", "/physics/joint_friction_scale", 0.3, 3.0, false, 0.1, 0.15, true,
+       "the joints' (gears') dry friction against the model's"},
       {"overload_time_s", "/servo/overload_time_s", 0.2, 5.0, false, 0.2, 0.2, false,
        "continuous saturation before a servo's overload error"},
   };
@@ -72,6 +76,8 @@ double* real_field(sim::SimConfig& c, const std::string& n) {
   if (n == "speed_lag_s") return &c.speed_lag_s;
   if (n == "friction_scale") return &c.friction_scale;
   if (n == "mass_scale") return &c.mass_scale;
+  if (n == "joint_damping_scale") return &c.joint_damping_scale;
+  if (n == "joint_friction_scale") return &c.joint_friction_scale;
   if (n == "overload_time_s") return &c.overload_time_s;
   return nullptr;
 }

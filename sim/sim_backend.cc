@@ -84,6 +84,10 @@ void SimBackend::scale_model() {
     for (int k = 0; k < 3; ++k)
       m->body_inertia[3 * b + k] = base->body_inertia[3 * b + k] * cfg_.mass_scale;
   }
+  for (int v = 0; v < m->nv; ++v) {
+    m->dof_damping[v] = base->dof_damping[v] * cfg_.joint_damping_scale;
+    m->dof_frictionloss[v] = base->dof_frictionloss[v] * cfg_.joint_friction_scale;
+  }
 }
 
 int SimBackend::body_id(const std::string& name) const {
@@ -153,10 +157,12 @@ void SimBackend::reset(std::uint64_t seed, double settle_s, const PhysicsVariati
                  cfg_.group_strength[static_cast<std::size_t>(servo_group(robot_.joint(i).name))];
     // the 59 rpm no-load speed is the output's, with the gear's friction and damping (the
     // joint's frictionloss and damping in the MJCF): the motor alone turns a little faster,
-    // τ_stall (1 − ω0/ω_m) = friction + damping · ω0
+    // τ_stall (1 − ω0/ω_m) = friction + damping · ω0; the model's nominal losses: a gear that
+    // wore (joint_*_scale) slows the output, not the motor
     const int dof = rm_->dof_adr(i);
     const double stall = ax12::kStallTorqueNm * s.strength * cfg_.strength_scale;
-    const double loss = m->dof_frictionloss[dof] + m->dof_damping[dof] * kNoLoadRadS;
+    const mjModel* nominal = rm_->model();
+    const double loss = nominal->dof_frictionloss[dof] + nominal->dof_damping[dof] * kNoLoadRadS;
     s.motor_no_load = kNoLoadRadS * stall / std::max(0.2 * stall, stall - loss);
   }
   draw_calibration_offsets(seed);

@@ -32,13 +32,16 @@ SimConfig SimConfig::parse(const std::string& text, const std::string& origin) {
   root.integer("version", 1, 1);
   SimConfig c;
   ConfigNode p = root.at("physics");
-  p.expect_keys({"timestep_s", "friction_scale", "mass_scale"});
+  p.expect_keys({"timestep_s", "friction_scale", "mass_scale", "joint_damping_scale",
+                 "joint_friction_scale"});
   c.timestep_s = p.number("timestep_s", 0.0005, 0.005);
   double ratio = 0.01 / c.timestep_s;
   if (std::fabs(ratio - std::round(ratio)) > 1e-6)
     p.at("timestep_s").fail("must divide the 10 ms control period (e.g. 0.002, 0.0025, 0.005)");
   c.friction_scale = p.number("friction_scale", 0.05, 5.0);
   c.mass_scale = p.number("mass_scale", 0.2, 5.0);
+  c.joint_damping_scale = p.number_or("joint_damping_scale", 0.05, 10.0, 1.0);
+  c.joint_friction_scale = p.number_or("joint_friction_scale", 0.05, 10.0, 1.0);
   ConfigNode s = root.at("servo");
   s.expect_keys({"strength_scale", "compliance_margin", "compliance_slope", "punch", "speed_lag_s",
                  "voltage", "ambient_c", "thermal_resistance_c_per_w", "thermal_time_constant_s",

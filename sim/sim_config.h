@@ -13,6 +13,10 @@ struct SimConfig {
   double timestep_s = 0.0025;  // must divide the 10 ms control period
   double friction_scale = 1.0;
   double mass_scale = 1.0;
+  // the MJCF joints' damping and dry friction (frictionloss: the gears' losses) against the
+  // model's (physics.joint_damping_scale, physics.joint_friction_scale; optional)
+  double joint_damping_scale = 1.0;
+  double joint_friction_scale = 1.0;
   // AX-12+ servo model
   double strength_scale = 1.0;  // scales stall torque (and thereby the compliance gain)
   // each joint group's servos' strength on top of strength_scale (servo.group_strength: arms,

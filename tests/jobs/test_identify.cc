@@ -204,3 +204,25 @@ TEST(Identify, RecoversAHiddenRobotsServoAndContactParameters) {
   EXPECT_GT(std::fabs(nominal_v - hidden_v) / hidden_v, 0.10) << nominal_v << " vs " << hidden_v;
   std::remove(r.path.c_str());
 }
+
+// the gears' losses of a hidden robot (seed 3): its joints' viscous damping and dry friction,
+// the rest of its sim.json nominal
+TEST(Identify, RecoversAHiddenRobotsJointDampingAndFriction) {
+  const nlohmann::json hidden = {
+      {"physics", {{"joint_damping_scale", 0.6}, {"joint_friction_scale", 1.7}}}};
+  const Recorded r = record("gears", hidden, 3);
+  const IdentifyLog log = read_identify_log(r.path, r.robot, r.routine);
+  IdentifyOptions o;
+  o.params = parse_ident_params("joint_damping_scale,joint_friction_scale");
+  o.max_evaluations = 120;
+  const auto model = sim::RobotModel::load(sim::RobotModel::default_path(), r.robot);
+  const IdentifyResult res =
+      identify(log, sim::SimConfig::load(sim::SimConfig::default_path()), r.robot, model, o);
+  EXPECT_NEAR(param(res, "joint_damping_scale").fitted, 0.6, 0.6 * 0.15);
+  EXPECT_NEAR(param(res, "joint_friction_scale").fitted, 1.7, 1.7 * 0.15);
+  for (const FittedParam& p : res.params) EXPECT_TRUE(p.determined) << p.param.name;
+  EXPECT_LT(res.after.rms[kSpeed], 0.6 * res.before.rms[kSpeed]);
+  EXPECT_EQ(res.overlay["physics"]["joint_damping_scale"].get<double>(),
+            param(res, "joint_damping_scale").fitted);
+  std::remove(r.path.c_str());
+}

@@ -13,6 +13,8 @@ bipedlab_test(test_urdf SOURCES test_urdf.cc LIBS bipedlab_sim PkgConfig::URDFDO
               LABELS integration)
 # servo.group_strength: parsed, bit-identical at 1, a weaker group sags further
 bipedlab_test(test_group_strength SOURCES test_group_strength.cc LIBS bipedlab_sim LABELS integration)
+# physics.joint_damping_scale / joint_friction_scale: parsed, bit-identical at 1, lossier gears move less far
+bipedlab_test(test_joint_losses SOURCES test_joint_losses.cc LIBS bipedlab_sim LABELS integration)
 # fall protection and get-up on the sim (docs/falls.md): the trials of `falls` and `getup`
 bipedlab_test(test_falls_sim SOURCES test_falls_sim.cc ${CMAKE_SOURCE_DIR}/app/fall_trials.cc
               LIBS bipedlab_sim LABELS integration)
