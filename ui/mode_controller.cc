@@ -38,6 +38,9 @@ const ModeDef kModes[] = {
     {wire::MODE_EXTERNAL, "Walk (learned policy)", Qt::Key_F9,
      "walk with the loaded policy file (Robot → Load policy…): this app sends the joint targets "
      "every control step (external mode); Esc stops"},
+    {wire::MODE_GETUP, "Get up", Qt::Key_F11,
+     "stand up from lying face down or face up (the motion chosen from the estimator's gravity; "
+     "on its side: refused), then hold p0 (docs/falls.md)"},
     {wire::MODE_STOP, "STOP", Qt::Key_Escape, "hold where the robot is — Esc, from anywhere"},
 };
 

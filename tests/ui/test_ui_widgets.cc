@@ -151,8 +151,12 @@ class WidgetTests : public QObject {
     const std::pair<Qt::Key, wire::ModeKind> keys[] = {{Qt::Key_F5, wire::MODE_RELAX},
                                                        {Qt::Key_F6, wire::MODE_HOME},
                                                        {Qt::Key_F7, wire::MODE_STAND},
+                                                       {Qt::Key_F11, wire::MODE_GETUP},
                                                        {Qt::Key_F8, wire::MODE_GAIT}};
     for (const auto& [key, mode] : keys) {
+      // getup needs the estimator's gravity (refused without a valid estimate)
+      if (key == Qt::Key_F11)
+        QVERIFY(obs.wait([](const wire::StateFrame& f) { return f.estimate().valid(); }, 10));
       QTest::keyClick(w->servo_table(), key);
       const wire::ModeKind m = mode;
       QVERIFY2(obs.wait([m](const wire::StateFrame& f) { return f.mode() == m; }, 10),
