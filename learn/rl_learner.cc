@@ -10,6 +10,7 @@
 
 #include "core/observation.h"
 #include "learn/action_space.h"
+#include "learn/finite.h"
 #include "learn/mirror.h"
 
 namespace bipedlab {
@@ -336,8 +337,8 @@ bool Learner::replay_one() {
       actor_, critic_, window_, *actor_step_, *critic_step_, actor_learns, risk ? &*risk : nullptr);
   const long long n = ++replay_steps_;
   last_D_ = info.D;
-  if (!info.finite || !actor_.params().allFinite() || !critic_.params().allFinite() ||
-      !risk_.params().allFinite()) {
+  if (!info.finite || !all_finite(actor_.params()) || !all_finite(critic_.params()) ||
+      !all_finite(risk_.params())) {
     actor_.params() = good_actor_;
     critic_.params() = good_critic_;
     risk_.params() = good_risk_;
@@ -395,7 +396,7 @@ bool Learner::replay_td3() {
                                       actor_learns, cfg_.risk.enabled() ? &risk : nullptr);
   const long long n = ++replay_steps_;
   last_D_ = info.td_mean;
-  if (!info.finite || !actor_.params().allFinite() || !td3_->finite()) {
+  if (!info.finite || !all_finite(actor_.params()) || !td3_->finite()) {
     actor_.params() = good_actor_;
     td3_->restore_backup();
     diverge(std::string("td3: a loss or the weights are not finite at replay step ") +

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "learn/adam_kernel.h"
+#include "learn/finite.h"
 
 namespace bipedlab {
 
@@ -207,7 +208,7 @@ void FixedPointStep::end_window(Eigen::Ref<Eigen::VectorXd> params) {
   const double g2_mean = i_ > 0 ? sq_sum_ / double(i_) : 0.0;  // eq. 2.16's E‖g‖²
   if (std::isfinite(g2_mean)) scale_ = std::max(scale_, g2_mean);
   const bool vanishing = !(g2_mean >= cfg_.vanish * scale_) || (gp2 == 0.0 && diff2 == 0.0);
-  if (!std::isfinite(q) || q > cfg_.q_return || !params.allFinite()) {
+  if (!std::isfinite(q) || q > cfg_.q_return || !all_finite(params)) {
     params = theta_t_;  // the path turned back: return to θ_t and decrease β
     rate_ *= cfg_.return_factor;
     ++returns_;

@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "learn/finite.h"
+
 namespace bipedlab {
 
 namespace {
@@ -113,7 +115,7 @@ bool Td3::step_critic(int j, const Eigen::MatrixXd& Z, const Eigen::VectorXd& y,
   td_abs = e.cwiseAbs().mean();
   g_q_[std::size_t(j)] = Eigen::VectorXd::Zero(q_[j].num_params());
   q_[j].backward(ws_[j], e / B, g_q_[std::size_t(j)]);  // ∇ (1/2B) Σ (Q − y)²
-  if (!g_q_[std::size_t(j)].allFinite()) return false;
+  if (!all_finite(g_q_[std::size_t(j)])) return false;
   q_step_[j]->step(q_[j].params(), g_q_[std::size_t(j)], {});
   return true;
 }
@@ -136,7 +138,7 @@ bool Td3::step_actor(GaussianActor& actor, const ReplayBuffer::Batch& b, StepSiz
   G *= -1.0 / double(b.X.cols());  // minimise −(1/B) Σ (Q_1 − μ_L·Q_f)
   g_actor_ = Eigen::VectorXd::Zero(actor.num_params());
   actor.add_grad_mean(ws_actor_, G, g_actor_);
-  if (!g_actor_.allFinite()) return false;
+  if (!all_finite(g_actor_)) return false;
   step.step(actor.params(), g_actor_, {});
   return true;
 }
@@ -195,8 +197,8 @@ void Td3::restore_backup() {
 
 bool Td3::finite() const {
   for (int j = 0; j < 3; ++j)
-    if (!q_[j].params().allFinite() || !q_target_[j].params().allFinite()) return false;
-  return actor_target_.params().allFinite();
+    if (!all_finite(q_[j].params()) || !all_finite(q_target_[j].params())) return false;
+  return all_finite(actor_target_.params());
 }
 
 nlohmann::json Td3::to_json() const {
