@@ -95,6 +95,17 @@ std::string drop_frames(const Recorded& r, int every) {
   return out;
 }
 
+// identify's fit of these parameters to the recorded routine, from the nominal sim.json, with
+// at most this many simulations
+IdentifyResult fit(const Recorded& r, const std::string& params, int evaluations) {
+  const IdentifyLog log = read_identify_log(r.path, r.robot, r.routine);
+  IdentifyOptions o;
+  o.params = parse_ident_params(params);
+  o.max_evaluations = evaluations;
+  const auto model = sim::RobotModel::load(sim::RobotModel::default_path(), r.robot);
+  return identify(log, sim::SimConfig::load(sim::SimConfig::default_path()), r.robot, model, o);
+}
+
 const FittedParam& param(const IdentifyResult& r, const std::string& name) {
   for (const FittedParam& p : r.params)
     if (name == p.param.name) return p;
@@ -153,13 +164,7 @@ TEST(IdentifyReplay, ALogWithDroppedFramesIsReplayedOnItsOwnClock) {
 TEST(Identify, AParameterTheRoutineDoesNotExciteIsPoorlyDetermined) {
   // no servo saturates for a second in the routine: the overload time moves no residual
   const Recorded r = record("unexcited", {{"servo", {{"overload_time_s", 2.0}}}}, 3);
-  const IdentifyLog log = read_identify_log(r.path, r.robot, r.routine);
-  IdentifyOptions o;
-  o.params = parse_ident_params("overload_time_s");
-  o.max_evaluations = 12;
-  const auto model = sim::RobotModel::load(sim::RobotModel::default_path(), r.robot);
-  const IdentifyResult res =
-      identify(log, sim::SimConfig::load(sim::SimConfig::default_path()), r.robot, model, o);
+  const IdentifyResult res = fit(r, "overload_time_s", 12);
   EXPECT_FALSE(param(res, "overload_time_s").determined);
   EXPECT_FALSE(std::isfinite(param(res, "overload_time_s").halfwidth));
   std::remove(r.path.c_str());
@@ -172,14 +177,8 @@ TEST(Identify, RecoversAHiddenRobotsServoAndContactParameters) {
       {"servo", {{"strength_scale", 0.85}, {"compliance_slope", 40}, {"speed_lag_s", 0.08}}},
       {"physics", {{"friction_scale", 0.8}, {"mass_scale", 1.1}}}};
   const Recorded r = record("hidden", hidden, 2);
-  const IdentifyLog log = read_identify_log(r.path, r.robot, r.routine);
-  IdentifyOptions o;
-  o.params =
-      parse_ident_params("strength_scale,compliance_slope,friction_scale,mass_scale,speed_lag_s");
-  o.max_evaluations = 240;
-  const auto model = sim::RobotModel::load(sim::RobotModel::default_path(), r.robot);
   const IdentifyResult res =
-      identify(log, sim::SimConfig::load(sim::SimConfig::default_path()), r.robot, model, o);
+      fit(r, "strength_scale,compliance_slope,friction_scale,mass_scale,speed_lag_s", 240);
   const auto rel = [&](const char* n, double truth) {
     return std::fabs(param(res, n).fitted - truth) / truth;
   };
@@ -211,13 +210,7 @@ TEST(Identify, RecoversAHiddenRobotsJointDampingAndFriction) {
   const nlohmann::json hidden = {
       {"physics", {{"joint_damping_scale", 0.6}, {"joint_friction_scale", 1.7}}}};
   const Recorded r = record("gears", hidden, 3);
-  const IdentifyLog log = read_identify_log(r.path, r.robot, r.routine);
-  IdentifyOptions o;
-  o.params = parse_ident_params("joint_damping_scale,joint_friction_scale");
-  o.max_evaluations = 120;
-  const auto model = sim::RobotModel::load(sim::RobotModel::default_path(), r.robot);
-  const IdentifyResult res =
-      identify(log, sim::SimConfig::load(sim::SimConfig::default_path()), r.robot, model, o);
+  const IdentifyResult res = fit(r, "joint_damping_scale,joint_friction_scale", 120);
   EXPECT_NEAR(param(res, "joint_damping_scale").fitted, 0.6, 0.6 * 0.15);
   EXPECT_NEAR(param(res, "joint_friction_scale").fitted, 1.7, 1.7 * 0.15);
   for (const FittedParam& p : res.params) EXPECT_TRUE(p.determined) << p.param.name;

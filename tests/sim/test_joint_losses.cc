@@ -7,18 +7,16 @@
 #include <cstdlib>
 
 #include "core/config.h"
-#include "core/gait.h"
 #include "sim/sim_backend.h"
+#include "tests/core/robot_fixture.h"
 
 using namespace bipedlab;
 using namespace bipedlab::sim;
 
-namespace {
+using bipedlab::test::gait;
+using bipedlab::test::robot;
 
-const RobotDescription& robot() {
-  static RobotDescription r = RobotDescription::load(RobotDescription::default_path());
-  return r;
-}
+namespace {
 
 SimConfig with(const nlohmann::json& physics) {
   return SimConfig::load(SimConfig::default_path(), {{"physics", physics}});
@@ -27,7 +25,7 @@ SimConfig with(const nlohmann::json& physics) {
 // standing in p0, the left elbow's goal steps by 60° at 0.3 s: every step's raw state to 0.5 s
 std::vector<RawState> elbow_step(const SimConfig& cfg) {
   static auto model = RobotModel::load(RobotModel::default_path(), robot());
-  const JointVector p0 = Gait::load(Gait::default_path(), robot()).postures[0];
+  const JointVector p0 = gait().postures[0];
   JointVector stepped = p0;
   stepped[robot().find("l_elbow")] += 60.0 * 3.14159265358979323846 / 180.0;
   SimBackend b(robot(), model, cfg, 3, Clock::kLockstep);
