@@ -30,8 +30,6 @@ ServoTable::ServoTable(const RobotDescription& robot, QWidget* parent)
                              "temp °C", "volt V", "errors", "torque"});
   verticalHeader()->setVisible(false);
   verticalHeader()->setDefaultSectionSize(fontMetrics().height() + 4);
-  horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
-  horizontalHeader()->setSectionResizeMode(kErrors, QHeaderView::Stretch);
   setEditTriggers(QAbstractItemView::NoEditTriggers);
   setSelectionBehavior(QAbstractItemView::SelectRows);
   setSelectionMode(QAbstractItemView::SingleSelection);
@@ -55,8 +53,24 @@ ServoTable::ServoTable(const RobotDescription& robot, QWidget* parent)
     t->setCheckState(Qt::Unchecked);
     t->setToolTip("torque on/off: an operator override sent to the servo (ServoWrite)");
   }
+  size_columns();
   updating_ = false;
   connect(this, &QTableWidget::itemChanged, this, &ServoTable::on_item_changed);
+}
+
+// the columns sized once, to the widest text each can show: a column that resizes to its
+// contents re-lays out the text of every row at every changed cell, which took most of the UI
+// thread's time. The user can still drag them; the errors column takes the rest of the width
+void ServoTable::size_columns() {
+  const QStringList widest = {"",     "",    "-300.0", "-300.0", "-1000",
+                              "-100", "100", "12.6",   "",       "off"};
+  for (int c = 0; c < columnCount(); ++c)
+    if (!widest[c].isEmpty()) item(0, c)->setText(widest[c]);
+  resizeColumnsToContents();
+  for (int c = 0; c < columnCount(); ++c)
+    if (!widest[c].isEmpty()) item(0, c)->setText(QString());
+  horizontalHeader()->setSectionResizeMode(QHeaderView::Interactive);
+  horizontalHeader()->setSectionResizeMode(kErrors, QHeaderView::Stretch);
 }
 
 void ServoTable::on_item_changed(QTableWidgetItem* it) {

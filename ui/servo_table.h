@@ -36,6 +36,7 @@ class ServoTable : public QTableWidget {
 
  private:
   void on_item_changed(QTableWidgetItem* it);
+  void size_columns();
   void set_cell(int row, int col, const QString& text, int level);
 
   const RobotDescription& robot_;
