@@ -1,6 +1,9 @@
 #include "ui/robot_view.h"
 
 #include <QMouseEvent>
+#include <QOpenGLContext>
+#include <QOpenGLExtraFunctions>
+#include <QOpenGLFunctions_2_1>
 #include <QOpenGLPaintDevice>
 #include <QPainter>
 #include <QWheelEvent>
@@ -27,9 +30,6 @@ RobotView::~RobotView() { free_gl(); }
 void RobotView::free_gl() {
   if (!made_) return;
   makeCurrent();
-  if (tex_) glDeleteTextures(1, &tex_);
-  tex_ = 0;
-  if (blitter_.isCreated()) blitter_.destroy();
   mjr_freeContext(&con_);
   mjv_freeScene(&scn_);
   doneCurrent();
@@ -65,15 +65,12 @@ void RobotView::initializeGL() {
   mjr_makeContext(scene_.model(), &con_, mjFONTSCALE_50);
   if (scene_.model()->vis.quality.shadowsize == 0) scn_.flags[mjRND_SHADOW] = 0;
   made_ = true;
-  gl_ok_ = con_.offFBO != 0 && blitter_.create();
-  if (!gl_ok_) gl_error_ = "MuJoCo could not make its offscreen buffer in this GL context";
-  glGenTextures(1, &tex_);
-  glBindTexture(GL_TEXTURE_2D, tex_);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-  glBindTexture(GL_TEXTURE_2D, 0);
+  // the sky is drawn with the fixed-function pipeline MuJoCo's renderer needs anyway
+  const bool legacy = context()->versionFunctions<QOpenGLFunctions_2_1>() != nullptr;
+  gl_ok_ = con_.offFBO != 0 && legacy;
+  if (!gl_ok_)
+    gl_error_ = legacy ? "MuJoCo could not make its offscreen buffer in this GL context"
+                       : "this GL context has no fixed-function pipeline (OpenGL 2.1)";
   // the widget's context is not ours to keep current
   glBindFramebuffer(GL_FRAMEBUFFER, defaultFramebufferObject());
 }
@@ -157,52 +154,17 @@ void RobotView::paintGL() {
   }
   const qreal dpr = devicePixelRatioF();
   // the offscreen buffer's size bounds the picture (scaled up beyond it)
-  int w = std::min(static_cast<int>(width() * dpr), con_.offWidth) / 4 * 4;
-  int h = std::min(static_cast<int>(height() * dpr), con_.offHeight);
+  const int w = std::min(static_cast<int>(width() * dpr), con_.offWidth);
+  const int h = std::min(static_cast<int>(height() * dpr), con_.offHeight);
   if (w < 4 || h < 4) return;
   mjv_updateScene(scene_.model(), scene_.data(), &opt_, nullptr, &cam_, mjCAT_ALL, &scn_);
   decorate();
   const mjrRect vp = {0, 0, w, h};
   mjr_setBuffer(mjFB_OFFSCREEN, &con_);
   mjr_render(vp, &scn_, &con_);
-  const auto npix = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
-  rgb_.resize(3 * npix);
-  depth_.resize(npix);
-  mjr_readPixels(rgb_.data(), depth_.data(), vp, &con_);
-  if (image_.width() != w || image_.height() != h) image_ = QImage(w, h, QImage::Format_RGB888);
-  // GL rows run bottom-up; where nothing was drawn (depth 1) the sky: a vertical gradient
-  for (int y = 0; y < h; ++y) {
-    unsigned char* dst = image_.scanLine(h - 1 - y);
-    const unsigned char* src =
-        rgb_.data() + 3 * static_cast<std::size_t>(w) * static_cast<std::size_t>(y);
-    const float* dep = depth_.data() + static_cast<std::size_t>(w) * static_cast<std::size_t>(y);
-    const double a = static_cast<double>(y) / h;  // 0 bottom, 1 top
-    const unsigned char sky[3] = {static_cast<unsigned char>(235 - 70 * a),
-                                  static_cast<unsigned char>(240 - 50 * a),
-                                  static_cast<unsigned char>(245 - 25 * a)};
-    for (int x = 0; x < w; ++x, src += 3, dst += 3) {
-      const unsigned char* c = dep[x] >= 1.0f ? sky : src;
-      dst[0] = c[0];
-      dst[1] = c[1];
-      dst[2] = c[2];
-    }
-  }
-  // back to the widget's own framebuffer (MuJoCo's "window" would be framebuffer 0) and the
-  // picture drawn there as a texture, filling the widget
-  glBindFramebuffer(GL_FRAMEBUFFER, defaultFramebufferObject());
-  glViewport(0, 0, static_cast<GLsizei>(width() * dpr), static_cast<GLsizei>(height() * dpr));
-  glDisable(GL_DEPTH_TEST);
-  glDisable(GL_BLEND);
-  glDisable(GL_CULL_FACE);  // MuJoCo leaves it on: the blit's two triangles wind oppositely
-  glDisable(GL_SCISSOR_TEST);
-  glActiveTexture(GL_TEXTURE0);
-  glBindTexture(GL_TEXTURE_2D, tex_);
-  glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
-  glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB, w, h, 0, GL_RGB, GL_UNSIGNED_BYTE, image_.constBits());
-  blitter_.bind();
-  blitter_.blit(tex_, QMatrix4x4(), QOpenGLTextureBlitter::OriginTopLeft);
-  blitter_.release();
-  glBindTexture(GL_TEXTURE_2D, 0);
+  draw_sky(w, h);
+  present(vp);
+  last_vp_ = vp;
   ++frames_;
   ++fps_frames_;
   const auto now = std::chrono::steady_clock::now();
@@ -239,6 +201,93 @@ void RobotView::paintGL() {
     painter.setPen(Qt::white);
     painter.drawText(banner, Qt::AlignCenter, "STALE: no frames");
   }
+}
+
+// where nothing was drawn (the depth still 1, the far plane) the sky: a vertical gradient, as a
+// quad on the far plane behind the depth test
+void RobotView::draw_sky(int w, int h) {
+  auto* gl = context()->versionFunctions<QOpenGLFunctions_2_1>();
+  gl->glPushAttrib(GL_ALL_ATTRIB_BITS);
+  gl->glViewport(0, 0, w, h);
+  gl->glUseProgram(0);
+  for (GLenum cap : {GL_LIGHTING, GL_TEXTURE_2D, GL_BLEND, GL_CULL_FACE, GL_FOG, GL_STENCIL_TEST,
+                     GL_SCISSOR_TEST, GL_ALPHA_TEST, GL_COLOR_MATERIAL})
+    gl->glDisable(cap);
+  gl->glEnable(GL_DEPTH_TEST);
+  gl->glDepthFunc(GL_LEQUAL);
+  gl->glDepthMask(GL_FALSE);
+  gl->glMatrixMode(GL_PROJECTION);
+  gl->glPushMatrix();
+  gl->glLoadIdentity();
+  gl->glMatrixMode(GL_MODELVIEW);
+  gl->glPushMatrix();
+  gl->glLoadIdentity();
+  gl->glBegin(GL_QUADS);
+  gl->glColor3ub(235, 240, 245);  // bottom
+  gl->glVertex3f(-1.0f, -1.0f, 1.0f);
+  gl->glVertex3f(1.0f, -1.0f, 1.0f);
+  gl->glColor3ub(165, 190, 220);  // top
+  gl->glVertex3f(1.0f, 1.0f, 1.0f);
+  gl->glVertex3f(-1.0f, 1.0f, 1.0f);
+  gl->glEnd();
+  gl->glPopMatrix();
+  gl->glMatrixMode(GL_PROJECTION);
+  gl->glPopMatrix();
+  gl->glPopAttrib();
+}
+
+// the offscreen picture into the widget's framebuffer, filling it (scaled up past the offscreen
+// buffer's size); a multisampled buffer is resolved first, at its own size
+void RobotView::present(const mjrRect& vp) {
+  QOpenGLExtraFunctions* gl = context()->extraFunctions();
+  GLuint src = con_.offFBO;
+  if (con_.offSamples > 0) {
+    gl->glBindFramebuffer(GL_READ_FRAMEBUFFER, con_.offFBO);
+    gl->glBindFramebuffer(GL_DRAW_FRAMEBUFFER, con_.offFBO_r);
+    gl->glBlitFramebuffer(0, 0, vp.width, vp.height, 0, 0, vp.width, vp.height, GL_COLOR_BUFFER_BIT,
+                          GL_NEAREST);
+    src = con_.offFBO_r;
+  }
+  const qreal dpr = devicePixelRatioF();
+  const int W = static_cast<int>(width() * dpr), H = static_cast<int>(height() * dpr);
+  gl->glBindFramebuffer(GL_READ_FRAMEBUFFER, src);
+  gl->glBindFramebuffer(GL_DRAW_FRAMEBUFFER, defaultFramebufferObject());
+  gl->glDisable(GL_SCISSOR_TEST);
+  gl->glBlitFramebuffer(0, 0, vp.width, vp.height, 0, 0, W, H, GL_COLOR_BUFFER_BIT,
+                        vp.width == W && vp.height == H ? GL_NEAREST : GL_LINEAR);
+  // back to the widget's own framebuffer (MuJoCo's "window" would be 0), in the state the
+  // overlay's QPainter expects: MuJoCo leaves its depth test, culling and textures on, and an
+  // unpack alignment of 1 that garbles the glyphs QPainter uploads
+  gl->glBindFramebuffer(GL_FRAMEBUFFER, defaultFramebufferObject());
+  gl->glViewport(0, 0, W, H);
+  for (GLenum cap : {GL_DEPTH_TEST, GL_BLEND, GL_CULL_FACE, GL_STENCIL_TEST}) gl->glDisable(cap);
+  gl->glActiveTexture(GL_TEXTURE0);
+  gl->glBindTexture(GL_TEXTURE_2D, 0);
+  gl->glUseProgram(0);
+  gl->glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+  // opaque: the translucent geoms left alpha below 1, where the window would show through
+  gl->glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_TRUE);
+  gl->glClearColor(0.0f, 0.0f, 0.0f, 1.0f);
+  gl->glClear(GL_COLOR_BUFFER_BIT);
+  gl->glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+}
+
+QImage RobotView::image() {
+  if (!gl_ok_ || last_vp_.width < 4 || last_vp_.height < 4) return QImage();
+  makeCurrent();
+  const int w = last_vp_.width, h = last_vp_.height;
+  QImage out(w, h, QImage::Format_RGB888);
+  std::vector<unsigned char> rgb(3 * static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
+  mjr_setBuffer(mjFB_OFFSCREEN, &con_);
+  context()->functions()->glPixelStorei(GL_PACK_ALIGNMENT, 1);  // rows of 3·w bytes, no padding
+  mjr_readPixels(rgb.data(), nullptr, last_vp_, &con_);
+  context()->functions()->glBindFramebuffer(GL_FRAMEBUFFER, defaultFramebufferObject());
+  doneCurrent();
+  // GL rows run bottom-up
+  for (int y = 0; y < h; ++y)
+    std::memcpy(out.scanLine(h - 1 - y), rgb.data() + 3 * static_cast<std::size_t>(w) * y,
+                3 * static_cast<std::size_t>(w));
+  return out;
 }
 
 void RobotView::mousePressEvent(QMouseEvent* e) {

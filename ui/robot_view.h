@@ -1,7 +1,8 @@
 // robot_view: the 3D view (QOpenGLWidget). MuJoCo's renderer draws the posed RobotScene into
-// its offscreen buffer in this widget's GL context (mjr_setBuffer(mjFB_OFFSCREEN)), the pixels
-// are read back and painted into the widget's framebuffer object — MuJoCo's window buffer is
-// framebuffer 0, which is not where a QOpenGLWidget draws (docs/sim.md, "MuJoCo notes").
+// its offscreen buffer in this widget's GL context (mjr_setBuffer(mjFB_OFFSCREEN)), the sky is
+// drawn where nothing else was, and the buffer is blitted into the widget's framebuffer object
+// on the GL side (no pixels through the CPU) — MuJoCo's window buffer is framebuffer 0, which is
+// not where a QOpenGLWidget draws (docs/sim.md, "MuJoCo notes").
 // Touching soles are green, the support foot gets a yellow disc, the sim's ground truth can be
 // shown as a translucent ghost. Mouse: left-drag orbit, right-drag pan, wheel or middle-drag
 // zoom, double-click resets the camera.
@@ -11,7 +12,6 @@
 
 #include <QImage>
 #include <QOpenGLFunctions>
-#include <QOpenGLTextureBlitter>
 #include <QOpenGLWidget>
 #include <chrono>
 #include <vector>
@@ -39,8 +39,9 @@ class RobotView : public QOpenGLWidget, protected QOpenGLFunctions {
   bool gl_ok() const { return gl_ok_; }
   QString gl_error() const { return gl_error_; }
   QString renderer() const { return renderer_; }
-  // the last rendered picture (top row first), without the overlay text
-  const QImage& image() const { return image_; }
+  // the last rendered picture (top row first), without the overlay text: read back from the
+  // offscreen buffer on demand
+  QImage image();
   long frames() const { return frames_; }
   // frames rendered per second over the last second
   double fps() const { return fps_; }
@@ -59,6 +60,8 @@ class RobotView : public QOpenGLWidget, protected QOpenGLFunctions {
  private:
   void decorate();  // touch colours, support disc, ghost
   void free_gl();
+  void draw_sky(int w, int h);      // into the offscreen buffer, where the depth is still 1
+  void present(const mjrRect& vp);  // the offscreen buffer blitted into the widget's
 
   RobotScene scene_;
   mjvCamera cam_;
@@ -67,12 +70,8 @@ class RobotView : public QOpenGLWidget, protected QOpenGLFunctions {
   mjrContext con_;
   bool made_ = false, gl_ok_ = false, ghost_ = false, stale_ = false;
   QString gl_error_;
-  std::vector<unsigned char> rgb_;
-  std::vector<float> depth_;
-  QOpenGLTextureBlitter blitter_;  // draws the picture into the widget's framebuffer
-  GLuint tex_ = 0;
-  QString renderer_;  // GL_RENDERER of the context
-  QImage image_;
+  mjrRect last_vp_ = {0, 0, 0, 0};  // the picture's part of the offscreen buffer
+  QString renderer_;                // GL_RENDERER of the context
   QPoint last_;
   Qt::MouseButton button_ = Qt::NoButton;
   long frames_ = 0;
