@@ -4,7 +4,6 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <iostream>
@@ -554,14 +553,12 @@ int cmd_experiment(const Args& args) {
   hooks.progress = [&](const std::string& l) { progress_line(args, l); };
   if (s.recorder)
     hooks.episode = [&](const EpisodeRecord& e) { s.recorder->episode(episode_marker(e)); };
+  // on the experiment's checkpoint writer thread (its report: checkpoint_wall_seconds, the
+  // control path's wait, and checkpoint_writer_seconds)
   int checkpoints = 0;
-  double checkpoint_s = 0.0;  // wall time of the database writes
   hooks.checkpoint = [&](const ExperimentCheckpoint& c, std::string* why) {
-    const auto t = std::chrono::steady_clock::now();
-    const bool ok = store->checkpoint(c, why);
-    checkpoint_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
     ++checkpoints;
-    return ok;
+    return store->checkpoint(c, why);
   };
   if (resuming && !rp.from_start) hooks.resume = &rp.checkpoint;
   ExperimentResult r = run_experiment(*s.link, s.robot, s.gait, cfg, hooks);
@@ -574,7 +571,6 @@ int cmd_experiment(const Args& args) {
   report["out"] = out;
   report["database"] = ExperimentStore::db_path(out);
   report["checkpoints"] = checkpoints;  // of this process
-  report["checkpoint_wall_seconds"] = checkpoint_s;
   try {
     report["resumed"] = store->resumed();  // the first episode of each resumed process
   } catch (const db::DbError& e) {

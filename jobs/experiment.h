@@ -109,7 +109,9 @@ struct ExperimentCheckpoint {
 };
 
 // what a host (the app's experiment panel, a recorder) sees of a running experiment and how it
-// steers it; every member is optional. The callbacks run on the experiment's thread.
+// steers it; every member is optional. The callbacks run on the experiment's thread, except
+// checkpoint: it runs on the run's checkpoint writer thread (jobs/checkpoint_writer.h), one call
+// at a time in the checkpoints' order, and run_experiment returns after its last call.
 struct ExperimentHooks {
   JobProgress progress;  // a line of text per stage and episode
   // the stage ("record", "fit", "check", "learn", "evaluate") and the fraction of it done (0..1)
@@ -120,7 +122,9 @@ struct ExperimentHooks {
   const std::atomic<bool>* stop = nullptr;
   const std::atomic<bool>* pause = nullptr;
   // after the check stage (episode 0) and after every learning episode and its test: the run's
-  // state; false (with the reason) ends the run with the error "checkpoint: <reason>"
+  // state (a copy the hook may keep); false (with the reason) or an exception ends the run, at
+  // the next checkpoint or at its end, with the error "checkpoint: <reason>", and no later
+  // checkpoint is handed to the hook
   std::function<bool(const ExperimentCheckpoint&, std::string* why)> checkpoint;
   // continue a run from this checkpoint instead of starting one: on a fresh robot the IMU
   // calibration runs again, record, fit and check are skipped, learning goes on after

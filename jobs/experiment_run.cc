@@ -11,6 +11,7 @@
 #include <sstream>
 #include <thread>
 
+#include "jobs/checkpoint_writer.h"
 #include "jobs/experiment.h"
 #include "jobs/learned_policy.h"
 #include "jobs/stoppable_link.h"
@@ -98,6 +99,17 @@ struct EvalKind {
 
 double pct(double a, double b) { return a != 0 ? 100.0 * (b - a) / std::abs(a) : 0.0; }
 
+double seconds_since(WallClock::time_point t) {
+  return std::chrono::duration<double>(WallClock::now() - t).count();
+}
+
+// a checkpoint as the control thread hands it to the writer: copies of the run's state, the
+// replay database still a copy of the ring (the writer serializes it into c.replay)
+struct CheckpointSnapshot {
+  ExperimentCheckpoint c;
+  ReplayBuffer replay;
+};
+
 class ExperimentRun {
  public:
   ExperimentRun(ControlLink& link, const RobotDescription& robot, const Gait& gait,
@@ -134,6 +146,9 @@ class ExperimentRun {
                   std::string* why);
   std::string run_test(int episode_no);
   std::string checkpoint(int episode_no);
+  std::shared_ptr<CheckpointSnapshot> snapshot(int episode_no) const;
+  std::string finish_checkpoints();
+  ExperimentResult finish(std::string error);
   // the operator's stop and pause, polled between control steps
   bool stopped() const;
   // the physics of the standing start `seed` (learn.randomize): drawn into buf when `drawn` and
@@ -179,7 +194,6 @@ class ExperimentRun {
   double learned_s_ = 0.0;
   int episode_ = 0;
   double wall_before_ = 0.0;  // the run's wall time before this process (resumed)
-  ExperimentCheckpoint ck_;
   // the learning's budget and mode (prepare_learner)
   bool realtime_ = false, overlap_ = false;
   long long episode_steps_ = 1;
@@ -187,6 +201,10 @@ class ExperimentRun {
   // the selection (select) and the evaluation's walks (evaluate)
   std::size_t chosen_ = 0;  // in ranked_
   std::vector<EvalKind> kinds_;
+  // the checkpoints' writer thread (from the first checkpoint to the run's end) and the time
+  // the control path spent on checkpoints: the snapshots and the waits for the writer
+  std::unique_ptr<CheckpointWriter> writer_;
+  double checkpoint_wait_s_ = 0.0;
 };
 
 ExperimentResult ExperimentRun::run() {
@@ -195,14 +213,36 @@ ExperimentResult ExperimentRun::run() {
                   &ExperimentRun::prepare_learner, &ExperimentRun::learn, &ExperimentRun::select,
                   &ExperimentRun::evaluate}) {
     const std::string e = (this->*s)();
-    if (!e.empty()) {
-      res_.error = e;
-      return std::move(res_);
-    }
+    if (!e.empty()) return finish(e);
   }
   report();
-  res_.ok = true;
+  return finish("");
+}
+
+// the run's end, a failed or stopped one included: the outstanding checkpoint written; a
+// writer's failure is the run's error (beside the error that ended the run, if another)
+ExperimentResult ExperimentRun::finish(std::string error) {
+  const std::string ce = finish_checkpoints();
+  if (error.empty())
+    error = ce;
+  else if (!ce.empty() && ce != error)
+    error += "; " + ce;
+  res_.ok = error.empty();
+  res_.error = error;
   return std::move(res_);
+}
+
+// waits for the writer and joins it; the report's checkpoint figures (docs/experiment-db.md)
+std::string ExperimentRun::finish_checkpoints() {
+  if (!writer_) return "";
+  const WallClock::time_point t = WallClock::now();
+  std::string why;
+  const bool ok = writer_->flush(&why);
+  checkpoint_wait_s_ += seconds_since(t);
+  res_.report["checkpoint_wall_seconds"] = checkpoint_wait_s_;
+  res_.report["checkpoint_writer_seconds"] = writer_->busy_seconds();
+  writer_.reset();
+  return ok ? "" : "checkpoint: " + why;
 }
 
 bool ExperimentRun::stopped() const { return OperatorSignals{hooks_.stop, hooks_.pause}.stopped(); }
@@ -513,32 +553,49 @@ std::string ExperimentRun::run_test(int episode_no) {
   return "";
 }
 
-// the run's state after an episode and its test, for hooks.checkpoint (docs/experiment-db.md)
+// the run's state after an episode and its test, for hooks.checkpoint (docs/experiment-db.md):
+// the control thread takes the snapshot; the writer thread serializes the replay database and
+// runs the hook, in order, while the next episode runs (this waits while the previous one is
+// still being written; a failure of the previous one ends the run here)
 std::string ExperimentRun::checkpoint(int episode_no) {
   if (!hooks_.checkpoint) return "";
-  if (ck_.dataset.size() == 0) {  // unchanged from here on: copied once
-    ck_.policy = fit_.policy;
-    ck_.dataset = res_.dataset;
-    ck_.fit_mse = fit_.train.mse;
-  }
-  ck_.episode = episode_no;
-  ck_.learned_s = learned_s_;
-  ck_.wall_s = wall_before_ + wall_s();
-  ck_.learner = learner_->to_json();
-  ck_.learner_run = learner_->run_state();
-  ck_.replay = learner_->database_bytes();
-  ck_.episodes = res_.episodes;
-  ck_.tests = res_.tests;
-  ck_.have_best = !ranked_.empty();
-  ck_.best = ck_.have_best ? ranked_.front().test : TestRecord();
-  ck_.best_actor = ck_.have_best ? ranked_.front().actor.to_json() : nlohmann::json();
-  ck_.finalists.clear();
-  if (cfg_.finalists > 0)
-    for (const Ranked& c : ranked_) ck_.finalists.emplace_back(c.test, c.actor.to_json());
-  ck_.average = cfg_.average_episodes > 0 ? average_.to_json() : nlohmann::json();
-  ck_.report = res_.report;
+  const WallClock::time_point t = WallClock::now();
+  if (!writer_) writer_ = std::make_unique<CheckpointWriter>();
+  std::shared_ptr<CheckpointSnapshot> s = snapshot(episode_no);
+  const auto& hook = hooks_.checkpoint;
+  auto write = [s, &hook](std::string* why) {
+    s->c.replay = s->replay.serialize();
+    return hook(s->c, why);
+  };
   std::string why;
-  return hooks_.checkpoint(ck_, &why) ? std::string() : "checkpoint: " + why;
+  const bool ok = writer_->submit(write, &why);
+  checkpoint_wait_s_ += seconds_since(t);
+  return ok ? std::string() : "checkpoint: " + why;
+}
+
+// the checkpoint's state, copied (the writer reads it while the run goes on)
+std::shared_ptr<CheckpointSnapshot> ExperimentRun::snapshot(int episode_no) const {
+  auto s = std::make_shared<CheckpointSnapshot>();
+  ExperimentCheckpoint& c = s->c;
+  c.policy = fit_.policy;
+  c.dataset = res_.dataset;
+  c.fit_mse = fit_.train.mse;
+  c.episode = episode_no;
+  c.learned_s = learned_s_;
+  c.wall_s = wall_before_ + wall_s();
+  c.learner = learner_->to_json();
+  c.learner_run = learner_->run_state();
+  s->replay = learner_->database();
+  c.episodes = res_.episodes;
+  c.tests = res_.tests;
+  c.have_best = !ranked_.empty();
+  c.best = c.have_best ? ranked_.front().test : TestRecord();
+  c.best_actor = c.have_best ? ranked_.front().actor.to_json() : nlohmann::json();
+  if (cfg_.finalists > 0)
+    for (const Ranked& r : ranked_) c.finalists.emplace_back(r.test, r.actor.to_json());
+  c.average = cfg_.average_episodes > 0 ? average_.to_json() : nlohmann::json();
+  c.report = res_.report;
+  return s;
 }
 
 // stage 5: learn (Algorithm 2). Lockstep: the pending replay steps run between control steps;

@@ -681,6 +681,11 @@ std::string Learner::database_bytes() const {
   return db_.serialize();
 }
 
+ReplayBuffer Learner::database() const {
+  std::lock_guard<std::mutex> lk(db_mu_);
+  return db_;
+}
+
 nlohmann::json Learner::run_state() const {
   std::lock_guard<std::mutex> learn(learn_mu_);
   std::ostringstream opt, control;

@@ -9,7 +9,7 @@ bipedlab_test(test_policy_fit_arrays
 # the experiment's pure choices (the selection of the optimized policy); the small seeded
 # experiment on the simulated robot
 bipedlab_test(test_experiment
-  SOURCES test_experiment.cc test_experiment_config.cc
+  SOURCES test_experiment.cc test_experiment_config.cc test_checkpoint_writer.cc
   LIBS bipedlab_jobs LABELS unit)
 # the sweep command under mpirun (docs/sweep.md): runs the bipedlab binary as a user does
 # (MPIEXEC_EXECUTABLE: FindMPI in jobs/)

@@ -3,14 +3,18 @@
 // full-state ablation. Deterministic: lockstep sim, seeded training with no wall-clock limit.
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <iostream>
 #include <memory>
 #include <set>
+#include <thread>
 
 #include "jobs/embedded_robot.h"
 #include "jobs/learned_policy.h"
 #include "jobs/policy_jobs.h"
+#include "jobs/stoppable_link.h"
 #include "net/auth.h"
 
 using namespace bipedlab;
@@ -730,6 +734,74 @@ TEST(Experiment, TheTestsWalkThePolyakAverageOfTheActorsAtTheEpisodeEnds) {
   ASSERT_EQ(r.report["retest"].size(), 3u);
   for (std::size_t i = 0; i < 3; ++i)
     EXPECT_EQ(r.report["retest"][i]["episode"].get<int>(), finalists[i].first);
+}
+
+TEST(Experiment, ACheckpointWriteThatFailsEndsTheRunAtTheNextCheckpoint) {
+  // the checkpoints are written on the writer thread (jobs/checkpoint_writer.h), in order: the
+  // write after episode 1 fails (a full disk), episode 2 runs meanwhile, and its checkpoint
+  // ends the run with the writer's reason; no checkpoint is written after the failed one
+  const ExperimentConfig cfg = ExperimentConfig::parse(R"({
+    "seed": 3,
+    "record": {"cycles": 2, "runs": 1},
+    "fit": {"augment": 0, "mse": 3},
+    "check_s": 3,
+    "learn": {"minutes": 0.5, "episode_s": 3, "action_repeat": 10, "actor_inputs": ["qdot"],
+              "learner": {"cap": 5, "ramp": 1, "actor_hidden": 0, "critic_hidden": 40}},
+    "eval": {"short_s": 1, "long_s": 1}})",
+                                                       "failing.json");
+  Sim s(cfg.seed);
+  const RobotDescription robot = s.robot->robot();
+  const Gait gait = Gait::load(Gait::default_path(), robot);
+  std::vector<int> written;  // the checkpoints' episodes, in the order the hook saw them
+  ExperimentHooks hooks;
+  hooks.checkpoint = [&](const ExperimentCheckpoint& ck, std::string* why) {
+    written.push_back(ck.episode);
+    EXPECT_FALSE(ck.replay.empty());  // serialized by the writer before the hook
+    EXPECT_GT(ck.dataset.size(), 0);
+    if (ck.episode < 1) return true;
+    *why = "database or disk is full";
+    return false;
+  };
+  const ExperimentResult r = run_experiment(*s.link, robot, gait, cfg, hooks);
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.error, "checkpoint: database or disk is full");
+  EXPECT_EQ(written, (std::vector<int>{0, 1}));
+  EXPECT_EQ(r.episodes.size(), 2u);
+  EXPECT_GE(r.report.value("checkpoint_wall_seconds", -1.0), 0.0);
+  EXPECT_GT(r.report.value("checkpoint_writer_seconds", -1.0), 0.0);
+}
+
+TEST(Experiment, AStoppedRunReturnsOnlyOnceItsLastCheckpointIsWritten) {
+  // the operator stops the run while the writer is still writing the checkpoint after episode
+  // 1 (the hook sets the stop flag, then takes its time): run_experiment waits for that write
+  const ExperimentConfig cfg = ExperimentConfig::parse(R"({
+    "seed": 3,
+    "record": {"cycles": 2, "runs": 1},
+    "fit": {"augment": 0, "mse": 3},
+    "check_s": 3,
+    "learn": {"minutes": 0.5, "episode_s": 3, "action_repeat": 10, "actor_inputs": ["qdot"],
+              "learner": {"cap": 5, "ramp": 1, "actor_hidden": 0, "critic_hidden": 40}},
+    "eval": {"short_s": 1, "long_s": 1}})",
+                                                       "stopped.json");
+  Sim s(cfg.seed);
+  const RobotDescription robot = s.robot->robot();
+  const Gait gait = Gait::load(Gait::default_path(), robot);
+  std::atomic<bool> stop{false};
+  std::vector<int> written;
+  ExperimentHooks hooks;
+  hooks.stop = &stop;
+  hooks.checkpoint = [&](const ExperimentCheckpoint& ck, std::string*) {
+    if (ck.episode == 1) {
+      stop = true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    }
+    written.push_back(ck.episode);
+    return true;
+  };
+  const ExperimentResult r = run_experiment(*s.link, robot, gait, cfg, hooks);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.error.find(kStoppedByOperator), std::string::npos) << r.error;
+  EXPECT_EQ(written, (std::vector<int>{0, 1}));
 }
 
 TEST(Experiment, TheInitialPolicyIsReTestedOnDrawnRobotsBesideTheFinalists) {

@@ -138,8 +138,9 @@ TEST_F(Sweep, TwoRanksGiveTheUnionOfTheSingleRuns) {
     // every figure of the run equals the single run's; only the wall time and the fields that
     // name where and how it ran differ (the single run's own database: its checkpoints, resumes)
     static const std::set<std::string> kWhereItRan = {
-        "wall_seconds", "command", "config",      "out",
-        "database",     "resumed", "checkpoints", "checkpoint_wall_seconds"};
+        "wall_seconds", "command", "config", "out", "database", "resumed", "checkpoints",
+        // the control path's wait for the checkpoints, the writer thread's time
+        "checkpoint_wall_seconds", "checkpoint_writer_seconds"};
     int compared = 0;
     for (const auto& [key, value] : a.items()) {
       if (kWhereItRan.count(key)) continue;
