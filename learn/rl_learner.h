@@ -195,7 +195,7 @@ class Learner {
   // restore throws std::invalid_argument / ConfigError naming what does not fit; not while the
   // thread runs
   std::string database_bytes() const;
-  ReplayBuffer database() const;  // a copy, for database_bytes later and on another thread
+  ReplayBuffer database() const;  // a copy (its serialize() may then run on another thread)
   nlohmann::json run_state() const;
   void restore(const std::string& database, const ConfigNode& run_state);
 
