@@ -193,6 +193,7 @@ int main(int argc, char** argv) {
                "estimator",
                "record",
                "resume",
+               "checkpoint-every",
                "replay",
                "suite",
                "robots",

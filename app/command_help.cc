@@ -103,12 +103,16 @@ const std::vector<CommandHelp> kCommands = {
                       (actor-critic with experience replay), evaluate 10 s and 60 s walks; writes
                       DIR/report.json, episodes.csv, learning_curve.png, before_after.png,
                       pca.png, policy_initial.json, policy_optimized.json and DIR/experiment.db
-                      (runs, episodes, a checkpoint after every episode: docs/experiment-db.md);
-                      configs: resources/experiments/*.json; --force overwrites a previous run
-                      in DIR, --seed N overrides the config's
+                      (runs, episodes, checkpoints: docs/experiment-db.md); configs:
+                      resources/experiments/*.json; --force overwrites a previous run in DIR,
+                      --seed N overrides the config's
+      --checkpoint-every S  a checkpoint after an episode once S seconds of wall clock have
+                      passed since the previous one (default 5; 0: after every episode); the
+                      first and the learning's last are always written; the results do not
+                      depend on it, a crash loses at most S seconds and the interrupted episode
   experiment --resume DIR [FILE]   continue DIR's interrupted run from its last checkpoint on
-                      a fresh robot (at most the interrupted episode is lost); FILE and --seed,
-                      when given, must equal the stored ones
+                      a fresh robot (lost: the episodes since it); FILE and --seed, when given,
+                      must equal the stored ones; --checkpoint-every S as above
 )",
      "bipedlab --headless experiment resources/experiments/quick.json --out out/quick --seed 1",
      true},

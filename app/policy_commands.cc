@@ -488,6 +488,9 @@ namespace bipedlab {
 int cmd_experiment(const Args& args) {
   // --resume DIR: the interrupted run in DIR goes on (docs/experiment-db.md)
   const bool resuming = args.has("resume");
+  // the least wall-clock seconds between checkpoints (0: after every episode); not part of the
+  // run's config: it changes no result, and a resume may choose another
+  const double checkpoint_every = args.number("checkpoint-every", 5.0, 0.0, 86400.0);
   const bool have_file = args.positional().size() >= 2;
   if (!have_file && !resuming)
     throw UsageError("experiment: expected a config FILE (or --resume DIR)");
@@ -560,6 +563,7 @@ int cmd_experiment(const Args& args) {
     ++checkpoints;
     return store->checkpoint(c, why);
   };
+  hooks.checkpoint_every_s = checkpoint_every;
   if (resuming && !rp.from_start) hooks.resume = &rp.checkpoint;
   ExperimentResult r = run_experiment(*s.link, s.robot, s.gait, cfg, hooks);
   if (!s.finish_recording()) return 1;
@@ -570,7 +574,7 @@ int cmd_experiment(const Args& args) {
   report["config"] = have_file ? args.positional()[1] : ExperimentStore::db_path(out);
   report["out"] = out;
   report["database"] = ExperimentStore::db_path(out);
-  report["checkpoints"] = checkpoints;  // of this process
+  report["checkpoints"] = checkpoints;  // of this process (with --checkpoint-every: wall clock)
   try {
     report["resumed"] = store->resumed();  // the first episode of each resumed process
   } catch (const db::DbError& e) {

@@ -376,11 +376,11 @@ void ExperimentDb::add_episodes(long long run, const std::vector<EpisodeRow>& ep
   t.commit();
 }
 
-void ExperimentDb::commit_episode(long long run, const EpisodeRow* e,
-                                  const std::vector<TestRow>& tests, const CheckpointRow& c,
-                                  int keep) {
+void ExperimentDb::commit_episodes(long long run, const std::vector<EpisodeRow>& episodes,
+                                   const std::vector<TestRow>& tests, const CheckpointRow& c,
+                                   int keep) {
   Transaction t(h_, [&](const char* s) { exec(s); });
-  if (e) insert_episode(run, *e);
+  for (const EpisodeRow& e : episodes) insert_episode(run, e);
   insert_tests(run, tests);
   {
     Stmt q(*this,

@@ -93,10 +93,12 @@ class ExperimentDb {
   void finish_run(long long run, const std::string& status, const nlohmann::json& report);
   void set_status(long long run, const std::string& status);
 
-  // one transaction: the episode's row (when given), the tests done since the previous
-  // checkpoint, and the checkpoint; checkpoints older than the newest `keep` are deleted in it
-  void commit_episode(long long run, const EpisodeRow* episode, const std::vector<TestRow>& tests,
-                      const CheckpointRow& checkpoint, int keep = 2);
+  // one transaction: the episodes' rows and the tests done since the previous checkpoint (none,
+  // one or several: checkpoints may skip episodes), and the checkpoint; checkpoints older than
+  // the newest `keep` are deleted in it
+  void commit_episodes(long long run, const std::vector<EpisodeRow>& episodes,
+                       const std::vector<TestRow>& tests, const CheckpointRow& checkpoint,
+                       int keep = 2);
   // one transaction: a finished run's episodes and tests without checkpoints (a sweep's jobs)
   void add_episodes(long long run, const std::vector<EpisodeRow>& episodes,
                     const std::vector<TestRow>& tests);

@@ -121,11 +121,15 @@ struct ExperimentHooks {
   // while pause is set the experiment holds between control steps (lockstep: the robot waits)
   const std::atomic<bool>* stop = nullptr;
   const std::atomic<bool>* pause = nullptr;
-  // after the check stage (episode 0) and after every learning episode and its test: the run's
-  // state (a copy the hook may keep); false (with the reason) or an exception ends the run, at
-  // the next checkpoint or at its end, with the error "checkpoint: <reason>", and no later
-  // checkpoint is handed to the hook
+  // after the check stage (episode 0) and after a learning episode and its test (every one, or
+  // at most one per checkpoint_every_s seconds, below): the run's state (a copy the hook may
+  // keep); false (with the reason) or an exception ends the run, at the next checkpoint or at
+  // its end, with the error "checkpoint: <reason>", and no later checkpoint is handed to the hook
   std::function<bool(const ExperimentCheckpoint&, std::string* why)> checkpoint;
+  // the least wall-clock seconds from one checkpoint to the next (0: after every episode); the
+  // first (episode 0) and the last learning episode's (before the selection) are always taken.
+  // It changes only which episodes are checkpointed, never the run's results
+  double checkpoint_every_s = 0.0;
   // continue a run from this checkpoint instead of starting one: on a fresh robot the IMU
   // calibration runs again, record, fit and check are skipped, learning goes on after
   // resume->episode, and the report counts the whole run

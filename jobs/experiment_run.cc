@@ -146,6 +146,7 @@ class ExperimentRun {
                   std::string* why);
   std::string run_test(int episode_no);
   std::string checkpoint(int episode_no);
+  bool checkpoint_due() const;
   std::shared_ptr<CheckpointSnapshot> snapshot(int episode_no) const;
   std::string finish_checkpoints();
   ExperimentResult finish(std::string error);
@@ -205,6 +206,8 @@ class ExperimentRun {
   // the control path spent on checkpoints: the snapshots and the waits for the writer
   std::unique_ptr<CheckpointWriter> writer_;
   double checkpoint_wait_s_ = 0.0;
+  // when the newest checkpoint was taken (hooks.checkpoint_every_s; a resumed run: its start)
+  WallClock::time_point last_checkpoint_ = t0_;
 };
 
 ExperimentResult ExperimentRun::run() {
@@ -553,13 +556,15 @@ std::string ExperimentRun::run_test(int episode_no) {
   return "";
 }
 
-// the run's state after an episode and its test, for hooks.checkpoint (docs/experiment-db.md):
+// the run's state after an episode and its test (every one, or as hooks.checkpoint_every_s
+// says), for hooks.checkpoint (docs/experiment-db.md):
 // the control thread takes the snapshot; the writer thread serializes the replay database and
 // runs the hook, in order, while the next episode runs (this waits while the previous one is
 // still being written; a failure of the previous one ends the run here)
 std::string ExperimentRun::checkpoint(int episode_no) {
   if (!hooks_.checkpoint) return "";
   const WallClock::time_point t = WallClock::now();
+  last_checkpoint_ = t;
   if (!writer_) writer_ = std::make_unique<CheckpointWriter>();
   std::shared_ptr<CheckpointSnapshot> s = snapshot(episode_no);
   const auto& hook = hooks_.checkpoint;
@@ -571,6 +576,13 @@ std::string ExperimentRun::checkpoint(int episode_no) {
   const bool ok = writer_->submit(write, &why);
   checkpoint_wait_s_ += seconds_since(t);
   return ok ? std::string() : "checkpoint: " + why;
+}
+
+// hooks.checkpoint_every_s: whether the time since the newest checkpoint calls for another
+// (learn takes the first and the learning's last whatever the time)
+bool ExperimentRun::checkpoint_due() const {
+  return hooks_.checkpoint_every_s <= 0.0 ||
+         seconds_since(last_checkpoint_) >= hooks_.checkpoint_every_s;
 }
 
 // the checkpoint's state, copied (the writer reads it while the run goes on)
@@ -630,8 +642,11 @@ std::string ExperimentRun::learn() {
       const std::string te = run_test(episode_);
       if (!te.empty()) return "learn: " + te;
     }
-    const std::string ce = checkpoint(episode_);
-    if (!ce.empty()) return ce;
+    // the learning's last episode always (the selection and a resume after it start there)
+    if (learned_s_ >= learn_end_ || checkpoint_due()) {
+      const std::string ce = checkpoint(episode_);
+      if (!ce.empty()) return ce;
+    }
   }
   learner_->stop();  // real time: the thread's last step is done (lockstep: nothing runs)
   return "";

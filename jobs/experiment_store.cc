@@ -334,6 +334,34 @@ std::unique_ptr<ExperimentStore> ExperimentStore::resume(
   return s;
 }
 
+// a checkpoint's loop state as stored (table checkpoints, column state)
+std::string ExperimentStore::state_of(const ExperimentCheckpoint& c) {
+  nlohmann::json state = nlohmann::json({{"format", kStateFormat},
+                                         {"version", kStateVersion},
+                                         {"episode", c.episode},
+                                         {"learned_s", c.learned_s},
+                                         {"wall_s", c.wall_s},
+                                         {"learner_run", c.learner_run},
+                                         {"have_best", c.have_best},
+                                         {"best", c.best.to_json()},
+                                         {"best_actor", c.best_actor},
+                                         {"report", c.report},
+                                         {"fit_mse", c.fit_mse}});
+  nlohmann::json rolled_back = nlohmann::json::array();
+  for (const TestRecord& t : c.tests)
+    if (t.rolled_back) rolled_back.push_back(t.episode);
+  if (!rolled_back.empty()) state["rolled_back"] = rolled_back;
+  if (!c.finalists.empty()) {
+    nlohmann::json fs = nlohmann::json::array();
+    for (const auto& [t, a] : c.finalists) fs.push_back({{"test", t.to_json()}, {"actor", a}});
+    state["finalists"] = fs;
+  }
+  if (!c.average.is_null()) state["average"] = c.average;
+  return state.dump();
+}
+
+// the episodes and tests since the previous checkpoint (with an interval, several episodes)
+// commit with this one, in one transaction
 bool ExperimentStore::checkpoint(const ExperimentCheckpoint& c, std::string* why) {
   try {
     if (!have_artifacts_) {
@@ -341,39 +369,18 @@ bool ExperimentStore::checkpoint(const ExperimentCheckpoint& c, std::string* why
       db_->put_artifact(run_, "dataset", dataset_bytes(c.dataset, robot_, dir_));
       have_artifacts_ = true;
     }
+    std::vector<db::EpisodeRow> episodes;
+    for (std::size_t i = episodes_stored_; i < c.episodes.size(); ++i)
+      episodes.push_back(episode_row(c.episodes[i]));
     std::vector<db::TestRow> tests;
     for (std::size_t i = tests_stored_; i < c.tests.size(); ++i)
       tests.push_back(test_row(c.tests[i]));
-    db::EpisodeRow row;
-    const bool new_episode = c.episodes.size() > episodes_stored_;
-    if (new_episode) row = episode_row(c.episodes.back());
     db::CheckpointRow ck;
     ck.episode = c.episode;
     ck.learner = c.learner.dump();
     ck.replay = c.replay;
-    nlohmann::json state = nlohmann::json({{"format", kStateFormat},
-                                           {"version", kStateVersion},
-                                           {"episode", c.episode},
-                                           {"learned_s", c.learned_s},
-                                           {"wall_s", c.wall_s},
-                                           {"learner_run", c.learner_run},
-                                           {"have_best", c.have_best},
-                                           {"best", c.best.to_json()},
-                                           {"best_actor", c.best_actor},
-                                           {"report", c.report},
-                                           {"fit_mse", c.fit_mse}});
-    nlohmann::json rolled_back = nlohmann::json::array();
-    for (const TestRecord& t : c.tests)
-      if (t.rolled_back) rolled_back.push_back(t.episode);
-    if (!rolled_back.empty()) state["rolled_back"] = rolled_back;
-    if (!c.finalists.empty()) {
-      nlohmann::json fs = nlohmann::json::array();
-      for (const auto& [t, a] : c.finalists) fs.push_back({{"test", t.to_json()}, {"actor", a}});
-      state["finalists"] = fs;
-    }
-    if (!c.average.is_null()) state["average"] = c.average;
-    ck.state = state.dump();
-    db_->commit_episode(run_, new_episode ? &row : nullptr, tests, ck);
+    ck.state = state_of(c);
+    db_->commit_episodes(run_, episodes, tests, ck);
     episodes_stored_ = c.episodes.size();
     tests_stored_ = c.tests.size();
     return true;

@@ -1,7 +1,7 @@
 // experiment_store: an experiment run kept in DIR/experiment.db (db/experiment_db.h,
-// docs/experiment-db.md) — the run's row (config, seed, code version, machine), a checkpoint
-// after every episode in one transaction with the episode's row (ExperimentHooks::checkpoint),
-// the final report; and the way back: the stored run's newest readable checkpoint, checked
+// docs/experiment-db.md) — the run's row (config, seed, code version, machine), the checkpoints
+// (ExperimentHooks::checkpoint), each in one transaction with the episodes' rows since the one
+// before, the final report; and the way back: the stored run's newest readable checkpoint, checked
 // against the config given, as an ExperimentCheckpoint for ExperimentHooks::resume.
 #pragma once
 
@@ -79,6 +79,7 @@ class ExperimentStore {
   ExperimentStore(std::string dir, std::unique_ptr<db::ExperimentDb> db, long long run,
                   RobotDescription robot)
       : dir_(std::move(dir)), db_(std::move(db)), run_(run), robot_(robot) {}
+  static std::string state_of(const ExperimentCheckpoint& c);  // the column state's JSON
   std::string dir_;
   std::unique_ptr<db::ExperimentDb> db_;
   long long run_ = 0;

@@ -30,6 +30,12 @@ expect walk_old_policy "oldpolicy.json: version: version 7 is not supported" --h
 expect walk_bad_connect "--connect: expected HOST:PORT, got 'nowhere'" --headless walk --gait-mode --connect nowhere
 printf '{"estimator": "nope.json"}' >"$TMP/est-exp.json"
 expect experiment_bad_estimator "est-exp.json: estimator: $TMP/nope.json: cannot open file" --headless experiment "$TMP/est-exp.json" --out "$TMP/est-out"
+# --checkpoint-every: refused before anything is written
+Q="$(cd "$(dirname "$0")/../../resources/experiments" && pwd)/quick.json"
+expect experiment_negative_checkpoint_every "--checkpoint-every: expected a number in [0, 86400], got -1" --headless experiment "$Q" --out "$TMP/ce" --checkpoint-every -1
+expect experiment_bad_checkpoint_every "--checkpoint-every: expected a number, got 'often'" --headless experiment "$Q" --out "$TMP/ce" --checkpoint-every often
+expect resume_bad_checkpoint_every "--checkpoint-every: expected a number, got '5s'" --headless experiment --resume "$TMP/ce" --checkpoint-every 5s
+[ ! -e "$TMP/ce" ] || { echo "FAIL checkpoint_every: $TMP/ce was created"; fails=$((fails+1)); }
 # a config's estimator is the embedded robot's: with --connect one warning line says it is unused
 printf '{"estimator": "%s"}' "$(cd "$(dirname "$0")/../../resources/robot" && pwd)/estimator-rolling.json" >"$TMP/est-conn.json"
 "$BIN" --headless experiment "$TMP/est-conn.json" --out "$TMP/est-conn" --connect 127.0.0.1:9 >/dev/null 2>"$TMP/err"; rc=$?

@@ -108,7 +108,7 @@ long long fill_run(ExperimentDb& d, int n = 6) {
     CheckpointRow c{k, "{\"learner\": " + std::to_string(k) + "}",
                     std::string("\0bin\xff", 5) + std::string(std::size_t(100 * k), char(k)),
                     "{\"episode\": " + std::to_string(k) + "}"};
-    d.commit_episode(id, k > 0 ? &e : nullptr, tests, c);
+    d.commit_episodes(id, k > 0 ? std::vector<EpisodeRow>{e} : std::vector<EpisodeRow>{}, tests, c);
   }
   d.put_artifact(id, "policy", std::string("policy\0bytes", 12));
   return id;
@@ -183,8 +183,16 @@ TEST(ExperimentDb, RunsEpisodesTestsAndCheckpointsRoundTrip) {
   EXPECT_FALSE(fin->finished.empty());
   // an episode twice is refused (and the transaction leaves nothing behind)
   const EpisodeRow e5 = episode_row(5);
-  EXPECT_THROW(d->commit_episode(id, &e5, {}, CheckpointRow{9, "{}", "x", "{}"}), DbError);
+  EXPECT_THROW(d->commit_episodes(id, {e5}, {}, CheckpointRow{9, "{}", "x", "{}"}), DbError);
   EXPECT_EQ(d->checkpoint_episodes(id), std::vector<int>{5});
+  // a checkpoint after several episodes (--checkpoint-every) commits them all with it, or none
+  const EpisodeRow e6 = episode_row(6), e7 = episode_row(7);
+  EXPECT_THROW(d->commit_episodes(id, {e6, e5}, {}, CheckpointRow{9, "{}", "x", "{}"}), DbError);
+  EXPECT_EQ(d->episodes(id).size(), 5u);
+  d->commit_episodes(id, {e6, e7}, {}, CheckpointRow{7, "{}", "x", "{}"});
+  EXPECT_EQ(d->episodes(id).size(), 7u);
+  EXPECT_EQ(d->episodes(id).back().episode, 7);
+  EXPECT_EQ(d->checkpoint_episodes(id), (std::vector<int>{7, 5}));
   d.reset();
   remove_db(path);
   ::rmdir(dir.c_str());

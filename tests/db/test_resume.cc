@@ -3,7 +3,8 @@
 // `--resume DIR` finishes it on a fresh embedded robot. The episodes are 1..N without gaps or
 // duplicates, at most the interrupted episode was lost, and report.json's totals are the sums
 // over the database's episodes. Resumes with another config or seed, and of a finished run, are
-// refused with exit 2 naming the difference.
+// refused with exit 2 naming the difference. --checkpoint-every: a long interval writes only the
+// first and the last checkpoint, and the run's results are those of a checkpoint per episode.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -97,8 +98,10 @@ TEST(ExperimentResume, SigkillThenResumeCountsTheWholeRunOnce) {
   write_file(cfg, kConfig);
   const auto t0 = std::chrono::steady_clock::now();
 
-  // the run, killed once two episodes are committed
-  const pid_t pid = spawn({"--headless", "experiment", cfg, "--out", out, "--quiet"}, err);
+  // the run, killed once two episodes are committed (a checkpoint after every episode: this
+  // tiny run takes less than the default interval)
+  const pid_t pid = spawn(
+      {"--headless", "experiment", cfg, "--out", out, "--quiet", "--checkpoint-every", "0"}, err);
   ASSERT_GT(pid, 0);
   bool killed = false;
   for (int i = 0; i < 1200 && !killed; ++i) {  // 60 s at most
@@ -272,5 +275,66 @@ TEST(ExperimentResume, SigkillThenResumeCountsTheWholeRunOnce) {
   d.reset();
   for (const char* f : {"/run/experiment.db", "/run/experiment.db-wal", "/run/experiment.db-shm"})
     std::remove((dir + f).c_str());
+  (void)std::system(("rm -rf '" + dir + "'").c_str());
+}
+
+namespace {
+
+// the tiny experiment run to its end into dir/name with --checkpoint-every `every`
+void run_tiny(const std::string& dir, const std::string& name, const std::string& every) {
+  const std::string cfg = dir + "/tiny.json", err = dir + "/" + name + ".err";
+  write_file(cfg, kConfig);
+  ASSERT_EQ(run({"--headless", "experiment", cfg, "--out", dir + "/" + name, "--quiet",
+                 "--checkpoint-every", every},
+                err),
+            0)
+      << read_file(err);
+}
+
+// report.json without what depends on the wall clock and the directory
+nlohmann::json results_of(const std::string& out) {
+  nlohmann::json r = nlohmann::json::parse(read_file(out + "/report.json"));
+  for (const char* k : {"wall_seconds", "checkpoints", "checkpoint_wall_seconds",
+                        "checkpoint_writer_seconds", "out", "database"})
+    r.erase(k);
+  return r;
+}
+
+}  // namespace
+
+TEST(ExperimentResume, ALongCheckpointIntervalWritesOnlyTheRequiredOnesWithTheSameResults) {
+  const std::string dir = temp_dir("bipedlab-interval");
+  run_tiny(dir, "every", "0");
+  run_tiny(dir, "long", "3600");
+  // the checkpoints: every episode's (the newest two kept), or the first and the last only
+  const nlohmann::json every = nlohmann::json::parse(read_file(dir + "/every/report.json"));
+  const nlohmann::json lng = nlohmann::json::parse(read_file(dir + "/long/report.json"));
+  const int n = every["episodes"].get<int>();
+  ASSERT_GE(n, 3);
+  EXPECT_EQ(every["checkpoints"].get<int>(), n + 1);
+  EXPECT_EQ(lng["checkpoints"].get<int>(), 2);
+  auto de = ExperimentDb::open(dir + "/every/experiment.db", false);
+  auto dl = ExperimentDb::open(dir + "/long/experiment.db", false);
+  const long long re = de->last_run()->id, rl = dl->last_run()->id;
+  EXPECT_EQ(de->checkpoint_episodes(re), (std::vector<int>{n, n - 1}));
+  EXPECT_EQ(dl->checkpoint_episodes(rl), (std::vector<int>{n, 0}));
+  // every episode's and test's row committed (with the last checkpoint), as with every episode's
+  const std::vector<EpisodeRow> ee = de->episodes(re), el = dl->episodes(rl);
+  ASSERT_EQ(el.size(), ee.size());
+  for (std::size_t i = 0; i < ee.size(); ++i) {
+    EXPECT_EQ(el[i].episode, int(i) + 1);
+    EXPECT_EQ(el[i].reward_sum, ee[i].reward_sum) << "episode " << i + 1;
+    EXPECT_EQ(el[i].steps, ee[i].steps) << "episode " << i + 1;
+  }
+  EXPECT_EQ(dl->tests(rl).size(), de->tests(re).size());
+  // the newest checkpoint is the same state
+  EXPECT_EQ(dl->checkpoint(rl, n)->learner, de->checkpoint(re, n)->learner);
+  EXPECT_EQ(dl->checkpoint(rl, n)->replay, de->checkpoint(re, n)->replay);
+  // the results
+  EXPECT_EQ(results_of(dir + "/long"), results_of(dir + "/every"));
+  for (const char* f : {"episodes.csv", "policy_initial.json", "policy_optimized.json"})
+    EXPECT_EQ(read_file(dir + "/long/" + f), read_file(dir + "/every/" + f)) << f;
+  de.reset();
+  dl.reset();
   (void)std::system(("rm -rf '" + dir + "'").c_str());
 }
