@@ -1198,6 +1198,23 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   ExperimentConfig td8 = td6;
   td8.learner.actor_step.rate = 0.0001;
   EXPECT_EQ(archived("td3-t8.json").to_json().dump(), td8.to_json().dump());
+  // the eighteenth to twentieth rounds (docs/results/steer-td3.md, long-retest.md,
+  // steer-bound.md): T7 + the heading loop, S2 with the actor's rate 1e-4, R1 with the longer
+  // re-tests, R2 with the loop's wider bound
+  ExperimentConfig s1 = td7;
+  s1.steer.gain = 1.0;
+  s1.steer.max_deg = 2.0;
+  EXPECT_EQ(archived("td3-s1.json").to_json().dump(), s1.to_json().dump());
+  ExperimentConfig s2 = s1;
+  s2.learner.actor_step.rate = 0.0001;
+  EXPECT_EQ(archived("td3-s2.json").to_json().dump(), s2.to_json().dump());
+  ExperimentConfig r1 = s2;
+  r1.finalists = 3;
+  r1.retest_s = 90.0;
+  EXPECT_EQ(archived("td3-r1.json").to_json().dump(), r1.to_json().dump());
+  ExperimentConfig r2 = r1;
+  r2.steer.max_deg = 4.0;
+  EXPECT_EQ(archived("td3-r2.json").to_json().dump(), r2.to_json().dump());
   // T7 is the shipped default.json since the sixteenth round
   EXPECT_EQ(
       ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/default.json")
