@@ -367,7 +367,13 @@ void MainWindow::tick() {
     views_->show_live(frames_);
     if (views_->follow_stale(stats_)) update_status();
   }
-  plots_->refresh();
+  // the plots at most every 40 ms (25 Hz: a 20 s window moves by a 500th of its width per
+  // replot), so that their redraw leaves the 3D view the frame rate; a page not drawn now is
+  // drawn at a later tick
+  if (t_start - last_replot_ >= std::chrono::milliseconds(40)) {
+    plots_->refresh();
+    last_replot_ = t_start;
+  }
   if (ticks_ % 10 == 0) update_status();  // the text figures at 5 Hz
   tick_ms_ +=
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count();

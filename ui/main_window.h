@@ -191,6 +191,7 @@ class MainWindow : public QMainWindow {
   std::vector<wire::StateFrame> frames_;
   LinkStats stats_;
   std::chrono::steady_clock::time_point last_tick_{};
+  std::chrono::steady_clock::time_point last_replot_{};  // the tick's last plot refresh
   long ticks_ = 0;
   double tick_ms_ = 0.0;
 };
