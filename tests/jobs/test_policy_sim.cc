@@ -736,11 +736,10 @@ TEST(Experiment, TheTestsWalkThePolyakAverageOfTheActorsAtTheEpisodeEnds) {
     EXPECT_EQ(r.report["retest"][i]["episode"].get<int>(), finalists[i].first);
 }
 
-TEST(Experiment, ACheckpointWriteThatFailsEndsTheRunAtTheNextCheckpoint) {
-  // the checkpoints are written on the writer thread (jobs/checkpoint_writer.h), in order: the
-  // write after episode 1 fails (a full disk), episode 2 runs meanwhile, and its checkpoint
-  // ends the run with the writer's reason; no checkpoint is written after the failed one
-  const ExperimentConfig cfg = ExperimentConfig::parse(R"({
+namespace {
+// the checkpoint tests' run: half a simulated minute of 3 s episodes, a checkpoint after each
+ExperimentConfig checkpointed_experiment(const std::string& name) {
+  return ExperimentConfig::parse(R"({
     "seed": 3,
     "record": {"cycles": 2, "runs": 1},
     "fit": {"augment": 0, "mse": 3},
@@ -748,7 +747,15 @@ TEST(Experiment, ACheckpointWriteThatFailsEndsTheRunAtTheNextCheckpoint) {
     "learn": {"minutes": 0.5, "episode_s": 3, "action_repeat": 10, "actor_inputs": ["qdot"],
               "learner": {"cap": 5, "ramp": 1, "actor_hidden": 0, "critic_hidden": 40}},
     "eval": {"short_s": 1, "long_s": 1}})",
-                                                       "failing.json");
+                                 name);
+}
+}  // namespace
+
+TEST(Experiment, ACheckpointWriteThatFailsEndsTheRunAtTheNextCheckpoint) {
+  // the checkpoints are written on the writer thread (jobs/checkpoint_writer.h), in order: the
+  // write after episode 1 fails (a full disk), episode 2 runs meanwhile, and its checkpoint
+  // ends the run with the writer's reason; no checkpoint is written after the failed one
+  const ExperimentConfig cfg = checkpointed_experiment("failing.json");
   Sim s(cfg.seed);
   const RobotDescription robot = s.robot->robot();
   const Gait gait = Gait::load(Gait::default_path(), robot);
@@ -774,15 +781,7 @@ TEST(Experiment, ACheckpointWriteThatFailsEndsTheRunAtTheNextCheckpoint) {
 TEST(Experiment, AStoppedRunReturnsOnlyOnceItsLastCheckpointIsWritten) {
   // the operator stops the run while the writer is still writing the checkpoint after episode
   // 1 (the hook sets the stop flag, then takes its time): run_experiment waits for that write
-  const ExperimentConfig cfg = ExperimentConfig::parse(R"({
-    "seed": 3,
-    "record": {"cycles": 2, "runs": 1},
-    "fit": {"augment": 0, "mse": 3},
-    "check_s": 3,
-    "learn": {"minutes": 0.5, "episode_s": 3, "action_repeat": 10, "actor_inputs": ["qdot"],
-              "learner": {"cap": 5, "ramp": 1, "actor_hidden": 0, "critic_hidden": 40}},
-    "eval": {"short_s": 1, "long_s": 1}})",
-                                                       "stopped.json");
+  const ExperimentConfig cfg = checkpointed_experiment("stopped.json");
   Sim s(cfg.seed);
   const RobotDescription robot = s.robot->robot();
   const Gait gait = Gait::load(Gait::default_path(), robot);
