@@ -215,21 +215,7 @@ std::string EvalSuite::default_path() { return resource_path("eval/robustness.js
 
 std::vector<WalkConfig::Push> push_schedule(const EvalCondition& c, double duration_s,
                                             std::uint64_t seed) {
-  std::vector<WalkConfig::Push> p;
-  if (c.push_impulse_ns <= 0.0) return p;
-  std::mt19937_64 rng(seed ^ 0xbb67ae8584caa73bULL);
-  std::uniform_real_distribution<double> u01(0.0, 1.0);
-  // one in each interval, the first after a second of walking
-  for (double t0 = 1.0; t0 + 1e-9 < duration_s; t0 += c.push_every_s) {
-    WalkConfig::Push push;
-    push.t_s = std::min(t0 + c.push_every_s * u01(rng), duration_s);
-    const double a = 2.0 * M_PI * u01(rng);
-    const double f = c.push_impulse_ns / c.push_s;
-    push.force = Eigen::Vector3d(f * std::cos(a), f * std::sin(a), 0.0);
-    push.duration_s = c.push_s;
-    if (push.t_s < duration_s) p.push_back(push);
-  }
-  return p;
+  return draw_pushes(c.push_impulse_ns, c.push_every_s, c.push_s, duration_s, seed, false);
 }
 
 nlohmann::json evaluate(const EvalSubject& subject, const EvalSuite& suite,

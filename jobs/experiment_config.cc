@@ -175,12 +175,19 @@ const Section& randomize_keys() {
           .number(
               "voltage_max", [](auto& c) -> auto& { return c.randomize.voltage_max; }, 0, 14,
               "the battery's highest voltage, uniform between them")
+          .number(
+              "push_ns", [](auto& c) -> auto& { return c.randomize.push_ns; }, 0, 2,
+              "the largest push of the torso: U[0, x] N·s over 0.1 s, in a random horizontal "
+              "direction, once in each push_every_s of an episode (0: none)")
+          .number(
+              "push_every_s", [](auto& c) -> auto& { return c.randomize.push_every_s; }, 1, 3600,
+              "the pushes' interval: one at a uniform time in each, after the first second")
           .boolean(
               "tests", [](auto& c) -> auto& { return c.randomize.tests; },
-              "the tests after episodes walk drawn robots too")
+              "the tests after episodes walk drawn robots (and pushes) too")
           .boolean(
               "retests", [](auto& c) -> auto& { return c.randomize.retests; },
-              "the finalists' re-tests walk drawn robots");
+              "the finalists' re-tests walk drawn robots (and pushes)");
   return t;
 }
 

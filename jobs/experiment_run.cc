@@ -159,6 +159,12 @@ class ExperimentRun {
     buf = draw_physics(cfg_.randomize, seed);
     return &buf;
   }
+  // the pushes of a walk of walk_s from the standing start `seed` (learn.randomize.push_ns) when
+  // `drawn`, else none
+  std::vector<TorsoPush> pushes_of(std::uint64_t seed, bool drawn, double walk_s) const {
+    if (!drawn || !cfg_.randomize.pushes()) return {};
+    return draw_pushes(cfg_.randomize, walk_s, seed);
+  }
   void say(const std::string& s) const {
     if (hooks_.progress) hooks_.progress(s);
   }
@@ -482,8 +488,10 @@ bool ExperimentRun::test_actor(const GaussianActor& actor, int episode_no, doubl
   const std::uint64_t seed = cfg_.seed + 104729ULL * std::uint64_t(episode_no + 1);
   const bool retest = episode_no >= kRetestStart;
   PhysicsVariation pv;
-  const PhysicsVariation* physics =
-      robot_of(seed, retest ? cfg_.randomize.retests : cfg_.randomize.tests, pv);
+  const bool drawn = retest ? cfg_.randomize.retests : cfg_.randomize.tests;
+  const PhysicsVariation* physics = robot_of(seed, drawn, pv);
+  const std::vector<TorsoPush> pushes = pushes_of(seed, drawn, seconds);
+  std::size_t next_push = 0;
   if (!stand_up(link_, seed, 1.0, f, why, physics) || !link_.send_mode(wire::MODE_EXTERNAL, why))
     return false;
   PolicyController control(robot_, fit_.policy);
@@ -503,7 +511,9 @@ bool ExperimentRun::test_actor(const GaussianActor& actor, int episode_no, doubl
     }
     const JointVector du = residual(o);
     const JointVector cmd = control.command(o, &du);
-    if (!link_.step(&cmd, f, why)) return false;
+    if (!apply_pushes(link_, pushes, &next_push, double(k) * kControlPeriod, why) ||
+        !link_.step(&cmd, f, why))
+      return false;
     o = observation_from(f, robot_);
     learned_s_ += kControlPeriod;
     sum += step_reward(cfg_.reward, v_f, o);  // eq. 5.5
@@ -660,6 +670,11 @@ std::string ExperimentRun::run_episode(EpisodeRecord& er) {
   std::string why;
   const std::uint64_t seed = cfg_.seed + 7919ULL * std::uint64_t(episode_);
   PhysicsVariation pv;
+  const std::vector<TorsoPush> pushes =
+      pushes_of(seed, true, double(episode_steps_) * kControlPeriod);
+  if (!pushes.empty() && !link_.sim_resets())
+    return "learn: learn.randomize.push_ns: pushes need a simulated robot (this one has none)";
+  std::size_t next_push = 0;
   if (!stand_up(link_, seed, 1.0, f, &why, robot_of(seed, true, pv)) ||
       !link_.send_mode(wire::MODE_EXTERNAL, &why))
     return "learn: " + why;
@@ -692,7 +707,8 @@ std::string ExperimentRun::run_episode(EpisodeRecord& er) {
               ? JointVector(du + steer.step(o, v_f.heading.heading, kControlPeriod))
               : du;
       const JointVector cmd = control.command(o, &du_k);  // line 9, eq. 5.10
-      if (!link_.step(&cmd, f, &why)) {
+      if (!apply_pushes(link_, pushes, &next_push, double(k) * kControlPeriod, &why) ||
+          !link_.step(&cmd, f, &why)) {
         learner.finish_pending();
         return "learn: " + why;
       }

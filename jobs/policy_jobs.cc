@@ -152,12 +152,10 @@ WalkResult run_walk(ControlLink& link, const WalkConfig& cfg, const JobProgress&
     JointVector cmd;
     const bool own = control(f, cmd);
     // the pushes due by this walk time (the walk's, over its stretches)
-    for (; next_push < cfg.pushes.size() && cfg.pushes[next_push].t_s <= m.r.duration_s;
-         ++next_push) {
-      const WalkConfig::Push& p = cfg.pushes[next_push];
-      if (!link.push("torso", p.force, p.duration_s, &why)) return fail("walk: push: " + why);
-      ++m.r.pushes;
-    }
+    const std::size_t pushed = next_push;
+    if (!apply_pushes(link, cfg.pushes, &next_push, m.r.duration_s, &why))
+      return fail("walk: push: " + why);
+    m.r.pushes += int(next_push - pushed);
     if (!held && cfg.hold_at_s >= 0 && t >= cfg.hold_at_s && !cfg.hold_body.empty()) {
       std::stringstream bodies(cfg.hold_body);  // comma-separated
       for (std::string body; std::getline(bodies, body, ',');)
@@ -225,6 +223,15 @@ bool stand_up(ControlLink& link, std::uint64_t seed, double stand_s, wire::State
   const int steps = int(std::lround(stand_s / kControlPeriod));
   for (int i = 0; i < std::max(steps, 1); ++i)
     if (!link.step(nullptr, f, why)) return false;
+  return true;
+}
+
+bool apply_pushes(ControlLink& link, const std::vector<TorsoPush>& pushes, std::size_t* next,
+                  double t_s, std::string* why) {
+  for (; *next < pushes.size() && pushes[*next].t_s <= t_s; ++*next) {
+    const TorsoPush& p = pushes[*next];
+    if (!link.push("torso", p.force, p.duration_s, why)) return false;
+  }
   return true;
 }
 

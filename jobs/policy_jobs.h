@@ -10,6 +10,7 @@
 
 #include "core/gait.h"
 #include "jobs/control_link.h"
+#include "jobs/robot_variation.h"
 #include "learn/inverse_policy.h"
 #include "learn/mlp_train.h"
 
@@ -87,11 +88,7 @@ struct WalkConfig {
   double hold_at_s = -1.0, hold_s = 1.0;
   // sim only: pushes of the torso during the walk, at walk times (counted over the whole walk,
   // its standing starts after falls excluded): a world-frame force for a duration
-  struct Push {
-    double t_s = 0.0;
-    Eigen::Vector3d force = Eigen::Vector3d::Zero();  // N
-    double duration_s = 0.1;
-  };
+  using Push = TorsoPush;
   std::vector<Push> pushes;
 };
 
@@ -167,6 +164,10 @@ bool calibrate_imu(ControlLink& link, std::uint64_t seed, std::string* text, std
 // stand in p0 for stand_s; false with the reason
 bool stand_up(ControlLink& link, std::uint64_t seed, double stand_s, wire::StateFrame& f,
               std::string* why, const PhysicsVariation* physics = nullptr);
+// the pushes of `pushes` (in time order) due by the walk time t_s, from *next on, applied to the
+// torso (sim only); *next moves past them. False with the reason
+bool apply_pushes(ControlLink& link, const std::vector<TorsoPush>& pushes, std::size_t* next,
+                  double t_s, std::string* why);
 // the same measurement of the time-indexed initial gait (the resident's gait mode)
 WalkResult walk_gait(ControlLink& link, const RobotDescription& robot, const Gait& gait,
                      const WalkConfig& cfg, const JobProgress& progress = {});

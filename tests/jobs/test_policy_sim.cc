@@ -16,6 +16,7 @@
 #include "jobs/policy_jobs.h"
 #include "jobs/stoppable_link.h"
 #include "net/auth.h"
+#include "net/convert.h"
 
 using namespace bipedlab;
 
@@ -891,6 +892,63 @@ TEST(Experiment, TheInitialPolicyIsReTestedOnDrawnRobotsBesideTheFinalists) {
   EXPECT_NE(r.episodes[0].speed_cm_s, fixed.episodes[0].speed_cm_s);
 }
 
+// a link that forwards everything and keeps the pushes it passes on
+class PushCountingLink : public ControlLink {
+ public:
+  explicit PushCountingLink(ControlLink& inner) : inner_(inner) {}
+  bool send_mode(wire::ModeKind m, std::string* why) override { return inner_.send_mode(m, why); }
+  bool sim_control(const wire::SimControl& c, std::string* why) override {
+    if (c.has_force()) forces.push_back(net::from_vec(c.force().force()) * c.force().duration_s());
+    return inner_.sim_control(c, why);
+  }
+  bool step(const JointVector* t, wire::StateFrame& out, std::string* why) override {
+    return inner_.step(t, out, why);
+  }
+  bool lockstep() const override { return inner_.lockstep(); }
+  bool has_truth() const override { return inner_.has_truth(); }
+  std::vector<Eigen::Vector3d> forces;  // each push's impulse (N·s)
+
+ private:
+  ControlLink& inner_;
+};
+
+TEST(Experiment, LearningEpisodesArePushedWithinTheDrawnSizes) {
+  // learn.randomize.push_ns alone: every learning episode of 3 s is pushed once in each second
+  // after its first (push_every_s 1: at most two), horizontally, up to 0.5 N·s; the tests after
+  // episodes walk the config's robot unpushed (randomize.tests false)
+  const ExperimentConfig cfg = ExperimentConfig::parse(R"({
+    "seed": 4,
+    "record": {"cycles": 2, "runs": 1},
+    "fit": {"augment": 0, "mse": 3},
+    "check_s": 3,
+    "learn": {"minutes": 0.3, "episode_s": 3, "action_repeat": 10, "actor_inputs": ["qdot"],
+              "test_every": 1, "test_s": 2,
+              "randomize": {"push_ns": 0.5, "push_every_s": 1},
+              "learner": {"cap": 5, "ramp": 1, "actor_hidden": 0, "critic_hidden": 40}},
+    "eval": {"short_s": 1, "long_s": 1}})",
+                                                       "pushed.json");
+  EXPECT_FALSE(cfg.randomize.any());
+  Sim s(cfg.seed);
+  PushCountingLink link(*s.link);
+  const RobotDescription robot = s.robot->robot();
+  const Gait gait = Gait::load(Gait::default_path(), robot);
+  const ExperimentResult r = run_experiment(link, robot, gait, cfg, ExperimentHooks{});
+  ASSERT_TRUE(r.ok) << r.error;
+  ASSERT_GE(r.episodes.size(), 3u);
+  // a push is due at most once in [1, 2) and once in [2, 3) of each episode's walk
+  std::size_t most = 0;
+  for (const EpisodeRecord& e : r.episodes) most += e.steps > 200 ? 2 : e.steps > 100 ? 1 : 0;
+  EXPECT_GT(link.forces.size(), r.episodes.size() / 2);
+  EXPECT_LE(link.forces.size(), most);
+  double largest = 0.0;
+  for (const Eigen::Vector3d& j : link.forces) {
+    EXPECT_EQ(j.z(), 0.0);
+    EXPECT_LE(j.norm(), 0.5 + 1e-12);
+    largest = std::max(largest, j.norm());
+  }
+  EXPECT_GT(largest, 0.1);  // drawn sizes, not all tiny
+}
+
 TEST(Experiment, RealTimeModeOptimisesInItsOwnThreadBesideTheControlLoop) {
   // a real-time embedded robot (100 Hz on its own clock): the learner's optimisation thread
   // performs the replay steps while the control loop only registers samples (Algorithm 1); the
@@ -1197,9 +1255,9 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   ExperimentConfig td8 = td6;
   td8.learner.actor_step.rate = 0.0001;
   EXPECT_EQ(archived("td3-t8.json").to_json().dump(), td8.to_json().dump());
-  // the eighteenth to twentieth rounds (docs/results/steer-td3.md, long-retest.md,
-  // steer-bound.md): T7 + the heading loop, S2 with the actor's rate 1e-4, R1 with the longer
-  // re-tests, R2 with the loop's wider bound
+  // the eighteenth to twenty-first rounds (docs/results/steer-td3.md, long-retest.md,
+  // steer-bound.md, pushed-learning.md): T7 + the heading loop, S2 with the actor's rate 1e-4,
+  // R1 with the longer re-tests, R2 with the loop's wider bound, R3 with pushes in learning
   ExperimentConfig s1 = td7;
   s1.steer.gain = 1.0;
   s1.steer.max_deg = 2.0;
@@ -1214,6 +1272,10 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   ExperimentConfig r2 = r1;
   r2.steer.max_deg = 4.0;
   EXPECT_EQ(archived("td3-r2.json").to_json().dump(), r2.to_json().dump());
+  ExperimentConfig r3 = r2;
+  r3.randomize.push_ns = 0.4;
+  r3.randomize.push_every_s = 10.0;
+  EXPECT_EQ(archived("td3-r3.json").to_json().dump(), r3.to_json().dump());
   // T7 is the shipped default.json since the sixteenth round
   EXPECT_EQ(
       ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/default.json")

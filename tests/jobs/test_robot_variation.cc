@@ -1,7 +1,7 @@
 // domain randomisation through the protocol: a reset's physics changes the simulated robot it
 // stands up (friction, masses, servo strength, battery), the next reset without it restores the
 // sim config's, a variation out of range is refused with the field named; learn.randomize's
-// draws stay in their ranges and depend on the seed only
+// draws (physics and pushes) stay in their ranges and depend on the seed only
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
 
@@ -129,6 +129,46 @@ TEST(RobotVariation, DrawsStayInTheirRangesAndDependOnTheSeedOnly) {
   EXPECT_EQ(c.strength_scale, a.strength_scale);
 }
 
+TEST(RobotVariation, PushesFallOncePerIntervalWithDrawnSizesAndDirections) {
+  RobotVariation v;
+  v.push_ns = 0.4;
+  v.push_every_s = 10.0;
+  EXPECT_TRUE(v.pushes());
+  EXPECT_FALSE(v.any());  // the physics stays the config's
+  double smallest = 1e9, largest = 0.0, sx = 0.0, sy = 0.0;
+  int n = 0;
+  for (std::uint64_t s = 0; s < 500; ++s) {
+    const std::vector<TorsoPush> p = draw_pushes(v, 20.0, s);
+    ASSERT_LE(p.size(), 2u);  // one in [1, 11), one in [11, 21) if before the walk's end
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const double lo = 1.0 + 10.0 * double(i);
+      EXPECT_GE(p[i].t_s, lo);
+      EXPECT_LT(p[i].t_s, std::min(lo + 10.0, 20.0));
+      EXPECT_DOUBLE_EQ(p[i].duration_s, 0.1);
+      EXPECT_EQ(p[i].force.z(), 0.0);
+      const double impulse = p[i].force.norm() * p[i].duration_s;
+      EXPECT_LE(impulse, 0.4 + 1e-12);
+      smallest = std::min(smallest, impulse), largest = std::max(largest, impulse);
+      sx += p[i].force.x() / p[i].force.norm(), sy += p[i].force.y() / p[i].force.norm();
+      ++n;
+    }
+  }
+  EXPECT_GT(n, 900);          // the second push falls inside the walk about 9 times in 10
+  EXPECT_LT(smallest, 0.02);  // sizes cover [0, push_ns]
+  EXPECT_GT(largest, 0.38);
+  EXPECT_LT(std::hypot(sx, sy) / n, 0.1);  // no direction preferred
+  // the same seed, the same pushes; another seed, others
+  const std::vector<TorsoPush> a = draw_pushes(v, 20.0, 42), b = draw_pushes(v, 20.0, 42);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(a[0].t_s, b[0].t_s);
+  EXPECT_EQ(a[0].force, b[0].force);
+  EXPECT_NE(draw_pushes(v, 20.0, 43)[0].t_s, a[0].t_s);
+  // without push_ns: none; the evaluation's fixed-size schedule: every push of the full size
+  EXPECT_TRUE(draw_pushes(RobotVariation{}, 20.0, 42).empty());
+  for (const TorsoPush& p : draw_pushes(0.3, 5.0, 0.1, 60.0, 42, false))
+    EXPECT_NEAR(p.force.norm() * p.duration_s, 0.3, 1e-12);
+}
+
 TEST(RobotVariation, BadRandomizeKeysAreRefusedNamingTheKey) {
   auto refused = [](const std::string& learn, const std::string& what) {
     try {
@@ -142,6 +182,8 @@ TEST(RobotVariation, BadRandomizeKeysAreRefusedNamingTheKey) {
   refused(R"({"gravity": 0.1})", "gravity");
   refused(R"({"voltage_min": 4, "voltage_max": 12})", "voltage_min");
   refused(R"({"voltage_min": 12, "voltage_max": 11})", "voltage_max");
+  refused(R"({"push_ns": -0.1})", "learn.randomize.push_ns");
+  refused(R"({"push_ns": 0.3, "push_every_s": 0})", "learn.randomize.push_every_s");
   const ExperimentConfig c = ExperimentConfig::parse(
       R"({"learn": {"randomize": {"strength": 0.15, "voltage_min": 11, "voltage_max": 12.6}}})",
       "t.json");
