@@ -1257,7 +1257,7 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   EXPECT_EQ(archived("td3-t8.json").to_json().dump(), td8.to_json().dump());
   // the eighteenth to twenty-first rounds (docs/results/steer-td3.md, long-retest.md,
   // steer-bound.md, pushed-learning.md): T7 + the heading loop, S2 with the actor's rate 1e-4,
-  // R1 with the longer re-tests, R2 with the loop's wider bound, R3 with pushes in learning
+  // R1 with the longer re-tests, R2 with the loop's wider bound, R3 with pushes in learning, R4 with pushed tests
   ExperimentConfig s1 = td7;
   s1.steer.gain = 1.0;
   s1.steer.max_deg = 2.0;
@@ -1276,6 +1276,9 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   r3.randomize.push_ns = 0.4;
   r3.randomize.push_every_s = 10.0;
   EXPECT_EQ(archived("td3-r3.json").to_json().dump(), r3.to_json().dump());
+  ExperimentConfig r4 = r3;
+  r4.randomize.tests = true;
+  EXPECT_EQ(archived("td3-r4.json").to_json().dump(), r4.to_json().dump());
   // T7 is the shipped default.json since the sixteenth round
   EXPECT_EQ(
       ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/default.json")
