@@ -1,8 +1,10 @@
 // bench_acer: replay steps per second of the optimisation thread at the thesis's sizes (state 47,
 // action 8, N_A 240, N_C 480, λ 0.8, N = 10^4) for each step-size method, against the machine's
-// peak from an Eigen GEMM in the same process. Prints one JSON object.
+// peak from an Eigen GEMM in the same process; then the replay steps/s of each MLP kernel path
+// (learn/mlp_kernel.h) side by side, as ratios to the baseline path. Prints one JSON object.
 //   bench_acer [--seconds S]   (per measurement, default 2)
 #include <Eigen/Core>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -15,6 +17,7 @@
 #include "learn/acer.h"
 #include "learn/adam_kernel.h"
 #include "learn/experience_replay.h"
+#include "learn/mlp_kernel.h"
 #include "learn/rl_learner.h"
 #include "learn/rl_policy.h"
 #include "learn/step_size.h"
@@ -33,6 +36,72 @@ double forward_flops(int in, int h, int out, double B) {
 double backward_flops(int in, int h, int out) {
   // dW = d·aᵀ for both layers, plus the hidden layer's back-propagated delta
   return 2.0 * (double(in) * h + double(h) * out) + 2.0 * double(h) * out;
+}
+
+struct ReplayRate {
+  double steps_per_s = 0.0;
+  double window = 0.0;  // the mean window length L
+};
+
+// replay steps per second of Acer::step with the named step-size method for `seconds`
+ReplayRate replay_rate(const char* method, const GaussianActor& actor, const Critic& critic,
+                       const ReplayBuffer& db, std::mt19937_64& rng, double seconds) {
+  StepSizeConfig c;
+  c.method = method;
+  c.rate = 1e-6;
+  auto as = make_step_size(c), cs = make_step_size(c);
+  Acer acer;
+  GaussianActor a = actor;
+  Critic v = critic;
+  long long steps = 0, window_sum = 0;
+  const auto t0 = Clock::now();
+  double el = 0.0;
+  while ((el = since(t0)) < seconds) {
+    for (int k = 0; k < 100; ++k) {
+      window_sum += acer.step(a, v, db, rng, *as, *cs).length;
+      ++steps;
+    }
+  }
+  return {double(steps) / el, double(window_sum) / double(steps)};
+}
+
+// the best of timed runs of the path's layer_product on 512 rows × 64 deep × 512 columns, in
+// GFLOP/s: the peak of the dense kernel the layers use, on that path's vector unit
+double kernel_peak_gflops(double seconds) {
+  const int m = 512, k = 64, n = 512;
+  const Eigen::MatrixXd W = Eigen::MatrixXd::Random(m, k), X = Eigen::MatrixXd::Random(k, n);
+  Eigen::MatrixXd Z(m, n);
+  double best = 0.0;
+  const auto t0 = Clock::now();
+  while (since(t0) < seconds) {
+    const auto t = Clock::now();
+    layer_product(W.data(), m, k, X.data(), n, Z.data());
+    best = std::max(best, 2.0 * double(m) * k * n / since(t) * 1e-9);
+  }
+  return best;
+}
+
+// per kernel path (learn/mlp_kernel.h) in this process: replay steps/s with a constant step and
+// with Adam, their ratio to the baseline path's, and the path's dense-kernel peak
+nlohmann::json kernel_paths(const GaussianActor& actor, const Critic& critic,
+                            const ReplayBuffer& db, std::mt19937_64& rng, double seconds) {
+  const std::string chosen = mlp_kernel_path();
+  nlohmann::json out = nlohmann::json::object();
+  double base_constant = 0.0, base_adam = 0.0;
+  for (const char* path : {"baseline", "avx2", "avx512f"}) {
+    if (!set_mlp_kernel_path(path)) continue;
+    const double constant = replay_rate("constant", actor, critic, db, rng, seconds).steps_per_s;
+    const double adam = replay_rate("adam", actor, critic, db, rng, seconds).steps_per_s;
+    if (std::strcmp(path, "baseline") == 0) base_constant = constant, base_adam = adam;
+    out[path] = {{"constant_replay_steps_per_s", constant},
+                 {"adam_replay_steps_per_s", adam},
+                 {"constant_ratio_to_baseline", constant / base_constant},
+                 {"adam_ratio_to_baseline", adam / base_adam},
+                 {"kernel_peak_gflops", kernel_peak_gflops(seconds / 2)}};
+  }
+  set_mlp_kernel_path(chosen.c_str());
+  out["chosen"] = chosen;
+  return out;
 }
 }  // namespace
 
@@ -78,37 +147,20 @@ int main(int argc, char** argv) {
                   {"critic_hidden", NC}, {"lambda", 0.8}, {"database", N}};
   out["eigen_gemm_512_gflops"] = peak;
   for (const char* method : {"constant", "adam", "fixed_point"}) {
-    StepSizeConfig c;
-    c.method = method;
-    c.rate = 1e-6;
-    auto as = make_step_size(c), cs = make_step_size(c);
-    Acer acer;
-    GaussianActor a = actor;
-    Critic v = critic;
-    long long steps = 0, window_sum = 0;
-    const auto t0 = Clock::now();
-    double el = 0.0;
-    while ((el = since(t0)) < seconds) {
-      for (int k = 0; k < 100; ++k) {
-        const ReplayStepInfo info = acer.step(a, v, db, rng, *as, *cs);
-        window_sum += info.length;
-        ++steps;
-      }
-    }
-    const double rate = double(steps) / el;
-    const double L = double(window_sum) / double(steps);
+    const ReplayRate r = replay_rate(method, actor, critic, db, rng, seconds);
     // forward: actor on L columns, critic on L + 1; backward: one column each; the fixed-point
     // estimator repeats both at the window's start parameters
-    double flops = forward_flops(S, NA, A, L) + forward_flops(S, NC, 1, L + 1) +
+    double flops = forward_flops(S, NA, A, r.window) + forward_flops(S, NC, 1, r.window + 1) +
                    backward_flops(S, NA, A) + backward_flops(S, NC, 1);
     if (std::strcmp(method, "fixed_point") == 0) flops *= 2.0;
-    const double gflops = rate * flops * 1e-9;
-    out[method] = {{"replay_steps_per_s", rate},
-                   {"mean_window", L},
+    const double gflops = r.steps_per_s * flops * 1e-9;
+    out[method] = {{"replay_steps_per_s", r.steps_per_s},
+                   {"mean_window", r.window},
                    {"mflop_per_step", flops * 1e-6},
                    {"gflops", gflops},
                    {"ratio_to_gemm_peak", gflops / peak}};
   }
+  out["mlp_kernel_paths"] = kernel_paths(actor, critic, db, rng, seconds);
   // the Learner's optimisation thread (fixed point, the default), control thread registering
   {
     LearnerConfig cfg;

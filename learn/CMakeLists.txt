@@ -10,6 +10,7 @@ add_library(bipedlab_learning STATIC
   inverse_policy.cc
   mirror.cc
   mlp.cc
+  mlp_kernel.cc
   mlp_train.cc
   reward.cc
   rl_learner.cc
@@ -24,6 +25,9 @@ bipedlab_warnings(bipedlab_learning)
 # std::sqrt that vectorises
 set_source_files_properties(adam_kernel.cc PROPERTIES COMPILE_OPTIONS
   "-ffp-contract=off;-fno-math-errno")
+# the MLP's dense kernels: no fused multiply-add on their AVX paths (the bits of Eigen's SSE2
+# product, learn/mlp_kernel.h)
+set_source_files_properties(mlp_kernel.cc PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 bipedlab_layer(bipedlab_learning DIR ${CMAKE_CURRENT_SOURCE_DIR}
   FORBID ${BIPEDLAB_FORBID_QT} ${BIPEDLAB_FORBID_NET} ${BIPEDLAB_FORBID_MUJOCO} ${BIPEDLAB_FORBID_DB}
   USES core

@@ -4,6 +4,8 @@
 #include <random>
 #include <stdexcept>
 
+#include "learn/mlp_kernel.h"
+
 namespace bipedlab {
 
 const char* activation_name(Activation a) {
@@ -106,7 +108,11 @@ const Eigen::MatrixXd& Mlp::forward(const Eigen::MatrixXd& X, Workspace& ws) con
   ws.act[0] = X;
   for (int l = 0; l < L; ++l) {
     Eigen::MatrixXd& z = ws.act[size_t(l) + 1];
-    z.noalias() = weights(l) * ws.act[size_t(l)];
+    const Eigen::MatrixXd& a = ws.act[size_t(l)];
+    z.resize(sizes_[size_t(l) + 1], a.cols());
+    // Z = W·A on the widest vector unit (learn/mlp_kernel.h: the bits of Eigen's product)
+    layer_product(weights(l).data(), int(z.rows()), int(a.rows()), a.data(), int(a.cols()),
+                  z.data());
     z.colwise() += biases(l);
     if (l + 1 < L) activate(hidden_, z);
   }
@@ -124,16 +130,19 @@ void Mlp::backward(Workspace& ws, const Eigen::MatrixXd& dY, Eigen::Ref<Eigen::V
     const Eigen::Index nw = Eigen::Index(sizes_[size_t(l) + 1]) * sizes_[size_t(l)];
     Eigen::Map<Eigen::MatrixXd> gW(grad.data() + offset_[size_t(l)], sizes_[size_t(l) + 1],
                                    sizes_[size_t(l)]);
-    gW.noalias() += d * a.transpose();
+    if (d.cols() == 1) {
+      add_outer(gW.data(), int(gW.rows()), int(gW.cols()), d.data(), a.data());  // the same bits
+    } else {
+      gW.noalias() += d * a.transpose();
+    }
     grad.segment(offset_[size_t(l)] + nw, sizes_[size_t(l) + 1]) += d.rowwise().sum();
-    if (l > 0 || dX) {
-      Eigen::MatrixXd back = weights(l).transpose() * d;
-      if (l > 0) {
-        scale_by_derivative(hidden_, back, a);
-        ws.delta[size_t(l) - 1].swap(back);
-      } else {
-        *dX = std::move(back);
-      }
+    // the delta of the layer below (or dL/dX) in place: no allocation once the sizes are met
+    if (l > 0) {
+      Eigen::MatrixXd& back = ws.delta[size_t(l) - 1];
+      back.noalias() = weights(l).transpose() * d;
+      scale_by_derivative(hidden_, back, a);
+    } else if (dX) {
+      dX->noalias() = weights(l).transpose() * d;
     }
   }
 }
