@@ -66,8 +66,8 @@ namespace {
 template <typename M>
 void activate(Activation a, M&& z) {
   switch (a) {
-    case Activation::kSigmoid:
-      z = (1.0 + (-z.array()).exp()).inverse().matrix();
+    case Activation::kSigmoid:  // 1 / (1 + e^−z), the bits of Eigen's expression
+      sigmoid_inplace(z.data(), long(z.size()));
       break;
     case Activation::kTanh:
       z = z.array().tanh().matrix();

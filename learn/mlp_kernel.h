@@ -7,6 +7,9 @@
 //     thesis's actor and critic are 240 and 480 × 47), so every path gives the bits the Eigen
 //     code gave (tests/learn/test_mlp_kernel.cc: per shape, and over seeded replay steps).
 //   add_outer: G += d·aᵀ, one multiply and one add per entry: the same bits on every path.
+//   sigmoid_inplace: z ← 1 / (1 + e^−z) with Eigen's own exp (its SSE2 pexp_double, operation for
+//     operation, and std::exp for an odd last entry), so the bits of Eigen's expression on a
+//     matrix Eigen allocated (aligned).
 // The baseline path is Eigen's own expression (the code these kernels replaced).
 #pragma once
 
@@ -20,6 +23,7 @@ constexpr int kMlpKernelMaxDepth = 64;
 
 void layer_product(const double* W, int rows, int depth, const double* A, int cols, double* Z);
 void add_outer(double* G, int rows, int cols, const double* d, const double* a);
+void sigmoid_inplace(double* z, long n);
 
 // the path the kernels take: "avx512f", "avx2" or "baseline"
 const char* mlp_kernel_path();

@@ -1,11 +1,13 @@
-// The MLP's dense kernels (learn/mlp_kernel.h): every vector path this CPU has gives the bits of
+// The MLP's kernels (learn/mlp_kernel.h): every vector path this CPU has gives the bits of
 // Eigen's baseline expressions, kernel by kernel and over seeded replay steps at the thesis's
 // sizes.
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <random>
 #include <string>
 
@@ -90,6 +92,29 @@ TEST(MlpKernel, EveryPathGivesEigensProductBits) {
   EXPECT_GE(paths, 1);
   EXPECT_FALSE(set_mlp_kernel_path("sse9"));
   std::printf("mlp kernel: %s on this CPU\n", guard.before.c_str());
+}
+
+TEST(MlpKernel, EveryPathGivesEigensSigmoidBits) {
+  PathGuard guard;
+  // ordinary, large, tiny, overflowing and non-finite inputs, in an odd count (a last lone entry)
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const double inf = std::numeric_limits<double>::infinity();
+  Eigen::MatrixXd z(2001, 101);
+  for (Eigen::Index i = 0; i < z.size(); ++i) {
+    const double scale[] = {10.0, 800.0, 1e-300, 40.0};
+    z.data()[i] = (i % 7 == 3 ? 730.0 : 0.0) * (i % 2 ? 1 : -1) + scale[i % 4] * u(rng);
+  }
+  const double special[] = {0.0, -0.0, inf, -inf, NAN, 709.784, -709.784, 708.4, -745.2, 1e308};
+  for (int i = 0; i < 10; ++i) z.data()[i] = special[i];
+  Eigen::MatrixXd want = z;
+  want = (1.0 + (-want.array()).exp()).inverse().matrix();
+  for (const char* path : kPaths) {
+    if (!set_mlp_kernel_path(path)) continue;
+    Eigen::MatrixXd got = z;
+    sigmoid_inplace(got.data(), long(got.size()));
+    EXPECT_TRUE(same_bits(want, got)) << path;
+  }
 }
 
 TEST(MlpKernel, SeededReplayStepsHaveTheSameBitsOnEveryPath) {
