@@ -82,22 +82,28 @@ double kernel_peak_gflops(double seconds) {
 }
 
 // per kernel path (learn/mlp_kernel.h) in this process: replay steps/s with a constant step and
-// with Adam, their ratio to the baseline path's, and the path's dense-kernel peak
+// with Adam, their ratio to the baseline path's, the path's dense-kernel peak and the constant
+// step's GFLOP/s (flops_of(mean window) per step) as a ratio to that peak
+template <typename FlopsOf>
 nlohmann::json kernel_paths(const GaussianActor& actor, const Critic& critic,
-                            const ReplayBuffer& db, std::mt19937_64& rng, double seconds) {
+                            const ReplayBuffer& db, std::mt19937_64& rng, double seconds,
+                            FlopsOf flops_of) {
   const std::string chosen = mlp_kernel_path();
   nlohmann::json out = nlohmann::json::object();
   double base_constant = 0.0, base_adam = 0.0;
   for (const char* path : {"baseline", "avx2", "avx512f"}) {
     if (!set_mlp_kernel_path(path)) continue;
-    const double constant = replay_rate("constant", actor, critic, db, rng, seconds).steps_per_s;
+    const ReplayRate constant = replay_rate("constant", actor, critic, db, rng, seconds);
     const double adam = replay_rate("adam", actor, critic, db, rng, seconds).steps_per_s;
-    if (std::strcmp(path, "baseline") == 0) base_constant = constant, base_adam = adam;
-    out[path] = {{"constant_replay_steps_per_s", constant},
+    if (std::strcmp(path, "baseline") == 0) base_constant = constant.steps_per_s, base_adam = adam;
+    const double peak = kernel_peak_gflops(seconds / 2);
+    const double gflops = constant.steps_per_s * flops_of(constant.window) * 1e-9;
+    out[path] = {{"constant_replay_steps_per_s", constant.steps_per_s},
                  {"adam_replay_steps_per_s", adam},
-                 {"constant_ratio_to_baseline", constant / base_constant},
+                 {"constant_ratio_to_baseline", constant.steps_per_s / base_constant},
                  {"adam_ratio_to_baseline", adam / base_adam},
-                 {"kernel_peak_gflops", kernel_peak_gflops(seconds / 2)}};
+                 {"kernel_peak_gflops", peak},
+                 {"constant_ratio_to_kernel_peak", gflops / peak}};
   }
   set_mlp_kernel_path(chosen.c_str());
   out["chosen"] = chosen;
@@ -146,12 +152,16 @@ int main(int argc, char** argv) {
   out["sizes"] = {{"state", S},          {"action", A},   {"actor_hidden", NA},
                   {"critic_hidden", NC}, {"lambda", 0.8}, {"database", N}};
   out["eigen_gemm_512_gflops"] = peak;
+  // FLOPs of a step of mean window L: forward, actor on L columns and critic on L + 1;
+  // backward, one column each
+  const auto flops_of = [&](double L) {
+    return forward_flops(S, NA, A, L) + forward_flops(S, NC, 1, L + 1) + backward_flops(S, NA, A) +
+           backward_flops(S, NC, 1);
+  };
   for (const char* method : {"constant", "adam", "fixed_point"}) {
     const ReplayRate r = replay_rate(method, actor, critic, db, rng, seconds);
-    // forward: actor on L columns, critic on L + 1; backward: one column each; the fixed-point
-    // estimator repeats both at the window's start parameters
-    double flops = forward_flops(S, NA, A, r.window) + forward_flops(S, NC, 1, r.window + 1) +
-                   backward_flops(S, NA, A) + backward_flops(S, NC, 1);
+    // the fixed-point estimator repeats the passes at the window's start parameters
+    double flops = flops_of(r.window);
     if (std::strcmp(method, "fixed_point") == 0) flops *= 2.0;
     const double gflops = r.steps_per_s * flops * 1e-9;
     out[method] = {{"replay_steps_per_s", r.steps_per_s},
@@ -160,7 +170,7 @@ int main(int argc, char** argv) {
                    {"gflops", gflops},
                    {"ratio_to_gemm_peak", gflops / peak}};
   }
-  out["mlp_kernel_paths"] = kernel_paths(actor, critic, db, rng, seconds);
+  out["mlp_kernel_paths"] = kernel_paths(actor, critic, db, rng, seconds, flops_of);
   // the Learner's optimisation thread (fixed point, the default), control thread registering
   {
     LearnerConfig cfg;
