@@ -1257,7 +1257,8 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   EXPECT_EQ(archived("td3-t8.json").to_json().dump(), td8.to_json().dump());
   // the eighteenth to twenty-first rounds (docs/results/steer-td3.md, long-retest.md,
   // steer-bound.md, pushed-learning.md): T7 + the heading loop, S2 with the actor's rate 1e-4,
-  // R1 with the longer re-tests, R2 with the loop's wider bound, R3 with pushes in learning, R4 with pushed tests
+  // R1 with the longer re-tests, R2 with the loop's wider bound, R3 with pushes in learning, R4
+  // with pushed tests
   ExperimentConfig s1 = td7;
   s1.steer.gain = 1.0;
   s1.steer.max_deg = 2.0;
