@@ -906,7 +906,10 @@ class PushCountingLink : public ControlLink {
   }
   bool lockstep() const override { return inner_.lockstep(); }
   bool has_truth() const override { return inner_.has_truth(); }
+  // false: the link says it is a robot a person stands up (as a hardware-like resident does)
+  bool sim_resets() const override { return resets && inner_.sim_resets(); }
   std::vector<Eigen::Vector3d> forces;  // each push's impulse (N·s)
+  bool resets = true;
 
  private:
   ControlLink& inner_;
@@ -947,6 +950,28 @@ TEST(Experiment, LearningEpisodesArePushedWithinTheDrawnSizes) {
     largest = std::max(largest, j.norm());
   }
   EXPECT_GT(largest, 0.1);  // drawn sizes, not all tiny
+}
+
+TEST(Experiment, PushesOnARobotWithoutResetsAreRefusedBeforeTheFirstEpisodeWalks) {
+  // a robot a person stands up has no simulator controls: the run ends at its first learning
+  // episode with the key named, and no push was sent
+  const ExperimentConfig cfg = ExperimentConfig::parse(R"({
+    "seed": 4, "record": {"cycles": 2, "runs": 1}, "fit": {"augment": 0, "mse": 3},
+    "check_s": 0, "learn": {"minutes": 0.1, "episode_s": 3, "actor_inputs": ["qdot"],
+                            "randomize": {"push_ns": 0.5, "push_every_s": 1}}})",
+                                                       "pushed.json");
+  Sim s(cfg.seed);
+  PushCountingLink link(*s.link);
+  link.resets = false;
+  const RobotDescription robot = s.robot->robot();
+  const Gait gait = Gait::load(Gait::default_path(), robot);
+  const ExperimentResult r = run_experiment(link, robot, gait, cfg, ExperimentHooks{});
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.error.find("learn.randomize.push_ns: pushes need a simulated robot"),
+            std::string::npos)
+      << r.error;
+  EXPECT_TRUE(link.forces.empty());
+  EXPECT_TRUE(r.episodes.empty());
 }
 
 TEST(Experiment, RealTimeModeOptimisesInItsOwnThreadBesideTheControlLoop) {
