@@ -121,6 +121,9 @@ const Section& learn_keys() {
           .other("retest", "object", "the re-test of the best tested actors")
           .other("randomize", "object", "the robots the learning walks (domain randomisation)")
           .other("steer", "object", "the heading held through the hip yaws (learn/steering.h)")
+          .other("gate", "object",
+                 "the residual faded out where tilt and rate leave the initial gait's range "
+                 "(learn/residual_gate.h)")
           .other("heading_estimate", "one of 'rate', 'attitude'",
                  "the heading of the state, reward and steering: the yaw rate about the vertical "
                  "integrated (rate, default) or the integrated attitude's (attitude)")
@@ -344,6 +347,7 @@ void read_learn(const ConfigNode& l, ExperimentConfig& c) {
     parse_heading_method(m, c.heading_method);
   }
   if (l.has("steer")) c.steer = SteerConfig::from_config(l.at("steer"));
+  if (l.has("gate")) c.gate = ResidualGate::from_config(l.at("gate"));
   if (l.has("learner")) c.learner = LearnerConfig::from_config(l.at("learner"), c.learner);
   if (l.has("retest")) read_scales(l.at("retest"), c);
   c.learner.seed = c.seed;
@@ -405,6 +409,7 @@ nlohmann::json ExperimentConfig::to_json() const {
   learn["learner"] = learner.to_json();
   // written only when on: a config from before them reads back the same
   if (steer.enabled()) learn["steer"] = steer.to_json();
+  if (gate.enabled()) learn["gate"] = gate.to_json();
   if (heading_method != HeadingMethod::kRate)
     learn["heading_estimate"] = heading_method_name(heading_method);
   j["record"] = record_j;

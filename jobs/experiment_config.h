@@ -13,6 +13,7 @@
 #include "core/observation.h"
 #include "jobs/policy_jobs.h"
 #include "jobs/robot_variation.h"
+#include "learn/residual_gate.h"
 #include "learn/reward.h"
 #include "learn/rl_learner.h"
 #include "learn/steering.h"
@@ -93,6 +94,8 @@ struct ExperimentConfig {
   // learn.steer: the heading held through the hip yaws, in learning and in every walk of the
   // run's policies, the initial policy's too (default: none)
   SteerConfig steer;
+  // the residual faded out where tilt and rate leave the initial gait's range (off: none)
+  ResidualGate gate;
   // after this many tests in a row below the best test (0: never), the learning actor goes back
   // to the best tested actor's weights and learns on from there (docs/learning.md)
   int rollback_after = 0;

@@ -178,8 +178,12 @@ class ExperimentRun {
   }
   // an actor's residual as the run's walks apply it (null: the steering alone)
   ResidualSpec spec_of(std::shared_ptr<const GaussianActor> actor) const {
-    return {std::move(actor), cfg_.action_repeat, cfg_.state_heading, cfg_.heading_method,
-            cfg_.steer};
+    return {std::move(actor),    cfg_.action_repeat, cfg_.state_heading,
+            cfg_.heading_method, cfg_.steer,         cfg_.gate};
+  }
+  // the gate's factor on the residual at observation o (learn/residual_gate.h)
+  double gate_factor(const Observation& o, const Standardizer& scaler) const {
+    return cfg_.gate.factor(ResidualGate::deviation(state_vector(StateSet::kFull, o), scaler));
   }
 
   ControlLink& link_;
@@ -694,6 +698,8 @@ std::string ExperimentRun::run_episode(EpisodeRecord& er) {
   // the steering's hip yaws, on the heading the reward's filter tracks (as make_residual does
   // for the tests' and the evaluation's walks: ψ = 0 at the standing start, each frame added)
   HeadingHold steer(cfg_.steer);
+  // the gate's envelope: the state scaler, fitted on the check walk (a resumed run's, restored)
+  const Standardizer scaler = cfg_.gate.enabled() ? learner.actor().scaler() : Standardizer{};
   for (long long k = 0; k < episode_steps_ && learned_s_ < learn_end_ && !er.fell;) {
     if (stopped()) return kStopped;
     const Learner::Action a = learner.act(x);  // Alg. 2 line 7
@@ -702,10 +708,11 @@ std::string ExperimentRun::run_episode(EpisodeRecord& er) {
     double r_step = 0.0;
     int n = 0;
     for (; n < repeat && k < episode_steps_ && learned_s_ < learn_end_; ++n, ++k) {
+      const JointVector du_g = cfg_.gate.enabled() ? JointVector(gate_factor(o, scaler) * du) : du;
       const JointVector du_k =
           cfg_.steer.enabled()
-              ? JointVector(du + steer.step(o, v_f.heading.heading, kControlPeriod))
-              : du;
+              ? JointVector(du_g + steer.step(o, v_f.heading.heading, kControlPeriod))
+              : du_g;
       const JointVector cmd = control.command(o, &du_k);  // line 9, eq. 5.10
       if (!apply_pushes(link_, pushes, &next_push, double(k) * kControlPeriod, &why) ||
           !link_.step(&cmd, f, &why)) {
@@ -948,6 +955,7 @@ std::string ExperimentRun::evaluate() {
                                  {"repeat", cfg_.action_repeat}};
   res_.policy.meta["estimator"] = estimator_record(cfg_.estimator);
   if (cfg_.steer.enabled()) res_.policy.meta["steer"] = cfg_.steer.to_json();
+  if (cfg_.gate.enabled()) res_.policy.meta["gate"] = cfg_.gate.to_json();
   return "";
 }
 

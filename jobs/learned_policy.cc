@@ -35,6 +35,9 @@ LearnedPolicy LearnedPolicy::load(const std::string& path) {
   if (lp.policy.meta.is_object() && lp.policy.meta.contains("steer"))
     lp.steer = SteerConfig::from_config(
         ConfigNode::parse(lp.policy.meta.dump(), path + ": meta").at("steer"));
+  if (lp.policy.meta.is_object() && lp.policy.meta.contains("gate"))
+    lp.gate = ResidualGate::from_config(
+        ConfigNode::parse(lp.policy.meta.dump(), path + ": meta").at("gate"));
   return lp;
 }
 
@@ -58,7 +61,11 @@ Residual make_residual(const ResidualSpec& spec) {
       if (w->calls % repeat == 0)
         w->held =
             expand_action(spec.actor->mean(learner_state(o, spec.heading ? &w->heading : nullptr)));
-      du += w->held;
+      du += spec.gate.enabled()
+                ? JointVector(spec.gate.factor(ResidualGate::deviation(
+                                  state_vector(StateSet::kFull, o), spec.actor->scaler())) *
+                              w->held)
+                : w->held;
     }
     ++w->calls;
     return du;
@@ -66,7 +73,7 @@ Residual make_residual(const ResidualSpec& spec) {
 }
 
 ResidualFactory LearnedPolicy::residuals() const {
-  const ResidualSpec spec{actor, action_repeat, state_heading, heading_method, steer};
+  const ResidualSpec spec{actor, action_repeat, state_heading, heading_method, steer, gate};
   if (!spec.any()) return {};
   return [spec] { return make_residual(spec); };
 }

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "jobs/policy_jobs.h"
+#include "learn/residual_gate.h"
 #include "learn/rl_policy.h"
 #include "learn/steering.h"
 
@@ -20,13 +21,15 @@ struct ResidualSpec {
   bool heading = false;  // it reads the heading feature
   HeadingMethod heading_method = HeadingMethod::kRate;  // the heading's measure (feature, steering)
   SteerConfig steer;  // the heading held through the hip yaws (learn/steering.h; off: none)
+  ResidualGate gate;  // the actor's share faded out far from the initial gait's tilt (off: none)
   bool any() const { return actor || steer.enabled(); }
 };
 
 // a walk's residual: the actor's mean over the learner's state (with the heading feature: the
 // heading turned since the walk's first step, measured by heading_method), held for `repeat`
 // control steps,
-// expanded to the joints (§5.4.1), plus the steering's hip yaws. One per standing start
+// expanded to the joints (§5.4.1) and scaled at every control step by the gate's factor, plus the
+// steering's hip yaws. One per standing start
 // (ResidualFactory): its heading and hold start with its first call.
 Residual make_residual(const ResidualSpec& spec);
 
@@ -37,6 +40,7 @@ struct LearnedPolicy {
   bool state_heading = false;  // the actor reads the heading feature (the file's state_heading)
   HeadingMethod heading_method = HeadingMethod::kRate;  // state.heading_estimate (none: rate)
   SteerConfig steer;  // the steering it walks with (meta "steer", initial policies too)
+  ResidualGate gate;  // the gate its actor learned behind (meta "gate"; none: off)
   // the estimator it learned with ({"file", "config"}; null: a file from before it was kept)
   nlohmann::json estimator;
 

@@ -12,6 +12,7 @@ add_library(bipedlab_learning STATIC
   mlp.cc
   mlp_kernel.cc
   mlp_train.cc
+  residual_gate.cc
   reward.cc
   rl_learner.cc
   rl_policy.cc

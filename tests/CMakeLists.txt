@@ -33,7 +33,7 @@ bipedlab_test(test_core
 bipedlab_test(test_learning
   SOURCES learn/test_mlp.cc learn/test_inverse_policy.cc learn/test_rl.cc learn/test_step_size.cc
           learn/test_reward.cc learn/test_fall_risk.cc learn/test_steering.cc learn/test_td3.cc
-          learn/test_mirror.cc learn/test_mlp_kernel.cc
+          learn/test_mirror.cc learn/test_mlp_kernel.cc learn/test_residual_gate.cc
   LIBS bipedlab_learning LABELS unit)
 
 # the layering check must reject a forbidden include (a check that cannot fail is no check)

@@ -116,7 +116,7 @@ TEST(ActorResidual, ReadsTheHeadingItTracksFromTheWalksFirstStepAndHoldsItForRep
   o.gravity = Eigen::Vector3d(0, 0, -9.81);
   o.ang_vel = Eigen::Vector3d(0, 0, 0.2);  // turning left at 0.2 rad/s
   const int repeat = 10;
-  const Residual r = make_residual({actor, repeat, true, HeadingMethod::kRate, {}});
+  const Residual r = make_residual({actor, repeat, true, HeadingMethod::kRate, {}, {}});
   for (int k = 0; k < 100; ++k) {
     const JointVector got = r(o);
     // the mean was last taken at call j, after j steps of turning (ψ = 0 at the first call's
@@ -131,7 +131,7 @@ TEST(ActorResidual, ReadsTheHeadingItTracksFromTheWalksFirstStepAndHoldsItForRep
     }
   }
   // a fresh residual (the next walk) starts from its own first step
-  const Residual next = make_residual({actor, repeat, true, HeadingMethod::kRate, {}});
+  const Residual next = make_residual({actor, repeat, true, HeadingMethod::kRate, {}, {}});
   const HeadingTracker h0;
   EXPECT_LT((next(o) - expand_action(a.mean(learner_state(o, &h0)))).norm(), 1e-12);
   EXPECT_EQ(next(o), expand_action(a.mean(learner_state(o, &h0))));  // held
@@ -190,5 +190,72 @@ TEST(LearnedPolicyFile, CarriesItsHeadingMeasureAndItsSteeringAndRefusesAnUnknow
     } catch (const ConfigError& e) {
       EXPECT_NE(std::string(e.what()).find(where), std::string::npos) << e.what();
     }
+  }
+}
+
+TEST(ActorResidual, TheGateFadesTheActorsShareAsTheTiltLeavesTheCheckWalksRange) {
+  // a linear actor whose mean is its bias alone, on a scaler whose gravity spread is 1 m/s²:
+  // gravity's x off the mean by s gives the deviation s/√6 (learn/residual_gate.h)
+  const int n = learner_state_dim(false);
+  Standardizer sc = Standardizer::identity(n);
+  sc.mean[2] = -9.81;
+  GaussianActor a(n, 0, Eigen::VectorXd::Constant(8, -0.1), Eigen::VectorXd::Constant(8, 0.1),
+                  Eigen::VectorXd::Constant(8, 0.01), sc);
+  a.init(1, 0.0, Eigen::VectorXd::Constant(8, 0.05));
+  const auto actor = std::make_shared<const GaussianActor>(a);
+  ResidualGate gate;
+  gate.from = 1.0;
+  gate.to = 2.0;
+  const JointVector full = expand_action(Eigen::VectorXd::Constant(8, 0.05));
+  ASSERT_GT(full.cwiseAbs().maxCoeff(), 0.04);
+  Observation o;
+  for (const auto& [x, share] : {std::pair<double, double>{0.0, 1.0},
+                                 {std::sqrt(6.0) * 1.5, 0.5},
+                                 {std::sqrt(6.0) * 1.8, 0.2},
+                                 {std::sqrt(6.0) * 2.5, 0.0}}) {
+    o.gravity = Eigen::Vector3d(x, 0, -9.81);
+    const Residual r = make_residual({actor, 1, false, HeadingMethod::kRate, {}, gate});
+    EXPECT_LT((r(o) - share * full).norm(), 1e-9) << "gravity x " << x;
+    // without the gate: the actor's mean, whatever the tilt
+    const Residual open = make_residual({actor, 1, false, HeadingMethod::kRate, {}, {}});
+    EXPECT_LT((open(o) - full).norm(), 1e-12);
+  }
+  // the factor is read at every control step, the actor's mean held for `repeat` of them
+  const Residual held = make_residual({actor, 10, false, HeadingMethod::kRate, {}, gate});
+  o.gravity = Eigen::Vector3d(0, 0, -9.81);
+  EXPECT_LT((held(o) - full).norm(), 1e-12);
+  o.gravity = Eigen::Vector3d(std::sqrt(6.0) * 3, 0, -9.81);
+  EXPECT_EQ(held(o), JointVector::Zero());
+}
+
+TEST(LearnedPolicyFile, CarriesTheGateItsActorLearnedBehindAndRefusesAnImpossibleOne) {
+  InversePolicy p;
+  p.state = StateSet::kReduced;
+  p.net = Mlp({21, 4, 18});
+  p.net.init(1);
+  p.input = Standardizer::identity(21);
+  p.output = Standardizer::identity(18);
+  const int n = learner_state_dim(false);
+  GaussianActor a(n, 0, Eigen::VectorXd::Constant(8, -0.1), Eigen::VectorXd::Constant(8, 0.1),
+                  Eigen::VectorXd::Constant(8, 0.01), Standardizer::identity(n));
+  a.init(1, 0.0);
+  p.actor = {{"actor", a.to_json()}, {"state", {{"dim", n}}}};
+  const std::string dir = ::testing::TempDir();
+  p.meta = {{"gate", {{"from", 1.5}, {"to", 3}}}};
+  p.save(dir + "/gated.json");
+  const LearnedPolicy gated = LearnedPolicy::load(dir + "/gated.json");
+  EXPECT_EQ(gated.gate.from, 1.5);
+  EXPECT_EQ(gated.gate.to, 3.0);
+  p.meta = nlohmann::json::object();  // the files of the rounds before: no gate
+  p.save(dir + "/open.json");
+  EXPECT_FALSE(LearnedPolicy::load(dir + "/open.json").gate.enabled());
+  p.meta = {{"gate", {{"from", 3}, {"to", 1.5}}}};
+  p.save(dir + "/bad-gate.json");
+  try {
+    LearnedPolicy::load(dir + "/bad-gate.json");
+    ADD_FAILURE() << "a gate closing before it opens was taken";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("gate.to"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("bad-gate.json"), std::string::npos) << e.what();
   }
 }

@@ -218,7 +218,7 @@ TEST_F(IpSim, TheSteeringHoldsTheHeadingTheIntegratedAttitudeMeasures) {
   auto with = [&](const SteerConfig& c) -> ResidualFactory {
     return [&turning, c] {
       return Residual(
-          [turning, r = make_residual({nullptr, 1, false, HeadingMethod::kAttitude, c})](
+          [turning, r = make_residual({nullptr, 1, false, HeadingMethod::kAttitude, c, {}})](
               const Observation& o) -> JointVector { return turning + r(o); });
     };
   };
@@ -974,6 +974,44 @@ TEST(Experiment, PushesOnARobotWithoutResetsAreRefusedBeforeTheFirstEpisodeWalks
   EXPECT_TRUE(r.episodes.empty());
 }
 
+TEST(Experiment, AGateClosedEverywhereLeavesTheLearningsWalksToTheInitialPolicy) {
+  // learn.gate closed at every tilt (from 0, to 1e-9): whatever the actor draws, the robot walks
+  // the fitted policy alone, so two runs exploring with different noise walk the same episodes;
+  // with the gate open they do not. The policy file carries the gate.
+  auto run = [](double sigma_deg, bool gated) {
+    const ExperimentConfig cfg = ExperimentConfig::parse(
+        std::string(R"({"seed": 4, "record": {"cycles": 2, "runs": 1},
+                        "fit": {"augment": 0, "mse": 3}, "check_s": 3,
+                        "learn": {"minutes": 0.15, "episode_s": 3, "action_repeat": 10,
+                                  "actor_inputs": ["qdot"], "test_every": 0, "sigma_deg": )") +
+            std::to_string(sigma_deg) + (gated ? R"(, "gate": {"from": 0, "to": 1e-9})" : "") +
+            R"(, "learner": {"cap": 5, "ramp": 1, "actor_hidden": 0, "critic_hidden": 40,
+                             "actor_warmup": 0}},
+               "eval": {"short_s": 1, "long_s": 1}})",
+        "gated.json");
+    Sim s(cfg.seed);
+    const RobotDescription robot = s.robot->robot();
+    const Gait gait = Gait::load(Gait::default_path(), robot);
+    ExperimentResult r = run_experiment(*s.link, robot, gait, cfg, ExperimentHooks{});
+    EXPECT_TRUE(r.ok) << r.error;
+    EXPECT_GE(r.episodes.size(), 2u);
+    return r;
+  };
+  const ExperimentResult a = run(1.0, true), b = run(3.0, true), open = run(3.0, false);
+  ASSERT_EQ(a.episodes.size(), b.episodes.size());
+  for (std::size_t i = 0; i < a.episodes.size(); ++i) {
+    EXPECT_EQ(a.episodes[i].speed_cm_s, b.episodes[i].speed_cm_s) << "episode " << i;
+    EXPECT_EQ(a.episodes[i].steps, b.episodes[i].steps) << "episode " << i;
+  }
+  ASSERT_FALSE(open.episodes.empty());
+  EXPECT_NE(open.episodes[0].speed_cm_s, b.episodes[0].speed_cm_s);
+  const std::string path = ::testing::TempDir() + "/gated-policy.json";
+  a.policy.save(path);
+  const LearnedPolicy lp = LearnedPolicy::load(path);
+  EXPECT_EQ(lp.gate.from, 0.0);
+  EXPECT_EQ(lp.gate.to, 1e-9);
+}
+
 TEST(Experiment, RealTimeModeOptimisesInItsOwnThreadBesideTheControlLoop) {
   // a real-time embedded robot (100 Hz on its own clock): the learner's optimisation thread
   // performs the replay steps while the control loop only registers samples (Algorithm 1); the
@@ -1063,6 +1101,15 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   refused(R"({"learn": {"test_every": 1, "learner": {"actor_hidden": 10},
                         "retest": {"finalists": 2, "scales": [0.5]}}})",
           "a scaled residual needs a linear actor");
+  refused(R"({"learn": {"gate": {"from": 2, "to": 1}}})", "learn.gate.to: must be greater");
+  refused(R"({"learn": {"gate": {"to": -1}}})", "learn.gate.to");
+  {
+    const ExperimentConfig g =
+        ExperimentConfig::parse(R"({"learn": {"gate": {"from": 1, "to": 2}}})", "exp.json");
+    EXPECT_EQ(g.gate.to, 2.0);
+    EXPECT_EQ(g.to_json()["learn"]["gate"]["from"], 1.0);  // stored with the run
+    EXPECT_FALSE(ExperimentConfig().to_json()["learn"].contains("gate"));
+  }
   refused(R"({"check_runs": 0})", "check_runs");
   refused(R"({"check_fits": 21})", "check_fits");
   refused(R"({"check_min_speed_cm_s": -1})", "check_min_speed_cm_s");

@@ -1,0 +1,53 @@
+#include "learn/residual_gate.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace bipedlab {
+
+namespace {
+constexpr int kTiltRate[6] = {0, 1, 2, 6, 7, 8};  // gravity, angular velocity (the full state)
+}  // namespace
+
+const ConfigSection<ResidualGate>& ResidualGate::schema() {
+  using T = ConfigSection<ResidualGate>;
+  static const T t =
+      T().number(
+             "from", [](auto& c) -> auto& { return c.from; }, 0.0, 100.0,
+             "the tilt and rate deviation (RMS of the standardised features) up to which the "
+             "residual acts in full")
+          .number(
+              "to", [](auto& c) -> auto& { return c.to; }, 0.0, 100.0,
+              "the deviation from which the residual is off (0: no gate)");
+  return t;
+}
+
+ResidualGate ResidualGate::from_config(const ConfigNode& n) {
+  ResidualGate g;
+  schema().read(n, g);
+  if (g.enabled() && g.to <= g.from)
+    n.at("to").fail("must be greater than 'from' (" + std::to_string(g.from) + ")");
+  return g;
+}
+
+nlohmann::json ResidualGate::to_json() const {
+  nlohmann::json j = nlohmann::json::object();
+  schema().write(*this, j);
+  return j;
+}
+
+double ResidualGate::deviation(const Eigen::VectorXd& x, const Standardizer& scaler) {
+  double sum = 0.0;
+  for (int i : kTiltRate) {
+    const double z = (x[i] - scaler.mean[i]) / scaler.scale[i];
+    sum += z * z;
+  }
+  return std::sqrt(sum / 6.0);
+}
+
+double ResidualGate::factor(double d) const {
+  if (!enabled()) return 1.0;
+  return std::clamp((to - d) / (to - from), 0.0, 1.0);
+}
+
+}  // namespace bipedlab
