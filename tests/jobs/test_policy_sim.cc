@@ -1352,6 +1352,10 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   ExperimentConfig r4 = r3;
   r4.randomize.tests = true;
   EXPECT_EQ(archived("td3-r4.json").to_json().dump(), r4.to_json().dump());
+  ExperimentConfig r5 = r4;
+  r5.gate.from = 1.0;
+  r5.gate.to = 2.0;
+  EXPECT_EQ(archived("td3-r5.json").to_json().dump(), r5.to_json().dump());
   // T7 is the shipped default.json since the sixteenth round
   EXPECT_EQ(
       ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/default.json")
