@@ -181,9 +181,9 @@ class ExperimentRun {
     return {std::move(actor),    cfg_.action_repeat, cfg_.state_heading,
             cfg_.heading_method, cfg_.steer,         cfg_.gate};
   }
-  // the gate's factor on the residual at observation o (learn/residual_gate.h)
-  double gate_factor(const Observation& o, const Standardizer& scaler) const {
-    return cfg_.gate.factor(ResidualGate::deviation(state_vector(StateSet::kFull, o), scaler));
+  // the gate's deviation at observation o (learn/residual_gate.h)
+  static double gate_deviation(const Observation& o, const Standardizer& scaler) {
+    return ResidualGate::deviation(state_vector(StateSet::kFull, o), scaler);
   }
 
   ControlLink& link_;
@@ -700,6 +700,7 @@ std::string ExperimentRun::run_episode(EpisodeRecord& er) {
   HeadingHold steer(cfg_.steer);
   // the gate's envelope: the state scaler, fitted on the check walk (a resumed run's, restored)
   const Standardizer scaler = cfg_.gate.enabled() ? learner.actor().scaler() : Standardizer{};
+  GateTracker gate(cfg_.gate);
   for (long long k = 0; k < episode_steps_ && learned_s_ < learn_end_ && !er.fell;) {
     if (stopped()) return kStopped;
     const Learner::Action a = learner.act(x);  // Alg. 2 line 7
@@ -708,7 +709,9 @@ std::string ExperimentRun::run_episode(EpisodeRecord& er) {
     double r_step = 0.0;
     int n = 0;
     for (; n < repeat && k < episode_steps_ && learned_s_ < learn_end_; ++n, ++k) {
-      const JointVector du_g = cfg_.gate.enabled() ? JointVector(gate_factor(o, scaler) * du) : du;
+      const double g =
+          cfg_.gate.enabled() ? gate.step(gate_deviation(o, scaler), kControlPeriod) : 1.0;
+      const JointVector du_g = cfg_.gate.enabled() ? JointVector(g * du) : du;
       const JointVector du_k =
           cfg_.steer.enabled()
               ? JointVector(du_g + steer.step(o, v_f.heading.heading, kControlPeriod))

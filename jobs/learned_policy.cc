@@ -47,10 +47,12 @@ Residual make_residual(const ResidualSpec& spec) {
     JointVector held = JointVector::Zero();
     HeadingTracker heading;
     HeadingHold steer;
+    GateTracker gate;
   };
   auto w = std::make_shared<Walk>();
   w->heading.method = spec.heading_method;
   w->steer = HeadingHold(spec.steer);
+  w->gate = GateTracker(spec.gate);
   const int repeat = std::max(1, spec.repeat);
   return [spec, w, repeat](const Observation& o) -> JointVector {
     // as the learning's SpeedFilter tracks it: ψ = 0 at the standing start's frame, then each
@@ -62,8 +64,9 @@ Residual make_residual(const ResidualSpec& spec) {
         w->held =
             expand_action(spec.actor->mean(learner_state(o, spec.heading ? &w->heading : nullptr)));
       du += spec.gate.enabled()
-                ? JointVector(spec.gate.factor(ResidualGate::deviation(
-                                  state_vector(StateSet::kFull, o), spec.actor->scaler())) *
+                ? JointVector(w->gate.step(ResidualGate::deviation(state_vector(StateSet::kFull, o),
+                                                                   spec.actor->scaler()),
+                                           kControlPeriod) *
                               w->held)
                 : w->held;
     }

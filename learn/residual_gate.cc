@@ -18,7 +18,13 @@ const ConfigSection<ResidualGate>& ResidualGate::schema() {
              "residual acts in full")
           .number(
               "to", [](auto& c) -> auto& { return c.to; }, 0.0, 100.0,
-              "the deviation from which the residual is off (0: no gate)");
+              "the deviation from which the residual is off (0: no gate)")
+          .number(
+              "hold_s", [](auto& c) -> auto& { return c.hold_s; }, 0.0, 60.0,
+              "after a deviation of 'to' the residual stays off this long (0: no trip)")
+          .number(
+              "ramp_s", [](auto& c) -> auto& { return c.ramp_s; }, 0.0, 60.0,
+              "after the hold, the residual's way back to full");
   return t;
 }
 
@@ -48,6 +54,15 @@ double ResidualGate::deviation(const Eigen::VectorXd& x, const Standardizer& sca
 double ResidualGate::factor(double d) const {
   if (!enabled()) return 1.0;
   return std::clamp((to - d) / (to - from), 0.0, 1.0);
+}
+
+double GateTracker::step(double d, double dt) {
+  since_trip_ += dt;
+  if (g_.hold_s <= 0.0) return g_.factor(d);
+  if (d >= g_.to) since_trip_ = 0.0;
+  const double back =
+      g_.ramp_s > 0.0 ? (since_trip_ - g_.hold_s) / g_.ramp_s : (since_trip_ >= g_.hold_s ? 1 : 0);
+  return std::min(g_.factor(d), std::clamp(back, 0.0, 1.0));
 }
 
 }  // namespace bipedlab

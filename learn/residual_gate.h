@@ -19,6 +19,9 @@ struct ResidualGate {
   // the RMS standardised deviation d of the six tilt and rate features: at most `from` the
   // residual acts in full, from `to` on not at all, linearly between; to 0: off
   double from = 1.0, to = 0.0;
+  // a deviation of `to` or more trips the gate: the residual stays off for hold_s, then comes
+  // back linearly over ramp_s (hold_s 0: no trip, the fade alone)
+  double hold_s = 0.0, ramp_s = 0.5;
   bool enabled() const { return to > 0.0; }
 
   // d over the full state x (gravity 0-2, angular velocity 6-8 of the 47 features), standardised
@@ -27,10 +30,23 @@ struct ResidualGate {
   // the residual's factor in [0, 1] at deviation d (1 when off)
   double factor(double d) const;
 
-  // {"from", "to"}; to ≤ from or out of range throws ConfigError naming the key
+  // {"from", "to", "hold_s", "ramp_s"}; to ≤ from or out of range throws ConfigError naming
+  // the key
   static ResidualGate from_config(const ConfigNode& n);
   nlohmann::json to_json() const;
   static const ConfigSection<ResidualGate>& schema();
+};
+
+// one walk's gate, from its standing start: the fade, and the time since it last tripped
+class GateTracker {
+ public:
+  explicit GateTracker(const ResidualGate& g = {}) : g_(g) {}
+  // the residual's factor at a control step of dt seconds with deviation d
+  double step(double d, double dt);
+
+ private:
+  ResidualGate g_;
+  double since_trip_ = 1e300;  // s (never tripped)
 };
 
 }  // namespace bipedlab

@@ -226,6 +226,15 @@ TEST(ActorResidual, TheGateFadesTheActorsShareAsTheTiltLeavesTheCheckWalksRange)
   EXPECT_LT((held(o) - full).norm(), 1e-12);
   o.gravity = Eigen::Vector3d(std::sqrt(6.0) * 3, 0, -9.81);
   EXPECT_EQ(held(o), JointVector::Zero());
+  // with a hold, a push trips it: the residual stays off after the robot is upright again, and
+  // the next walk's residual starts untripped
+  gate.hold_s = 0.5;
+  const Residual tripped = make_residual({actor, 1, false, HeadingMethod::kRate, {}, gate});
+  EXPECT_EQ(tripped(o), JointVector::Zero());
+  o.gravity = Eigen::Vector3d(0, 0, -9.81);
+  EXPECT_EQ(tripped(o), JointVector::Zero());
+  EXPECT_LT((make_residual({actor, 1, false, HeadingMethod::kRate, {}, gate})(o) - full).norm(),
+            1e-12);
 }
 
 TEST(LearnedPolicyFile, CarriesTheGateItsActorLearnedBehindAndRefusesAnImpossibleOne) {

@@ -1103,6 +1103,8 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
           "a scaled residual needs a linear actor");
   refused(R"({"learn": {"gate": {"from": 2, "to": 1}}})", "learn.gate.to: must be greater");
   refused(R"({"learn": {"gate": {"to": -1}}})", "learn.gate.to");
+  refused(R"({"learn": {"gate": {"to": 2, "hold_s": -1}}})", "learn.gate.hold_s");
+  refused(R"({"learn": {"gate": {"to": 2, "ramp_s": "slow"}}})", "learn.gate.ramp_s");
   {
     const ExperimentConfig g =
         ExperimentConfig::parse(R"({"learn": {"gate": {"from": 1, "to": 2}}})", "exp.json");

@@ -87,3 +87,33 @@ TEST(ResidualGate, ConfigRoundTripsAndRefusesImpossibleBoundsNamingTheKey) {
     }
   }
 }
+
+TEST(ResidualGate, ATripKeepsTheResidualOffForItsHoldThenBringsItBackOverItsRamp) {
+  ResidualGate g;
+  g.from = 2.9;
+  g.to = 3.0;
+  g.hold_s = 1.0;
+  g.ramp_s = 0.5;
+  GateTracker t(g);
+  const double dt = 0.01;
+  EXPECT_EQ(t.step(1.0, dt), 1.0);  // within the range: in full
+  EXPECT_EQ(t.step(3.5, dt), 0.0);  // a push: tripped
+  // back within the range at once, the residual stays off for the hold...
+  for (int k = 1; k < 100; ++k) ASSERT_EQ(t.step(1.0, dt), 0.0) << "step " << k;
+  // ...then comes back over the ramp: half way after a quarter second, in full after half a second
+  for (int k = 0; k < 25; ++k) t.step(1.0, dt);
+  EXPECT_NEAR(t.step(1.0, dt), 0.5, 1e-9);
+  for (int k = 0; k < 25; ++k) t.step(1.0, dt);
+  EXPECT_EQ(t.step(1.0, dt), 1.0);
+  // a second trip during the ramp starts the hold again; the fade still holds where it bites
+  for (int k = 0; k < 110; ++k) t.step(k == 0 ? 3.0 : 1.0, dt);
+  EXPECT_NEAR(t.step(1.0, dt), 0.2, 1e-9);
+  for (int k = 0; k < 100; ++k) t.step(1.0, dt);
+  EXPECT_NEAR(t.step(2.95, dt), 0.5, 1e-9);
+  // without a hold the tracker is the fade alone, step after step
+  ResidualGate fade;
+  fade.from = 1.0;
+  fade.to = 2.0;
+  GateTracker f(fade);
+  for (double d : {0.5, 3.0, 1.5, 1.0, 2.5, 1.25}) EXPECT_EQ(f.step(d, dt), fade.factor(d)) << d;
+}
