@@ -20,6 +20,25 @@ TestRecord test(int episode, double score, bool fell) {
   return t;
 }
 
+// an inverse-prediction policy of the reduced state, small and seeded (a file's policy part)
+InversePolicy small_policy() {
+  InversePolicy p;
+  p.state = StateSet::kReduced;
+  p.net = Mlp({21, 4, 18});
+  p.net.init(1);
+  p.input = Standardizer::identity(21);
+  p.output = Standardizer::identity(18);
+  return p;
+}
+
+// a linear actor of n inputs whose mean is 0 everywhere
+GaussianActor zero_actor(int n) {
+  GaussianActor a(n, 0, Eigen::VectorXd::Constant(8, -0.1), Eigen::VectorXd::Constant(8, 0.1),
+                  Eigen::VectorXd::Constant(8, 0.01), Standardizer::identity(n));
+  a.init(1, 0.0);
+  return a;
+}
+
 // the learning stage's fold: the first test is the best until a better one comes
 int selected(const std::vector<TestRecord>& tests) {
   bool have = false;
@@ -140,16 +159,9 @@ TEST(ActorResidual, ReadsTheHeadingItTracksFromTheWalksFirstStepAndHoldsItForRep
 TEST(LearnedPolicyFile, CarriesItsHeadingMeasureAndItsSteeringAndRefusesAnUnknownMeasure) {
   // a policy file as the experiment writes it: the actor's state says how its heading is
   // measured, meta.steer how the walk steers (the initial policy's file has meta.steer alone)
-  InversePolicy p;
-  p.state = StateSet::kReduced;
-  p.net = Mlp({21, 4, 18});
-  p.net.init(1);
-  p.input = Standardizer::identity(21);
-  p.output = Standardizer::identity(18);
+  InversePolicy p = small_policy();
   const int n = learner_state_dim(true);
-  GaussianActor a(n, 0, Eigen::VectorXd::Constant(8, -0.1), Eigen::VectorXd::Constant(8, 0.1),
-                  Eigen::VectorXd::Constant(8, 0.01), Standardizer::identity(n));
-  a.init(1, 0.0);
+  const GaussianActor a = zero_actor(n);
   const std::string dir = ::testing::TempDir();
   p.meta = {{"steer", {{"gain", 1.5}}}};
   p.save(dir + "/steer-initial.json");
@@ -238,16 +250,9 @@ TEST(ActorResidual, TheGateFadesTheActorsShareAsTheTiltLeavesTheCheckWalksRange)
 }
 
 TEST(LearnedPolicyFile, CarriesTheGateItsActorLearnedBehindAndRefusesAnImpossibleOne) {
-  InversePolicy p;
-  p.state = StateSet::kReduced;
-  p.net = Mlp({21, 4, 18});
-  p.net.init(1);
-  p.input = Standardizer::identity(21);
-  p.output = Standardizer::identity(18);
+  InversePolicy p = small_policy();
   const int n = learner_state_dim(false);
-  GaussianActor a(n, 0, Eigen::VectorXd::Constant(8, -0.1), Eigen::VectorXd::Constant(8, 0.1),
-                  Eigen::VectorXd::Constant(8, 0.01), Standardizer::identity(n));
-  a.init(1, 0.0);
+  const GaussianActor a = zero_actor(n);
   p.actor = {{"actor", a.to_json()}, {"state", {{"dim", n}}}};
   const std::string dir = ::testing::TempDir();
   p.meta = {{"gate", {{"from", 1.5}, {"to", 3}}}};
