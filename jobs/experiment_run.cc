@@ -181,10 +181,6 @@ class ExperimentRun {
     return {std::move(actor),    cfg_.action_repeat, cfg_.state_heading,
             cfg_.heading_method, cfg_.steer,         cfg_.gate};
   }
-  // the gate's deviation at observation o (learn/residual_gate.h)
-  static double gate_deviation(const Observation& o, const Standardizer& scaler) {
-    return ResidualGate::deviation(state_vector(StateSet::kFull, o), scaler);
-  }
 
   ControlLink& link_;
   const RobotDescription& robot_;
@@ -709,9 +705,10 @@ std::string ExperimentRun::run_episode(EpisodeRecord& er) {
     double r_step = 0.0;
     int n = 0;
     for (; n < repeat && k < episode_steps_ && learned_s_ < learn_end_; ++n, ++k) {
-      const double g =
-          cfg_.gate.enabled() ? gate.step(gate_deviation(o, scaler), kControlPeriod) : 1.0;
-      const JointVector du_g = cfg_.gate.enabled() ? JointVector(g * du) : du;
+      const JointVector du_g =
+          cfg_.gate.enabled()
+              ? JointVector(gate.step(ResidualGate::deviation(o, scaler), kControlPeriod) * du)
+              : du;
       const JointVector du_k =
           cfg_.steer.enabled()
               ? JointVector(du_g + steer.step(o, v_f.heading.heading, kControlPeriod))

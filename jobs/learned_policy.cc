@@ -64,8 +64,7 @@ Residual make_residual(const ResidualSpec& spec) {
         w->held =
             expand_action(spec.actor->mean(learner_state(o, spec.heading ? &w->heading : nullptr)));
       du += spec.gate.enabled()
-                ? JointVector(w->gate.step(ResidualGate::deviation(state_vector(StateSet::kFull, o),
-                                                                   spec.actor->scaler()),
+                ? JointVector(w->gate.step(ResidualGate::deviation(o, spec.actor->scaler()),
                                            kControlPeriod) *
                               w->held)
                 : w->held;

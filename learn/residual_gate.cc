@@ -51,6 +51,10 @@ double ResidualGate::deviation(const Eigen::VectorXd& x, const Standardizer& sca
   return std::sqrt(sum / 6.0);
 }
 
+double ResidualGate::deviation(const Observation& o, const Standardizer& scaler) {
+  return deviation(state_vector(StateSet::kFull, o), scaler);
+}
+
 double ResidualGate::factor(double d) const {
   if (!enabled()) return 1.0;
   return std::clamp((to - d) / (to - from), 0.0, 1.0);

@@ -11,6 +11,7 @@
 
 #include "core/config.h"
 #include "core/config_schema.h"
+#include "core/observation.h"
 #include "learn/mlp.h"
 
 namespace bipedlab {
@@ -27,6 +28,8 @@ struct ResidualGate {
   // d over the full state x (gravity 0-2, angular velocity 6-8 of the 47 features), standardised
   // by `scaler` (the learner's: the check walk's mean and spread)
   static double deviation(const Eigen::VectorXd& x, const Standardizer& scaler);
+  // the same of an observation's full state (core/observation.h)
+  static double deviation(const Observation& o, const Standardizer& scaler);
   // the residual's factor in [0, 1] at deviation d (1 when off)
   double factor(double d) const;
 
