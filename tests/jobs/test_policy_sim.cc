@@ -1358,6 +1358,16 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   r5.gate.from = 1.0;
   r5.gate.to = 2.0;
   EXPECT_EQ(archived("td3-r5.json").to_json().dump(), r5.to_json().dump());
+  ExperimentConfig r6 = r4;
+  r6.gate.from = 2.0;
+  r6.gate.to = 4.0;
+  EXPECT_EQ(archived("td3-r6.json").to_json().dump(), r6.to_json().dump());
+  ExperimentConfig b1 = r6;
+  b1.actor_inputs = {"qdot", "heading", "gravity", "ang_vel"};
+  EXPECT_EQ(archived("td3-b1.json").to_json().dump(), b1.to_json().dump());
+  ExperimentConfig b2 = b1;
+  b2.gate = ResidualGate{};
+  EXPECT_EQ(archived("td3-b2.json").to_json().dump(), b2.to_json().dump());
   // T7 is the shipped default.json since the sixteenth round
   EXPECT_EQ(
       ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/default.json")
