@@ -279,9 +279,11 @@ void PlotPanel::add_series(const QString& key, const QString& label, int page, i
   s.value = std::move(value);
   s.graph = p.plot->addGraph(r->axis(QCPAxis::atBottom), r->axis(QCPAxis::atLeft));
   s.graph->setName(label);
+  // one pixel wide: Qt's raster engine draws such lines (solid or dashed, unantialiased) on its
+  // fast path, any wider one through its polygon stroker — most of a replot at 1.2 px
   QPen pen(c);
   pen.setStyle(style);
-  pen.setWidthF(1.2);
+  pen.setWidthF(1.0);
   s.graph->setPen(pen);
   s.graph->removeFromLegend();
   s.legend = p.legends[static_cast<std::size_t>(rect)];

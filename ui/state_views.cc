@@ -8,8 +8,8 @@
 namespace bipedlab::ui {
 
 namespace {
-constexpr auto kStaleAfter = std::chrono::milliseconds(300);  // 30 missed frames
-constexpr auto kViewPeriod = std::chrono::milliseconds(33);   // the 3D view at ≤ 30 Hz
+constexpr auto kStaleAfter = std::chrono::milliseconds(300);    // 30 missed frames
+constexpr auto kViewPeriod = std::chrono::microseconds(33333);  // the 3D view at ≤ 30 Hz
 }  // namespace
 
 StateViews::StateViews(ServoTable* table, PlotPanel* plots, RobotView* view,
@@ -22,10 +22,12 @@ void StateViews::show_live(const std::vector<wire::StateFrame>& frames) {
   have_frame_ = true;
   plots_->append(frames);
   table_->show_frame(latest_);
-  // the 3D view at its own pace; the gait editor's preview keeps it for itself
+  // the 3D view at its own pace, on deadlines a period apart: paced by the time since its last
+  // frame, the 50 Hz tick drew it at every other tick (25 Hz); a view that fell behind by more
+  // than a period starts afresh. The gait editor's preview keeps the view for itself
   const auto now = std::chrono::steady_clock::now();
-  if (view_ && !editor_->preview() && now - last_view_ >= kViewPeriod) {
-    last_view_ = now;
+  if (view_ && !editor_->preview() && now >= next_view_) {
+    next_view_ = now - next_view_ > kViewPeriod ? now + kViewPeriod : next_view_ + kViewPeriod;
     view_->show_frame(latest_);
   }
 }

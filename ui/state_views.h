@@ -48,7 +48,7 @@ class StateViews {
   const GaitEditor* editor_;
   wire::StateFrame latest_;
   bool have_frame_ = false, stale_ = false;
-  std::chrono::steady_clock::time_point last_view_{};
+  std::chrono::steady_clock::time_point next_view_{};  // when the 3D view's next frame is due
 };
 
 }  // namespace bipedlab::ui
