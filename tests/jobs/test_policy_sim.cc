@@ -1368,6 +1368,7 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   ExperimentConfig b2 = b1;
   b2.gate = ResidualGate{};
   EXPECT_EQ(archived("td3-b2.json").to_json().dump(), b2.to_json().dump());
+  EXPECT_EQ(archived("td3-r7.json").to_json().dump(), b2.to_json().dump());  // R7 = B2
   // T7 is the shipped default.json since the sixteenth round
   EXPECT_EQ(
       ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/default.json")
