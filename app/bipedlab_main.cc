@@ -5,6 +5,7 @@
 
 #include "app/command_help.h"
 #include "app/fall_commands.h"
+#include "app/finalist_commands.h"
 #include "app/identify_commands.h"
 #include "app/policy_commands.h"
 #include "app/rec_commands.h"
@@ -221,6 +222,7 @@ int main(int argc, char** argv) {
     if (cmd == "fit-ip") return cmd_fit_ip(args);
     if (cmd == "walk") return cmd_walk(args);
     if (cmd == "evaluate") return cmd_evaluate(args);
+    if (cmd == "finalists") return cmd_finalists(args);
     if (cmd == "experiment") return cmd_experiment(args);
     if (cmd == "record") return cmd_record(args);
     if (cmd == "export") return cmd_export(args);

@@ -98,6 +98,12 @@ const std::vector<CommandHelp> kCommands = {
 )",
      "bipedlab --headless evaluate --policy out/run/policy_optimized.json --robots 10 --out "
      "out/eval"},
+    {"finalists",
+     R"(  finalists DIR       a finished run's re-tested finalists as policy files: DIR/finalists/
+                      policy_epN.json (the run's policy_optimized.json with finalist N's actor),
+                      to walk or evaluate the actors the selection passed over; --out OUTDIR
+)",
+     "bipedlab --headless finalists out/run --json"},
     {"experiment",
      R"(  experiment FILE --out DIR   the whole pipeline (thesis §5.2-5.5): record, fit, check, learn
                       (actor-critic with experience replay), evaluate 10 s and 60 s walks; writes

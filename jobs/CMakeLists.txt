@@ -19,6 +19,7 @@ add_library(bipedlab_jobs STATIC
   experiment_output.cc
   evaluate.cc
   experiment_store.cc
+  finalists.cc
   checkpoint_writer.cc
   learned_policy.cc
   open_robot.cc

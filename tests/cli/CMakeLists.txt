@@ -63,3 +63,8 @@ set_tests_properties(cli.operator_session PROPERTIES LABELS integration TIMEOUT 
 add_test(NAME cli.fall_bad_input
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fall_bad_input.sh $<TARGET_FILE:bipedlab>)
 set_tests_properties(cli.fall_bad_input PROPERTIES LABELS integration TIMEOUT 120)
+
+# finalists: a finished run's re-tested finalists as policy files (docs/learning.md, "Re-test")
+add_test(NAME cli.finalists
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/finalists_cli.sh $<TARGET_FILE:bipedlab> ${BIPEDLAB_RESOURCES})
+set_tests_properties(cli.finalists PROPERTIES LABELS integration TIMEOUT 300)

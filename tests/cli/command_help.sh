@@ -4,7 +4,7 @@
 BIN="$1"
 TMP=$(mktemp -d); trap 'rm -rf "$TMP"' EXIT
 . "$(dirname "$0")/expect.sh"
-commands="probe fit-ip walk evaluate experiment config-keys record export replay-estimator log-info identify-routine identify sweep falls getup"
+commands="probe fit-ip walk evaluate finalists experiment config-keys record export replay-estimator log-info identify-routine identify sweep falls getup"
 for c in $commands; do
   "$BIN" --headless "$c" --help >"$TMP/out" 2>"$TMP/err"; rc=$?
   if [ $rc -ne 0 ] || ! head -1 "$TMP/out" | grep -qF "usage: bipedlab --headless $c" ||
