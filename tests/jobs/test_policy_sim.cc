@@ -1369,6 +1369,10 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   b2.gate = ResidualGate{};
   EXPECT_EQ(archived("td3-b2.json").to_json().dump(), b2.to_json().dump());
   EXPECT_EQ(archived("td3-r7.json").to_json().dump(), b2.to_json().dump());  // R7 = B2
+  ExperimentConfig b3 = b2;
+  b3.retest_runs = 6;
+  b3.retest_s = 30.0;
+  EXPECT_EQ(archived("td3-b3.json").to_json().dump(), b3.to_json().dump());
   // T7 is the shipped default.json since the sixteenth round
   EXPECT_EQ(
       ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/default.json")
