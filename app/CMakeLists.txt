@@ -11,7 +11,7 @@ bipedlab_warnings(bipedlab-resident)
 
 # bipedlab: the desktop application (ui/, Qt5) and its headless jobs (no display needed); the
 # headless commands' plots are ui/'s Qt renderer, handed to the jobs as a PlotWriter
-add_executable(bipedlab bipedlab_main.cc command_help.cc policy_commands.cc finalist_commands.cc rec_commands.cc
-               identify_commands.cc fall_commands.cc fall_trials.cc)
+add_executable(bipedlab bipedlab_main.cc command_help.cc policy_commands.cc finalist_commands.cc
+               rec_commands.cc identify_commands.cc fall_commands.cc fall_trials.cc)
 target_link_libraries(bipedlab PRIVATE bipedlab_jobs bipedlab_ui bipedlab_sweep)
 bipedlab_warnings(bipedlab)

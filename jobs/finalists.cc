@@ -27,14 +27,17 @@ nlohmann::json newest_state(const std::string& dir) {
   return nlohmann::json::parse(ck->state);
 }
 
-// report.json's re-test entries by episode (none without a report)
+// report.json's re-test of the finalist tested after `episode`, as it was tested (not the
+// initial policy's entry, nor one of learn.retest.scales' scaled copies); null without one
 nlohmann::json retest_of(const std::string& dir, int episode) {
   std::ifstream in(dir + "/report.json");
   if (!in) return nullptr;
   const nlohmann::json report = nlohmann::json::parse(in, nullptr, false);
   if (report.is_discarded() || !report.contains("retest")) return nullptr;
   for (const auto& r : report["retest"])
-    if (!r.value("initial", false) && r.value("episode", -2) == episode) return r;
+    if (!r.value("initial", false) && r.value("scale", 1.0) == 1.0 &&
+        r.value("episode", -2) == episode)
+      return r;
   return nullptr;
 }
 
