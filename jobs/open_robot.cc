@@ -28,7 +28,8 @@ RobotHandle start_robot(const RobotSpec& spec) {
     return h;
   }
   h.embedded = std::make_unique<EmbeddedRobot>(h.client.key, spec.lockstep, spec.seed, 0,
-                                               spec.estimator, spec.sim_overlay);
+                                               spec.estimator, spec.sim_overlay,
+                                               spec.estimator_json);
   h.client.port = h.embedded->port();
   h.source = std::string("embedded sim (") + (spec.lockstep ? "lockstep" : "real time") +
              ", seed " + std::to_string(spec.seed) + ")";

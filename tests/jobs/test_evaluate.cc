@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <memory>
 
+#include "core/config.h"
+#include "core/estimator.h"
 #include "jobs/embedded_robot.h"
 #include "jobs/evaluate.h"
 #include "jobs/open_robot.h"
@@ -164,4 +166,17 @@ TEST(Evaluate, TheSpeedUntilTheFirstFallCountsOnlyTheWalkBeforeIt) {
     if (x["falls"] == 0) {
       EXPECT_EQ(x["speed_until_fall_cm_s"], x["speed_cm_s"]);
     }
+}
+
+TEST(Evaluate, ARobotWalksWithThePolicysOwnEstimatorConfigEvenWhenItsFileIsGone) {
+  // a policy carries its estimator's config beside the file it was read from: the robot a walk
+  // or an evaluation opens takes the config, so a policy moved to another machine (or whose file
+  // changed since) walks with the estimator it learned with
+  RobotSpec spec;
+  spec.key = private_key();
+  spec.estimator = "/nonexistent/estimator.json";
+  spec.estimator_json = ConfigNode::load_file(EstimatorConfig::default_path()).json();
+  EXPECT_NO_THROW(open_robot(spec));
+  spec.estimator_json = nullptr;  // the file alone: it is not there
+  EXPECT_THROW(open_robot(spec), ConfigError);
 }
