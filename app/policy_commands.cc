@@ -102,7 +102,6 @@ RobotSession::RobotSession(const Args& args, std::uint64_t seed, bool truth,
       gait(Gait::load(args.str("gait", Gait::default_path()), robot)) {
   if (args.has("connect") && args.flag("realtime"))
     throw UsageError("--realtime: only for the embedded robot (a resident keeps its own time)");
-  RobotSpec spec;
   spec.connect = args.str("connect", "");
   spec.key = load_key_arg(args);
   spec.tls = tls_arg(args);
@@ -507,6 +506,10 @@ int cmd_experiment(const Args& args) {
     cfg = ExperimentConfig::load(args.positional()[1]);  // ConfigError: exit 2
     config_file = ConfigNode::load_file(args.positional()[1]).json();
   }
+  if (cfg.tests_beside && args.has("connect"))
+    throw UsageError(
+        "learn.tests_beside: the tests walk a simulated twin of the robot, and a resident "
+        "(--connect) has none: leave the key false on a real robot");
   if (args.has("seed")) {
     cfg.seed = std::uint64_t(args.integer("seed", 1, 0, 1LL << 62));
     cfg.record.seed = cfg.fit.train.seed = cfg.learner.seed = cfg.seed;
@@ -565,6 +568,7 @@ int cmd_experiment(const Args& args) {
   };
   hooks.checkpoint_every_s = checkpoint_every;
   if (resuming && !rp.from_start) hooks.resume = &rp.checkpoint;
+  hooks.twin = [&s] { return open_twin(s.spec); };  // learn.tests_beside
   ExperimentResult r = run_experiment(*s.link, s.robot, s.gait, cfg, hooks);
   if (!s.finish_recording()) return 1;
   nlohmann::json report = r.report;

@@ -11,6 +11,7 @@
 #include "core/robot.h"
 #include "jobs/control_link.h"
 #include "jobs/learned_policy.h"
+#include "jobs/open_robot.h"
 #include "jobs/operated_link.h"
 #include "rec/session_recorder.h"
 
@@ -43,6 +44,7 @@ struct RobotSession {
   bool finish_recording();
   RobotDescription robot;
   Gait gait;
+  RobotSpec spec;  // what was opened (an experiment's twin, learn.tests_beside, is its like)
   std::unique_ptr<EmbeddedRobot> embedded;
   std::unique_ptr<rec::SessionRecorder> recorder;  // declared before the link that uses it
   std::unique_ptr<ControlLink> link;

@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <functional>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -134,6 +135,10 @@ struct ExperimentHooks {
   // calibration runs again, record, fit and check are skipped, learning goes on after
   // resume->episode, and the report counts the whole run
   const ExperimentCheckpoint* resume = nullptr;
+  // learn.tests_beside: opens the twin the tests and re-tests walk on, a second simulated robot
+  // like the link's (jobs/open_robot.h open_twin); throws when it cannot. Unset: a config with
+  // learn.tests_beside is refused, naming the key
+  std::function<std::shared_ptr<ControlLink>()> twin;
 };
 
 ExperimentResult run_experiment(ControlLink& link, const RobotDescription& robot, const Gait& gait,

@@ -89,7 +89,8 @@ const Section& learn_keys() {
       Section()
           .number(
               "minutes", [](auto& c) -> auto& { return c.learn_minutes; }, 0, 1e4,
-              "walking time of the learning stage, tests and re-tests included")
+              "walking time of the learning stage, tests and re-tests included (unless "
+              "tests_beside)")
           .number(
               "episode_s", [](auto& c) -> auto& { return c.episode_s; }, 0.5, 3600,
               "an episode's length (it ends sooner at a fall)")
@@ -134,7 +135,10 @@ const Section& learn_keys() {
               "the heading turned since the walk started joins the learner's state")
           .integer(
               "average_episodes", [](auto& c) -> auto& { return c.average_episodes; }, 0, 100000,
-              "the tests walk the Polyak average of this many episode ends (0: off)");
+              "the tests walk the Polyak average of this many episode ends (0: off)")
+          .boolean(
+              "tests_beside", [](auto& c) -> auto& { return c.tests_beside; },
+              "the tests and re-tests walk a twin robot beside the learning (sim only)");
   return t;
 }
 
@@ -309,6 +313,8 @@ void check_learn(const ConfigNode& l, const ExperimentConfig& c) {
     l.at("retest").at("s").fail("a re-test length needs finalists (learn.retest.finalists > 0)");
   if (c.rollback_after > 0 && c.test_every == 0)
     l.at("rollback_after").fail("a rollback needs tests (learn.test_every > 0)");
+  if (c.tests_beside && c.test_every == 0)
+    l.at("tests_beside").fail("tests beside the learning need tests (learn.test_every > 0)");
   if (c.average_episodes > 0 && c.test_every == 0)
     l.at("average_episodes").fail("an averaged actor needs tests (learn.test_every > 0)");
   if (c.actor_structure != "full" && c.learner.actor_hidden != 0)

@@ -104,7 +104,14 @@ struct ExperimentConfig {
   // that window) instead of its latest weights; the learning goes on from its own (0: off;
   // docs/learning.md)
   int average_episodes = 0;
+  // the tests and re-tests walk a twin of the learning robot (a second simulated robot of the
+  // same seed, estimator and physics, ExperimentHooks::twin) in a thread beside the learning:
+  // every minute of learn.minutes is a learning episode's, and the tests' minutes are the
+  // twin's (docs/learning.md, "Tests beside the learning"). Simulated robots only
+  bool tests_beside = false;
+  // the re-tests' walking reserved from the learning time (none when they walk the twin)
   double retest_reserve_s() const {
+    if (tests_beside) return 0.0;
     const std::size_t extra = retest_scales.size() + (retest_initial ? 1 : 0);
     return double(std::size_t(finalists) + extra) * retest_runs * retest_walk_s();
   }

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <future>
 #include <iomanip>
 #include <memory>
 #include <optional>
@@ -72,6 +73,15 @@ struct Ranked {
   TestRecord test;
   GaussianActor actor;
   double scale = 1.0;
+};
+
+// a test walking the twin beside the learning (learn.tests_beside): its actor, its record and
+// the twin's walking time, or why it failed
+struct TwinTest {
+  Ranked tested;
+  double twin_s = 0.0;
+  bool ok = false;
+  std::string why;
 };
 
 // one fit of the fit & check stage and its check walks
@@ -142,9 +152,13 @@ class ExperimentRun {
   std::string restore_learner();
   std::string run_episode(EpisodeRecord& er);
   void finish_episode(EpisodeRecord& er);
-  bool test_actor(const GaussianActor& actor, int episode_no, double seconds, TestRecord& tr,
-                  std::string* why);
+  bool test_actor(ControlLink& link, double& clock_s, const GaussianActor& actor, int episode_no,
+                  double seconds, TestRecord& tr, std::string* why) const;
   std::string run_test(int episode_no);
+  void rank_test(const TestRecord& tr, const GaussianActor& a);
+  std::string open_twin();
+  void launch_twin_test(int episode_no, GaussianActor a);
+  std::string settle_twin_test();
   std::string checkpoint(int episode_no);
   bool checkpoint_due() const;
   std::shared_ptr<CheckpointSnapshot> snapshot(int episode_no) const;
@@ -208,6 +222,11 @@ class ExperimentRun {
   // the selection (select) and the evaluation's walks (evaluate)
   std::size_t chosen_ = 0;  // in ranked_
   std::vector<EvalKind> kinds_;
+  // learn.tests_beside: the twin the tests walk, its walking time, and the test walking it now
+  // (declared after the twin, so that a run's end waits for the test before closing the twin)
+  std::shared_ptr<ControlLink> twin_;
+  double twin_s_ = 0.0;
+  std::future<TwinTest> twin_test_;
   // the checkpoints' writer thread (from the first checkpoint to the run's end) and the time
   // the control path spent on checkpoints: the snapshots and the waits for the writer
   std::unique_ptr<CheckpointWriter> writer_;
@@ -450,7 +469,7 @@ std::string ExperimentRun::prepare_learner() {
   // comparison with learn_s itself would add a one-step episode; the re-tests' walking is
   // reserved from it
   learn_end_ = learn_s_ - cfg_.retest_reserve_s() - 0.5 * kControlPeriod;
-  return "";
+  return open_twin();
 }
 
 // a resumed run's learner, average and tested actors from its checkpoint
@@ -480,10 +499,12 @@ std::string ExperimentRun::restore_learner() {
 }
 
 // a test episode: the actor's mean (no noise, nothing registered) walks `seconds` (test_s; the
-// re-test: retest_walk_s()) from standing, scored by the same reward (estimator only). Its
-// walking time counts as learning time.
-bool ExperimentRun::test_actor(const GaussianActor& actor, int episode_no, double seconds,
-                               TestRecord& tr, std::string* why) {
+// re-test: retest_walk_s()) from standing on `link`, scored by the same reward (estimator only).
+// Its walking time is added to clock_s, step by step: the learning time (learned_s_), or the
+// twin's (learn.tests_beside); tr.sim_s is the clock at its end
+bool ExperimentRun::test_actor(ControlLink& link, double& clock_s, const GaussianActor& actor,
+                               int episode_no, double seconds, TestRecord& tr,
+                               std::string* why) const {
   wire::StateFrame f;
   const std::uint64_t seed = cfg_.seed + 104729ULL * std::uint64_t(episode_no + 1);
   const bool retest = episode_no >= kRetestStart;
@@ -492,12 +513,12 @@ bool ExperimentRun::test_actor(const GaussianActor& actor, int episode_no, doubl
   const PhysicsVariation* physics = robot_of(seed, drawn, pv);
   const std::vector<TorsoPush> pushes = pushes_of(seed, drawn, seconds);
   std::size_t next_push = 0;
-  if (!stand_up(link_, seed, 1.0, f, why, physics) || !link_.send_mode(wire::MODE_EXTERNAL, why))
+  if (!stand_up(link, seed, 1.0, f, why, physics) || !link.send_mode(wire::MODE_EXTERNAL, why))
     return false;
   PolicyController control(robot_, fit_.policy);
   Observation o = observation_from(f, robot_);
   control.reset(o.q);
-  const double start_x = link_.has_truth() ? f.truth().base_pos().x() : 0.0;
+  const double start_x = link.has_truth() ? f.truth().base_pos().x() : 0.0;
   const long long steps = std::max(1LL, std::llround(seconds / kControlPeriod));
   // the actor's mean as the evaluation and `walk` apply it (held, with its own heading)
   const Residual residual = make_residual(spec_of(std::make_shared<const GaussianActor>(actor)));
@@ -511,11 +532,11 @@ bool ExperimentRun::test_actor(const GaussianActor& actor, int episode_no, doubl
     }
     const JointVector du = residual(o);
     const JointVector cmd = control.command(o, &du);
-    if (!apply_pushes(link_, pushes, &next_push, double(k) * kControlPeriod, why) ||
-        !link_.step(&cmd, f, why))
+    if (!apply_pushes(link, pushes, &next_push, double(k) * kControlPeriod, why) ||
+        !link.step(&cmd, f, why))
       return false;
     o = observation_from(f, robot_);
-    learned_s_ += kControlPeriod;
+    clock_s += kControlPeriod;
     sum += step_reward(cfg_.reward, v_f, o);  // eq. 5.5
     v_sum += forward_speed(o);
     if (o.fallen) {
@@ -525,26 +546,39 @@ bool ExperimentRun::test_actor(const GaussianActor& actor, int episode_no, doubl
     }
   }
   tr.episode = episode_no;
-  tr.sim_s = learned_s_;
+  tr.sim_s = clock_s;
   tr.steps = int(k);
   tr.reward_mean = sum / double(k);
   tr.speed_est_cm_s = 100.0 * v_sum / double(k);
   // a fall scores below any walk: the penalty spread over the test's length
   tr.score = tr.reward_mean - (tr.fell ? cfg_.reward.fall_penalty / double(steps) + 1e3 : 0.0);
-  if (link_.has_truth())
+  if (link.has_truth())
     tr.speed_cm_s = 100.0 * (f.truth().base_pos().x() - start_x) / (double(k) * kControlPeriod);
   return true;
 }
 
-// the test after an episode: ranked after the tests it beats (a tie keeps the earlier); after
-// rollback_after tests below the best, the learning actor goes back to the best tested one
+// the test after an episode, of the learning actor (or its average): on the learning robot, or
+// launched on the twin (learn.tests_beside), ranked when it has walked
 std::string ExperimentRun::run_test(int episode_no) {
+  GaussianActor a = learner_->actor();
+  if (cfg_.average_episodes > 0 && !average_.empty()) a.params() = average_.mean();
+  if (twin_) {
+    const std::string e = settle_twin_test();
+    if (!e.empty()) return e;
+    launch_twin_test(episode_no, std::move(a));
+    return "";
+  }
   TestRecord tr;
   std::string why;
-  GaussianActor a = learner_->actor();
-  const bool averaging = cfg_.average_episodes > 0;
-  if (averaging && !average_.empty()) a.params() = average_.mean();
-  if (!test_actor(a, episode_no, cfg_.test_s, tr, &why)) return why;
+  if (!test_actor(link_, learned_s_, a, episode_no, cfg_.test_s, tr, &why)) return why;
+  rank_test(tr, a);
+  return "";
+}
+
+// a test walked: ranked after the tests it beats (a tie keeps the earlier); after
+// rollback_after tests below the best, the learning actor goes back to the best tested one
+void ExperimentRun::rank_test(const TestRecord& tr, const GaussianActor& a) {
+  const int episode_no = tr.episode;
   res_.tests.push_back(tr);
   auto at = std::find_if(ranked_.begin(), ranked_.end(),
                          [&](const Ranked& c) { return better_test(tr, c.test); });
@@ -557,12 +591,55 @@ std::string ExperimentRun::run_test(int episode_no) {
     << (ranked_.front().test.episode == episode_no ? " — best so far" : "");
   if (should_roll_back(res_.tests, ranked_.front().test.episode, cfg_.rollback_after)) {
     learner_->set_actor_params(ranked_.front().actor.params());
-    if (averaging) average_.reset(ranked_.front().actor.params());
+    if (cfg_.average_episodes > 0) average_.reset(ranked_.front().actor.params());
     res_.tests.back().rolled_back = true;
     s << "; " << cfg_.rollback_after << " tests below the best: back to the actor of episode "
       << ranked_.front().test.episode;
   }
   say(s.str());
+}
+
+// learn.tests_beside: the twin, from the host (a simulated learning robot only)
+std::string ExperimentRun::open_twin() {
+  if (!cfg_.tests_beside) return "";
+  const char* key = "learn.tests_beside: ";
+  if (!link_.sim_resets())
+    return std::string(key) + "the tests walk a simulated twin, and this robot is not simulated";
+  if (!hooks_.twin) return std::string(key) + "this host has no twin robot for the tests";
+  try {
+    twin_ = hooks_.twin();
+  } catch (const std::exception& e) {
+    return key + std::string(e.what());
+  }
+  return twin_ ? "" : std::string(key) + "the twin robot did not open";
+}
+
+// the test of the actor `a` after episode episode_no, walking the twin on a thread of its own
+// while the learning goes on (its sim_s: the learning time at its launch; it is ranked, and a
+// rollback it calls for applied, when the next test is launched or a checkpoint is taken, at
+// the same episode whatever the threads' timing)
+void ExperimentRun::launch_twin_test(int episode_no, GaussianActor a) {
+  const double launched_s = learned_s_;
+  twin_test_ = std::async(std::launch::async, [this, episode_no, launched_s, a = std::move(a)] {
+    TwinTest t;
+    t.tested.actor = a;
+    try {
+      t.ok = test_actor(*twin_, t.twin_s, a, episode_no, cfg_.test_s, t.tested.test, &t.why);
+    } catch (const std::exception& e) {
+      t.why = e.what();
+    }
+    t.tested.test.sim_s = launched_s;
+    return t;
+  });
+}
+
+// the twin's test in flight, if any: waited for and ranked
+std::string ExperimentRun::settle_twin_test() {
+  if (!twin_test_.valid()) return "";
+  TwinTest t = twin_test_.get();
+  twin_s_ += t.twin_s;
+  if (!t.ok) return t.why;
+  rank_test(t.tested.test, t.tested.actor);
   return "";
 }
 
@@ -573,6 +650,9 @@ std::string ExperimentRun::run_test(int episode_no) {
 // still being written; a failure of the previous one ends the run here)
 std::string ExperimentRun::checkpoint(int episode_no) {
   if (!hooks_.checkpoint) return "";
+  // a checkpoint holds every test launched before it (a resumed run launches none twice)
+  const std::string te = settle_twin_test();
+  if (!te.empty()) return "learn: " + te;
   const WallClock::time_point t = WallClock::now();
   last_checkpoint_ = t;
   if (!writer_) writer_ = std::make_unique<CheckpointWriter>();
@@ -659,7 +739,8 @@ std::string ExperimentRun::learn() {
     }
   }
   learner_->stop();  // real time: the thread's last step is done (lockstep: nothing runs)
-  return "";
+  const std::string te = settle_twin_test();
+  return te.empty() ? "" : "learn: " + te;
 }
 
 // one learning episode from standing: u_θ drawn (Alg. 2 line 7), held for action_repeat control
@@ -851,23 +932,25 @@ std::string ExperimentRun::retest(const Ranked& c, TestRecord& mean, nlohmann::j
   mean.fell = false;
   mean.score = 0.0;
   nlohmann::json scores = nlohmann::json::array(), est = scores, truth = scores;
+  ControlLink& link = twin_ ? *twin_ : link_;  // learn.tests_beside: the twin
+  double& clock_s = twin_ ? twin_s_ : learned_s_;
   for (int r = 0; r < cfg_.retest_runs; ++r) {
     TestRecord tr;
     std::string why;
     if (stopped()) return kStopped;
-    if (!test_actor(c.actor, kRetestStart + r, cfg_.retest_walk_s(), tr, &why))
+    if (!test_actor(link, clock_s, c.actor, kRetestStart + r, cfg_.retest_walk_s(), tr, &why))
       return "retest: " + why;
     mean.fell = mean.fell || tr.fell;
     mean.score += tr.score / cfg_.retest_runs;
     scores.push_back(tr.score);
     est.push_back(tr.speed_est_cm_s);
-    if (link_.has_truth()) truth.push_back(tr.speed_cm_s);
+    if (link.has_truth()) truth.push_back(tr.speed_cm_s);
   }
   entry = {{"episode", c.test.episode}, {"initial", c.scale == 0.0},
            {"scale", c.scale},          {"test_score", c.test.score},
            {"scores", scores},          {"mean_score", mean.score},
            {"fell", mean.fell},         {"speeds_estimate_cm_s", est},
-           {"speeds_cm_s", truth},      {"sim_s", learned_s_}};
+           {"speeds_cm_s", truth},      {"sim_s", clock_s}};
   std::ostringstream m;
   m.precision(3);
   if (c.scale == 0.0)
@@ -1016,7 +1099,9 @@ void ExperimentRun::report() {
   // learner registers) and the rest, the tests and re-tests of the actor's mean
   const double explored_s = double(explored_steps) * kControlPeriod;
   j["learning_episodes_sim_minutes"] = explored_s / 60.0;
-  j["tests_sim_minutes"] = std::max(0.0, learned_s_ - explored_s) / 60.0;
+  j["tests_sim_minutes"] = (twin_ ? twin_s_ : std::max(0.0, learned_s_ - explored_s)) / 60.0;
+  // where the tests and re-tests walked: the learning robot, or its twin beside the learning
+  j["tests_walked"] = twin_ ? "twin" : "learning robot";
   const Learner::Stats st = learner_->stats();
   j["replay_steps"] = st.replay_steps;
   // per learner step (a sample registered: action_repeat control steps); real time: what the

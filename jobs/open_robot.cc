@@ -27,9 +27,9 @@ RobotHandle start_robot(const RobotSpec& spec) {
     h.source = spec.connect;
     return h;
   }
-  h.embedded = std::make_unique<EmbeddedRobot>(h.client.key, spec.lockstep, spec.seed, 0,
-                                               spec.estimator, spec.sim_overlay,
-                                               spec.estimator_json);
+  h.embedded =
+      std::make_unique<EmbeddedRobot>(h.client.key, spec.lockstep, spec.seed, 0, spec.estimator,
+                                      spec.sim_overlay, spec.estimator_json);
   h.client.port = h.embedded->port();
   h.source = std::string("embedded sim (") + (spec.lockstep ? "lockstep" : "real time") +
              ", seed " + std::to_string(spec.seed) + ")";
@@ -57,6 +57,19 @@ RobotHandle open_robot(const RobotSpec& spec) {
   RobotHandle h = start_robot(spec);
   open_link(h, spec);
   return h;
+}
+
+std::shared_ptr<ControlLink> open_twin(RobotSpec spec) {
+  if (!spec.connect.empty())
+    throw UsageError(
+        "learn.tests_beside: the tests walk a simulated twin of the robot, and a "
+        "resident (--connect) has none: leave the key false on a real robot");
+  spec.key = private_key();
+  spec.client_name = "bipedlab-twin";
+  spec.lockstep = true;  // the tests' walks are the twin's only clock
+  spec.calibrate = true;
+  auto h = std::make_shared<RobotHandle>(open_robot(spec));
+  return std::shared_ptr<ControlLink>(h, h->link.get());  // the link owns its robot
 }
 
 }  // namespace bipedlab

@@ -59,5 +59,10 @@ void open_link(RobotHandle& h, const RobotSpec& spec);
 void calibrate_embedded(RobotHandle& h, std::uint64_t seed);
 // both
 RobotHandle open_robot(const RobotSpec& spec);
+// a twin of the embedded robot `spec` describes: a second simulated robot of the same seed,
+// estimator and physics, in lockstep, its IMU calibrated as the experiment's stage calibrates
+// (from spec.seed); the link owns its robot (what learn.tests_beside's tests walk). Throws
+// UsageError for a resident (spec.connect set): a real robot has no twin
+std::shared_ptr<ControlLink> open_twin(RobotSpec spec);
 
 }  // namespace bipedlab

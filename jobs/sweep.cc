@@ -425,7 +425,9 @@ SweepOutcome run_sweep_job(const SweepSpec& spec, const SweepJob& job, int rank)
     const Gait gait = Gait::load(Gait::default_path(), robot);
     RobotHandle h = open_robot(rs);
     ControlLink* link = h.link.get();
-    out.result = run_experiment(*link, robot, gait, cfg, ExperimentHooks{});
+    ExperimentHooks hooks;
+    hooks.twin = [rs] { return open_twin(rs); };  // learn.tests_beside
+    out.result = run_experiment(*link, robot, gait, cfg, hooks);
     // as `experiment` reports it
     out.result.report["estimator_config"] = estimator_config_of(cfg.estimator);
     out.ok = out.result.ok;

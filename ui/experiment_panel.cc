@@ -101,12 +101,12 @@ QString eval_text(const nlohmann::json& report, const WalkResult& first, const c
 // the experiment's own stage does it), with its link — or the resident at `address`, which keeps
 // its own calibration. A robot without simulator resets gets the operator's prompts (`op`)
 struct PanelRobot {
+  RobotSpec spec;  // what was opened (learn.tests_beside's twin is its like)
   RobotHandle robot;
   std::unique_ptr<ControlLink>& link = robot.link;
   OperatedLink* operated = nullptr;
   PanelRobot(const ExperimentConfig& cfg, bool calibrate, const std::string& address,
              const std::function<std::unique_ptr<Operator>()>& op, OperatedLink::Note note) {
-    RobotSpec spec;
     spec.client_name = "bipedlab-app-experiment";
     spec.seed = cfg.seed;
     spec.estimator = address.empty() ? cfg.estimator : "";
@@ -497,6 +497,7 @@ bool ExperimentPanel::start(bool overwrite, QString* why) {
       };
       h.stop = &stop_;
       h.pause = &pause_;
+      h.twin = [spec = pr.spec] { return open_twin(spec); };  // learn.tests_beside
       r = run_experiment(link, robot_, gait_, cfg, h);
       if (pr.operated) r.report["operator"] = operator_report(*pr.operated);
     } catch (const std::exception& e) {

@@ -36,6 +36,10 @@ expect experiment_negative_checkpoint_every "--checkpoint-every: expected a numb
 expect experiment_bad_checkpoint_every "--checkpoint-every: expected a number, got 'often'" --headless experiment "$Q" --out "$TMP/ce" --checkpoint-every often
 expect resume_bad_checkpoint_every "--checkpoint-every: expected a number, got '5s'" --headless experiment --resume "$TMP/ce" --checkpoint-every 5s
 [ ! -e "$TMP/ce" ] || { echo "FAIL checkpoint_every: $TMP/ce was created"; fails=$((fails+1)); }
+# learn.tests_beside walks a simulated twin: a resident has none, refused before anything starts
+printf '{"learn": {"test_every": 1, "tests_beside": true}}' >"$TMP/beside.json"
+expect experiment_beside_connect "learn.tests_beside: the tests walk a simulated twin of the robot, and a resident (--connect) has none" --headless experiment "$TMP/beside.json" --out "$TMP/beside" --connect 127.0.0.1:9
+[ ! -e "$TMP/beside" ] || { echo "FAIL tests_beside: $TMP/beside was created"; fails=$((fails+1)); }
 # a config's estimator is the embedded robot's: with --connect one warning line says it is unused
 printf '{"estimator": "%s"}' "$(cd "$(dirname "$0")/../../resources/robot" && pwd)/estimator-rolling.json" >"$TMP/est-conn.json"
 "$BIN" --headless experiment "$TMP/est-conn.json" --out "$TMP/est-conn" --connect 127.0.0.1:9 >/dev/null 2>"$TMP/err"; rc=$?

@@ -2,6 +2,11 @@
 bipedlab_test(test_policy_sim
   SOURCES test_policy_sim.cc
   LIBS bipedlab_jobs LABELS integration TIMEOUT 600)
+# learn.tests_beside: the tests on a twin robot beside the learning, the same run whatever the
+# threads' timing
+bipedlab_test(test_tests_beside
+  SOURCES test_tests_beside.cc
+  LIBS bipedlab_jobs LABELS integration TIMEOUT 300)
 # the fit's training arrays (shared by the fit and bench_ip_fit)
 bipedlab_test(test_policy_fit_arrays
   SOURCES test_policy_fit_arrays.cc

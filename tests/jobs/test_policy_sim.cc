@@ -1073,6 +1073,8 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
           "actor_inputs[1]: 'heading' is not in the state (learn.state_heading true adds it)");
   refused(R"({"learn": {"critic_inputs": ["heading"]}})", "critic_inputs[0]");
   refused(R"({"learn": {"state_heading": 1}})", "state_heading");
+  refused(R"({"learn": {"tests_beside": true}})",
+          "learn.tests_beside: tests beside the learning need tests (learn.test_every > 0)");
   refused(R"({"learn": {"learner": {"sde_period": 5, "noise_correlation": 0.5}}})", "sde_period");
   refused(R"({"learn": {"learner": {"sde_period": -1}}})", "sde_period");
   refused(R"({"learn": {"reward": {"heading": "north"}}})", "heading");
