@@ -1375,6 +1375,18 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   b3.retest_runs = 6;
   b3.retest_s = 30.0;
   EXPECT_EQ(archived("td3-b3.json").to_json().dump(), b3.to_json().dump());
+  // the twenty-fourth round (tests-beside.md): R7 with the tests on a twin beside the learning
+  // and the fit checked from three starts; D1 with ten 60 s re-tests per candidate
+  ExperimentConfig d1 = b2;
+  d1.tests_beside = true;
+  d1.check_runs = 3;
+  d1.check_min_speed_cm_s = 2.0;
+  d1.check_fits = 3;
+  EXPECT_EQ(archived("td3-d1.json").to_json().dump(), d1.to_json().dump());
+  ExperimentConfig d2 = d1;
+  d2.retest_runs = 10;
+  d2.retest_s = 60.0;
+  EXPECT_EQ(archived("td3-d2.json").to_json().dump(), d2.to_json().dump());
   // T7 is the shipped default.json since the sixteenth round
   EXPECT_EQ(
       ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/default.json")
