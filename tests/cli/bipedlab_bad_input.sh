@@ -1,10 +1,7 @@
 #!/usr/bin/env bash
 # bipedlab --headless: bad input gets one line and exit status 2; a probe of the embedded robot
 # reports the shared keys
-set -u
 BIN="$1"
-TMP="$(mktemp -d)"; trap 'rm -rf "$TMP"' EXIT
-export XDG_CONFIG_HOME="$TMP/config"  # a fresh user: the key file is created on first start
 . "$(dirname "$0")/expect.sh"
 printf 'abc\n' >"$TMP/shortkey"; chmod 600 "$TMP/shortkey"
 printf '%064x\n' 1 >"$TMP/openkey"; chmod 644 "$TMP/openkey"

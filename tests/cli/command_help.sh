@@ -2,7 +2,6 @@
 # each headless command's own --help (its synopsis, options and an example, the common options),
 # and an unknown command refused with exit 2 whatever follows it (issue: per-command help)
 BIN="$1"
-TMP=$(mktemp -d); trap 'rm -rf "$TMP"' EXIT
 . "$(dirname "$0")/expect.sh"
 commands="probe fit-ip walk evaluate finalists experiment config-keys record export replay-estimator log-info identify-routine identify sweep falls getup"
 for c in $commands; do

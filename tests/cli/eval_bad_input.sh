@@ -2,11 +2,8 @@
 # evaluate and a policy's estimator from the command line: bad suites get one line and exit
 # status 2; a policy walks with the estimator it learned with, and a conflicting --estimator is
 # refused unless --override-estimator
-set -u
 BIN="$1"
 RES="$2"
-TMP="$(mktemp -d)"; trap 'rm -rf "$TMP"' EXIT
-export XDG_CONFIG_HOME="$TMP/config"
 . "$(dirname "$0")/expect.sh"
 suite() { printf '%s' "$2" >"$TMP/$1.json"; }
 suite unknown '{"conditions": [{"name": "a", "speed": 1}]}'

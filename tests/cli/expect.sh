@@ -1,5 +1,10 @@
-# expect.sh: sourced by the CLI tests. `expect NAME WANTED ARGS...` runs $BIN with ARGS and
+# expect.sh: sourced by the CLI tests, after BIN is set. It gives the script a fresh $TMP
+# (removed at exit) and a fresh user (XDG_CONFIG_HOME under it: the key file is created on first
+# start). `expect NAME WANTED ARGS...` runs $BIN with ARGS and
 # checks it exits 2 with exactly one stderr line containing WANTED; counts failures in $fails.
+set -u
+TMP="$(mktemp -d)"; trap 'rm -rf "$TMP"' EXIT
+export XDG_CONFIG_HOME="$TMP/config"
 fails=0
 expect() {
   local name="$1" want="$2"; shift 2

@@ -1,10 +1,7 @@
 #!/usr/bin/env bash
 # falls and getup from the command line (docs/falls.md): bad input gets one line and exit
 # status 2; a short run of each prints its table and its report as the last stdout line
-set -u
 BIN="$1"
-TMP="$(mktemp -d)"; trap 'rm -rf "$TMP"' EXIT
-export XDG_CONFIG_HOME="$TMP/config"
 . "$(dirname "$0")/expect.sh"
 expect falls_runs "--runs: expected an integer in [1, 1000], got 0" --headless falls --runs 0
 expect falls_protection "--protection: unknown value 'maybe' (expected one of: on, off, both)" --headless falls --protection maybe

@@ -2,11 +2,8 @@
 # finalists: a finished run's re-tested finalists as policy files. Cross-check: the finalist the
 # selection shipped walks exactly as policy_optimized.json does; the others carry their own
 # actors. Bad input gets one line and exit status 2.
-set -u
 BIN="$1"
 RES="$2"
-TMP="$(mktemp -d)"; trap 'rm -rf "$TMP"' EXIT
-export XDG_CONFIG_HOME="$TMP/config"
 . "$(dirname "$0")/expect.sh"
 # a tiny run: three episodes of 2 s with a 1 s test after each, the two best re-tested once
 tiny() {

@@ -3,11 +3,8 @@
 # and exit status 2 (an unknown parameter, a log without the routine, a routine whose excitation
 # is missing, a bad sim config); a recorded routine's lag-only fit writes a sim.json the resident
 # takes as its --sim-config and an overlay an evaluation suite takes as a condition
-set -u
 BIN="$1"
 RESIDENT="$2"
-TMP="$(mktemp -d)"; trap 'rm -rf "$TMP"' EXIT
-export XDG_CONFIG_HOME="$TMP/config"
 . "$(dirname "$0")/expect.sh"
 printf '{"servo": {"strength_scale": 9}}' >"$TMP/bad-sim.json"
 printf '{"servo": {"speed_lag_s": 0.05}}' >"$TMP/lag.json"

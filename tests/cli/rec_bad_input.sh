@@ -1,10 +1,7 @@
 #!/usr/bin/env bash
 # session logs from the command line: bad input gets one line and exit status 2; a log cut
 # short (a crash, here a SIGKILL) is used up to its last whole record with one warning line
-set -u
 BIN="$1"
-TMP="$(mktemp -d)"; trap 'rm -rf "$TMP"' EXIT
-export XDG_CONFIG_HOME="$TMP/config"
 . "$(dirname "$0")/expect.sh"
 printf 'not a log at all\n' >"$TMP/text.blog"
 printf 'BLOG\r\n\032\n\001\000' >"$TMP/short.blog"

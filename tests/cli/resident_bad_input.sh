@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # every bad input of bipedlab-resident: exit status 2 and one line naming what is wrong
-set -u
 BIN="$1"; RES="$2"
-TMP="$(mktemp -d)"; trap 'rm -rf "$TMP"' EXIT
 . "$(dirname "$0")/expect.sh"
+# the fresh user's key, made before the first start (which would otherwise say it created one)
+mkdir -p "$XDG_CONFIG_HOME/bipedlab"
+printf '%064x\n' 7 >"$XDG_CONFIG_HOME/bipedlab/key"; chmod 600 "$XDG_CONFIG_HOME/bipedlab/key"
 sed 's/"L3": 74.9, //' "$RES/robot/bioloid.json" >"$TMP/no_l3.json"
 sed 's/"id": 17,/"id": "x",/' "$RES/robot/bioloid.json" >"$TMP/bad_id.json"
 printf '<mujoco><worldbody><body name="torso"/></worldbody></mujoco>' >"$TMP/empty.xml"
