@@ -222,7 +222,15 @@ class ExperimentRun {
   // the selection (select) and the evaluation's walks (evaluate)
   std::size_t chosen_ = 0;  // in ranked_
   std::vector<EvalKind> kinds_;
-  // learn.tests_beside: the twin the tests walk, its walking time, and the test walking it now
+  // the twin's walking: the tests' (from their records, a resumed run's earlier ones too) and
+  // the re-tests'
+  double twin_tests_s() const {
+    long long steps = 0;
+    for (const TestRecord& t : res_.tests) steps += t.steps;
+    return double(steps) * kControlPeriod + twin_s_;
+  }
+  // learn.tests_beside: the twin the tests walk, the re-tests' walking time on it, and the test
+  // walking it now
   // (declared after the twin, so that a run's end waits for the test before closing the twin)
   std::shared_ptr<ControlLink> twin_;
   double twin_s_ = 0.0;
@@ -637,7 +645,6 @@ void ExperimentRun::launch_twin_test(int episode_no, GaussianActor a) {
 std::string ExperimentRun::settle_twin_test() {
   if (!twin_test_.valid()) return "";
   TwinTest t = twin_test_.get();
-  twin_s_ += t.twin_s;
   if (!t.ok) return t.why;
   rank_test(t.tested.test, t.tested.actor);
   return "";
@@ -1099,7 +1106,7 @@ void ExperimentRun::report() {
   // learner registers) and the rest, the tests and re-tests of the actor's mean
   const double explored_s = double(explored_steps) * kControlPeriod;
   j["learning_episodes_sim_minutes"] = explored_s / 60.0;
-  j["tests_sim_minutes"] = (twin_ ? twin_s_ : std::max(0.0, learned_s_ - explored_s)) / 60.0;
+  j["tests_sim_minutes"] = (twin_ ? twin_tests_s() : std::max(0.0, learned_s_ - explored_s)) / 60.0;
   // where the tests and re-tests walked: the learning robot, or its twin beside the learning
   j["tests_walked"] = twin_ ? "twin" : "learning robot";
   const Learner::Stats st = learner_->stats();

@@ -152,6 +152,50 @@ TEST(TestsBeside, TheRunIsTheSameWhateverTheThreadsTiming) {
   }
 }
 
+TEST(TestsBeside, AResumedRunTestsEachEpisodeOnceAndCountsTheTestsBeforeIt) {
+  // a run stopped after a checkpoint and resumed on fresh robots: each test in the report once,
+  // in order, and the twin's minutes count the tests of both processes
+  const ExperimentConfig cfg = small(true);
+  const RobotSpec rs = spec_of(cfg);
+  std::vector<ExperimentCheckpoint> kept;
+  auto hooks_for = [&](const ExperimentCheckpoint* resume) {
+    ExperimentHooks h;
+    h.twin = [&] { return open_twin(rs); };
+    h.checkpoint = [&](const ExperimentCheckpoint& c, std::string*) {
+      kept.push_back(c);
+      return true;
+    };
+    h.resume = resume;
+    return h;
+  };
+  auto run_on_fresh = [&](const ExperimentHooks& h) {
+    RobotHandle r = open_robot(rs);
+    const Gait gait = Gait::load(Gait::default_path(), r.embedded->robot());
+    return run_experiment(*r.link, r.embedded->robot(), gait, cfg, h);
+  };
+  const ExperimentResult full = run_on_fresh(hooks_for(nullptr));
+  ASSERT_TRUE(full.ok) << full.error;
+  ASSERT_GE(kept.size(), 6u);
+  const ExperimentCheckpoint middle = kept[4];  // after episode 4 and its test
+  ASSERT_EQ(middle.episode, 4);
+  ASSERT_EQ(middle.tests.size(), 5u);  // every test launched before it, settled
+  const ExperimentResult resumed = run_on_fresh(hooks_for(&middle));
+  ASSERT_TRUE(resumed.ok) << resumed.error;
+  ASSERT_EQ(resumed.tests.size(), full.tests.size());
+  long long steps = 0;
+  for (std::size_t i = 0; i < resumed.tests.size(); ++i) {
+    EXPECT_EQ(resumed.tests[i].episode, int(i));
+    steps += resumed.tests[i].steps;
+  }
+  for (std::size_t i = 0; i < middle.tests.size(); ++i)  // the first process's, as it left them
+    EXPECT_EQ(resumed.tests[i].to_json(), middle.tests[i].to_json());
+  // the twin's minutes: every test's steps, and the re-tests' walking (the last re-test's clock)
+  const double retests_s = resumed.report["retest"].back()["sim_s"].get<double>();
+  EXPECT_GT(retests_s, 0.0);
+  EXPECT_NEAR(resumed.report["tests_sim_minutes"].get<double>() * 60.0,
+              0.01 * double(steps) + retests_s, 1e-6);
+}
+
 TEST(TestsBeside, ARobotWithoutResetsOrAHostWithoutATwinIsRefusedBeforeLearning) {
   const ExperimentConfig cfg = small(true);
   const RobotSpec rs = spec_of(cfg);
