@@ -1388,12 +1388,12 @@ TEST(Experiment, ConfigErrorsNameTheKey) {
   d2.retest_s = 60.0;
   EXPECT_EQ(archived("td3-d2.json").to_json().dump(), d2.to_json().dump());
   EXPECT_EQ(archived("td3-r8.json").to_json().dump(), d2.to_json().dump());  // R8 = D2
-  // T7 is the shipped default.json since the sixteenth round
+  // R8 is the shipped default.json since the twenty-fourth round (T7 from the sixteenth)
   EXPECT_EQ(
       ExperimentConfig::load(std::string(BIPEDLAB_SOURCE_RESOURCES) + "/experiments/default.json")
           .to_json()
           .dump(),
-      td7.to_json().dump());
+      d2.to_json().dump());
 }
 
 TEST(Experiment, ARunStoredBeforeANewKeyResumesWhereTheKeyHoldsItsDefault) {
