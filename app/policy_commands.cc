@@ -506,10 +506,12 @@ int cmd_experiment(const Args& args) {
     cfg = ExperimentConfig::load(args.positional()[1]);  // ConfigError: exit 2
     config_file = ConfigNode::load_file(args.positional()[1]).json();
   }
-  if (cfg.tests_beside && args.has("connect"))
-    throw UsageError(
-        "learn.tests_beside: the tests walk a simulated twin of the robot, and a resident "
-        "(--connect) has none: leave the key false on a real robot");
+  // a twin needs the embedded robot: refused before anything is written (a resumed run's stored
+  // config below)
+  auto refuse_twin_of_resident = [&] {
+    if (cfg.tests_beside && args.has("connect")) throw UsageError(kNoTwinOfAResident);
+  };
+  refuse_twin_of_resident();
   if (args.has("seed")) {
     cfg.seed = std::uint64_t(args.integer("seed", 1, 0, 1LL << 62));
     cfg.record.seed = cfg.fit.train.seed = cfg.learner.seed = cfg.seed;
@@ -532,6 +534,7 @@ int cmd_experiment(const Args& args) {
     }
     for (const std::string& n : rp.notes) std::cerr << "bipedlab: resume: " << n << std::endl;
     cfg = rp.cfg;
+    refuse_twin_of_resident();
     progress_line(args, rp.from_start ? "resume: no checkpoint yet, the run starts again"
                                       : "resume: from the checkpoint after episode " +
                                             std::to_string(rp.checkpoint.episode));

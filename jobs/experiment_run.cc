@@ -75,11 +75,11 @@ struct Ranked {
   double scale = 1.0;
 };
 
-// a test walking the twin beside the learning (learn.tests_beside): its actor, its record and
-// the twin's walking time, or why it failed
+// a test walking the twin beside the learning (learn.tests_beside): its actor and its record,
+// or why it failed
 struct TwinTest {
   Ranked tested;
-  double twin_s = 0.0;
+  double twin_s = 0.0;  // the walk's own clock (the report counts the tests from their records)
   bool ok = false;
   std::string why;
 };

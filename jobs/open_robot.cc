@@ -59,11 +59,12 @@ RobotHandle open_robot(const RobotSpec& spec) {
   return h;
 }
 
+const char* const kNoTwinOfAResident =
+    "learn.tests_beside: the tests walk a simulated twin of the robot, and a resident "
+    "(--connect) has none: leave the key false on a real robot";
+
 std::shared_ptr<ControlLink> open_twin(RobotSpec spec) {
-  if (!spec.connect.empty())
-    throw UsageError(
-        "learn.tests_beside: the tests walk a simulated twin of the robot, and a "
-        "resident (--connect) has none: leave the key false on a real robot");
+  if (!spec.connect.empty()) throw UsageError(kNoTwinOfAResident);
   spec.key = private_key();
   spec.client_name = "bipedlab-twin";
   spec.lockstep = true;  // the tests' walks are the twin's only clock

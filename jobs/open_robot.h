@@ -64,5 +64,7 @@ RobotHandle open_robot(const RobotSpec& spec);
 // (from spec.seed); the link owns its robot (what learn.tests_beside's tests walk). Throws
 // UsageError for a resident (spec.connect set): a real robot has no twin
 std::shared_ptr<ControlLink> open_twin(RobotSpec spec);
+// open_twin's refusal of a resident, which a command also gives before it starts anything
+extern const char* const kNoTwinOfAResident;
 
 }  // namespace bipedlab

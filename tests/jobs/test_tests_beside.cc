@@ -118,9 +118,13 @@ TEST(TestsBeside, EveryLearningMinuteIsAnEpisodesAndTheTestsWalkTheTwin) {
   // every step the twin took: its walks, each after a second of standing up (as on the
   // learning robot, not a test's time)
   EXPECT_EQ(b.twin_steps, walked + 100 * (9 + 6));
-  // each test is stamped with the learning time at its launch: after its episode
-  for (std::size_t i = 0; i < b.r.tests.size(); ++i)
-    EXPECT_NEAR(b.r.tests[i].sim_s, 2.0 * double(b.r.tests[i].episode), 1e-9);
+  // each test is stamped with the learning time at its launch: its episode's end (0: before
+  // the first episode)
+  for (const TestRecord& t : b.r.tests) {
+    ASSERT_LE(t.episode, int(b.r.episodes.size()));
+    EXPECT_EQ(t.sim_s, t.episode == 0 ? 0.0 : b.r.episodes[std::size_t(t.episode - 1)].sim_s)
+        << "test " << t.episode;
+  }
   // the same config with the tests on the learning robot: they take its time, and fewer
   // episodes fit in the same minutes
   const Outcome serial = run(small(false), 0, false);
